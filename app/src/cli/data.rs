@@ -1,0 +1,219 @@
+//! `synergy data ...`: info, check, convert, pairs.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context as _;
+use serde_json::json;
+
+use super::table::Table;
+use super::{DataCommand, Status};
+use crate::dataset::{self, prepare, Dataset, DatasetError, Format, LoadOptions, Summary};
+
+pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Status> {
+    match cmd {
+        DataCommand::Info { file, load, json } => {
+            let Some(ds) = load_or_report(&file, &load.options()?)? else {
+                return Ok(Status::Failed);
+            };
+            let summary = Summary::of(&ds);
+            if json {
+                let mut value = serde_json::to_value(&summary)?;
+                value["file"] = json!(file.display().to_string());
+                writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
+            } else {
+                write_summary(out, &file, &summary)?;
+            }
+            Ok(Status::Done)
+        }
+        DataCommand::Check { file, load, json } => {
+            let result = dataset::load(&file, &load.options()?);
+            if json {
+                let value = match &result {
+                    Ok(ds) => json!({
+                        "file": file.display().to_string(), "ok": true,
+                        "hand": ds.hand().id(), "n": ds.len(), "problems": [],
+                    }),
+                    Err(e) => json!({
+                        "file": file.display().to_string(), "ok": false,
+                        "problems": e.problems, "omitted": e.omitted,
+                    }),
+                };
+                writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
+            }
+            match result {
+                Ok(ds) => {
+                    if !json {
+                        let objects = ds.grasps_by_object().len();
+                        writeln!(
+                            out,
+                            "ok: {}: {} {} grasps of {objects} objects, D = {}{}",
+                            file.display(),
+                            ds.len(),
+                            ds.spec().name,
+                            ds.dof(),
+                            if ds.poses().is_some() {
+                                ", with object poses"
+                            } else {
+                                ""
+                            }
+                        )?;
+                    }
+                    Ok(Status::Done)
+                }
+                Err(e) => {
+                    if !json {
+                        report(&e);
+                    }
+                    Ok(Status::Failed)
+                }
+            }
+        }
+        DataCommand::Convert {
+            input,
+            output,
+            load,
+            force,
+        } => {
+            let Some(ds) = load_or_report(&input, &load.options()?)? else {
+                return Ok(Status::Failed);
+            };
+            let format = Format::of_path(&output).map_err(anyhow::Error::msg)?;
+            let existing = match &format {
+                Format::Csv(p) => p.exists().then(|| p.clone()),
+                Format::NumpyPair(dir) => [
+                    dataset::numpy::GRASPS_FILE,
+                    dataset::numpy::LABELS_FILE,
+                    dataset::numpy::POSES_FILE,
+                ]
+                .iter()
+                .map(|f| dir.join(f))
+                .find(|p| p.exists()),
+            };
+            if let (Some(p), false) = (existing, force) {
+                anyhow::bail!("{} exists: pass --force to replace it", p.display());
+            }
+            dataset::save(&ds, &output)
+                .with_context(|| format!("cannot write {}", output.display()))?;
+            let what = match format {
+                Format::Csv(_) => "CSV".to_string(),
+                Format::NumpyPair(_) if ds.poses().is_some() => {
+                    "NumPy pair (grasps.npy, labels.npy, poses.npy)".to_string()
+                }
+                Format::NumpyPair(_) => "NumPy pair (grasps.npy, labels.npy)".to_string(),
+            };
+            writeln!(
+                out,
+                "wrote {}: {} {} grasps as {what}",
+                output.display(),
+                ds.len(),
+                ds.spec().name
+            )?;
+            Ok(Status::Done)
+        }
+        DataCommand::Pairs {
+            file,
+            load,
+            count,
+            seed,
+            json,
+        } => {
+            let Some(ds) = load_or_report(&file, &load.options()?)? else {
+                return Ok(Status::Failed);
+            };
+            let pairs = prepare::draw_pairs(ds.labels(), count, seed);
+            if pairs.len() < count {
+                eprintln!(
+                    "note: {} has only {} same-object pairs; drew all of them",
+                    file.display(),
+                    pairs.len()
+                );
+            }
+            if json {
+                let list: Vec<_> = pairs
+                    .iter()
+                    .map(|&(a, b)| json!({"a": a, "b": b, "object": ds.labels()[a].object}))
+                    .collect();
+                let value = json!({"seed": seed, "pairs": list});
+                writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
+            } else {
+                writeln!(out, "a,b,object")?;
+                for (a, b) in pairs {
+                    writeln!(out, "{a},{b},{}", ds.labels()[a].object)?;
+                }
+            }
+            Ok(Status::Done)
+        }
+    }
+}
+
+/// Load a dataset; on problems print them all and return `None`.
+fn load_or_report(path: &Path, options: &LoadOptions) -> anyhow::Result<Option<Dataset>> {
+    match dataset::load(path, options) {
+        Ok(ds) => Ok(Some(ds)),
+        Err(e) => {
+            report(&e);
+            Ok(None)
+        }
+    }
+}
+
+fn report(e: &DatasetError) {
+    eprintln!("{e}");
+}
+
+fn write_summary(out: &mut dyn Write, file: &Path, s: &Summary) -> std::io::Result<()> {
+    let hand = synergy_hands::HandKind::ALL
+        .into_iter()
+        .find(|h| h.id() == s.hand)
+        .map_or(s.hand, |h| h.spec().name);
+    writeln!(out, "{}", file.display())?;
+    writeln!(out, "  hand          {hand}")?;
+    writeln!(out, "  grasps (N)    {}", s.n)?;
+    writeln!(out, "  joints (D)    {}", s.d)?;
+    writeln!(
+        out,
+        "  object poses  {}",
+        if s.has_poses { "yes" } else { "no" }
+    )?;
+
+    writeln!(out, "\ngrasps per object ({} objects)", s.objects.len())?;
+    let mut t = Table::new(&[">id", "object", ">grasps"]);
+    for o in &s.objects {
+        t.row(vec![
+            o.id.to_string(),
+            o.name.to_string(),
+            o.count.to_string(),
+        ]);
+    }
+    write!(out, "{t}")?;
+
+    writeln!(
+        out,
+        "\ngrasps per grasp type ({} types)",
+        s.grasp_types.len()
+    )?;
+    let mut t = Table::new(&[">id", "grasp type", ">grasps"]);
+    for g in &s.grasp_types {
+        t.row(vec![
+            g.id.to_string(),
+            g.name.to_string(),
+            g.count.to_string(),
+        ]);
+    }
+    write!(out, "{t}")?;
+
+    writeln!(out, "\njoints (degrees)")?;
+    let mut t = Table::new(&["joint", "finger", ">range", ">min", ">mean", ">max"]);
+    for j in &s.joints {
+        t.row(vec![
+            j.name.to_string(),
+            j.finger.clone(),
+            format!("{}..{}", j.range_min, j.range_max),
+            format!("{:.1}", j.min),
+            format!("{:.1}", j.mean),
+            format!("{:.1}", j.max),
+        ]);
+    }
+    write!(out, "{t}")
+}

@@ -1,0 +1,180 @@
+//! The `synergy` command line: argument definitions and dispatch to the library.
+//!
+//! Every subcommand prints a human-readable result on stdout (or JSON with `--json`) and
+//! diagnostics on stderr. Exit codes: 0 success, 1 the job failed or the input was invalid
+//! (every problem is printed), 2 bad command-line usage.
+
+mod data;
+mod hands;
+pub mod table;
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use synergy_hands::HandKind;
+
+use crate::dataset::LoadOptions;
+
+/// Learn and use hand synergy spaces: grasp datasets, latent models, metric plugins, regrasp
+/// evaluation and simulation.
+#[derive(Debug, Parser)]
+#[command(name = "synergy", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Inspect, validate and convert grasp datasets.
+    #[command(subcommand)]
+    Data(DataCommand),
+    /// Show the hands, objects and grasp types the workbench knows.
+    #[command(subcommand)]
+    Hands(HandsCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum DataCommand {
+    /// Summarise a dataset: hand, size, grasps per object and grasp type, joint statistics.
+    Info {
+        /// Dataset: a .csv file, or a folder (or .npy file) of the NumPy pair.
+        file: PathBuf,
+        #[command(flatten)]
+        load: LoadArgs,
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Validate a dataset and list every problem (exit 1 if there is any).
+    Check {
+        /// Dataset: a .csv file, or a folder (or .npy file) of the NumPy pair.
+        file: PathBuf,
+        #[command(flatten)]
+        load: LoadArgs,
+        /// Print the result as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert between CSV and the NumPy pair (lossless both ways).
+    Convert {
+        /// The dataset to read.
+        input: PathBuf,
+        /// Where to write: a .csv file, or a folder for grasps.npy + labels.npy (+ poses.npy).
+        output: PathBuf,
+        #[command(flatten)]
+        load: LoadArgs,
+        /// Replace the output if it exists.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Draw same-object test pairs (0-based grasp indices) with a seed.
+    Pairs {
+        /// The dataset.
+        file: PathBuf,
+        #[command(flatten)]
+        load: LoadArgs,
+        /// How many pairs (fewer if the dataset has fewer).
+        #[arg(long, default_value_t = 30)]
+        count: usize,
+        /// Random seed; the same seed gives the same pairs.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print JSON instead of CSV.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// How to read a dataset (shared by every command that reads one).
+#[derive(Debug, Args)]
+struct LoadArgs {
+    /// The hand the file is for (default: inferred from the CSV header or the array width).
+    #[arg(long, value_parser = parse_hand)]
+    hand: Option<HandKind>,
+    /// Degrees an angle may lie outside its joint's range and still be accepted.
+    #[arg(long, default_value_t = 0.5, value_name = "DEGREES")]
+    tolerance: f64,
+    /// List at most this many problems (the rest are counted).
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    max_errors: usize,
+}
+
+impl LoadArgs {
+    fn options(&self) -> anyhow::Result<LoadOptions> {
+        if !(self.tolerance >= 0.0 && self.tolerance.is_finite()) {
+            anyhow::bail!(
+                "--tolerance must be a finite number of degrees >= 0, got {}",
+                self.tolerance
+            );
+        }
+        Ok(LoadOptions {
+            hand: self.hand,
+            range_tolerance_deg: self.tolerance,
+            max_problems: self.max_errors.max(1),
+        })
+    }
+}
+
+#[derive(Debug, Subcommand)]
+enum HandsCommand {
+    /// List the hands.
+    List,
+    /// Show one hand's joints: order, finger, range in degrees.
+    Show {
+        /// `icub` or `shadow`.
+        #[arg(value_parser = parse_hand)]
+        hand: HandKind,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the 20 objects (thesis Table A.1) with their shapes and sizes.
+    Objects,
+    /// List the 8 grasp types (thesis Table A.2).
+    GraspTypes,
+}
+
+fn parse_hand(s: &str) -> Result<HandKind, String> {
+    s.parse()
+        .map_err(|e: synergy_hands::UnknownHand| e.to_string())
+}
+
+/// What a finished command reports to `main`.
+pub(crate) enum Status {
+    /// It did its job.
+    Done,
+    /// It ran but found the input invalid or the job failed; the reasons are printed.
+    Failed,
+}
+
+/// Parse the process arguments and run; the process' exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match run(cli, &mut out) {
+        Ok(Status::Done) => ExitCode::SUCCESS,
+        Ok(Status::Failed) => ExitCode::from(1),
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            let _ = out.flush();
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<std::io::Error>()
+        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+}
+
+fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
+    match cli.command {
+        Command::Data(cmd) => data::run(cmd, out),
+        Command::Hands(cmd) => hands::run(cmd, out),
+    }
+}

@@ -1,0 +1,166 @@
+//! Problems found in a dataset file, each with the place it was found.
+//!
+//! A reader collects every problem it can (up to a cap) instead of stopping at the first, so a
+//! user fixes a file in one pass. Places print compiler-style: `file:line:column (name)` for text,
+//! `file[row, column] (name)` for arrays.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+/// Where in a file a problem is.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Place {
+    /// The file as a whole.
+    File,
+    /// A line of a text file (1-based).
+    Line(usize),
+    /// A field of a text file: 1-based line and column, and the column's name.
+    Field {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based field (column) number.
+        column: usize,
+        /// The column's header name.
+        name: String,
+    },
+    /// An element of an array file: 0-based row and column, and what the column holds.
+    Element {
+        /// 0-based row index.
+        row: usize,
+        /// 0-based column index.
+        column: usize,
+        /// What the column holds (joint name, `object`, ...).
+        name: String,
+    },
+}
+
+/// One thing wrong with a dataset file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Problem {
+    /// The file it is in.
+    pub file: PathBuf,
+    /// Where in the file.
+    pub place: Place,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl Problem {
+    /// A problem at `place` in `file`.
+    pub fn new(file: &Path, place: Place, message: impl Into<String>) -> Self {
+        Self {
+            file: file.to_path_buf(),
+            place,
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = self.file.display();
+        match &self.place {
+            Place::File => write!(f, "{file}: {}", self.message),
+            Place::Line(line) => write!(f, "{file}:{line}: {}", self.message),
+            Place::Field { line, column, name } => {
+                write!(f, "{file}:{line}:{column} ({name}): {}", self.message)
+            }
+            Place::Element { row, column, name } => {
+                write!(f, "{file}[{row}, {column}] ({name}): {}", self.message)
+            }
+        }
+    }
+}
+
+/// Every problem found reading a dataset (or the first `cap` of them).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DatasetError {
+    /// The problems, in file order as far as the reader could keep it.
+    pub problems: Vec<Problem>,
+    /// How many more problems there were beyond the cap.
+    pub omitted: usize,
+}
+
+impl DatasetError {
+    /// Total count of problems found, shown or not.
+    pub fn total(&self) -> usize {
+        self.problems.len() + self.omitted
+    }
+}
+
+impl fmt::Display for DatasetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for p in &self.problems {
+            writeln!(f, "{p}")?;
+        }
+        if self.omitted > 0 {
+            writeln!(f, "... and {} more problems not shown", self.omitted)?;
+        }
+        let n = self.total();
+        write!(f, "{n} problem{} found", if n == 1 { "" } else { "s" })
+    }
+}
+
+impl std::error::Error for DatasetError {}
+
+/// Collects problems up to a cap, counting the rest.
+#[derive(Debug)]
+pub(crate) struct Problems {
+    list: Vec<Problem>,
+    omitted: usize,
+    cap: usize,
+}
+
+impl Problems {
+    pub(crate) fn new(cap: usize) -> Self {
+        Self {
+            list: Vec::new(),
+            omitted: 0,
+            cap: cap.max(1),
+        }
+    }
+
+    pub(crate) fn push(&mut self, p: Problem) {
+        if self.list.len() < self.cap {
+            self.list.push(p);
+        } else {
+            self.omitted += 1;
+        }
+    }
+
+    /// How many problems were recorded, listed or counted beyond the cap.
+    pub(crate) fn seen(&self) -> usize {
+        self.list.len() + self.omitted
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// `Ok(value)` when nothing was found, else every problem.
+    pub(crate) fn into_result<T>(self, value: T) -> Result<T, DatasetError> {
+        if self.list.is_empty() {
+            Ok(value)
+        } else {
+            Err(self.into_error())
+        }
+    }
+
+    pub(crate) fn into_error(self) -> DatasetError {
+        DatasetError {
+            problems: self.list,
+            omitted: self.omitted,
+        }
+    }
+}
+
+/// A one-problem error (fatal conditions such as an unreadable file).
+pub(crate) fn single(file: &Path, place: Place, message: impl Into<String>) -> DatasetError {
+    DatasetError {
+        problems: vec![Problem::new(file, place, message)],
+        omitted: 0,
+    }
+}

@@ -1,0 +1,13 @@
+//! Synergy Workbench: learn and use hand synergy spaces.
+//!
+//! The library behind the `synergy` binary. Modules are UI-free and shared by the CLI and the
+//! (forthcoming) TUI, which only call into them:
+//!
+//! - [`dataset`]: grasp datasets (CSV and the NumPy pair), validation, preparation;
+//! - [`cli`]: the command line, a thin layer that parses arguments and prints results.
+//!
+//! Joint angles are in degrees at every public boundary; models see the [0, 1] training scale
+//! of [`dataset::prepare::Scaler`].
+
+pub mod cli;
+pub mod dataset;

@@ -1,0 +1,5 @@
+//! The `synergy` binary: see `synergy --help`.
+
+fn main() -> std::process::ExitCode {
+    synergy::cli::main()
+}

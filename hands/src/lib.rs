@@ -1,0 +1,18 @@
+//! Hands as data, and the physics they live in.
+//!
+//! - [`spec`]: what a hand is (dataset joints in order, ranges in degrees, fingers), with the
+//!   [`icub`] and [`shadow`] hands;
+//! - [`catalogue`]: the 20 objects and 8 grasp types that label every grasp (thesis Appendix A);
+//! - [`sim`]: a MuJoCo simulation behind a small API of our own.
+//!
+//! This crate knows nothing of datasets, training or the interface: it must not depend on the
+//! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside [`sim`].
+
+pub mod catalogue;
+pub mod icub;
+pub mod shadow;
+pub mod sim;
+pub mod spec;
+
+pub use catalogue::{grasp_type, object, Approach, GraspType, Object, Shape, GRASP_TYPES, OBJECTS};
+pub use spec::{Finger, HandKind, HandSpec, Joint, UnknownHand};
