@@ -53,6 +53,14 @@ impl Simulation {
     pub fn qpos(&self) -> &[f64] {
         self.data.qpos()
     }
+
+    /// Set one generalised position (radians or metres, as MuJoCo's `qpos[index]`).
+    ///
+    /// # Panics
+    /// If `index` is not below the model's `nq`.
+    pub fn set_qpos(&mut self, index: usize, value: f64) {
+        self.data.qpos_mut()[index] = value;
+    }
 }
 
 #[cfg(test)]

@@ -22,10 +22,13 @@ pub const LABELS_FILE: &str = "labels.npy";
 /// See [`GRASPS_FILE`].
 pub const POSES_FILE: &str = "poses.npy";
 
-fn read_array(path: &Path) -> Result<Array, DatasetError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| problem::single(path, Place::File, format!("cannot read the file: {e}")))?;
-    npy::parse(&bytes).map_err(|msg| problem::single(path, Place::File, msg))
+fn read_bytes(path: &Path) -> Result<Vec<u8>, DatasetError> {
+    std::fs::read(path)
+        .map_err(|e| problem::single(path, Place::File, format!("cannot read the file: {e}")))
+}
+
+fn parse_array(path: &Path, bytes: &[u8]) -> Result<Array, DatasetError> {
+    npy::parse(bytes).map_err(|msg| problem::single(path, Place::File, msg))
 }
 
 /// Read and validate a NumPy pair from its folder.
@@ -40,18 +43,37 @@ pub fn read(dir: &Path, options: &LoadOptions) -> Result<Dataset, DatasetError> 
             ),
         ));
     }
+    let grasps = read_bytes(&dir.join(GRASPS_FILE))?;
+    let labels = read_bytes(&dir.join(LABELS_FILE))?;
+    let poses_path = dir.join(POSES_FILE);
+    let poses = if poses_path.exists() {
+        Some(read_bytes(&poses_path)?)
+    } else {
+        None
+    };
+    parse(dir, &grasps, &labels, poses.as_deref(), options)
+}
+
+/// Parse and validate the pair's file contents already in memory; `dir` names the files in
+/// messages.
+pub fn parse(
+    dir: &Path,
+    grasps: &[u8],
+    labels: &[u8],
+    poses: Option<&[u8]>,
+    options: &LoadOptions,
+) -> Result<Dataset, DatasetError> {
     let locator = ArrayLocator {
         hand: HandKind::ICub, // replaced below once D is known
         grasps: dir.join(GRASPS_FILE),
         labels: dir.join(LABELS_FILE),
         poses: dir.join(POSES_FILE),
     };
-    let grasps = read_array(&locator.grasps)?;
-    let labels = read_array(&locator.labels)?;
-    let poses = if locator.poses.exists() {
-        Some(read_array(&locator.poses)?)
-    } else {
-        None
+    let grasps = parse_array(&locator.grasps, grasps)?;
+    let labels = parse_array(&locator.labels, labels)?;
+    let poses = match poses {
+        Some(bytes) => Some(parse_array(&locator.poses, bytes)?),
+        None => None,
     };
 
     let shape_error = |file: &PathBuf, msg: String| problem::single(file, Place::File, msg);
