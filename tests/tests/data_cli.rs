@@ -31,7 +31,9 @@ fn malformed_csv_files_are_reported_with_place_and_cause() {
     let shadow_header = "object,grasp,FFJ4,FFJ3,FFJ2,FFJ1,MFJ4,MFJ3,MFJ2,MFJ1,RFJ4,RFJ3,RFJ2,RFJ1,\
                          LFJ4,LFJ3,LFJ2,LFJ1,THJ5,THJ4,THJ3,THJ2,THJ1";
     let pose_header = format!("{h},obj_px,obj_py,obj_pz,obj_qw,obj_qx,obj_qy,obj_qz");
-    let cases: Vec<(&str, Vec<u8>, Vec<&str>, Vec<&str>)> =
+    // (case, file bytes, expected stderr fragments, extra arguments)
+    type Case<'a> = (&'a str, Vec<u8>, Vec<&'a str>, Vec<&'a str>);
+    let cases: Vec<Case> =
         vec![
         ("empty", vec![], vec!["bad.csv: the file is empty: expected a header line"], vec![]),
         (
@@ -240,7 +242,7 @@ fn check_accepts_the_fixtures_and_reports_json() {
     for (name, n, hand) in [("icub.csv", 40, "iCub"), ("shadow.csv", 42, "Shadow")] {
         let out = synergy(["data", "check", fixture(name).to_str().expect("utf-8")]);
         assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-        assert!(stdout(&out).contains(&format!("ok: ")), "{}", stdout(&out));
+        assert!(stdout(&out).starts_with("ok: "), "{}", stdout(&out));
         assert!(
             stdout(&out).contains(&format!("{n} {hand} grasps")),
             "{}",
@@ -255,7 +257,7 @@ fn check_accepts_the_fixtures_and_reports_json() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON on stdout");
     assert_eq!(v["ok"], false);
     let problems = v["problems"].as_array().expect("problems");
-    // Object 9 out of... no: 9 is a valid object with one grasp, grasp 9 is unknown.
+    // Grasp type 9 does not exist (object 9 is known; its single grasp is a second problem).
     assert!(problems.iter().any(|p| p["place"]["kind"] == "field"
         && p["place"]["line"] == 4
         && p["place"]["name"] == "grasp"
