@@ -1,6 +1,6 @@
 //! Helpers for the end-to-end tests: run the real `synergy` binary on real files.
 //!
-//! The binary is (re)built once per test process with the same cargo that builds the tests,
+//! The binary is (re)built once per test process by the cargo that builds the tests,
 //! so a plain `cargo test --workspace` never runs a stale binary.
 
 use std::path::{Path, PathBuf};
@@ -37,7 +37,9 @@ pub fn synergy_bin() -> &'static Path {
         let dir = profile_dir();
         let mut cmd = Command::new(env!("CARGO"));
         cmd.current_dir(repo_root())
-            .args(["build", "--quiet", "-p", "synergy", "--bin", "synergy"]);
+            // The same selection as scripts/test's build, so features resolve the same way and
+            // this is a no-op there (building `-p synergy` alone would rebuild a variant).
+            .args(["build", "--quiet", "--workspace", "--all-targets"]);
         if dir.file_name().is_some_and(|n| n == "release") {
             cmd.arg("--release");
         }
