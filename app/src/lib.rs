@@ -11,3 +11,4 @@
 
 pub mod cli;
 pub mod dataset;
+pub mod model;

@@ -1,0 +1,79 @@
+//! Adam (Kingma & Ba, 2015) over the network's parameter list, on host memory.
+//!
+//! The parameters are small (a few thousand floats), so one copy out and in per step costs
+//! microseconds and keeps the update plain and bit-reproducible.
+
+use dfdx::prelude::*;
+
+use super::network::{Dev, Param};
+
+/// Adam state: first and second moment estimates per parameter.
+pub(crate) struct Adam {
+    lr: f32,
+    beta1: f32,
+    beta2: f32,
+    eps: f32,
+    t: i32,
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
+}
+
+impl Adam {
+    /// Adam with PyTorch's defaults (β = 0.9, 0.999; ε = 1e-8).
+    pub fn new(lr: f64) -> Self {
+        Self {
+            lr: lr as f32,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            t: 0,
+            m: Vec::new(),
+            v: Vec::new(),
+        }
+    }
+
+    /// One update of every parameter from its gradient (a missing gradient counts as zero).
+    pub fn step(&mut self, params: Vec<(String, Param<'_>)>, grads: &mut Gradients<f32, Dev>) {
+        self.t += 1;
+        let bc1 = 1.0 - self.beta1.powi(self.t);
+        let bc2 = 1.0 - self.beta2.powi(self.t);
+        for (k, (_, p)) in params.into_iter().enumerate() {
+            let (values, grad) = match &p {
+                Param::Matrix(t) => (t.as_vec(), grad_of(grads, &**t)),
+                Param::Vector(t) => (t.as_vec(), grad_of(grads, &**t)),
+            };
+            if self.m.len() <= k {
+                self.m.push(vec![0.0; values.len()]);
+                self.v.push(vec![0.0; values.len()]);
+            }
+            let (m, v) = (&mut self.m[k], &mut self.v[k]);
+            let updated: Vec<f32> = values
+                .iter()
+                .zip(&grad)
+                .zip(m.iter_mut().zip(v.iter_mut()))
+                .map(|((w, g), (m, v))| {
+                    *m = self.beta1 * *m + (1.0 - self.beta1) * g;
+                    *v = self.beta2 * *v + (1.0 - self.beta2) * g * g;
+                    let m_hat = *m / bc1;
+                    let v_hat = *v / bc2;
+                    w - self.lr * m_hat / (v_hat.sqrt() + self.eps)
+                })
+                .collect();
+            match p {
+                Param::Matrix(t) => t.copy_from(&updated),
+                Param::Vector(t) => t.copy_from(&updated),
+            }
+        }
+    }
+}
+
+/// The gradient of a parameter as host values.
+pub(crate) fn grad_of<S: Shape>(
+    grads: &mut Gradients<f32, Dev>,
+    t: &Tensor<S, f32, Dev>,
+) -> Vec<f32> {
+    match grads.get_or_alloc_mut(t) {
+        Ok(g) => g.to_vec(),
+        Err(_) => vec![0.0; t.shape().num_elements()],
+    }
+}

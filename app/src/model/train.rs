@@ -1,0 +1,372 @@
+//! Training a CVAE: seeded, deterministic, observable and cancellable.
+//!
+//! The trainer reports each epoch's loss terms to a callback ([`TrainEvent`]); the CLI runs it
+//! on a worker thread and forwards the events through a channel to its progress line, as the
+//! TUI will. A [`StopHandle`] stops it cooperatively after the current step. The same seed on
+//! the same machine gives bit-identical weights: initialisation, noise and batch order come
+//! from one `ChaCha8Rng` seeded with it.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use dfdx::prelude::*;
+use nalgebra::{DMatrix, DVector};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::adam::Adam;
+use super::cvae::Cvae;
+use super::network::{self, Batch, LossTerms, LossWeights, Mat, Sizes};
+
+/// How to train a CVAE.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainConfig {
+    /// Latent size d_z.
+    pub dz: usize,
+    /// Encoder hidden widths (the decoder mirrors them).
+    pub hidden: Vec<usize>,
+    /// Passes over the data.
+    pub epochs: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Mini-batch size; `None` trains on the full batch (pair terms over all pairs).
+    pub batch: Option<usize>,
+    /// Loss weights.
+    pub weights: LossWeights,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Stop when the total loss has not improved (by 1e-6 relative) for this many epochs.
+    pub early_stop: Option<usize>,
+}
+
+impl Default for TrainConfig {
+    /// d_z = 3, hidden 64×2, 1000 epochs, lr 3e-3, full batch, w_KL = 1e-3, no metric terms,
+    /// seed 0, no early stop.
+    fn default() -> Self {
+        Self {
+            dz: 3,
+            hidden: vec![64, 64],
+            epochs: 1000,
+            lr: 3e-3,
+            batch: None,
+            weights: LossWeights {
+                kl: 1e-3,
+                dz: 0.0,
+                cz: 0.0,
+            },
+            seed: 0,
+            early_stop: None,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Check every setting; the message names the setting and the value.
+    pub fn check(&self) -> Result<(), String> {
+        if !(1..=64).contains(&self.dz) {
+            return Err(format!("latent size must be 1..=64, got {}", self.dz));
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(format!(
+                "hidden sizes must be one or more positive widths, got {:?}",
+                self.hidden
+            ));
+        }
+        if self.epochs == 0 {
+            return Err("epochs must be at least 1".into());
+        }
+        if !(self.lr > 0.0 && self.lr.is_finite()) {
+            return Err(format!("learning rate must be positive, got {}", self.lr));
+        }
+        if self.batch.is_some_and(|b| b < 2) {
+            return Err("batch size must be at least 2 (pair terms need pairs)".into());
+        }
+        let w = &self.weights;
+        for (name, v) in [("w-kl", w.kl), ("w-dz", w.dz), ("w-cz", w.cz)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(format!("{name} must be a finite weight >= 0, got {v}"));
+            }
+        }
+        if self.early_stop == Some(0) {
+            return Err("early-stop patience must be at least 1 epoch".into());
+        }
+        Ok(())
+    }
+}
+
+/// What the trainer reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrainEvent {
+    /// An epoch finished.
+    Epoch(EpochReport),
+}
+
+/// One finished epoch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpochReport {
+    /// 1-based epoch number.
+    pub epoch: usize,
+    /// Epochs planned.
+    pub epochs: usize,
+    /// The epoch's loss terms (mean over its batches).
+    pub terms: LossTerms,
+    /// Time since training started.
+    pub elapsed: Duration,
+}
+
+impl EpochReport {
+    /// Estimated time left, from the mean epoch time so far.
+    pub fn eta(&self) -> Duration {
+        let per = self.elapsed.as_secs_f64() / self.epoch.max(1) as f64;
+        Duration::from_secs_f64(per * self.epochs.saturating_sub(self.epoch) as f64)
+    }
+}
+
+/// Asks a running training to stop after its current step.
+#[derive(Debug, Clone, Default)]
+pub struct StopHandle(Arc<AtomicBool>);
+
+impl StopHandle {
+    /// Request the stop.
+    pub fn stop(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether a stop was requested.
+    pub fn is_stopped(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
+/// Why training ended without a model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrainError {
+    /// A setting is invalid.
+    #[error("invalid training setting: {0}")]
+    Config(String),
+    /// A loss term became NaN or infinite.
+    #[error("the {term} loss term became {value} at epoch {epoch}: lower the learning rate or the term's weight")]
+    NonFinite {
+        /// 1-based epoch.
+        epoch: usize,
+        /// Which term (`MSE`, `KL`, `D_z`, `C_z`).
+        term: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// Stopped through the [`StopHandle`].
+    #[error("training was cancelled during epoch {epoch}")]
+    Cancelled {
+        /// 1-based epoch.
+        epoch: usize,
+    },
+}
+
+/// How a finished training went.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainOutcome {
+    /// Epochs actually run.
+    pub epochs_run: usize,
+    /// Whether early stopping ended it.
+    pub stopped_early: bool,
+    /// Loss terms of the first epoch.
+    pub first_terms: LossTerms,
+    /// Loss terms of the last epoch.
+    pub final_terms: LossTerms,
+    /// Wall time in seconds.
+    pub seconds: f64,
+}
+
+/// Training data: grasps in the training scale with their objects and the §4.1 quantities the
+/// metric terms compare against.
+pub struct TrainData<'a> {
+    /// N × D grasps (training scale).
+    pub rows: &'a DMatrix<f64>,
+    /// Object id per grasp.
+    pub objects: Vec<u8>,
+    /// N × N real-space distances (training scale).
+    pub distances: &'a DMatrix<f64>,
+    /// The data centre (training scale).
+    pub centre: &'a DVector<f64>,
+}
+
+/// Train a CVAE with metric tensor `g` (d_z × d_z).
+pub fn train_cvae(
+    data: &TrainData<'_>,
+    g: &DMatrix<f64>,
+    config: &TrainConfig,
+    on_event: &mut dyn FnMut(&TrainEvent),
+    stop: &StopHandle,
+) -> Result<(Cvae, TrainOutcome), TrainError> {
+    config.check().map_err(TrainError::Config)?;
+    let (n, d) = data.rows.shape();
+    if n < 2 {
+        return Err(TrainError::Config(format!(
+            "need at least 2 grasps, got {n}"
+        )));
+    }
+    if g.shape() != (config.dz, config.dz) {
+        return Err(TrainError::Config(format!(
+            "G is {}×{} but the latent size is {}",
+            g.nrows(),
+            g.ncols(),
+            config.dz
+        )));
+    }
+    let mut conditions = data.objects.clone();
+    conditions.sort_unstable();
+    conditions.dedup();
+    let sizes = Sizes {
+        d,
+        c: conditions.len(),
+        dz: config.dz,
+        hidden: config.hidden.clone(),
+    };
+    let mut model = Cvae::new(sizes, conditions, config.seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    rng.set_stream(1); // initialisation used stream 0
+
+    // Host copies of everything a batch is cut from.
+    let x: Vec<f32> = (0..n)
+        .flat_map(|i| (0..d).map(move |j| data.rows[(i, j)] as f32))
+        .collect();
+    let one_hot = model
+        .one_hot(&data.objects)
+        .map_err(|e| TrainError::Config(e.to_string()))?;
+    let centre_dist: Vec<f32> = (0..n)
+        .map(|i| (data.rows.row(i).transpose() - data.centre).norm() as f32)
+        .collect();
+    let dev = model.net.dev.clone();
+    let g_t: Mat = dev.tensor_from_vec(
+        g.iter().map(|v| *v as f32).collect(),
+        (config.dz, config.dz),
+    );
+    let c = model.sizes().c;
+    let cut = |idx: &[usize], rng: &mut ChaCha8Rng| -> Batch {
+        let b = idx.len();
+        let take = |src: &[f32], width: usize| -> Vec<f32> {
+            idx.iter()
+                .flat_map(|&i| src[i * width..(i + 1) * width].iter().copied())
+                .collect()
+        };
+        let dist: Vec<f32> = idx
+            .iter()
+            .flat_map(|&i| idx.iter().map(move |&j| data.distances[(i, j)] as f32))
+            .collect();
+        let mask: Vec<f32> = (0..b * b).map(|k| f32::from(k % b > k / b)).collect();
+        let eps: Vec<f32> = (0..b * config.dz)
+            .map(|_| StandardNormal.sample(rng))
+            .collect();
+        Batch {
+            x: dev.tensor_from_vec(take(&x, d), (b, d)),
+            c: dev.tensor_from_vec(take(&one_hot, c), (b, c)),
+            eps: dev.tensor_from_vec(eps, (b, config.dz)),
+            dist: dev.tensor_from_vec(dist, (b, b)),
+            pair_mask: dev.tensor_from_vec(mask, (b, b)),
+            dist_centre: dev.tensor_from_vec(take(&centre_dist, 1), (b,)),
+        }
+    };
+
+    let mut adam = Adam::new(config.lr);
+    let started = Instant::now();
+    let mut order: Vec<usize> = (0..n).collect();
+    let batch_size = config.batch.unwrap_or(n).min(n);
+    let mut first_terms = None;
+    let mut last_terms = None;
+    let mut best = f64::INFINITY;
+    let mut since_best = 0;
+    let mut stopped_early = false;
+    let mut epochs_run = 0;
+
+    for epoch in 1..=config.epochs {
+        if config.batch.is_some() {
+            order.shuffle(&mut rng);
+        }
+        let mut sum = LossTerms {
+            mse: 0.0,
+            kl: 0.0,
+            dz: None,
+            cz: None,
+            total: 0.0,
+        };
+        for chunk in order.chunks(batch_size) {
+            if stop.is_stopped() {
+                return Err(TrainError::Cancelled { epoch });
+            }
+            // A trailing chunk of one grasp has no pairs; it joins the next epoch instead.
+            if chunk.len() < 2 {
+                continue;
+            }
+            let batch = cut(chunk, &mut rng);
+            let (loss, terms) = network::loss(&model.net, &batch, &g_t, &config.weights);
+            check_finite(epoch, &terms)?;
+            let mut grads = loss.backward();
+            adam.step(model.net.params(), &mut grads);
+            let share = chunk.len() as f64 / n as f64;
+            sum.mse += terms.mse * share;
+            sum.kl += terms.kl * share;
+            sum.dz = terms.dz.map(|v| sum.dz.unwrap_or(0.0) + v * share);
+            sum.cz = terms.cz.map(|v| sum.cz.unwrap_or(0.0) + v * share);
+            sum.total += terms.total * share;
+        }
+        epochs_run = epoch;
+        first_terms.get_or_insert(sum);
+        last_terms = Some(sum);
+        on_event(&TrainEvent::Epoch(EpochReport {
+            epoch,
+            epochs: config.epochs,
+            terms: sum,
+            elapsed: started.elapsed(),
+        }));
+        if let Some(patience) = config.early_stop {
+            if sum.total < best - 1e-6 * best.abs() {
+                best = sum.total;
+                since_best = 0;
+            } else {
+                since_best += 1;
+                if since_best >= patience {
+                    stopped_early = true;
+                    break;
+                }
+            }
+        }
+    }
+    let outcome = TrainOutcome {
+        epochs_run,
+        stopped_early,
+        first_terms: first_terms.unwrap_or(sum_zero()),
+        final_terms: last_terms.unwrap_or(sum_zero()),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok((model, outcome))
+}
+
+fn sum_zero() -> LossTerms {
+    LossTerms {
+        mse: 0.0,
+        kl: 0.0,
+        dz: None,
+        cz: None,
+        total: 0.0,
+    }
+}
+
+fn check_finite(epoch: usize, t: &LossTerms) -> Result<(), TrainError> {
+    let terms = [
+        ("MSE", Some(t.mse)),
+        ("KL", Some(t.kl)),
+        ("D_z", t.dz),
+        ("C_z", t.cz),
+        ("total", Some(t.total)),
+    ];
+    for (term, v) in terms {
+        if let Some(value) = v.filter(|v| !v.is_finite()) {
+            return Err(TrainError::NonFinite { epoch, term, value });
+        }
+    }
+    Ok(())
+}
