@@ -4,11 +4,15 @@
 //! (forthcoming) TUI, which only call into them:
 //!
 //! - [`dataset`]: grasp datasets (CSV and the NumPy pair), validation, preparation;
+//! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
+//!   checkpoints;
+//! - [`codes`]: latent codes as CSV;
 //! - [`cli`]: the command line, a thin layer that parses arguments and prints results.
 //!
 //! Joint angles are in degrees at every public boundary; models see the [0, 1] training scale
 //! of [`dataset::prepare::Scaler`].
 
 pub mod cli;
+pub mod codes;
 pub mod dataset;
 pub mod model;

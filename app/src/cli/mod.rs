@@ -6,6 +6,7 @@
 
 mod data;
 mod hands;
+mod model;
 pub mod table;
 
 use std::io::Write;
@@ -34,6 +35,29 @@ enum Command {
     /// Show the hands, objects and grasp types the workbench knows.
     #[command(subcommand)]
     Hands(HandsCommand),
+    /// Train a synergy model (CVAE or PCA) on a dataset.
+    Train(model::TrainArgs),
+    /// Encode grasps to latent codes (CSV: object, grasp, z1..zK, s1..sK).
+    Encode(model::EncodeArgs),
+    /// Decode latent codes to grasps (degrees).
+    Decode(model::DecodeArgs),
+    /// Reconstruct grasps through a model and report the error per joint (degrees²).
+    Reconstruct(model::ReconstructArgs),
+    /// Inspect trained models.
+    #[command(subcommand)]
+    Model(ModelCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum ModelCommand {
+    /// Show a model's manifest: kind, sizes, metric and G, training, dataset.
+    Info {
+        /// The model folder.
+        dir: PathBuf,
+        /// Print the manifest as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -176,5 +200,10 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
     match cli.command {
         Command::Data(cmd) => data::run(cmd, out),
         Command::Hands(cmd) => hands::run(cmd, out),
+        Command::Train(args) => model::train(args, out),
+        Command::Encode(args) => model::encode(args, out),
+        Command::Decode(args) => model::decode(args, out),
+        Command::Reconstruct(args) => model::reconstruct(args, out),
+        Command::Model(ModelCommand::Info { dir, json }) => model::info(&dir, json, out),
     }
 }

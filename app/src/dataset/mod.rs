@@ -169,6 +169,14 @@ impl Dataset {
         self.poses.as_deref()
     }
 
+    /// SHA-256 (hex) of the dataset's canonical CSV text: the same for a CSV file and the NumPy
+    /// pair converted from it.
+    pub fn content_hash(&self) -> String {
+        use sha2::Digest as _;
+        let digest = sha2::Sha256::digest(csv::to_string(self).as_bytes());
+        digest.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
     /// Object ids present, ascending, each with the indices of its grasps.
     pub fn grasps_by_object(&self) -> std::collections::BTreeMap<u8, Vec<usize>> {
         let mut map = std::collections::BTreeMap::<u8, Vec<usize>>::new();

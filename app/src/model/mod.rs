@@ -6,8 +6,9 @@
 //! [0, 1] training scale ([`crate::dataset::prepare::Scaler`]); no dfdx type leaves this module.
 
 pub(crate) mod adam;
-// pub mod checkpoint;
+pub mod checkpoint;
 pub mod cvae;
+pub mod fit;
 pub mod metric;
 pub(crate) mod network;
 pub mod pca;

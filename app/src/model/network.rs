@@ -408,9 +408,8 @@ mod tests {
             })
             .collect();
         let h = 3e-3f32;
-        let count = net.params().len();
         let mut checked = 0;
-        for k in 0..count {
+        for (k, analytic) in analytic.iter().enumerate() {
             let name = net.params()[k].0.clone();
             let base = values(&net.params()[k].1);
             assert!(
@@ -427,7 +426,7 @@ mod tests {
                 };
                 let fd = (eval(h) - eval(-h)) / (2.0 * f64::from(h));
                 set(&mut net.params()[k].1, &base);
-                let an = f64::from(analytic[k][e]);
+                let an = f64::from(analytic[e]);
                 assert!(
                     (fd - an).abs() <= 1e-3 + 1e-2 * an.abs(),
                     "{name}[{e}]: fd {fd} vs dfdx {an}"

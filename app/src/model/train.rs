@@ -370,3 +370,102 @@ fn check_finite(epoch: usize, t: &LossTerms) -> Result<(), TrainError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::prepare::Prepared;
+    use crate::dataset::{csv, LoadOptions};
+
+    fn fixture() -> crate::dataset::Dataset {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/icub.csv");
+        csv::read(&path, &LoadOptions::default()).expect("fixture loads")
+    }
+
+    fn run(
+        g: DMatrix<f64>,
+        config: &TrainConfig,
+        stop: &StopHandle,
+    ) -> Result<(Cvae, TrainOutcome), TrainError> {
+        let ds = fixture();
+        let p = Prepared::new(&ds);
+        let data = TrainData {
+            rows: &p.scaled,
+            objects: ds.labels().iter().map(|l| l.object).collect(),
+            distances: &p.distances,
+            centre: &p.centre,
+        };
+        train_cvae(&data, &g, config, &mut |_| {}, stop)
+    }
+
+    #[test]
+    fn an_overflowing_term_is_reported_with_its_epoch() {
+        // g² = μᵀ (1e38 I) μ overflows f32: D_z is infinite in the first epoch.
+        let config = TrainConfig {
+            dz: 2,
+            epochs: 5,
+            weights: LossWeights {
+                kl: 0.0,
+                dz: 1.0,
+                cz: 0.0,
+            },
+            ..TrainConfig::default()
+        };
+        let err = run(
+            DMatrix::identity(2, 2) * 1e38,
+            &config,
+            &StopHandle::default(),
+        )
+        .err()
+        .expect("must fail");
+        assert!(
+            matches!(
+                err,
+                TrainError::NonFinite {
+                    epoch: 1,
+                    term: "D_z",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(
+            err.to_string()
+                .contains("the D_z loss term became inf at epoch 1"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_stopped_training_reports_cancellation() {
+        let stop = StopHandle::default();
+        stop.stop();
+        let config = TrainConfig {
+            dz: 2,
+            epochs: 5,
+            ..TrainConfig::default()
+        };
+        let err = run(DMatrix::identity(2, 2), &config, &stop)
+            .err()
+            .expect("cancelled");
+        assert_eq!(err, TrainError::Cancelled { epoch: 1 });
+    }
+
+    #[test]
+    fn early_stop_ends_a_converged_run() {
+        let config = TrainConfig {
+            dz: 2,
+            epochs: 5000,
+            lr: 1e-2,
+            early_stop: Some(20),
+            ..TrainConfig::default()
+        };
+        let (_, outcome) =
+            run(DMatrix::identity(2, 2), &config, &StopHandle::default()).expect("trains");
+        assert!(
+            outcome.stopped_early && outcome.epochs_run < 5000,
+            "{outcome:?}"
+        );
+    }
+}

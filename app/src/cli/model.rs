@@ -1,0 +1,532 @@
+//! `synergy train`, `encode`, `decode`, `reconstruct` and `model info`.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _};
+use clap::Args;
+use serde_json::json;
+
+use super::table::Table;
+use super::{LoadArgs, Status};
+use crate::codes;
+use crate::dataset::{self, Dataset};
+use crate::model::checkpoint::{TrainedModel, MANIFEST_FILE};
+use crate::model::fit::{self, ModelKind};
+use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
+use crate::model::{Euclidean, LossTerms, LossWeights, Metric};
+
+/// `synergy train` arguments.
+#[derive(Debug, Args)]
+pub(super) struct TrainArgs {
+    /// Training dataset (.csv, or a NumPy pair folder).
+    #[arg(long)]
+    data: PathBuf,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Where to write the model (manifest.json + weights.safetensors).
+    #[arg(long)]
+    out: PathBuf,
+    /// Replace a model already in --out.
+    #[arg(long)]
+    force: bool,
+    /// Model kind: `cvae` or `pca`.
+    #[arg(long, default_value = "cvae", value_parser = ["cvae", "pca"])]
+    model: String,
+    /// Latent size d_z.
+    #[arg(long, default_value_t = 3)]
+    dz: usize,
+    /// The metric tensor G for D_z and C_z: `euclidean` (G = I).
+    #[arg(long, default_value = "euclidean")]
+    metric: String,
+    /// A metric parameter, `name=value` (repeatable).
+    #[arg(long = "metric-param", value_name = "NAME=VALUE")]
+    metric_params: Vec<String>,
+    /// Weight of the KL divergence.
+    #[arg(long, default_value_t = 1e-3)]
+    w_kl: f64,
+    /// Weight of the pairwise geodesic term D_z.
+    #[arg(long, default_value_t = 0.0)]
+    w_dz: f64,
+    /// Weight of the centre term C_z.
+    #[arg(long, default_value_t = 0.0)]
+    w_cz: f64,
+    /// Training epochs.
+    #[arg(long, default_value_t = 1000)]
+    epochs: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 3e-3)]
+    lr: f64,
+    /// Mini-batch size (default: the full dataset in one batch).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Hidden layer widths, comma-separated (the decoder mirrors them).
+    #[arg(long, default_value = "64,64", value_delimiter = ',')]
+    hidden: Vec<usize>,
+    /// Seed for initialisation, noise and batch order.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Stop when the total loss has not improved for this many epochs.
+    #[arg(long, value_name = "EPOCHS")]
+    early_stop: Option<usize>,
+    /// Print no progress.
+    #[arg(long)]
+    quiet: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn load_dataset(path: &Path, load: &LoadArgs) -> anyhow::Result<Option<Dataset>> {
+    match dataset::load(path, &load.options()?) {
+        Ok(d) => Ok(Some(d)),
+        Err(e) => {
+            eprintln!("{e}");
+            Ok(None)
+        }
+    }
+}
+
+fn metric_by_name(name: &str, params: &[String]) -> anyhow::Result<Box<dyn Metric>> {
+    match name {
+        "euclidean" => {
+            if let Some(p) = params.first() {
+                bail!("metric 'euclidean' takes no parameters, got --metric-param {p}");
+            }
+            Ok(Box::new(Euclidean))
+        }
+        other => bail!("unknown metric '{other}': the built-in metric is 'euclidean'"),
+    }
+}
+
+pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+        return Ok(Status::Failed);
+    };
+    if args.out.join(MANIFEST_FILE).exists() && !args.force {
+        bail!(
+            "{} already holds a model: pass --force to replace it",
+            args.out.display()
+        );
+    }
+    let metric = metric_by_name(&args.metric, &args.metric_params)?;
+    let kind = if args.model == "pca" {
+        ModelKind::Pca
+    } else {
+        ModelKind::Cvae
+    };
+    let config = TrainConfig {
+        dz: args.dz,
+        hidden: args.hidden.clone(),
+        epochs: args.epochs,
+        lr: args.lr,
+        batch: args.batch,
+        weights: LossWeights {
+            kl: args.w_kl,
+            dz: args.w_dz,
+            cz: args.w_cz,
+        },
+        seed: args.seed,
+        early_stop: args.early_stop,
+    };
+    config.check().map_err(anyhow::Error::msg)?;
+
+    // Train on a worker thread; its events come back through a channel to the progress line.
+    let (tx, rx) = mpsc::channel::<TrainEvent>();
+    let stop = StopHandle::default();
+    let started = Instant::now();
+    let (ds_ref, file, config_ref, metric_ref, stop_ref) =
+        (&ds, &args.data, &config, metric.as_ref(), &stop);
+    let result = std::thread::scope(|scope| {
+        // The worker owns the sender: when it returns, the channel closes and the loop ends.
+        let worker = scope.spawn(move || {
+            let mut send = |e: &TrainEvent| {
+                let _ = tx.send(e.clone());
+            };
+            fit::fit(
+                ds_ref, file, kind, config_ref, metric_ref, &mut send, stop_ref,
+            )
+        });
+        let mut progress = Progress::new(!args.quiet && kind == ModelKind::Cvae);
+        while let Ok(event) = rx.recv() {
+            progress.show(&event);
+        }
+        progress.finish();
+        worker.join()
+    });
+    let mut trained = match result {
+        Ok(r) => r?,
+        Err(_) => bail!("the training thread panicked"),
+    };
+    trained
+        .save(&args.out)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("saving the model to {}", args.out.display()))?;
+    let variance = data_variance_deg2(&ds);
+    let m = &trained.manifest;
+    if args.json {
+        let value = json!({
+            "out": args.out.display().to_string(), "kind": m.kind, "dz": m.sizes.dz,
+            "reconstruction_mse_deg2": m.reconstruction_mse_deg2,
+            "data_variance_deg2": variance,
+            "outcome": m.outcome, "seconds": started.elapsed().as_secs_f64(),
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
+    } else {
+        if let Some(o) = &m.outcome {
+            writeln!(
+                out,
+                "trained {} epochs in {:.1} s{}",
+                o.epochs_run,
+                o.seconds,
+                if o.stopped_early { " (early stop)" } else { "" }
+            )?;
+            let mut t = Table::new(&["term", ">first epoch", ">last epoch"]);
+            for (name, a, b) in term_rows(&o.first_terms, &o.final_terms) {
+                t.row(vec![name.into(), a, b]);
+            }
+            write!(out, "{t}")?;
+        }
+        writeln!(
+            out,
+            "reconstruction MSE {:.3} deg² ({:.2}% of the data variance {:.1} deg²)",
+            m.reconstruction_mse_deg2,
+            100.0 * m.reconstruction_mse_deg2 / variance,
+            variance
+        )?;
+        writeln!(
+            out,
+            "wrote {} ({} model, d_z = {})",
+            args.out.display(),
+            m.kind,
+            m.sizes.dz
+        )?;
+    }
+    Ok(Status::Done)
+}
+
+/// Mean per-joint variance of the data, degrees²: the MSE of always answering the mean.
+fn data_variance_deg2(ds: &Dataset) -> f64 {
+    let (n, d) = (ds.len(), ds.dof());
+    (0..d)
+        .map(|j| {
+            let mean = (0..n).map(|i| ds.grasp(i)[j]).sum::<f64>() / n as f64;
+            (0..n).map(|i| (ds.grasp(i)[j] - mean).powi(2)).sum::<f64>() / n as f64
+        })
+        .sum::<f64>()
+        / d as f64
+}
+
+fn term_rows(a: &LossTerms, b: &LossTerms) -> Vec<(&'static str, String, String)> {
+    let f = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.6}"));
+    vec![
+        ("MSE", f(Some(a.mse)), f(Some(b.mse))),
+        ("KL", f(Some(a.kl)), f(Some(b.kl))),
+        ("D_z", f(a.dz), f(b.dz)),
+        ("C_z", f(a.cz), f(b.cz)),
+        ("total", f(Some(a.total)), f(Some(b.total))),
+    ]
+}
+
+/// The training progress line on stderr: redrawn in place on a terminal (at most 10 times a
+/// second), one line per tenth of the run otherwise.
+struct Progress {
+    enabled: bool,
+    tty: bool,
+    last: Option<Instant>,
+    drew: bool,
+}
+
+impl Progress {
+    fn new(enabled: bool) -> Self {
+        Self {
+            enabled,
+            tty: std::io::stderr().is_terminal(),
+            last: None,
+            drew: false,
+        }
+    }
+
+    fn show(&mut self, event: &TrainEvent) {
+        let TrainEvent::Epoch(r) = event;
+        if !self.enabled {
+            return;
+        }
+        let done = r.epoch == r.epochs;
+        let t = &r.terms;
+        let opt = |v: Option<f64>| v.map_or("—".into(), |v| format!("{v:.4}"));
+        let line = format!(
+            "epoch {:>5}/{}  MSE {:.5}  KL {:.4}  D_z {}  C_z {}  total {:.5}  ETA {}s",
+            r.epoch,
+            r.epochs,
+            t.mse,
+            t.kl,
+            opt(t.dz),
+            opt(t.cz),
+            t.total,
+            r.eta().as_secs()
+        );
+        if self.tty {
+            let due = self
+                .last
+                .is_none_or(|l| l.elapsed() >= Duration::from_millis(100));
+            if due || done {
+                eprint!("\r\x1b[2K{line}");
+                self.last = Some(Instant::now());
+                self.drew = true;
+            }
+        } else if r.epoch == 1 || done || r.epoch % (r.epochs / 10).max(1) == 0 {
+            eprintln!("{line}");
+        }
+    }
+
+    fn finish(&mut self) {
+        if self.drew {
+            eprintln!();
+        }
+    }
+}
+
+/// `synergy encode` arguments.
+#[derive(Debug, Args)]
+pub(super) struct EncodeArgs {
+    /// The model folder.
+    #[arg(long)]
+    model: PathBuf,
+    /// Grasps to encode.
+    #[arg(long)]
+    data: PathBuf,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Write the codes here (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub(super) fn encode(args: EncodeArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
+    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+        return Ok(Status::Failed);
+    };
+    let e = model.encode_dataset(&ds).map_err(anyhow::Error::msg)?;
+    let objects: Vec<u8> = ds.labels().iter().map(|l| l.object).collect();
+    let grasps: Vec<u8> = ds.labels().iter().map(|l| l.grasp).collect();
+    let text = codes::to_csv(&objects, Some(&grasps), &e.mu, Some(&e.sigma));
+    emit(out, args.out.as_deref(), &text)
+}
+
+/// `synergy decode` arguments.
+#[derive(Debug, Args)]
+pub(super) struct DecodeArgs {
+    /// The model folder.
+    #[arg(long)]
+    model: PathBuf,
+    /// Codes: CSV with `object`, optional `grasp`, and `z1..zK` columns.
+    #[arg(long)]
+    codes: PathBuf,
+    /// Write the grasps here (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub(super) fn decode(args: DecodeArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
+    let c = match codes::read(&args.codes, model.model.dz()) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(Status::Failed);
+        }
+    };
+    let x = model
+        .decode_degrees(&c.z, &c.objects)
+        .map_err(anyhow::Error::msg)?;
+    let mut text = String::from("object");
+    if c.grasps.is_some() {
+        text.push_str(",grasp");
+    }
+    for j in &model.manifest.joints {
+        text.push(',');
+        text.push_str(j);
+    }
+    text.push('\n');
+    for i in 0..x.nrows() {
+        text.push_str(&c.objects[i].to_string());
+        if let Some(g) = &c.grasps {
+            text.push_str(&format!(",{}", g[i]));
+        }
+        for v in x.row(i).iter() {
+            text.push_str(&format!(",{v}"));
+        }
+        text.push('\n');
+    }
+    emit(out, args.out.as_deref(), &text)
+}
+
+fn emit(out: &mut dyn Write, path: Option<&Path>, text: &str) -> anyhow::Result<Status> {
+    match path {
+        Some(p) => {
+            dataset::write_atomically(p, text.as_bytes())
+                .with_context(|| format!("cannot write {}", p.display()))?;
+            eprintln!("wrote {}", p.display());
+        }
+        None => out.write_all(text.as_bytes())?,
+    }
+    Ok(Status::Done)
+}
+
+/// `synergy reconstruct` arguments.
+#[derive(Debug, Args)]
+pub(super) struct ReconstructArgs {
+    /// The model folder.
+    #[arg(long)]
+    model: PathBuf,
+    /// Grasps to reconstruct.
+    #[arg(long)]
+    data: PathBuf,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Also write the reconstructed grasps (CSV, degrees) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(super) fn reconstruct(args: ReconstructArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
+    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+        return Ok(Status::Failed);
+    };
+    if ds.content_hash() != model.manifest.dataset.sha256 {
+        eprintln!(
+            "note: {} is not the model's training data ({})",
+            args.data.display(),
+            model.manifest.dataset.file
+        );
+    }
+    let err = fit::reconstruction_error(&model, &ds).map_err(anyhow::Error::msg)?;
+    if let Some(p) = &args.out {
+        let x = model.reconstruct_dataset(&ds).map_err(anyhow::Error::msg)?;
+        let clamped: Vec<f64> = (0..x.nrows())
+            .flat_map(|i| (0..x.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let joint = &ds.spec().joints[j];
+                x[(i, j)].clamp(joint.min_deg, joint.max_deg)
+            })
+            .collect();
+        let rec = Dataset::new(
+            ds.hand(),
+            clamped,
+            ds.labels().to_vec(),
+            ds.poses().map(<[_]>::to_vec),
+            &Default::default(),
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        dataset::save(&rec, p).with_context(|| format!("cannot write {}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&err)?)?;
+    } else {
+        writeln!(
+            out,
+            "reconstruction MSE {:.4} deg² (RMSE {:.3} deg) over {} grasps",
+            err.mse_deg2,
+            err.mse_deg2.sqrt(),
+            ds.len()
+        )?;
+        let mut t = Table::new(&["joint", ">MSE deg²", ">RMSE deg"]);
+        for (j, e) in ds.spec().joints.iter().zip(&err.per_joint_deg2) {
+            t.row(vec![
+                j.name.into(),
+                format!("{e:.4}"),
+                format!("{:.3}", e.sqrt()),
+            ]);
+        }
+        write!(out, "{t}")?;
+    }
+    Ok(Status::Done)
+}
+
+pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let model = TrainedModel::load(dir).map_err(anyhow::Error::msg)?;
+    let m = &model.manifest;
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(m)?)?;
+        return Ok(Status::Done);
+    }
+    writeln!(out, "{}", dir.display())?;
+    writeln!(out, "  kind            {}", m.kind)?;
+    writeln!(
+        out,
+        "  hand            {} ({} joints)",
+        m.hand,
+        m.joints.len()
+    )?;
+    writeln!(out, "  latent size     {}", m.sizes.dz)?;
+    if m.kind == "cvae" {
+        writeln!(
+            out,
+            "  hidden          {:?} ({:?})",
+            m.sizes.hidden, m.activations
+        )?;
+        writeln!(
+            out,
+            "  conditions      {} objects {:?}",
+            m.sizes.c, m.conditions
+        )?;
+    }
+    if let Some(w) = &m.loss_weights {
+        writeln!(
+            out,
+            "  loss weights    KL {}  D_z {}  C_z {}",
+            w.kl, w.dz, w.cz
+        )?;
+    }
+    if let Some(me) = &m.metric {
+        writeln!(
+            out,
+            "  metric          {} {} {:?} (codes: {})",
+            me.name, me.version, me.params, me.codes
+        )?;
+        for row in &me.g {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:9.4}")).collect();
+            writeln!(out, "    G  [{}]", cells.join(" "))?;
+        }
+    }
+    if let (Some(t), Some(o)) = (&m.training, &m.outcome) {
+        writeln!(
+            out,
+            "  training        {} of {} epochs, lr {}, batch {}, seed {}, {:.1} s",
+            o.epochs_run,
+            t.epochs,
+            t.lr,
+            t.batch.map_or("full".into(), |b| b.to_string()),
+            t.seed,
+            o.seconds
+        )?;
+        writeln!(
+            out,
+            "  final loss      MSE {:.6}  KL {:.6}  total {:.6}",
+            o.final_terms.mse, o.final_terms.kl, o.final_terms.total
+        )?;
+    }
+    writeln!(
+        out,
+        "  dataset         {} (N = {}, sha256 {}…)",
+        m.dataset.file,
+        m.dataset.n,
+        &m.dataset.sha256[..12.min(m.dataset.sha256.len())]
+    )?;
+    writeln!(
+        out,
+        "  reconstruction  {:.4} deg² MSE on the training data",
+        m.reconstruction_mse_deg2
+    )?;
+    writeln!(out, "  written by      synergy {}", m.code_version)?;
+    Ok(Status::Done)
+}

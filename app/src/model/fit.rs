@@ -1,0 +1,169 @@
+//! The training job as the CLI and the TUI run it: prepare the data, get G from the metric,
+//! fit PCA or train the CVAE, measure the reconstruction error, and build the manifest.
+
+use std::path::Path;
+
+use nalgebra::DMatrix;
+
+use super::checkpoint::{DatasetRecord, Manifest, MetricRecord, TrainedModel, FORMAT};
+use super::metric::{check_tensor, Metric, MetricInput};
+use super::network::Sizes;
+use super::train::{train_cvae, StopHandle, TrainConfig, TrainData, TrainError, TrainEvent};
+use super::{Model, Pca};
+use crate::dataset::prepare::Prepared;
+use crate::dataset::Dataset;
+
+/// Which kind of model to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// Principal components (uses only `dz` of the settings).
+    Pca,
+    /// A conditional VAE.
+    Cvae,
+}
+
+/// Why fitting failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// The metric could not give a usable G.
+    #[error("metric '{name}': {message}")]
+    Metric {
+        /// Metric name.
+        name: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// PCA refused the settings.
+    #[error("PCA: {0}")]
+    Pca(String),
+    /// Training failed or was cancelled.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    /// The model could not be evaluated.
+    #[error("{0}")]
+    Model(String),
+}
+
+/// Reconstruction error of a model on a dataset, degrees².
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ReconstructionError {
+    /// Mean over grasps and joints of (x̂ − x)².
+    pub mse_deg2: f64,
+    /// Per joint, mean over grasps.
+    pub per_joint_deg2: Vec<f64>,
+}
+
+/// The reconstruction error decode(μ(x, c), c) vs x, in degrees², over a whole dataset.
+pub fn reconstruction_error(
+    model: &TrainedModel,
+    dataset: &Dataset,
+) -> Result<ReconstructionError, String> {
+    let x_hat = model.reconstruct_dataset(dataset)?;
+    let (n, d) = (dataset.len(), dataset.dof());
+    let mut per_joint = vec![0.0; d];
+    for i in 0..n {
+        for (j, a) in dataset.grasp(i).iter().enumerate() {
+            per_joint[j] += (x_hat[(i, j)] - a).powi(2) / n as f64;
+        }
+    }
+    Ok(ReconstructionError {
+        mse_deg2: per_joint.iter().sum::<f64>() / d as f64,
+        per_joint_deg2: per_joint,
+    })
+}
+
+/// Fit a model of `kind` to `dataset` (read from `file`, recorded in the manifest).
+pub fn fit(
+    dataset: &Dataset,
+    file: &Path,
+    kind: ModelKind,
+    config: &TrainConfig,
+    metric: &dyn Metric,
+    on_event: &mut dyn FnMut(&TrainEvent),
+    stop: &StopHandle,
+) -> Result<TrainedModel, FitError> {
+    let prepared = Prepared::new(dataset);
+    let spec = dataset.spec();
+    let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
+    let (model, metric_record, outcome, sizes, conditions) = match kind {
+        ModelKind::Pca => {
+            let pca = Pca::fit(&prepared.scaled, config.dz).map_err(FitError::Pca)?;
+            let sizes = Sizes {
+                d: spec.dof(),
+                c: 0,
+                dz: config.dz,
+                hidden: Vec::new(),
+            };
+            (Model::Pca(pca), None, None, sizes, Vec::new())
+        }
+        ModelKind::Cvae => {
+            let input = MetricInput {
+                dataset,
+                prepared: &prepared,
+            };
+            let metric_error = |message: String| FitError::Metric {
+                name: metric.name(),
+                message,
+            };
+            let g = metric.tensor(&input, config.dz).map_err(metric_error)?;
+            check_tensor(&g, config.dz).map_err(metric_error)?;
+            let data = TrainData {
+                rows: &prepared.scaled,
+                objects: objects.clone(),
+                distances: &prepared.distances,
+                centre: &prepared.centre,
+            };
+            let (cvae, outcome) = train_cvae(&data, &g, config, on_event, stop)?;
+            let record = MetricRecord {
+                name: metric.name(),
+                version: metric.version(),
+                params: metric.params(),
+                g: rows_of(&g),
+                codes: "mu".into(),
+            };
+            let sizes = cvae.sizes().clone();
+            let conditions = cvae.conditions().to_vec();
+            (
+                Model::Cvae(Box::new(cvae)),
+                Some(record),
+                Some(outcome),
+                sizes,
+                conditions,
+            )
+        }
+    };
+    let is_cvae = kind == ModelKind::Cvae;
+    let manifest = Manifest {
+        format: FORMAT,
+        kind: model.kind().into(),
+        hand: dataset.hand().id().into(),
+        joints: spec.joint_names().map(String::from).collect(),
+        scale_min_deg: prepared.scaler.min_deg().to_vec(),
+        scale_span_deg: prepared.scaler.span_deg().to_vec(),
+        sizes,
+        conditions,
+        activations: is_cvae.then(|| ("tanh".to_string(), "sigmoid".to_string())),
+        loss_weights: is_cvae.then_some(config.weights),
+        metric: metric_record,
+        training: is_cvae.then(|| config.clone()),
+        outcome,
+        dataset: DatasetRecord {
+            file: file.display().to_string(),
+            sha256: dataset.content_hash(),
+            n: dataset.len(),
+        },
+        reconstruction_mse_deg2: f64::NAN,
+        weights_sha256: String::new(),
+        code_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    let mut trained = TrainedModel { manifest, model };
+    trained.manifest.reconstruction_mse_deg2 = reconstruction_error(&trained, dataset)
+        .map_err(FitError::Model)?
+        .mse_deg2;
+    Ok(trained)
+}
+
+fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    m.row_iter().map(|r| r.iter().copied().collect()).collect()
+}

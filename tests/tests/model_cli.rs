@@ -1,0 +1,315 @@
+//! `synergy train / model info / encode / decode / reconstruct` on the fixtures, through the
+//! real binary: training quality, determinism, checkpoints and their refusals.
+
+use std::path::Path;
+
+use synergy_tests::{fixture, stderr, stdout, synergy};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Train into `dir/name` with extra arguments; returns the parsed `--json` summary.
+fn train(dir: &Path, name: &str, data: &str, extra: &[&str]) -> serde_json::Value {
+    let out = dir.join(name);
+    let mut args = vec![
+        "train",
+        "--data",
+        data,
+        "--out",
+        s(&out),
+        "--json",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = synergy(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "train {extra:?} failed:\n{}",
+        stderr(&o)
+    );
+    serde_json::from_str(&stdout(&o)).expect("JSON summary")
+}
+
+#[test]
+fn cvae_training_lowers_the_loss_and_reconstructs_well_below_the_variance() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = fixture("icub.csv");
+    let v = train(
+        dir.path(),
+        "m",
+        s(&icub),
+        &[
+            "--dz", "3", "--w-dz", "0.5", "--w-cz", "0.5", "--epochs", "800", "--seed", "1",
+        ],
+    );
+    let first = &v["outcome"]["first_terms"];
+    let last = &v["outcome"]["final_terms"];
+    for term in ["mse", "dz", "cz", "total"] {
+        let (a, b) = (
+            first[term].as_f64().expect(term),
+            last[term].as_f64().expect(term),
+        );
+        assert!(b < 0.5 * a, "{term}: first {a}, last {b}");
+    }
+    // KL starts near 0 (q ≈ the prior at initialisation) and rises as the codes come to carry
+    // information; it stays small at this weight.
+    assert!(last["kl"].as_f64().expect("kl") < 5.0);
+    let mse = v["reconstruction_mse_deg2"].as_f64().expect("mse");
+    let var = v["data_variance_deg2"].as_f64().expect("variance");
+    assert!(
+        mse < 0.15 * var,
+        "reconstruction MSE {mse} deg² vs data variance {var} deg²"
+    );
+
+    let info = synergy(["model", "info", "--json", s(&dir.path().join("m"))]);
+    let m: serde_json::Value = serde_json::from_str(&stdout(&info)).expect("manifest JSON");
+    assert_eq!(m["kind"], "cvae");
+    assert_eq!(m["hand"], "icub");
+    assert_eq!(m["sizes"]["dz"], 3);
+    assert_eq!(m["sizes"]["c"], 8);
+    assert_eq!(m["metric"]["name"], "euclidean");
+    assert_eq!(
+        m["metric"]["g"],
+        serde_json::json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    );
+    assert_eq!(m["loss_weights"]["dz"], 0.5);
+    assert_eq!(m["training"]["seed"], 1);
+    assert_eq!(m["dataset"]["n"], 40);
+    assert_eq!(m["dataset"]["sha256"].as_str().map(str::len), Some(64));
+    let text = stdout(&synergy(["model", "info", s(&dir.path().join("m"))]));
+    assert!(
+        text.contains("kind            cvae") && text.contains("G  ["),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_bit_identical_weights() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("shadow.csv");
+    let args = [
+        "--dz", "2", "--epochs", "60", "--batch", "16", "--w-dz", "1", "--seed", "9",
+    ];
+    train(dir.path(), "a", s(&data), &args);
+    train(dir.path(), "b", s(&data), &args);
+    let mut other = args;
+    other[9] = "10";
+    train(dir.path(), "c", s(&data), &other);
+    let w =
+        |n: &str| std::fs::read(dir.path().join(n).join("weights.safetensors")).expect("weights");
+    assert_eq!(w("a"), w("b"), "same seed, different weights");
+    assert_ne!(w("a"), w("c"), "another seed, same weights");
+}
+
+#[test]
+fn pca_at_full_rank_reconstructs_exactly() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    let v = train(dir.path(), "p", s(&data), &["--model", "pca", "--dz", "9"]);
+    assert!(v["reconstruction_mse_deg2"].as_f64().expect("mse") < 1e-18);
+    let v = train(dir.path(), "p2", s(&data), &["--model", "pca", "--dz", "2"]);
+    assert!(v["reconstruction_mse_deg2"].as_f64().expect("mse") > 1.0);
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--model",
+        "pca",
+        "--dz",
+        "10",
+        "--out",
+        s(&dir.path().join("bad")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("PCA: PCA latent size must be 1..=9 (the data size), got 10"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn encode_decode_reconstruct_round_trip_through_saved_models() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    train(dir.path(), "m", s(&data), &["--dz", "2", "--epochs", "200"]);
+    let model = dir.path().join("m");
+    let codes = dir.path().join("codes.csv");
+    let o = synergy([
+        "encode",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--out",
+        s(&codes),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&codes).expect("codes");
+    assert!(text.starts_with("object,grasp,z1,z2,s1,s2\n"), "{text}");
+    assert_eq!(text.lines().count(), 41);
+
+    // decode(encode(x)) is the reconstruction, written twice by two commands.
+    let decoded = dir.path().join("decoded.csv");
+    let o = synergy([
+        "decode",
+        "--model",
+        s(&model),
+        "--codes",
+        s(&codes),
+        "--out",
+        s(&decoded),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rec = dir.path().join("rec.csv");
+    let o = synergy([
+        "reconstruct",
+        "--model",
+        s(&model),
+        "--data",
+        s(&data),
+        "--out",
+        s(&rec),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(err["per_joint_deg2"].as_array().map(Vec::len), Some(9));
+    let numbers = |p: &Path| -> Vec<f64> {
+        std::fs::read_to_string(p)
+            .expect("csv")
+            .lines()
+            .skip(1)
+            .flat_map(|l| {
+                l.split(',')
+                    .skip(2)
+                    .take(9)
+                    .map(|v| v.parse::<f64>().expect("number"))
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let (a, b) = (numbers(&decoded), numbers(&rec));
+    assert_eq!(a.len(), 360);
+    for (x, y) in a.iter().zip(&b) {
+        // The codes file round-trips μ exactly; reconstruct clamps to the joint range.
+        assert!(
+            (x - y).abs() < 1e-9 || (*y == 0.0 || *y >= 90.0),
+            "{x} vs {y}"
+        );
+    }
+    // The reconstruction is itself a valid dataset.
+    assert_eq!(synergy(["data", "check", s(&rec)]).status.code(), Some(0));
+    // A model refuses another hand's data.
+    let o = synergy([
+        "encode",
+        "--model",
+        s(&model),
+        "--data",
+        s(&fixture("shadow.csv")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(
+            "the model is for the icub hand (9 joints) but the dataset is shadow (21 joints)"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    // Codes of the wrong width are refused with the place.
+    std::fs::write(&codes, "object,z1\n1,0.5\n").expect("write");
+    let o = synergy(["decode", "--model", s(&model), "--codes", s(&codes)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o)
+            .contains("codes.csv:1: the header has no 'z2' column (the model's latent size is 2)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn damaged_or_mismatched_checkpoints_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    train(dir.path(), "a", s(&data), &["--dz", "2", "--epochs", "20"]);
+    train(
+        dir.path(),
+        "b",
+        s(&data),
+        &["--dz", "2", "--epochs", "20", "--seed", "5"],
+    );
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let info = |d: &Path| synergy(["model", "info", s(d)]);
+    assert_eq!(info(&a).status.code(), Some(0));
+
+    // Truncated weights.
+    let w = a.join("weights.safetensors");
+    let bytes = std::fs::read(&w).expect("weights");
+    std::fs::write(&w, &bytes[..bytes.len() / 2]).expect("truncate");
+    let o = info(&a);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("weights.safetensors: the weights do not belong to this manifest"),
+        "{}",
+        stderr(&o)
+    );
+    // Weights of another model with the same shapes.
+    std::fs::copy(b.join("weights.safetensors"), &w).expect("copy");
+    assert!(stderr(&info(&a)).contains("do not belong to this manifest"));
+    // A damaged manifest.
+    std::fs::write(a.join("manifest.json"), "{ not json").expect("write");
+    assert!(stderr(&info(&a)).contains("manifest.json: not a synergy model manifest"));
+    // A manifest whose sizes do not fit its weights (hash recomputed so only shapes disagree).
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("manifest.json")).expect("manifest"))
+            .expect("json");
+    m["sizes"]["hidden"] = serde_json::json!([32, 64]);
+    std::fs::write(b.join("manifest.json"), m.to_string()).expect("write");
+    let o = info(&b);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o)
+            .contains("tensor 'enc.in.x.w' has shape [9, 64], the manifest's sizes need [9, 32]"),
+        "{}",
+        stderr(&o)
+    );
+    // No model at all.
+    assert!(stderr(&info(&dir.path().join("none"))).contains("cannot read the model manifest"));
+    // Training refuses to overwrite without --force.
+    let o = synergy(["train", "--data", s(&data), "--out", s(&b), "--epochs", "1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("already holds a model: pass --force"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn bad_training_settings_are_refused_with_the_setting_named() {
+    let data = fixture("icub.csv");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("m");
+    let cases: [(&[&str], &str); 6] = [
+        (&["--dz", "0"], "latent size must be 1..=64, got 0"),
+        (&["--lr", "0"], "learning rate must be positive, got 0"),
+        (&["--batch", "1"], "batch size must be at least 2"),
+        (
+            &["--hidden", "64,0"],
+            "hidden sizes must be one or more positive widths",
+        ),
+        (&["--w-dz=-1"], "w-dz must be a finite weight >= 0, got -1"),
+        (&["--metric", "riemann"], "unknown metric 'riemann'"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["train", "--data", s(&data), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let o = synergy(&args);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}");
+        assert!(stderr(&o).contains(expected), "{extra:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{extra:?} left files behind");
+    }
+}
