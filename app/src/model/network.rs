@@ -412,11 +412,8 @@ mod tests {
         for (k, analytic) in analytic.iter().enumerate() {
             let name = net.params()[k].0.clone();
             let base = values(&net.params()[k].1);
-            assert!(
-                analytic[k].iter().any(|g| *g != 0.0),
-                "{name} got no gradient"
-            );
-            for e in 0..base.len() {
+            assert!(analytic.iter().any(|g| *g != 0.0), "{name} got no gradient");
+            for (e, an) in analytic.iter().enumerate() {
                 let mut eval = |delta: f32| {
                     let mut v = base.clone();
                     v[e] += delta;
@@ -426,7 +423,7 @@ mod tests {
                 };
                 let fd = (eval(h) - eval(-h)) / (2.0 * f64::from(h));
                 set(&mut net.params()[k].1, &base);
-                let an = f64::from(analytic[e]);
+                let an = f64::from(*an);
                 assert!(
                     (fd - an).abs() <= 1e-3 + 1e-2 * an.abs(),
                     "{name}[{e}]: fd {fd} vs dfdx {an}"
