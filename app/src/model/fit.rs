@@ -80,7 +80,7 @@ pub fn fit(
     kind: ModelKind,
     config: &TrainConfig,
     metric: &dyn Metric,
-    on_event: &mut dyn FnMut(&TrainEvent),
+    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
     stop: &StopHandle,
 ) -> Result<TrainedModel, FitError> {
     let prepared = Prepared::new(dataset);

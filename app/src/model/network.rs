@@ -170,7 +170,7 @@ impl Network {
         c: Mat<T>,
     ) -> (Mat<T>, Mat<T>) {
         let h = self.hidden_in(&self.enc_x, &self.enc_c, x, c);
-        let h = self.enc_hidden.iter().fold(h, |h, l| l.forward(h).tanh());
+        let h = self.enc_hidden.iter().fold(h, |h, l| tanh(l.forward(h)));
         let (h, tape) = h.split_tape();
         let mu = self.enc_mu.forward(h.clone().put_tape(tape));
         let logvar = self.enc_logvar.forward(h.put_tape(T::default()));
@@ -184,7 +184,7 @@ impl Network {
         c: Mat<T>,
     ) -> Mat<T> {
         let h = self.hidden_in(&self.dec_z, &self.dec_c, z, c);
-        let h = self.dec_hidden.iter().fold(h, |h, l| l.forward(h).tanh());
+        let h = self.dec_hidden.iter().fold(h, |h, l| tanh(l.forward(h)));
         self.dec_out.forward(h).sigmoid()
     }
 
@@ -195,8 +195,14 @@ impl Network {
         x: Mat<T>,
         c: Mat<T>,
     ) -> Mat<T> {
-        (input.forward(x) + c.matmul(cond.clone())).tanh()
+        tanh(input.forward(x) + c.matmul(cond.clone()))
     }
+}
+
+/// tanh(a) computed as 2 σ(2a) − 1, the same function: dfdx's CPU tanh calls libm's scalar
+/// `tanhf`, which measured about twice the cost of these four cheap passes (benches/epoch.rs).
+fn tanh<T: Tape<f32, Dev>>(a: Mat<T>) -> Mat<T> {
+    (a * 2.0).sigmoid() * 2.0 - 1.0
 }
 
 /// A batch of training data as tensors.
@@ -209,10 +215,56 @@ pub(crate) struct Batch {
     pub eps: Mat,
     /// n × n real-space distances between the batch's grasps (training scale).
     pub dist: Mat,
-    /// n × n mask: 1 above the diagonal (each unordered pair once), 0 elsewhere.
-    pub pair_mask: Mat,
     /// n distances of each grasp to the data centre (training scale).
     pub dist_centre: Vect,
+    /// n × 1 ones.
+    pub ones: Mat,
+}
+
+impl Batch {
+    /// A batch from row-major host values: `x` n × D, `c` n × C one-hot, `eps` n × d_z,
+    /// `dist` n × n, `dist_centre` n.
+    pub fn new(dev: &Dev, d: usize, c: usize, dz: usize, parts: BatchParts) -> Self {
+        let n = parts.dist_centre.len();
+        Self {
+            x: dev.tensor_from_vec(parts.x, (n, d)),
+            c: dev.tensor_from_vec(parts.c, (n, c)),
+            eps: dev.tensor_from_vec(parts.eps, (n, dz)),
+            dist: dev.tensor_from_vec(parts.dist, (n, n)),
+            dist_centre: dev.tensor_from_vec(parts.dist_centre, (n,)),
+            ones: dev.tensor_from_vec(vec![1.0; n], (n, 1)),
+        }
+    }
+}
+
+/// Host values of a [`Batch`], row-major.
+pub(crate) struct BatchParts {
+    pub x: Vec<f32>,
+    pub c: Vec<f32>,
+    pub eps: Vec<f32>,
+    pub dist: Vec<f32>,
+    pub dist_centre: Vec<f32>,
+}
+
+/// The metric tensor in the forms the loss uses.
+pub(crate) struct MetricTensors {
+    /// G, d_z × d_z.
+    pub g: Mat,
+    /// −2 G.
+    pub minus_2g: Mat,
+    /// d_z × 1 ones.
+    pub ones: Mat,
+}
+
+impl MetricTensors {
+    /// From G's row-major values.
+    pub fn new(dev: &Dev, dz: usize, g: &[f32]) -> Self {
+        Self {
+            g: dev.tensor_from_vec(g.to_vec(), (dz, dz)),
+            minus_2g: dev.tensor_from_vec(g.iter().map(|v| -2.0 * v).collect(), (dz, dz)),
+            ones: dev.tensor_from_vec(vec![1.0; dz], (dz, 1)),
+        }
+    }
 }
 
 /// The loss weights.
@@ -242,14 +294,16 @@ pub struct LossTerms {
     pub total: f64,
 }
 
-/// Keeps sqrt differentiable where a distance is 0 (the diagonal of the pair matrix).
+/// Squared distances are clamped to at least this before the square root, which keeps it
+/// differentiable where a distance is 0 (the diagonal of the pair matrix, whose error then
+/// contributes at most 1e-10 and no gradient).
 const SQRT_EPS: f32 = 1e-10;
 
 /// The full loss on a batch, with the tape for backward, and each term's value.
 pub(crate) fn loss(
     net: &Network,
     batch: &Batch,
-    g: &Mat,
+    g: &MetricTensors,
     w: &LossWeights,
 ) -> (Scalar<Taped>, LossTerms) {
     let x_t = batch.x.clone().leaky_traced();
@@ -294,29 +348,32 @@ pub(crate) fn loss(
     (total, terms)
 }
 
-/// D_z = mean over unordered pairs (g(μ_i, μ_j) − d_ij)², in the expanded form
-/// g² = q_i + q_j − 2 (M G Mᵀ)_ij with q_i = μ_iᵀ G μ_i, clamped at 0 before the square root.
-fn pairwise_term(mu: &Mat<Taped>, g: &Mat, batch: &Batch) -> Scalar<Taped> {
+/// D_z = mean over unordered pairs (g(μ_i, μ_j) − d_ij)², with g² in the expanded form
+/// q_i + q_j − 2 μ_iᵀ G μ_j (q_i = μ_iᵀ G μ_i) computed as one matrix product
+/// `[−2 μG | q | 1] · [μ | 1 | q]ᵀ`, so no n × n broadcast passes are needed; clamped at
+/// [`SQRT_EPS`] before the square root. Summing over the full matrix counts every pair twice
+/// (the diagonal adds at most n · 1e-10).
+fn pairwise_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Taped> {
     let n = mu.shape().0;
-    let mu_g = mu.retaped::<Taped>().matmul(g.clone());
-    let q = (mu_g.retaped::<Taped>() * mu.retaped::<Taped>()).sum::<(usize,), Axis<1>>();
-    let q_cols = copy(&q);
-    let q_i = q.broadcast_like::<_, Axis<1>>(&(n, n));
-    let q_j = q_cols.broadcast_like::<_, Axis<0>>(&(n, n));
-    let cross = mu_g.matmul(copy(mu).permute::<(usize, usize), _>());
-    let g2 = (q_i + q_j - cross * 2.0).relu() + SQRT_EPS;
-    let err = (g2.sqrt() - batch.dist.clone()).square() * batch.pair_mask.clone();
-    let pairs = (n * (n - 1) / 2).max(1) as f64;
-    err.sum() * (1.0 / pairs) as f32
+    let mu_g = mu.retaped::<Taped>().matmul(g.g.clone());
+    let q = (mu_g * mu.retaped::<Taped>()).matmul(g.ones.clone());
+    let left = (mu.retaped::<Taped>().matmul(g.minus_2g.clone()), copy(&q)).concat_along(Axis::<1>);
+    let left = (left, batch.ones.clone()).concat_along(Axis::<1>);
+    let right = (copy(mu), batch.ones.clone()).concat_along(Axis::<1>);
+    let right = (right, q).concat_along(Axis::<1>);
+    let g2 = left.matmul(right.permute::<(usize, usize), _>());
+    let err = (g2.clamp(SQRT_EPS, f32::MAX).sqrt() - batch.dist.clone()).square();
+    let ordered_pairs = (n * (n - 1)).max(1) as f64;
+    err.sum() * (1.0 / ordered_pairs) as f32
 }
 
 /// C_z = mean over grasps (g(μ_i, μ̄) − ‖x_i − x̄‖)², μ̄ the mean code of the batch.
-fn centre_term(mu: &Mat<Taped>, g: &Mat, batch: &Batch) -> Scalar<Taped> {
+fn centre_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Taped> {
     let (n, dz) = *mu.shape();
     let mean = mu.retaped::<Taped>().mean::<(usize,), Axis<0>>();
     let diff = copy(mu) - mean.broadcast_like::<_, Axis<0>>(&(n, dz));
-    let g2 = (diff.retaped::<Taped>().matmul(g.clone()) * diff).sum::<(usize,), Axis<1>>();
-    let gc = (g2.relu() + SQRT_EPS).sqrt();
+    let g2 = (diff.retaped::<Taped>().matmul(g.g.clone()) * diff).sum::<(usize,), Axis<1>>();
+    let gc = g2.clamp(SQRT_EPS, f32::MAX).sqrt();
     (gc - batch.dist_centre.clone()).square().mean()
 }
 
@@ -326,7 +383,7 @@ mod tests {
     use rand::SeedableRng;
 
     /// A small random problem: 7 grasps, D = 3, C = 2, d_z = 2, two hidden layers.
-    fn problem() -> (Network, Batch, Mat) {
+    fn problem() -> (Network, Batch, MetricTensors) {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let sizes = Sizes {
             d: 3,
@@ -353,19 +410,23 @@ mod tests {
         let centre: Vec<f32> = (0..3)
             .map(|j| (0..n).map(|i| row(i)[j]).sum::<f32>() / n as f32)
             .collect();
-        let d: Vec<f32> = (0..n * n).map(|k| dist(row(k / n), row(k % n))).collect();
-        let mask: Vec<f32> = (0..n * n).map(|k| f32::from(k % n > k / n)).collect();
-        let dc: Vec<f32> = (0..n).map(|i| dist(row(i), &centre)).collect();
-        let batch = Batch {
-            x: dev.tensor_from_vec(x.clone(), (n, 3)),
-            c: dev.tensor_from_vec(c, (n, 2)),
-            eps: dev.tensor_from_vec(eps, (n, 2)),
-            dist: dev.tensor_from_vec(d, (n, n)),
-            pair_mask: dev.tensor_from_vec(mask, (n, n)),
-            dist_centre: dev.tensor_from_vec(dc, (n,)),
-        };
+        let dist_centre: Vec<f32> = (0..n).map(|i| dist(row(i), &centre)).collect();
+        let dist: Vec<f32> = (0..n * n).map(|k| dist(row(k / n), row(k % n))).collect();
+        let batch = Batch::new(
+            &dev,
+            3,
+            2,
+            2,
+            BatchParts {
+                x: x.clone(),
+                c,
+                eps,
+                dist,
+                dist_centre,
+            },
+        );
         // A non-identity SPD metric (eigenvalues about 1.62 and 0.68).
-        let g = dev.tensor_from_vec(vec![1.5, 0.3, 0.3, 0.8], (2, 2));
+        let g = MetricTensors::new(&dev, 2, &[1.5, 0.3, 0.3, 0.8]);
         (net, batch, g)
     }
 
@@ -439,7 +500,7 @@ mod tests {
         // With G = I and μ from the network, D_z is the mean over pairs of
         // (‖μ_i − μ_j‖ − d_ij)², recomputed here on the host.
         let (net, batch, _) = problem();
-        let g = net.dev.tensor_from_vec(vec![1.0, 0.0, 0.0, 1.0], (2, 2));
+        let g = MetricTensors::new(&net.dev, 2, &[1.0, 0.0, 0.0, 1.0]);
         let (_, terms) = loss(
             &net,
             &batch,

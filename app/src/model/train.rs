@@ -19,7 +19,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::adam::Adam;
 use super::cvae::Cvae;
-use super::network::{self, Batch, LossTerms, LossWeights, Mat, Sizes};
+use super::network::{self, Batch, BatchParts, LossTerms, LossWeights, MetricTensors, Sizes};
 
 /// How to train a CVAE.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -194,15 +194,38 @@ pub struct TrainData<'a> {
     pub centre: &'a DVector<f64>,
 }
 
+/// Threads one training uses for dfdx's matrix products. The matrices are small (N × 64):
+/// handing blocks to a second thread costs more than it saves (benches/epoch.rs measured
+/// 2.7 ms vs 4.7 ms per plain epoch at N = 536), and a sweep gets its parallelism from running
+/// cells side by side instead.
+pub const TRAIN_THREADS: usize = 1;
+
 /// Train a CVAE with metric tensor `g` (d_z × d_z).
 pub fn train_cvae(
     data: &TrainData<'_>,
     g: &DMatrix<f64>,
     config: &TrainConfig,
-    on_event: &mut dyn FnMut(&TrainEvent),
+    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
     stop: &StopHandle,
 ) -> Result<(Cvae, TrainOutcome), TrainError> {
     config.check().map_err(TrainError::Config)?;
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(TRAIN_THREADS)
+        .build()
+    {
+        Ok(pool) => pool.install(|| train_in_pool(data, g, config, on_event, stop)),
+        // No thread for a pool: run on the caller's pool, slower but the same numbers.
+        Err(_) => train_in_pool(data, g, config, on_event, stop),
+    }
+}
+
+fn train_in_pool(
+    data: &TrainData<'_>,
+    g: &DMatrix<f64>,
+    config: &TrainConfig,
+    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
+    stop: &StopHandle,
+) -> Result<(Cvae, TrainOutcome), TrainError> {
     let (n, d) = data.rows.shape();
     if n < 2 {
         return Err(TrainError::Config(format!(
@@ -241,35 +264,37 @@ pub fn train_cvae(
         .map(|i| (data.rows.row(i).transpose() - data.centre).norm() as f32)
         .collect();
     let dev = model.net.dev.clone();
-    let g_t: Mat = dev.tensor_from_vec(
-        g.iter().map(|v| *v as f32).collect(),
-        (config.dz, config.dz),
-    );
+    // Reuse buffers between steps instead of asking the allocator (and the kernel) each time.
+    dev.enable_cache();
+    let g32: Vec<f32> = g.transpose().iter().map(|v| *v as f32).collect(); // row-major
+    let metric = MetricTensors::new(&dev, config.dz, &g32);
     let c = model.sizes().c;
-    let cut = |idx: &[usize], rng: &mut ChaCha8Rng| -> Batch {
-        let b = idx.len();
+    let dz = config.dz;
+    let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
+        (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
+    };
+    let cut = |idx: &[usize], eps: Vec<f32>| -> Batch {
         let take = |src: &[f32], width: usize| -> Vec<f32> {
             idx.iter()
                 .flat_map(|&i| src[i * width..(i + 1) * width].iter().copied())
                 .collect()
         };
-        let dist: Vec<f32> = idx
+        let dist = idx
             .iter()
             .flat_map(|&i| idx.iter().map(move |&j| data.distances[(i, j)] as f32))
             .collect();
-        let mask: Vec<f32> = (0..b * b).map(|k| f32::from(k % b > k / b)).collect();
-        let eps: Vec<f32> = (0..b * config.dz)
-            .map(|_| StandardNormal.sample(rng))
-            .collect();
-        Batch {
-            x: dev.tensor_from_vec(take(&x, d), (b, d)),
-            c: dev.tensor_from_vec(take(&one_hot, c), (b, c)),
-            eps: dev.tensor_from_vec(eps, (b, config.dz)),
-            dist: dev.tensor_from_vec(dist, (b, b)),
-            pair_mask: dev.tensor_from_vec(mask, (b, b)),
-            dist_centre: dev.tensor_from_vec(take(&centre_dist, 1), (b,)),
-        }
+        let parts = BatchParts {
+            x: take(&x, d),
+            c: take(&one_hot, c),
+            eps,
+            dist,
+            dist_centre: take(&centre_dist, 1),
+        };
+        Batch::new(&dev, d, c, dz, parts)
     };
+    // The full batch is cut once; each step only draws new noise.
+    let all: Vec<usize> = (0..n).collect();
+    let mut full = config.batch.is_none().then(|| cut(&all, vec![0.0; n * dz]));
 
     let mut adam = Adam::new(config.lr);
     let started = Instant::now();
@@ -301,8 +326,19 @@ pub fn train_cvae(
             if chunk.len() < 2 {
                 continue;
             }
-            let batch = cut(chunk, &mut rng);
-            let (loss, terms) = network::loss(&model.net, &batch, &g_t, &config.weights);
+            let eps = noise(chunk.len(), &mut rng);
+            let fresh;
+            let batch = match full.as_mut() {
+                Some(b) => {
+                    b.eps = dev.tensor_from_vec(eps, (n, dz));
+                    &*b
+                }
+                None => {
+                    fresh = cut(chunk, eps);
+                    &fresh
+                }
+            };
+            let (loss, terms) = network::loss(&model.net, batch, &metric, &config.weights);
             check_finite(epoch, &terms)?;
             let mut grads = loss.backward();
             adam.step(model.net.params(), &mut grads);

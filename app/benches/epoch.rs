@@ -1,0 +1,148 @@
+//! Milliseconds per training epoch of the CVAE, beside the same model and loss in PyTorch.
+//!
+//! `cargo bench -p synergy --bench epoch` prints a table: N = 536 grasps, full batch, hidden
+//! 64×2 tanh, D ∈ {9, 21}, d_z ∈ {2, 9}, plain CVAE and CVAE + D_z + C_z. Ours trains on
+//! `TRAIN_THREADS` (1) thread; the PyTorch columns run `scripts/bench_torch.py` with 1 and
+//! with all cores when `$SYNERGY_BENCH_PYTHON` (default `python3`) can import torch; otherwise
+//! the bench says so and leaves them blank.
+
+use std::process::Command;
+use std::time::Instant;
+
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use synergy::dataset::prepare::{centre, distance_matrix};
+use synergy::model::train::{
+    train_cvae, StopHandle, TrainConfig, TrainData, TrainEvent, TRAIN_THREADS,
+};
+use synergy::model::LossWeights;
+
+const N: usize = 536;
+const WARMUP: usize = 5;
+const EPOCHS: usize = 50;
+
+fn ours(d: usize, dz: usize, metric: bool) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let rows = DMatrix::from_fn(N, d, |_, _| rng.gen_range(0.0..1.0));
+    let distances = distance_matrix(&rows);
+    let c = centre(&rows);
+    let data = TrainData {
+        rows: &rows,
+        objects: (0..N).map(|i| (i % 20 + 1) as u8).collect(),
+        distances: &distances,
+        centre: &c,
+    };
+    let config = TrainConfig {
+        dz,
+        hidden: vec![64, 64],
+        epochs: WARMUP + EPOCHS,
+        lr: 3e-3,
+        batch: None,
+        weights: LossWeights {
+            kl: 1e-3,
+            dz: if metric { 1.0 } else { 0.0 },
+            cz: if metric { 1.0 } else { 0.0 },
+        },
+        seed: 0,
+        early_stop: None,
+    };
+    let mut start = None;
+    let mut on_event = |e: &TrainEvent| {
+        let TrainEvent::Epoch(r) = e;
+        if r.epoch == WARMUP {
+            start = Some(Instant::now());
+        }
+    };
+    train_cvae(
+        &data,
+        &DMatrix::identity(dz, dz),
+        &config,
+        &mut on_event,
+        &StopHandle::default(),
+    )
+    .expect("training runs");
+    start.expect("warm-up finished").elapsed().as_secs_f64() * 1000.0 / EPOCHS as f64
+}
+
+/// PyTorch's version and ms per epoch by (d, dz, variant), or why there are none.
+type Peer = Result<(String, Vec<(usize, usize, String, f64)>), String>;
+
+/// Run the PyTorch peer with `threads` threads.
+fn torch(threads: usize) -> Peer {
+    let python = std::env::var("SYNERGY_BENCH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/bench_torch.py");
+    let out = Command::new(&python)
+        .args([script, &threads.to_string()])
+        .output()
+        .map_err(|e| format!("cannot run {python}: {e}"))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let last = err.lines().last().unwrap_or("").to_string();
+        return Err(format!("{python} could not run the PyTorch peer ({last}); install torch or set SYNERGY_BENCH_PYTHON"));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| e.to_string())?;
+    let rows = v["rows"]
+        .as_array()
+        .ok_or("no rows")?
+        .iter()
+        .map(|r| {
+            (
+                r["d"].as_u64().unwrap_or(0) as usize,
+                r["dz"].as_u64().unwrap_or(0) as usize,
+                r["variant"].as_str().unwrap_or("").to_string(),
+                r["ms_per_epoch"].as_f64().unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    Ok((v["torch"].as_str().unwrap_or("?").to_string(), rows))
+}
+
+fn main() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let peers: Vec<Peer> = [1, cores].iter().map(|&t| torch(t)).collect();
+    match &peers[0] {
+        Ok((version, _)) => {
+            println!("PyTorch {version} at 1 and {cores} threads; ours: {TRAIN_THREADS} thread")
+        }
+        Err(why) => println!("PyTorch columns skipped: {why}"),
+    }
+    println!(
+        "N = {N}, full batch, hidden 64×2 tanh, {EPOCHS} timed epochs after {WARMUP} warm-up\n"
+    );
+    println!(
+        "{:>3} {:>4}  {:<12} {:>10} {:>10} {:>10} {:>9} {:>9}",
+        "D",
+        "d_z",
+        "loss",
+        "ours ms",
+        "torch 1t",
+        format!("torch {cores}t"),
+        "ratio 1t",
+        format!("ratio {cores}t")
+    );
+    for d in [9, 21] {
+        for dz in [2, 9] {
+            for metric in [false, true] {
+                let variant = if metric { "metric" } else { "plain" };
+                let ms = ours(d, dz, metric);
+                let mut cells = Vec::new();
+                let mut ratios = Vec::new();
+                for peer in &peers {
+                    let theirs = peer.as_ref().ok().and_then(|(_, rows)| {
+                        rows.iter()
+                            .find(|r| r.0 == d && r.1 == dz && r.2 == variant)
+                            .map(|r| r.3)
+                    });
+                    cells.push(theirs.map_or("—".to_string(), |t| format!("{t:.3}")));
+                    ratios.push(theirs.map_or("—".to_string(), |t| format!("{:.2}", ms / t)));
+                }
+                let label = if metric { "+ D_z + C_z" } else { "plain" };
+                println!(
+                    "{d:>3} {dz:>4}  {label:<12} {ms:>10.3} {:>10} {:>10} {:>9} {:>9}",
+                    cells[0], cells[1], ratios[0], ratios[1]
+                );
+            }
+        }
+    }
+}
