@@ -49,8 +49,7 @@ fn ours(d: usize, dz: usize, metric: bool) -> f64 {
     };
     let mut start = None;
     let mut on_event = |e: &TrainEvent| {
-        let TrainEvent::Epoch(r) = e;
-        if r.epoch == WARMUP {
+        if matches!(e, TrainEvent::Epoch(r) if r.epoch == WARMUP) {
             start = Some(Instant::now());
         }
     };

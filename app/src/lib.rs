@@ -7,6 +7,8 @@
 //! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
 //!   checkpoints;
 //! - [`codes`]: latent codes as CSV;
+//! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
+//! - [`log`]: the log file behind one-line messages;
 //! - [`cli`]: the command line, a thin layer that parses arguments and prints results.
 //!
 //! Joint angles are in degrees at every public boundary; models see the [0, 1] training scale
@@ -15,4 +17,6 @@
 pub mod cli;
 pub mod codes;
 pub mod dataset;
+pub mod log;
 pub mod model;
+pub mod plugins;

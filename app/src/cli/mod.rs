@@ -7,6 +7,7 @@
 mod data;
 mod hands;
 mod model;
+mod plugins;
 pub mod table;
 
 use std::io::Write;
@@ -46,6 +47,9 @@ enum Command {
     /// Inspect trained models.
     #[command(subcommand)]
     Model(ModelCommand),
+    /// Find, inspect and check metric plugins.
+    #[command(subcommand)]
+    Plugins(plugins::PluginsCommand),
 }
 
 #[derive(Debug, Subcommand)]
@@ -205,5 +209,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Decode(args) => model::decode(args, out),
         Command::Reconstruct(args) => model::reconstruct(args, out),
         Command::Model(ModelCommand::Info { dir, json }) => model::info(&dir, json, out),
+        Command::Plugins(cmd) => plugins::run(cmd, out),
     }
 }

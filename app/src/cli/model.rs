@@ -17,6 +17,7 @@ use crate::model::checkpoint::{TrainedModel, MANIFEST_FILE};
 use crate::model::fit::{self, ModelKind};
 use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
 use crate::model::{Euclidean, LossTerms, LossWeights, Metric};
+use crate::plugins::{self, PluginMetric};
 
 /// `synergy train` arguments.
 #[derive(Debug, Args)]
@@ -38,12 +39,19 @@ pub(super) struct TrainArgs {
     /// Latent size d_z.
     #[arg(long, default_value_t = 3)]
     dz: usize,
-    /// The metric tensor G for D_z and C_z: `euclidean` (G = I).
+    /// The metric tensor G for D_z and C_z: `euclidean` (G = I) or a plugin's name.
     #[arg(long, default_value = "euclidean")]
     metric: String,
     /// A metric parameter, `name=value` (repeatable).
     #[arg(long = "metric-param", value_name = "NAME=VALUE")]
     metric_params: Vec<String>,
+    /// Also look for metric plugins in this folder (repeatable; before $SYNERGY_PLUGIN_PATH
+    /// and the executable's folder).
+    #[arg(long = "plugins", value_name = "DIR")]
+    plugin_dirs: Vec<PathBuf>,
+    /// Refuse a plugin's G that is not positive definite instead of projecting it.
+    #[arg(long)]
+    strict: bool,
     /// Weight of the KL divergence.
     #[arg(long, default_value_t = 1e-3)]
     w_kl: f64,
@@ -89,15 +97,39 @@ fn load_dataset(path: &Path, load: &LoadArgs) -> anyhow::Result<Option<Dataset>>
     }
 }
 
-fn metric_by_name(name: &str, params: &[String]) -> anyhow::Result<Box<dyn Metric>> {
-    match name {
-        "euclidean" => {
-            if let Some(p) = params.first() {
-                bail!("metric 'euclidean' takes no parameters, got --metric-param {p}");
-            }
-            Ok(Box::new(Euclidean))
+/// The built-in metric or a plugin by name. Plugins that fail to load are reported one line
+/// each when the wanted one is not found.
+pub(super) fn metric_by_name(
+    name: &str,
+    params: &[String],
+    dirs: &[PathBuf],
+) -> anyhow::Result<Box<dyn Metric>> {
+    if name == "euclidean" {
+        if let Some(p) = params.first() {
+            bail!("metric 'euclidean' takes no parameters, got --metric-param {p}");
         }
-        other => bail!("unknown metric '{other}': the built-in metric is 'euclidean'"),
+        return Ok(Box::new(Euclidean));
+    }
+    let found = plugins::discover(dirs);
+    match found.find(name) {
+        Some(plugin) => Ok(Box::new(
+            PluginMetric::new(plugin, params)
+                .map_err(|e| anyhow::anyhow!("metric '{name}': {e}"))?,
+        )),
+        None => {
+            for f in &found.failures {
+                eprintln!("warning: {f}");
+            }
+            let names: Vec<&str> = found.plugins.iter().map(|p| p.name.as_str()).collect();
+            bail!(
+                "unknown metric '{name}': the built-in metric is 'euclidean'; plugins found: {}",
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            )
+        }
     }
 }
 
@@ -111,7 +143,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             args.out.display()
         );
     }
-    let metric = metric_by_name(&args.metric, &args.metric_params)?;
+    let metric = metric_by_name(&args.metric, &args.metric_params, &args.plugin_dirs)?;
     let kind = if args.model == "pca" {
         ModelKind::Pca
     } else {
@@ -137,8 +169,14 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
     let (tx, rx) = mpsc::channel::<TrainEvent>();
     let stop = StopHandle::default();
     let started = Instant::now();
-    let (ds_ref, file, config_ref, metric_ref, stop_ref) =
-        (&ds, &args.data, &config, metric.as_ref(), &stop);
+    let (ds_ref, file, config_ref, metric_ref, stop_ref, strict) = (
+        &ds,
+        &args.data,
+        &config,
+        metric.as_ref(),
+        &stop,
+        args.strict,
+    );
     let result = std::thread::scope(|scope| {
         // The worker owns the sender: when it returns, the channel closes and the loop ends.
         let worker = scope.spawn(move || {
@@ -146,7 +184,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
                 let _ = tx.send(e.clone());
             };
             fit::fit(
-                ds_ref, file, kind, config_ref, metric_ref, &mut send, stop_ref,
+                ds_ref, file, kind, config_ref, metric_ref, strict, &mut send, stop_ref,
             )
         });
         let mut progress = Progress::new(!args.quiet && kind == ModelKind::Cvae);
@@ -250,7 +288,17 @@ impl Progress {
     }
 
     fn show(&mut self, event: &TrainEvent) {
-        let TrainEvent::Epoch(r) = event;
+        let r = match event {
+            TrainEvent::Epoch(r) => r,
+            TrainEvent::Warning(w) => {
+                if self.drew {
+                    eprintln!();
+                    self.drew = false;
+                }
+                eprintln!("warning: {w}");
+                return;
+            }
+        };
         if !self.enabled {
             return;
         }

@@ -44,6 +44,10 @@ pub struct MetricRecord {
     pub g: Vec<Vec<f64>>,
     /// Which codes the metric terms compare (`mu`: the encoder means).
     pub codes: String,
+    /// The plugin file, for a plugin metric.
+    pub source: Option<String>,
+    /// Set when the metric's G was not positive definite and was projected: what was done.
+    pub projection: Option<String>,
 }
 
 /// The dataset a model was trained on.
@@ -367,6 +371,7 @@ mod tests {
                 kind,
                 &config,
                 &Euclidean,
+                true,
                 &mut |_| {},
                 &StopHandle::default(),
             )

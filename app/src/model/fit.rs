@@ -6,7 +6,7 @@ use std::path::Path;
 use nalgebra::DMatrix;
 
 use super::checkpoint::{DatasetRecord, Manifest, MetricRecord, TrainedModel, FORMAT};
-use super::metric::{check_tensor, Metric, MetricInput};
+use super::metric::{check_or_project, Metric, MetricInput};
 use super::network::Sizes;
 use super::train::{train_cvae, StopHandle, TrainConfig, TrainData, TrainError, TrainEvent};
 use super::{Model, Pca};
@@ -73,13 +73,17 @@ pub fn reconstruction_error(
     })
 }
 
-/// Fit a model of `kind` to `dataset` (read from `file`, recorded in the manifest).
+/// Fit a model of `kind` to `dataset` (read from `file`, recorded in the manifest). A G that
+/// is not positive definite is refused when `strict`, else projected (see
+/// [`check_or_project`]); `on_warning` hears about the projection.
+#[allow(clippy::too_many_arguments)]
 pub fn fit(
     dataset: &Dataset,
     file: &Path,
     kind: ModelKind,
     config: &TrainConfig,
     metric: &dyn Metric,
+    strict: bool,
     on_event: &mut (dyn FnMut(&TrainEvent) + Send),
     stop: &StopHandle,
 ) -> Result<TrainedModel, FitError> {
@@ -107,7 +111,13 @@ pub fn fit(
                 message,
             };
             let g = metric.tensor(&input, config.dz).map_err(metric_error)?;
-            check_tensor(&g, config.dz).map_err(metric_error)?;
+            let (g, projection) = check_or_project(g, config.dz, strict).map_err(metric_error)?;
+            if let Some(w) = &projection {
+                on_event(&TrainEvent::Warning(format!(
+                    "metric '{}': {w}",
+                    metric.name()
+                )));
+            }
             let data = TrainData {
                 rows: &prepared.scaled,
                 objects: objects.clone(),
@@ -121,6 +131,8 @@ pub fn fit(
                 params: metric.params(),
                 g: rows_of(&g),
                 codes: "mu".into(),
+                source: metric.source(),
+                projection,
             };
             let sizes = cvae.sizes().clone();
             let conditions = cvae.conditions().to_vec();

@@ -28,8 +28,12 @@ pub trait Metric: Send + Sync {
     fn version(&self) -> String;
     /// The parameter values used, for the run record.
     fn params(&self) -> BTreeMap<String, f64>;
-    /// G for a latent size, d_z × d_z.
+    /// G for a latent size, d_z × d_z (checked by the caller: see [`check_or_project`]).
     fn tensor(&self, input: &MetricInput<'_>, dz: usize) -> Result<DMatrix<f64>, String>;
+    /// The file it was loaded from, for a plugin.
+    fn source(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The identity metric: geodesic distance is the Euclidean one.
@@ -89,9 +93,99 @@ pub fn check_tensor(g: &DMatrix<f64>, dz: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Relative floor for eigenvalues when projecting onto the SPD cone: λ ≥ ε · λ_max.
+pub const PROJECTION_EPS: f64 = 1e-6;
+
+/// Check G ([`check_tensor`]); a G that is only not positive definite is, unless `strict`,
+/// replaced by the nearest SPD matrix with eigenvalues clamped at ε·λ_max, and a warning
+/// with the eigenvalues before and after comes back with it.
+pub fn check_or_project(
+    g: DMatrix<f64>,
+    dz: usize,
+    strict: bool,
+) -> Result<(DMatrix<f64>, Option<String>), String> {
+    match check_tensor(&g, dz) {
+        Ok(()) => Ok((g, None)),
+        Err(e) if strict || !e.starts_with("G is not positive definite") => Err(e),
+        Err(_) => {
+            let eig = g.clone().symmetric_eigen();
+            let before: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+            let max = before.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if max <= 0.0 {
+                return Err(format!(
+                    "G has no positive eigenvalue ({before:?}): it cannot be projected to a metric"
+                ));
+            }
+            let floor = PROJECTION_EPS * max;
+            let clamped = eig.eigenvalues.map(|l| l.max(floor));
+            let projected =
+                &eig.eigenvectors * DMatrix::from_diagonal(&clamped) * eig.eigenvectors.transpose();
+            // Symmetrise away rounding.
+            let projected = (&projected + projected.transpose()) * 0.5;
+            let warning = format!(
+                "G is not positive definite (eigenvalues {}); projected to the nearest SPD matrix \
+                 with eigenvalues clamped at {floor:.3e} ({})",
+                fmt_list(&before),
+                fmt_list(clamped.as_slice())
+            );
+            Ok((projected, Some(warning)))
+        }
+    }
+}
+
+/// Ascending, 4 decimals (scientific below 1e-3).
+fn fmt_list(v: &[f64]) -> String {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    let items: Vec<String> = v
+        .iter()
+        .map(|x| {
+            if x.abs() >= 1e-3 || *x == 0.0 {
+                format!("{x:.4}")
+            } else {
+                format!("{x:.2e}")
+            }
+        })
+        .collect();
+    format!("[{}]", items.join(", "))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn projection_clamps_negative_eigenvalues_and_keeps_the_rest() {
+        // Eigenvalues 3 and -1, eigenvectors (1, 1)/√2 and (1, -1)/√2.
+        let g = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        let (p, warning) = check_or_project(g.clone(), 2, false).expect("projects");
+        let warning = warning.expect("warns");
+        assert!(
+            warning.contains("eigenvalues [-1.0000, 3.0000]"),
+            "{warning}"
+        );
+        // P = 3 v1 v1ᵀ + 3e-6 v2 v2ᵀ.
+        let e = 3e-6;
+        let expected = DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                (3.0 + e) / 2.0,
+                (3.0 - e) / 2.0,
+                (3.0 - e) / 2.0,
+                (3.0 + e) / 2.0,
+            ],
+        );
+        assert!((p - expected).abs().max() < 1e-12);
+        assert!(check_or_project(g.clone(), 2, true)
+            .unwrap_err()
+            .contains("not positive definite"));
+        assert!(check_or_project(-DMatrix::<f64>::identity(2, 2), 2, false)
+            .unwrap_err()
+            .contains("no positive eigenvalue"));
+        let (same, none) = check_or_project(DMatrix::identity(2, 2), 2, false).expect("ok");
+        assert_eq!((same, none), (DMatrix::identity(2, 2), None));
+    }
 
     #[test]
     fn checks_size_symmetry_and_definiteness() {

@@ -102,6 +102,8 @@ impl TrainConfig {
 pub enum TrainEvent {
     /// An epoch finished.
     Epoch(EpochReport),
+    /// Something the user should know that does not stop training.
+    Warning(String),
 }
 
 /// One finished epoch.

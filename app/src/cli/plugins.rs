@@ -1,0 +1,280 @@
+//! `synergy plugins list | info | check`.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::bail;
+use clap::Subcommand;
+use serde_json::json;
+
+use super::table::Table;
+use super::{LoadArgs, Status};
+use crate::dataset::prepare::Prepared;
+use crate::dataset::{self};
+use crate::model::metric::check_or_project;
+use crate::model::MetricInput;
+use crate::plugins::{self, resolve_params, Plugin};
+
+#[derive(Debug, Subcommand)]
+pub(super) enum PluginsCommand {
+    /// List the metric plugins found: name, version, file, parameters.
+    List {
+        /// Also search this folder (repeatable).
+        #[arg(long = "plugins", value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Show one plugin: description, file and every parameter.
+    Info {
+        /// The plugin's name.
+        name: String,
+        /// Also search this folder (repeatable).
+        #[arg(long = "plugins", value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+    },
+    /// Load plugin files, call them on a dataset, validate and print G.
+    Check {
+        /// Plugin library files (.so).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Dataset to call them on (default: the bundled iCub dataset).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        #[command(flatten)]
+        load: LoadArgs,
+        /// Latent size.
+        #[arg(long, default_value_t = 3)]
+        dz: usize,
+        /// A parameter, `name=value` (repeatable; applied to every file that declares it).
+        #[arg(long = "metric-param", value_name = "NAME=VALUE")]
+        metric_params: Vec<String>,
+        /// Treat a G that is not positive definite as a failure instead of projecting it.
+        #[arg(long)]
+        strict: bool,
+    },
+}
+
+/// The dataset used when none is named: the bundled iCub data, or until the grasp generator
+/// has made it, the iCub test fixture.
+pub(super) fn default_dataset() -> PathBuf {
+    let app = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = app.parent().unwrap_or(app);
+    let bundled = root.join("data").join("icub.csv");
+    if bundled.exists() {
+        bundled
+    } else {
+        root.join("tests").join("fixtures").join("icub.csv")
+    }
+}
+
+fn params_text(p: &Plugin) -> String {
+    if p.params.is_empty() {
+        return "—".into();
+    }
+    p.params
+        .iter()
+        .map(|s| format!("{}={}", s.name, s.default))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn report_failures(failures: &[plugins::LoadError]) {
+    for f in failures {
+        eprintln!("warning: {f}");
+    }
+    if !failures.is_empty() {
+        if let Some(log) = crate::log::path() {
+            eprintln!("(full details in {})", log.display());
+        }
+    }
+}
+
+pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<Status> {
+    match cmd {
+        PluginsCommand::List { dirs, json } => {
+            let found = plugins::discover(&dirs);
+            if json {
+                let list: Vec<_> = found
+                    .plugins
+                    .iter()
+                    .map(|p| json!({"name": p.name, "version": p.version, "file": p.path.display().to_string(),
+                        "description": p.description,
+                        "params": p.params.iter().map(|s| json!({"name": s.name.as_str(), "default": s.default, "min": s.min, "max": s.max, "help": s.help.as_str()})).collect::<Vec<_>>()}))
+                    .collect();
+                let failures: Vec<_> = found
+                    .failures
+                    .iter()
+                    .map(|f| json!({"file": f.path.display().to_string(), "error": f.summary}))
+                    .collect();
+                writeln!(
+                    out,
+                    "{}",
+                    serde_json::to_string_pretty(&json!({"plugins": list, "failures": failures}))?
+                )?;
+            } else {
+                let mut t = Table::new(&["name", "version", "parameters", "file"]);
+                for p in &found.plugins {
+                    t.row(vec![
+                        p.name.clone(),
+                        p.version.clone(),
+                        params_text(p),
+                        p.path.display().to_string(),
+                    ]);
+                }
+                write!(out, "{t}")?;
+                writeln!(
+                    out,
+                    "built in: euclidean (G = I); plugin interface {}",
+                    plugins::interface_version()
+                )?;
+                for (path, name) in &found.shadowed {
+                    eprintln!(
+                        "note: {} also provides '{name}' (an earlier folder's is used)",
+                        path.display()
+                    );
+                }
+            }
+            report_failures(&found.failures);
+            Ok(Status::Done)
+        }
+        PluginsCommand::Info { name, dirs } => {
+            let found = plugins::discover(&dirs);
+            let Some(p) = found.find(&name) else {
+                report_failures(&found.failures);
+                let names: Vec<&str> = found.plugins.iter().map(|p| p.name.as_str()).collect();
+                bail!(
+                    "no plugin named '{name}' (found: {})",
+                    if names.is_empty() {
+                        "none".into()
+                    } else {
+                        names.join(", ")
+                    }
+                );
+            };
+            writeln!(out, "{} {}", p.name, p.version)?;
+            writeln!(out, "  {}", p.description)?;
+            writeln!(out, "  file: {}", p.path.display())?;
+            let mut t = Table::new(&["parameter", "kind", ">default", ">min", ">max", "help"]);
+            for s in &p.params {
+                t.row(vec![
+                    s.name.to_string(),
+                    format!("{:?}", s.kind).to_lowercase(),
+                    s.default.to_string(),
+                    s.min.to_string(),
+                    s.max.to_string(),
+                    s.help.to_string(),
+                ]);
+            }
+            write!(out, "{t}")?;
+            Ok(Status::Done)
+        }
+        PluginsCommand::Check {
+            files,
+            data,
+            load,
+            dz,
+            metric_params,
+            strict,
+        } => {
+            let path = data.unwrap_or_else(default_dataset);
+            let ds = match dataset::load(&path, &load.options()?) {
+                Ok(d) => d,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return Ok(Status::Failed);
+                }
+            };
+            let prepared = Prepared::new(&ds);
+            let input = MetricInput {
+                dataset: &ds,
+                prepared: &prepared,
+            };
+            let mut failed = false;
+            for file in &files {
+                match check_one(file, &input, dz, &metric_params, strict) {
+                    Ok((p, text)) => {
+                        writeln!(
+                            out,
+                            "ok: {}: {} {} on {} (N = {}, d_z = {dz})",
+                            file.display(),
+                            p.name,
+                            p.version,
+                            path.display(),
+                            ds.len()
+                        )?;
+                        write!(out, "{text}")?;
+                    }
+                    Err(msg) => {
+                        failed = true;
+                        eprintln!("error: {msg}");
+                    }
+                }
+            }
+            if failed {
+                if let Some(log) = crate::log::path() {
+                    eprintln!("(full details in {})", log.display());
+                }
+            }
+            Ok(if failed { Status::Failed } else { Status::Done })
+        }
+    }
+}
+
+/// Load, call and validate one plugin file; the G report or a one-line error naming the file.
+fn check_one(
+    file: &Path,
+    input: &MetricInput<'_>,
+    dz: usize,
+    given: &[String],
+    strict: bool,
+) -> Result<(Plugin, String), String> {
+    let plugin = plugins::load(file).map_err(|e| {
+        crate::log::write(&format!(
+            "plugin {}: {}\n{}",
+            e.path.display(),
+            e.summary,
+            e.details
+        ));
+        e.to_string()
+    })?;
+    let known: Vec<String> = given
+        .iter()
+        .filter(|a| {
+            a.split_once('=')
+                .is_some_and(|(n, _)| plugin.params.iter().any(|s| s.name.as_str() == n.trim()))
+        })
+        .cloned()
+        .collect();
+    let values =
+        resolve_params(&plugin.params, &known).map_err(|e| format!("{}: {e}", file.display()))?;
+    let g = plugin.metric_tensor(input, dz, &values)?;
+    let (g, projection) =
+        check_or_project(g, dz, strict).map_err(|e| format!("{}: {e}", file.display()))?;
+    let mut text = String::new();
+    if let Some(w) = projection {
+        eprintln!("warning: {}: {w}", file.display());
+    }
+    let params: Vec<String> = values.iter().map(|(n, v)| format!("{n}={v}")).collect();
+    text.push_str(&format!(
+        "  parameters: {}\n",
+        if params.is_empty() {
+            "—".into()
+        } else {
+            params.join(" ")
+        }
+    ));
+    for row in g.row_iter() {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:10.5}")).collect();
+        text.push_str(&format!("  G [{}]\n", cells.join(" ")));
+    }
+    let mut eig: Vec<f64> = g.clone().symmetric_eigenvalues().iter().copied().collect();
+    eig.sort_by(f64::total_cmp);
+    let eig: Vec<String> = eig.iter().map(|v| format!("{v:.5}")).collect();
+    text.push_str(&format!(
+        "  eigenvalues [{}]: symmetric positive definite\n",
+        eig.join(", ")
+    ));
+    Ok((plugin, text))
+}

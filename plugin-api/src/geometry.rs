@@ -1,0 +1,56 @@
+//! Small geometry helpers over a [`DatasetView`] for metric authors: distances, object groups
+//! and centres, and the uniform G the thesis' metrics use. Everything is in the training scale.
+
+use crate::DatasetView;
+
+/// Euclidean distance between two rows.
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The grasp indices of each object present, by ascending object id.
+pub fn object_groups(data: &DatasetView<'_>) -> Vec<(u8, Vec<usize>)> {
+    let mut groups: Vec<(u8, Vec<usize>)> = Vec::new();
+    for (i, &o) in data.objects.iter().enumerate() {
+        match groups.iter_mut().find(|(id, _)| *id == o) {
+            Some((_, g)) => g.push(i),
+            None => groups.push((o, vec![i])),
+        }
+    }
+    groups.sort_by_key(|(id, _)| *id);
+    groups
+}
+
+/// The mean row of some grasps.
+pub fn centre(data: &DatasetView<'_>, rows: &[usize]) -> Vec<f64> {
+    let mut c = vec![0.0; data.d];
+    for &i in rows {
+        for (cj, v) in c.iter_mut().zip(data.row(i)) {
+            *cj += v / rows.len() as f64;
+        }
+    }
+    c
+}
+
+/// Sum over objects of the mean distance of the object's grasps to its centre.
+pub fn summed_object_spread(data: &DatasetView<'_>) -> f64 {
+    object_groups(data)
+        .iter()
+        .map(|(_, rows)| {
+            let c = centre(data, rows);
+            rows.iter().map(|&i| distance(data.row(i), &c)).sum::<f64>() / rows.len() as f64
+        })
+        .sum()
+}
+
+/// G with `diagonal` on the diagonal and `off` everywhere else, d_z × d_z row-major. Its
+/// eigenvalues are `diagonal − off` (d_z − 1 times) and `diagonal + (d_z − 1) off`.
+pub fn uniform_metric(dz: usize, diagonal: f64, off: f64) -> Vec<f64> {
+    (0..dz * dz)
+        .map(|k| if k / dz == k % dz { diagonal } else { off })
+        .collect()
+}
