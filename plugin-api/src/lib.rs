@@ -10,7 +10,7 @@
 //! `extern "C"` entry points and runs the author's code inside `catch_unwind`, so a panic
 //! becomes an error value instead of ending the host.
 //!
-//! ```ignore
+//! ```
 //! use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 //!
 //! struct Scaled;
@@ -215,9 +215,22 @@ pub trait MetricPlugin {
     ) -> Result<Vec<f64>, String>;
 }
 
-/// Run `f`, turning a panic into an error value (used by [`export_metric!`]).
+/// Run `f`, turning a panic into an error value (used by [`export_metric!`]). While `f` runs,
+/// the plugin's panic hook is replaced by one that records where the panic happened instead of
+/// printing it, so the host shows one clear message.
 pub fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, String>) -> RResult<T, RString> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+    use std::sync::{Arc, Mutex};
+    let location: Arc<Mutex<Option<String>>> = Arc::default();
+    let seen = Arc::clone(&location);
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if let (Ok(mut slot), Some(l)) = (seen.lock(), info.location()) {
+            *slot = Some(format!("{}:{}:{}", l.file(), l.line(), l.column()));
+        }
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(previous);
+    match result {
         Ok(Ok(v)) => RResult::ROk(v),
         Ok(Err(e)) => RResult::RErr(e.into()),
         Err(payload) => {
@@ -226,7 +239,13 @@ pub fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, String>) -> RResult<
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic payload".into());
-            RResult::RErr(format!("the plugin panicked in {what}: {msg}").into())
+            let at = location
+                .lock()
+                .ok()
+                .and_then(|l| l.clone())
+                .map(|l| format!(" at {l}"))
+                .unwrap_or_default();
+            RResult::RErr(format!("the plugin panicked in {what}{at}: {msg}").into())
         }
     }
 }

@@ -74,3 +74,102 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// Deliberately broken plugin files, built once per test process into `target/test-plugins`
+/// (away from `target/debug`, where the workbench looks for plugins).
+#[derive(Debug)]
+pub struct TestPlugins {
+    /// `tests/plugins/faulty`: misbehaves according to its `fault` parameter.
+    pub faulty: PathBuf,
+    /// The same plugin built against a copy of plugin-api with another version (0.2.0).
+    pub mismatched: PathBuf,
+    /// `tests/plugins/not-a-plugin`: a dynamic library without a root module.
+    pub not_a_plugin: PathBuf,
+    /// A file named like a library that holds text.
+    pub not_a_library: PathBuf,
+    /// The folder holding all of the above.
+    pub dir: PathBuf,
+}
+
+fn cargo_build(manifest: &Path, target: &Path) {
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--quiet", "--manifest-path"])
+        .arg(manifest)
+        .arg("--target-dir")
+        .arg(target)
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "building {} failed", manifest.display());
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for entry in std::fs::read_dir(from).expect("read dir").flatten() {
+        let p = entry.path();
+        let name = entry.file_name();
+        if name == "target" || name == "Cargo.lock" {
+            continue;
+        }
+        if p.is_dir() {
+            copy_dir(&p, &to.join(&name));
+        } else {
+            std::fs::copy(&p, to.join(&name)).expect("copy");
+        }
+    }
+}
+
+/// Build (once) and return the broken plugins.
+pub fn test_plugins() -> &'static TestPlugins {
+    static PLUGINS: OnceLock<TestPlugins> = OnceLock::new();
+    PLUGINS.get_or_init(|| {
+        let root = repo_root();
+        let target = root.join("target").join("test-plugins");
+        let out = target.join("out");
+        std::fs::create_dir_all(&out).expect("mkdir");
+        let so = |stem: &str| format!("lib{stem}.{}", std::env::consts::DLL_EXTENSION);
+
+        cargo_build(&root.join("tests/plugins/faulty/Cargo.toml"), &target);
+        let faulty = out.join(so("faulty"));
+        std::fs::copy(target.join("debug").join(so("synergy_test_faulty")), &faulty).expect("copy faulty");
+
+        cargo_build(&root.join("tests/plugins/not-a-plugin/Cargo.toml"), &target);
+        let not_a_plugin = out.join(so("not_a_plugin"));
+        std::fs::copy(target.join("debug").join(so("synergy_test_not_a_plugin")), &not_a_plugin)
+            .expect("copy not-a-plugin");
+
+        // The faulty plugin against plugin-api 0.2.0: abi_stable must refuse it.
+        let m = target.join("mismatch");
+        let _ = std::fs::remove_dir_all(&m);
+        copy_dir(&root.join("plugin-api"), &m.join("plugin-api"));
+        std::fs::write(
+            m.join("plugin-api/Cargo.toml"),
+            "[package]\nname = \"synergy-plugin-api\"\nversion = \"0.2.0\"\nedition = \"2021\"\n\n\
+             [dependencies]\nabi_stable = { version = \"0.11.3\", default-features = false }\n\n[workspace]\n",
+        )
+        .expect("write manifest");
+        copy_dir(&root.join("tests/plugins/faulty"), &m.join("faulty"));
+        let manifest = std::fs::read_to_string(m.join("faulty/Cargo.toml")).expect("manifest");
+        std::fs::write(
+            m.join("faulty/Cargo.toml"),
+            manifest.replace("../../../plugin-api", "../plugin-api"),
+        )
+        .expect("write manifest");
+        // Same target folder: abi_stable is reused; the output is copied out before anything
+        // else of that name is built.
+        cargo_build(&m.join("faulty/Cargo.toml"), &target);
+        let mismatched = out.join(so("mismatched"));
+        std::fs::copy(target.join("debug").join(so("synergy_test_faulty")), &mismatched)
+            .expect("copy mismatched");
+
+        let not_a_library = out.join(so("not_a_library"));
+        std::fs::write(&not_a_library, "this is text, not a shared object\n").expect("write");
+        TestPlugins { faulty, mismatched, not_a_plugin, not_a_library, dir: out }
+    })
+}
+
+/// A shipped plugin library in the workspace's build folder, by crate stem
+/// (`metric1_object_spread`).
+pub fn shipped_plugin(stem: &str) -> PathBuf {
+    synergy_bin();
+    profile_dir().join(format!("libsynergy_metric_{stem}.{}", std::env::consts::DLL_EXTENSION))
+}

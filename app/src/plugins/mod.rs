@@ -109,12 +109,19 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
                 ),
                 e.to_string(),
             ),
-            LibraryError::AbiInstability(_) => LoadError::new(
-                path,
-                "its plugin interface types differ from this workbench's (ABI layout mismatch): \
-                 rebuild the plugin",
-                e.to_string(),
-            ),
+            LibraryError::AbiInstability(_) => {
+                let details = e.to_string();
+                let summary = match other_api_version(&details) {
+                    Some(v) => format!(
+                        "built against synergy-plugin-api {v}, this workbench has {}: rebuild the plugin",
+                        interface_version()
+                    ),
+                    None => "its plugin interface types differ from this workbench's (ABI layout \
+                             mismatch): rebuild the plugin"
+                        .to_string(),
+                };
+                LoadError::new(path, summary, details)
+            }
             _ => LoadError::new(
                 path,
                 "the plugin's root module failed to initialise",
@@ -155,6 +162,16 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
         params,
         module,
     })
+}
+
+/// The synergy-plugin-api version other than ours named in an abi_stable layout report.
+fn other_api_version(details: &str) -> Option<String> {
+    const MARK: &str = "package:'synergy-plugin-api' version:'";
+    details
+        .match_indices(MARK)
+        .filter_map(|(at, _)| details[at + MARK.len()..].split('\'').next())
+        .find(|v| *v != interface_version())
+        .map(str::to_string)
 }
 
 /// The folders searched, in order: `extra` (from `--plugins`), `$SYNERGY_PLUGIN_PATH`, and the

@@ -1,0 +1,36 @@
+//! A plugin whose `fault` parameter picks how it misbehaves, for the host's fault tests:
+//! 0 a valid G (the identity), 1 panic, 2 NaN, 3 one number short, 4 asymmetric,
+//! 5 symmetric but not positive definite, 6 an error value.
+
+use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
+
+pub struct Faulty;
+
+impl MetricPlugin for Faulty {
+    const NAME: &'static str = "test-faulty";
+    const VERSION: &'static str = env!("CARGO_PKG_VERSION");
+    const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
+
+    fn params() -> Vec<ParamSpec> {
+        vec![ParamSpec::integer("fault", 0, 0, 6, "which fault to show")]
+    }
+
+    fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
+        let identity: Vec<f64> = (0..dz * dz).map(|k| if k % (dz + 1) == 0 { 1.0 } else { 0.0 }).collect();
+        let mut g = identity.clone();
+        match p.get("fault")? as i64 {
+            0 => {}
+            1 => panic!("deliberate panic"),
+            2 => g[1] = f64::NAN,
+            3 => {
+                g.pop();
+            }
+            4 => g[1] = 0.5,
+            5 => g = (0..dz * dz).map(|k| if k % (dz + 1) == 0 { 1.0 } else { 2.0 }).collect(),
+            _ => return Err("deliberate error".into()),
+        }
+        Ok(g)
+    }
+}
+
+export_metric!(Faulty);
