@@ -171,5 +171,8 @@ pub fn test_plugins() -> &'static TestPlugins {
 /// (`metric1_object_spread`).
 pub fn shipped_plugin(stem: &str) -> PathBuf {
     synergy_bin();
-    profile_dir().join(format!("libsynergy_metric_{stem}.{}", std::env::consts::DLL_EXTENSION))
+    profile_dir().join(format!(
+        "libsynergy_metric_{stem}.{}",
+        std::env::consts::DLL_EXTENSION
+    ))
 }

@@ -17,20 +17,44 @@ fn the_shipped_metrics_are_listed_with_their_parameters() {
     let o = synergy(["plugins", "list", "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
-    let names: Vec<&str> = v["plugins"].as_array().expect("plugins").iter().map(|p| p["name"].as_str().expect("name")).collect();
-    for want in ["metric1-object-spread", "metric2-closest-grasps", "metric3-nearest-neighbour", "template-scaled-identity"] {
+    let names: Vec<&str> = v["plugins"]
+        .as_array()
+        .expect("plugins")
+        .iter()
+        .map(|p| p["name"].as_str().expect("name"))
+        .collect();
+    for want in [
+        "metric1-object-spread",
+        "metric2-closest-grasps",
+        "metric3-nearest-neighbour",
+        "template-scaled-identity",
+    ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
     }
-    let m3 = v["plugins"].as_array().expect("plugins").iter().find(|p| p["name"] == "metric3-nearest-neighbour").expect("m3");
+    let m3 = v["plugins"]
+        .as_array()
+        .expect("plugins")
+        .iter()
+        .find(|p| p["name"] == "metric3-nearest-neighbour")
+        .expect("m3");
     assert_eq!(m3["params"][1]["name"], "beta");
     assert_eq!(m3["params"][1]["default"], 0.02);
     assert!(Path::new(m3["file"].as_str().expect("file")).exists());
 
     let text = stdout(&synergy(["plugins", "info", "metric1-object-spread"]));
-    assert!(text.contains("thesis metric 1") && text.contains("alpha") && text.contains("scale of the diagonal"), "{text}");
+    assert!(
+        text.contains("thesis metric 1")
+            && text.contains("alpha")
+            && text.contains("scale of the diagonal"),
+        "{text}"
+    );
     let o = synergy(["plugins", "info", "no-such-metric"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("no plugin named 'no-such-metric' (found: "), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no plugin named 'no-such-metric' (found: "),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// Metric 1 and metric 3 on the iCub fixture, computed here from the definitions.
@@ -67,8 +91,19 @@ fn expected_diagonals(rows: &nalgebra::DMatrix<f64>, objects: &[u8]) -> (f64, f6
             pairs += 1.0;
         }
     }
-    let nn: f64 = (0..n).map(|i| (0..n).filter(|&j| j != i).map(|j| dist(i, j)).fold(f64::INFINITY, f64::min)).sum::<f64>() / n as f64;
-    let far = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| dist(i, j)).fold(0.0, f64::max);
+    let nn: f64 = (0..n)
+        .map(|i| {
+            (0..n)
+                .filter(|&j| j != i)
+                .map(|j| dist(i, j))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum::<f64>()
+        / n as f64;
+    let far = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| dist(i, j))
+        .fold(0.0, f64::max);
     (spread, centre_sum / pairs, nn, far)
 }
 
@@ -77,19 +112,43 @@ fn two_plugins_in_one_process_return_their_own_g() {
     let path = fixture("icub.csv");
     let ds = csv::read(&path, &LoadOptions::default()).expect("fixture");
     let prepared = Prepared::new(&ds);
-    let input = MetricInput { dataset: &ds, prepared: &prepared };
-    let m1 = synergy::plugins::load(&shipped_plugin("metric1_object_spread")).expect("metric 1 loads");
-    let m3 = synergy::plugins::load(&shipped_plugin("metric3_nearest_neighbour")).expect("metric 3 loads");
-    assert_eq!((m1.name.as_str(), m3.name.as_str()), ("metric1-object-spread", "metric3-nearest-neighbour"));
-    let g1 = m1.metric_tensor(&input, 3, &[("alpha".into(), 1.0), ("beta".into(), 1.0)]).expect("G1");
-    let g3 = m3.metric_tensor(&input, 3, &[("alpha".into(), 1.0), ("beta".into(), 0.02)]).expect("G3");
+    let input = MetricInput {
+        dataset: &ds,
+        prepared: &prepared,
+    };
+    let m1 =
+        synergy::plugins::load(&shipped_plugin("metric1_object_spread")).expect("metric 1 loads");
+    let m3 = synergy::plugins::load(&shipped_plugin("metric3_nearest_neighbour"))
+        .expect("metric 3 loads");
+    assert_eq!(
+        (m1.name.as_str(), m3.name.as_str()),
+        ("metric1-object-spread", "metric3-nearest-neighbour")
+    );
+    let g1 = m1
+        .metric_tensor(&input, 3, &[("alpha".into(), 1.0), ("beta".into(), 1.0)])
+        .expect("G1");
+    let g3 = m3
+        .metric_tensor(&input, 3, &[("alpha".into(), 1.0), ("beta".into(), 0.02)])
+        .expect("G3");
     let objects: Vec<u8> = ds.labels().iter().map(|l| l.object).collect();
     let (spread, centres, nn, far) = expected_diagonals(&prepared.scaled, &objects);
     for i in 0..3 {
         for j in 0..3 {
-            let (e1, e3) = if i == j { (spread, nn) } else { (centres, 0.02 * far) };
-            assert!((g1[(i, j)] - e1).abs() < 1e-9, "G1[{i},{j}] = {} vs {e1}", g1[(i, j)]);
-            assert!((g3[(i, j)] - e3).abs() < 1e-9, "G3[{i},{j}] = {} vs {e3}", g3[(i, j)]);
+            let (e1, e3) = if i == j {
+                (spread, nn)
+            } else {
+                (centres, 0.02 * far)
+            };
+            assert!(
+                (g1[(i, j)] - e1).abs() < 1e-9,
+                "G1[{i},{j}] = {} vs {e1}",
+                g1[(i, j)]
+            );
+            assert!(
+                (g3[(i, j)] - e3).abs() < 1e-9,
+                "G3[{i},{j}] = {} vs {e3}",
+                g3[(i, j)]
+            );
         }
     }
 }
@@ -100,7 +159,14 @@ fn every_fault_gives_one_line_naming_the_file_and_the_cause() {
     let faulty = s(&t.faulty);
     let data = fixture("icub.csv");
     let check = |fault: &str, extra: &[&str]| {
-        let mut args = vec!["plugins", "check", faulty, "--data", s(&data), "--metric-param"];
+        let mut args = vec![
+            "plugins",
+            "check",
+            faulty,
+            "--data",
+            s(&data),
+            "--metric-param",
+        ];
         let param = format!("fault={fault}");
         args.push(&param);
         args.extend_from_slice(extra);
@@ -108,58 +174,128 @@ fn every_fault_gives_one_line_naming_the_file_and_the_cause() {
     };
     let ok = check("0", &[]);
     assert_eq!(ok.status.code(), Some(0), "{}", stderr(&ok));
-    assert!(stdout(&ok).contains("ok: ") && stdout(&ok).contains("test-faulty"), "{}", stdout(&ok));
+    assert!(
+        stdout(&ok).contains("ok: ") && stdout(&ok).contains("test-faulty"),
+        "{}",
+        stdout(&ok)
+    );
 
     let cases = [
-        ("1", vec![], "the plugin panicked in metric_tensor at src/lib.rs"),
+        (
+            "1",
+            vec![],
+            "the plugin panicked in metric_tensor at src/lib.rs",
+        ),
         ("1", vec![], "deliberate panic"),
         ("2", vec![], "G has a non-finite entry (NaN)"),
         ("3", vec![], "returned 8 numbers for G, expected 9 (3×3)"),
-        ("4", vec![], "G is not symmetric: G[0,1] = 0.5 but G[1,0] = 0"),
-        ("5", vec!["--strict"], "G is not positive definite: eigenvalues"),
+        (
+            "4",
+            vec![],
+            "G is not symmetric: G[0,1] = 0.5 but G[1,0] = 0",
+        ),
+        (
+            "5",
+            vec!["--strict"],
+            "G is not positive definite: eigenvalues",
+        ),
         ("6", vec![], "deliberate error"),
     ];
     for (fault, extra, expected) in cases {
         let o = check(fault, &extra);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "fault {fault}: {err}");
-        let line = err.lines().find(|l| l.starts_with("error: ")).unwrap_or_else(|| panic!("fault {fault}: no error line in\n{err}"));
-        assert!(line.contains(faulty), "fault {fault}: the line does not name the file: {line}");
-        assert!(line.contains(expected), "fault {fault}: expected '{expected}' in: {line}");
-        assert!(!err.contains("thread 'main' panicked"), "fault {fault}: the host panicked:\n{err}");
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("error: "))
+            .unwrap_or_else(|| panic!("fault {fault}: no error line in\n{err}"));
+        assert!(
+            line.contains(faulty),
+            "fault {fault}: the line does not name the file: {line}"
+        );
+        assert!(
+            line.contains(expected),
+            "fault {fault}: expected '{expected}' in: {line}"
+        );
+        assert!(
+            !err.contains("thread 'main' panicked"),
+            "fault {fault}: the host panicked:\n{err}"
+        );
     }
     // Without --strict a non-SPD G is projected, with a warning that shows the eigenvalues.
     let o = check("5", &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).contains("G is not positive definite (eigenvalues [-1.0000, -1.0000, 5.0000]); projected"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "G is not positive definite (eigenvalues [-1.0000, -1.0000, 5.0000]); projected"
+        ),
+        "{}",
+        stderr(&o)
+    );
 
     // Files that are no plugin at all.
     for (file, expected) in [
-        (s(&t.mismatched), "built against synergy-plugin-api 0.2.0, this workbench has 0.1.0: rebuild the plugin"),
-        (s(&t.not_a_plugin), "a dynamic library, but not a synergy plugin"),
+        (
+            s(&t.mismatched),
+            "built against synergy-plugin-api 0.2.0, this workbench has 0.1.0: rebuild the plugin",
+        ),
+        (
+            s(&t.not_a_plugin),
+            "a dynamic library, but not a synergy plugin",
+        ),
         (s(&t.not_a_library), "not a loadable dynamic library"),
         ("no/such/plugin.so", "no/such/plugin.so: no such file"),
     ] {
         let o = synergy(["plugins", "check", file, "--data", s(&data)]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{file}: {err}");
-        let line = err.lines().find(|l| l.starts_with("error: ")).expect("an error line");
-        assert!(line.contains(file) && line.contains(expected), "{file}: expected '{expected}' in: {line}");
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("error: "))
+            .expect("an error line");
+        assert!(
+            line.contains(file) && line.contains(expected),
+            "{file}: expected '{expected}' in: {line}"
+        );
     }
 
     // A broken file next to good ones: the good ones still check and load.
     let m1 = shipped_plugin("metric1_object_spread");
-    let o = synergy(["plugins", "check", s(&m1), s(&t.not_a_plugin), faulty, "--data", s(&data)]);
+    let o = synergy([
+        "plugins",
+        "check",
+        s(&m1),
+        s(&t.not_a_plugin),
+        faulty,
+        "--data",
+        s(&data),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(stdout(&o).matches("ok: ").count(), 2, "{}", stdout(&o));
     let o = synergy(["plugins", "list", "--plugins", s(&t.dir), "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
-    let names: Vec<&str> = v["plugins"].as_array().expect("plugins").iter().map(|p| p["name"].as_str().expect("name")).collect();
-    assert!(names.contains(&"test-faulty") && names.contains(&"metric2-closest-grasps"), "{names:?}");
+    let names: Vec<&str> = v["plugins"]
+        .as_array()
+        .expect("plugins")
+        .iter()
+        .map(|p| p["name"].as_str().expect("name"))
+        .collect();
+    assert!(
+        names.contains(&"test-faulty") && names.contains(&"metric2-closest-grasps"),
+        "{names:?}"
+    );
     let failures = v["failures"].as_array().expect("failures");
     assert_eq!(failures.len(), 3, "{failures:?}");
-    assert_eq!(stderr(&o).lines().filter(|l| l.starts_with("warning: ")).count(), 3, "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o)
+            .lines()
+            .filter(|l| l.starts_with("warning: "))
+            .count(),
+        3,
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -172,28 +308,92 @@ fn training_with_each_metric_records_the_plugin_and_g() {
         ("metric3-nearest-neighbour", "metric3_nearest_neighbour"),
     ] {
         let out = dir.path().join(name);
-        let o = synergy(["train", "--data", s(&data), "--metric", name, "--w-dz", "1", "--w-cz", "1", "--epochs", "40", "--dz", "2", "--out", s(&out), "--quiet"]);
+        let o = synergy([
+            "train",
+            "--data",
+            s(&data),
+            "--metric",
+            name,
+            "--w-dz",
+            "1",
+            "--w-cz",
+            "1",
+            "--epochs",
+            "40",
+            "--dz",
+            "2",
+            "--out",
+            s(&out),
+            "--quiet",
+        ]);
         assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
-        let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).expect("manifest")).expect("JSON");
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+        )
+        .expect("JSON");
         assert_eq!(m["metric"]["name"], name);
         assert_eq!(m["metric"]["version"], "0.1.0");
-        assert!(m["metric"]["source"].as_str().expect("source").ends_with(&format!("libsynergy_metric_{stem}.so")));
+        assert!(m["metric"]["source"]
+            .as_str()
+            .expect("source")
+            .ends_with(&format!("libsynergy_metric_{stem}.so")));
         let g = m["metric"]["g"].as_array().expect("g");
         assert_eq!(g.len(), 2);
         assert_eq!(g[0][1], g[1][0]);
-        assert_ne!(g[0][0], serde_json::json!(1.0), "{name}: G should not be the identity");
+        assert_ne!(
+            g[0][0],
+            serde_json::json!(1.0),
+            "{name}: G should not be the identity"
+        );
         assert!(m["metric"]["params"]["alpha"].is_number());
         assert!(m["metric"]["projection"].is_null());
     }
     // Parameters reach the plugin, and bad ones are refused.
     let out = dir.path().join("p");
-    let o = synergy(["train", "--data", s(&data), "--metric", "template-scaled-identity", "--metric-param", "s=4", "--w-dz", "1", "--epochs", "5", "--dz", "2", "--out", s(&out), "--quiet"]);
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--metric",
+        "template-scaled-identity",
+        "--metric-param",
+        "s=4",
+        "--w-dz",
+        "1",
+        "--epochs",
+        "5",
+        "--dz",
+        "2",
+        "--out",
+        s(&out),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).expect("manifest")).expect("JSON");
-    assert_eq!(m["metric"]["g"], serde_json::json!([[4.0, 0.0], [0.0, 4.0]]));
-    let o = synergy(["train", "--data", s(&data), "--metric", "template-scaled-identity", "--metric-param", "t=4", "--out", s(&dir.path().join("q"))]);
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+    )
+    .expect("JSON");
+    assert_eq!(
+        m["metric"]["g"],
+        serde_json::json!([[4.0, 0.0], [0.0, 4.0]])
+    );
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--metric",
+        "template-scaled-identity",
+        "--metric-param",
+        "t=4",
+        "--out",
+        s(&dir.path().join("q")),
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("unknown parameter 't': this metric takes s"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown parameter 't': this metric takes s"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -203,7 +403,26 @@ fn training_with_a_broken_plugin_fails_cleanly_or_projects() {
     let data = fixture("icub.csv");
     let train = |fault: &str, out: &Path, strict: bool| {
         let param = format!("fault={fault}");
-        let mut args = vec!["train", "--data", s(&data), "--plugins", s(&t.dir), "--metric", "test-faulty", "--metric-param", &param, "--w-dz", "1", "--epochs", "5", "--dz", "3", "--out", s(out), "--quiet"];
+        let mut args = vec![
+            "train",
+            "--data",
+            s(&data),
+            "--plugins",
+            s(&t.dir),
+            "--metric",
+            "test-faulty",
+            "--metric-param",
+            &param,
+            "--w-dz",
+            "1",
+            "--epochs",
+            "5",
+            "--dz",
+            "3",
+            "--out",
+            s(out),
+            "--quiet",
+        ];
         if strict {
             args.push("--strict");
         }
@@ -212,17 +431,35 @@ fn training_with_a_broken_plugin_fails_cleanly_or_projects() {
     let out = dir.path().join("panic");
     let o = train("1", &out, false);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("metric 'test-faulty'") && stderr(&o).contains("deliberate panic"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("metric 'test-faulty'") && stderr(&o).contains("deliberate panic"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists(), "a failed training left files");
     let out = dir.path().join("strict");
     let o = train("5", &out, true);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("G is not positive definite"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("G is not positive definite"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
     let out = dir.path().join("projected");
     let o = train("5", &out, false);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).contains("warning: metric 'test-faulty': G is not positive definite"), "{}", stderr(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).expect("manifest")).expect("JSON");
-    assert!(m["metric"]["projection"].as_str().expect("projection recorded").contains("projected"));
+    assert!(
+        stderr(&o).contains("warning: metric 'test-faulty': G is not positive definite"),
+        "{}",
+        stderr(&o)
+    );
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+    )
+    .expect("JSON");
+    assert!(m["metric"]["projection"]
+        .as_str()
+        .expect("projection recorded")
+        .contains("projected"));
 }
