@@ -6,6 +6,7 @@
 //! - [`dataset`]: grasp datasets (CSV and the NumPy pair), validation, preparation;
 //! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
 //!   checkpoints;
+//! - [`eval`]: regrasp paths (naive neighbours, A*, interpolation), smoothness, evaluation;
 //! - [`codes`]: latent codes as CSV;
 //! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
 //! - [`log`]: the log file behind one-line messages;
@@ -17,6 +18,7 @@
 pub mod cli;
 pub mod codes;
 pub mod dataset;
+pub mod eval;
 pub mod log;
 pub mod model;
 pub mod plugins;

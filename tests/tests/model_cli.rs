@@ -313,3 +313,76 @@ fn bad_training_settings_are_refused_with_the_setting_named() {
         assert!(!out.exists(), "{extra:?} left files behind");
     }
 }
+
+#[test]
+fn eval_writes_tables_for_every_algorithm() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("shadow.csv");
+    train(dir.path(), "p", s(&data), &["--model", "pca", "--dz", "3"]);
+    let model = dir.path().join("p");
+    let o = synergy([
+        "eval",
+        "--model",
+        s(&model),
+        "--pairs",
+        "12",
+        "--seed",
+        "4",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    for alg in [
+        "real-neighbours",
+        "latent-neighbours",
+        "a-star",
+        "interpolation",
+    ] {
+        let st = &v["smoothness"][alg];
+        assert_eq!(st["count"], 12, "{alg}: {st}");
+        assert!(
+            st["min"].as_f64() <= st["median"].as_f64()
+                && st["median"].as_f64() <= st["max"].as_f64()
+        );
+    }
+    // A PCA decoder is linear: the straight latent line is the shortest decoded path, so
+    // interpolation is never beaten by a greedy walk.
+    let mean = |a: &str| v["smoothness"][a]["mean"].as_f64().expect("mean");
+    assert!(mean("interpolation") <= mean("real-neighbours") + 1e-9);
+    assert!(mean("interpolation") <= mean("a-star") + 1e-9);
+    let eval_dir = model.join("eval");
+    let csv = std::fs::read_to_string(eval_dir.join("smoothness.csv")).expect("smoothness.csv");
+    assert!(
+        csv.starts_with("algorithm,count,mean,median,std,min,max,unreachable\n"),
+        "{csv}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(eval_dir.join("pairs.csv"))
+            .expect("pairs")
+            .lines()
+            .count(),
+        1 + 12 * 4
+    );
+    assert!(std::fs::read_to_string(eval_dir.join("reconstruction.csv"))
+        .expect("rec")
+        .contains("THJ1,"));
+    // The same seed gives the same pairs and numbers.
+    let again = synergy([
+        "eval",
+        "--model",
+        s(&model),
+        "--pairs",
+        "12",
+        "--seed",
+        "4",
+        "--json",
+    ]);
+    assert_eq!(stdout(&again), stdout(&o));
+    let o = synergy(["eval", "--model", s(&model), "--algorithms", "dijkstra"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("unknown path algorithm 'dijkstra'"),
+        "{}",
+        stderr(&o)
+    );
+}

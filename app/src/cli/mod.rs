@@ -5,6 +5,7 @@
 //! (every problem is printed), 2 bad command-line usage.
 
 mod data;
+mod eval;
 mod hands;
 mod model;
 mod plugins;
@@ -47,6 +48,8 @@ enum Command {
     /// Inspect trained models.
     #[command(subcommand)]
     Model(ModelCommand),
+    /// Evaluate a model: reconstruction error and regrasp-path smoothness over seeded pairs.
+    Eval(eval::EvalArgs),
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
@@ -210,5 +213,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Reconstruct(args) => model::reconstruct(args, out),
         Command::Model(ModelCommand::Info { dir, json }) => model::info(&dir, json, out),
         Command::Plugins(cmd) => plugins::run(cmd, out),
+        Command::Eval(args) => eval::run(args, out),
     }
 }

@@ -1,0 +1,210 @@
+//! `synergy eval`: reconstruction error and regrasp-path smoothness of a trained model.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use clap::Args;
+
+use super::table::Table;
+use super::{LoadArgs, Status};
+use crate::dataset;
+use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
+use crate::eval::{evaluate, EvalSettings, Evaluation};
+use crate::model::checkpoint::TrainedModel;
+
+/// `synergy eval` arguments.
+#[derive(Debug, Args)]
+pub(super) struct EvalArgs {
+    /// The model folder.
+    #[arg(long)]
+    model: PathBuf,
+    /// Dataset to evaluate on (default: the model's training data, as its manifest names it).
+    #[arg(long)]
+    data: Option<PathBuf>,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Same-object pairs to draw (object-balanced).
+    #[arg(long, default_value_t = 30)]
+    pairs: usize,
+    /// Algorithms, comma-separated: real-neighbours, latent-neighbours, a-star, interpolation.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "real-neighbours,latent-neighbours,a-star,interpolation"
+    )]
+    algorithms: Vec<Algorithm>,
+    /// Points of an interpolation path (both ends included).
+    #[arg(long, default_value_t = 9)]
+    steps: usize,
+    /// Neighbours per code in A*'s latent k-NN graph.
+    #[arg(long, default_value_t = 8)]
+    k: usize,
+    /// A*'s edge cost: `distance` (admissible heuristic) or `squared` (Alg. 3.2, no heuristic).
+    #[arg(long, default_value = "distance", value_parser = ["distance", "squared"])]
+    cost: String,
+    /// Seed of the pair draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Where to write evaluation.json, smoothness.csv, pairs.csv and reconstruction.csv
+    /// (default: MODEL/eval).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the evaluation as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
+    let data = args
+        .data
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&model.manifest.dataset.file));
+    let ds = match dataset::load(&data, &args.load.options()?) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(Status::Failed);
+        }
+    };
+    if args.k == 0 || args.steps < 2 || args.pairs == 0 {
+        anyhow::bail!("--k and --pairs must be at least 1 and --steps at least 2");
+    }
+    let settings = EvalSettings {
+        pairs: args.pairs,
+        seed: args.seed,
+        algorithms: args.algorithms.clone(),
+        paths: PathSettings {
+            k: args.k,
+            cost: if args.cost == "squared" {
+                EdgeCost::Squared
+            } else {
+                EdgeCost::Distance
+            },
+            steps: args.steps,
+        },
+    };
+    let ev = evaluate(&model, &ds, &settings).map_err(anyhow::Error::msg)?;
+    let dir = args.out.clone().unwrap_or_else(|| args.model.join("eval"));
+    write_files(&dir, &ev, &ds)
+        .with_context(|| format!("cannot write the evaluation to {}", dir.display()))?;
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&ev)?)?;
+    } else {
+        write!(out, "{}", table(&ev, ds.len()))?;
+        writeln!(out, "wrote {}", dir.display())?;
+    }
+    Ok(Status::Done)
+}
+
+/// The human table: reconstruction, then algorithm × statistic.
+pub(super) fn table(ev: &Evaluation, n: usize) -> String {
+    let mut s = String::new();
+    let r = &ev.reconstruction;
+    let _ = writeln!(
+        s,
+        "reconstruction MSE {:.3} deg² (RMSE {:.3} deg) over {n} grasps",
+        r.mse_deg2,
+        r.mse_deg2.sqrt()
+    );
+    let pairs = ev
+        .pairs
+        .iter()
+        .map(|p| (p.a, p.b))
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
+    let _ = writeln!(
+        s,
+        "accumulated smoothness over {pairs} same-object pairs (degrees)"
+    );
+    let mut t = Table::new(&[
+        "algorithm",
+        ">mean",
+        ">median",
+        ">std",
+        ">min",
+        ">max",
+        ">reached",
+        ">unreachable",
+    ]);
+    for (alg, stats) in &ev.smoothness {
+        let unreachable = ev.unreachable.get(alg).copied().unwrap_or(0);
+        let cells = match stats {
+            Some(st) => vec![
+                format!("{:.2}", st.mean),
+                format!("{:.2}", st.median),
+                format!("{:.2}", st.std),
+                format!("{:.2}", st.min),
+                format!("{:.2}", st.max),
+                st.count.to_string(),
+            ],
+            None => vec!["—".into(); 5]
+                .into_iter()
+                .chain(["0".to_string()])
+                .collect(),
+        };
+        let mut row = vec![alg.id().to_string()];
+        row.extend(cells);
+        row.push(unreachable.to_string());
+        t.row(row);
+    }
+    s.push_str(&t.to_string());
+    s
+}
+
+fn write_files(dir: &Path, ev: &Evaluation, ds: &dataset::Dataset) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let put = |name: &str, text: &str| dataset::write_atomically(&dir.join(name), text.as_bytes());
+    put("evaluation.json", &serde_json::to_string_pretty(ev)?)?;
+    let mut csv = String::from("algorithm,count,mean,median,std,min,max,unreachable\n");
+    for (alg, st) in &ev.smoothness {
+        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
+        match st {
+            Some(s) => {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{},{},{},{},{},{u}",
+                    alg.id(),
+                    s.count,
+                    s.mean,
+                    s.median,
+                    s.std,
+                    s.min,
+                    s.max
+                );
+            }
+            None => {
+                let _ = writeln!(csv, "{},0,,,,,,{u}", alg.id());
+            }
+        }
+    }
+    put("smoothness.csv", &csv)?;
+    let mut pairs = String::from("a,b,object,algorithm,smoothness,points\n");
+    for p in &ev.pairs {
+        let sm = p.smoothness.map_or(String::new(), |v| v.to_string());
+        let len = p.length.map_or(String::new(), |v| v.to_string());
+        let _ = writeln!(
+            pairs,
+            "{},{},{},{},{sm},{len}",
+            p.a,
+            p.b,
+            p.object,
+            p.algorithm.id()
+        );
+    }
+    put("pairs.csv", &pairs)?;
+    let mut rec = String::from("joint,mse_deg2\n");
+    for (j, e) in ds
+        .spec()
+        .joints
+        .iter()
+        .zip(&ev.reconstruction.per_joint_deg2)
+    {
+        let _ = writeln!(rec, "{},{e}", j.name);
+    }
+    let _ = writeln!(rec, "all,{}", ev.reconstruction.mse_deg2);
+    put("reconstruction.csv", &rec)?;
+    Ok(())
+}

@@ -1,0 +1,302 @@
+//! Evaluation of a synergy model: reconstruction error and the accumulated smoothness of
+//! regrasp paths between same-object grasp pairs (thesis chapter 5).
+
+pub mod paths;
+
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::dataset::prepare::draw_pairs;
+use crate::dataset::Dataset;
+use crate::model::checkpoint::TrainedModel;
+use crate::model::fit::{reconstruction_error, ReconstructionError};
+use paths::{find_path, Algorithm, Decoder, Outcome, PathSettings};
+
+/// A trained model's decoder under one object's condition, in degrees.
+pub struct ModelDecoder<'a> {
+    /// The model.
+    pub model: &'a TrainedModel,
+    /// The condition (object id).
+    pub object: u8,
+}
+
+impl Decoder for ModelDecoder<'_> {
+    fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+        self.model.decode_degrees(z, &vec![self.object; z.nrows()])
+    }
+}
+
+/// Summary statistics of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    /// Sample size.
+    pub count: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Standard deviation (n − 1 in the denominator; 0 for one value).
+    pub std: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Statistics of `values`; `None` when empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len();
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let median = if n % 2 == 1 {
+            sorted[n / 2]
+        } else {
+            (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+        };
+        let var = if n > 1 {
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+        } else {
+            0.0
+        };
+        Some(Self {
+            count: n,
+            mean,
+            median,
+            std: var.sqrt(),
+            min: sorted[0],
+            max: sorted[n - 1],
+        })
+    }
+}
+
+/// One pair's result for one algorithm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairResult {
+    /// Start grasp index.
+    pub a: usize,
+    /// Goal grasp index.
+    pub b: usize,
+    /// The object.
+    pub object: u8,
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// Accumulated smoothness (degrees), `None` when b was unreachable.
+    pub smoothness: Option<f64>,
+    /// Points on the path.
+    pub length: Option<usize>,
+}
+
+/// How to evaluate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalSettings {
+    /// Pairs to draw (object-balanced).
+    pub pairs: usize,
+    /// Seed of the pair draw.
+    pub seed: u64,
+    /// Algorithms to run.
+    pub algorithms: Vec<Algorithm>,
+    /// Path settings.
+    pub paths: PathSettings,
+}
+
+impl Default for EvalSettings {
+    /// 30 pairs, seed 0, every algorithm, default path settings.
+    fn default() -> Self {
+        Self {
+            pairs: 30,
+            seed: 0,
+            algorithms: Algorithm::ALL.to_vec(),
+            paths: PathSettings::default(),
+        }
+    }
+}
+
+/// The evaluation of a model on a dataset.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// The settings used.
+    pub settings: EvalSettings,
+    /// Reconstruction error, degrees².
+    pub reconstruction: ReconstructionError,
+    /// Smoothness statistics per algorithm over the pairs it reached.
+    pub smoothness: BTreeMap<Algorithm, Option<Stats>>,
+    /// Pairs whose goal an algorithm could not reach.
+    pub unreachable: BTreeMap<Algorithm, usize>,
+    /// Every pair's result.
+    pub pairs: Vec<PairResult>,
+}
+
+/// Evaluate a model: reconstruction error and every algorithm's paths over seeded pairs.
+pub fn evaluate(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    settings: &EvalSettings,
+) -> Result<Evaluation, String> {
+    let reconstruction = reconstruction_error(model, dataset)?;
+    let z = model.encode_dataset(dataset)?.mu;
+    let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
+    let by_object = dataset.grasps_by_object();
+    // All codes decoded under each object's condition, once per object.
+    let mut decoded: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
+    let mut results = Vec::new();
+    for &(a, b) in &pairs {
+        let object = dataset.labels()[a].object;
+        let decoder = ModelDecoder { model, object };
+        if !decoded.contains_key(&object) {
+            decoded.insert(object, decoder.decode(&z)?);
+        }
+        let dec = &decoded[&object];
+        for &alg in &settings.algorithms {
+            let outcome = find_path(
+                alg,
+                (a, b),
+                &z,
+                dec,
+                &by_object[&object],
+                &decoder,
+                &settings.paths,
+            )?;
+            let (smoothness, length) = match &outcome {
+                Outcome::Reached(p) => (Some(p.smoothness), Some(p.latent.nrows())),
+                Outcome::Unreachable { .. } => (None, None),
+            };
+            results.push(PairResult {
+                a,
+                b,
+                object,
+                algorithm: alg,
+                smoothness,
+                length,
+            });
+        }
+    }
+    let mut smoothness = BTreeMap::new();
+    let mut unreachable = BTreeMap::new();
+    for &alg in &settings.algorithms {
+        let values: Vec<f64> = results
+            .iter()
+            .filter(|r| r.algorithm == alg)
+            .filter_map(|r| r.smoothness)
+            .collect();
+        let missing = results
+            .iter()
+            .filter(|r| r.algorithm == alg && r.smoothness.is_none())
+            .count();
+        smoothness.insert(alg, Stats::of(&values));
+        unreachable.insert(alg, missing);
+    }
+    Ok(Evaluation {
+        settings: settings.clone(),
+        reconstruction,
+        smoothness,
+        unreachable,
+        pairs: results,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{csv, LoadOptions};
+    use crate::model::fit::{fit, ModelKind};
+    use crate::model::train::{StopHandle, TrainConfig};
+    use crate::model::Euclidean;
+    use paths::{a_star, direct_distance, knn_graph, path_cost, EdgeCost};
+
+    /// Invariants on a real trained model: every path runs from z_a to z_b; A*'s cost is at
+    /// most that of any other algorithm's path that lies on the same graph; interpolation's
+    /// smoothness is at least the direct decoded distance.
+    #[test]
+    fn path_invariants_hold_on_a_trained_model() {
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/icub.csv");
+        let ds = csv::read(&file, &LoadOptions::default()).expect("fixture");
+        let config = TrainConfig {
+            dz: 2,
+            epochs: 150,
+            ..TrainConfig::default()
+        };
+        let model = fit(
+            &ds,
+            &file,
+            ModelKind::Cvae,
+            &config,
+            &Euclidean,
+            true,
+            &mut |_| {},
+            &StopHandle::default(),
+        )
+        .expect("trains");
+        let z = model.encode_dataset(&ds).expect("codes").mu;
+        let by_object = ds.grasps_by_object();
+        let settings = PathSettings {
+            k: 6,
+            ..PathSettings::default()
+        };
+        let graph = knn_graph(&z, settings.k);
+        for &(a, b) in &draw_pairs(ds.labels(), 20, 3) {
+            let object = ds.labels()[a].object;
+            let decoder = ModelDecoder {
+                model: &model,
+                object,
+            };
+            let dec = decoder.decode(&z).expect("decodes");
+            let dist = |i: usize, j: usize| (dec.row(i) - dec.row(j)).norm();
+            let mut found = Vec::new();
+            for alg in Algorithm::ALL {
+                let Outcome::Reached(p) = find_path(
+                    alg,
+                    (a, b),
+                    &z,
+                    &dec,
+                    &by_object[&object],
+                    &decoder,
+                    &settings,
+                )
+                .expect("runs") else {
+                    continue;
+                };
+                let last = p.latent.nrows() - 1;
+                assert_eq!(p.latent.row(0), z.row(a), "{alg:?} does not start at z_a");
+                assert!(
+                    (p.latent.row(last) - z.row(b)).norm() < 1e-12,
+                    "{alg:?} does not end at z_b"
+                );
+                assert!(p.smoothness >= direct_distance(&p) - 1e-9, "{alg:?}");
+                found.push(p);
+            }
+            if let Ok(best) = a_star(&graph, a, b, &dist, EdgeCost::Distance) {
+                let best_cost = path_cost(&best, &dist, EdgeCost::Distance);
+                for p in found.iter().filter_map(|p| p.indices.as_ref()) {
+                    let on_graph = p.windows(2).all(|w| graph[w[0]].contains(&w[1]));
+                    if on_graph {
+                        assert!(best_cost <= path_cost(p, &dist, EdgeCost::Distance) + 1e-9);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn stats_known_values() {
+        let s = Stats::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).expect("stats");
+        assert_eq!(
+            (s.count, s.mean, s.median, s.min, s.max),
+            (8, 5.0, 4.5, 2.0, 9.0)
+        );
+        // Sample variance: Σ(x − 5)² = 32, / 7.
+        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert_eq!(
+            Stats::of(&[3.0]).map(|s| (s.median, s.std)),
+            Some((3.0, 0.0))
+        );
+        assert_eq!(Stats::of(&[]), None);
+    }
+}
