@@ -149,10 +149,11 @@ pub fn evaluate(
     for &(a, b) in &pairs {
         let object = dataset.labels()[a].object;
         let decoder = ModelDecoder { model, object };
-        if !decoded.contains_key(&object) {
-            decoded.insert(object, decoder.decode(&z)?);
-        }
-        let dec = &decoded[&object];
+        let dec = match decoded.entry(object) {
+            std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::btree_map::Entry::Vacant(e) => e.insert(decoder.decode(&z)?),
+        };
+        let dec = &*dec;
         for &alg in &settings.algorithms {
             let outcome = find_path(
                 alg,
