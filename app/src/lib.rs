@@ -7,6 +7,7 @@
 //! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
 //!   checkpoints;
 //! - [`eval`]: regrasp paths (naive neighbours, A*, interpolation), smoothness, evaluation;
+//! - [`sweep`]: grids of models × latent sizes × KL weights, resumable and parallel;
 //! - [`codes`]: latent codes as CSV;
 //! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
 //! - [`log`]: the log file behind one-line messages;
@@ -22,3 +23,4 @@ pub mod eval;
 pub mod log;
 pub mod model;
 pub mod plugins;
+pub mod sweep;

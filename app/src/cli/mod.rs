@@ -9,6 +9,7 @@ mod eval;
 mod hands;
 mod model;
 mod plugins;
+mod sweep;
 pub mod table;
 
 use std::io::Write;
@@ -50,6 +51,8 @@ enum Command {
     Model(ModelCommand),
     /// Evaluate a model: reconstruction error and regrasp-path smoothness over seeded pairs.
     Eval(eval::EvalArgs),
+    /// Train and evaluate a grid of models × latent sizes × KL weights (resumable, parallel).
+    Sweep(sweep::SweepArgs),
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
@@ -214,5 +217,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Model(ModelCommand::Info { dir, json }) => model::info(&dir, json, out),
         Command::Plugins(cmd) => plugins::run(cmd, out),
         Command::Eval(args) => eval::run(args, out),
+        Command::Sweep(args) => sweep::run(args, out),
     }
 }

@@ -1,0 +1,283 @@
+//! `synergy sweep`: train and evaluate the grid of the thesis, resumably and in parallel.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{bail, Context as _};
+use clap::Args;
+
+use super::table::Table;
+use super::{model::metric_by_name, LoadArgs, Status};
+use crate::dataset;
+use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
+use crate::eval::EvalSettings;
+use crate::model::train::TrainConfig;
+use crate::model::{LossWeights, Metric};
+use crate::sweep::{self, CellResult, ModelSpec, SweepPlan};
+
+/// `synergy sweep` arguments.
+#[derive(Debug, Args)]
+pub(super) struct SweepArgs {
+    /// A dataset (repeat for each hand).
+    #[arg(long = "data", required = true)]
+    data: Vec<PathBuf>,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Model columns: `pca`, `original` (plain CVAE) and metric names (CVAE + D_z + C_z).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "pca,original,metric1-object-spread,metric2-closest-grasps,metric3-nearest-neighbour"
+    )]
+    models: Vec<String>,
+    /// Latent sizes: a range `2..=9` (or `2..9`, also inclusive) or a list `2,3,5`.
+    #[arg(long, default_value = "2..=9")]
+    dz: String,
+    /// KL weights, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.001")]
+    kl: Vec<f64>,
+    /// D_z weight of metric models.
+    #[arg(long, default_value_t = 1.0)]
+    w_dz: f64,
+    /// C_z weight of metric models.
+    #[arg(long, default_value_t = 1.0)]
+    w_cz: f64,
+    /// Training epochs per cell.
+    #[arg(long, default_value_t = 500)]
+    epochs: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 3e-3)]
+    lr: f64,
+    /// Hidden widths.
+    #[arg(long, default_value = "64,64", value_delimiter = ',')]
+    hidden: Vec<usize>,
+    /// Seed of training and pair draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Same-object pairs per evaluation.
+    #[arg(long, default_value_t = 30)]
+    pairs: usize,
+    /// Interpolation points.
+    #[arg(long, default_value_t = 9)]
+    steps: usize,
+    /// A* neighbours.
+    #[arg(long, default_value_t = 8)]
+    k: usize,
+    /// Cells run at once (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Also look for metric plugins here (repeatable).
+    #[arg(long = "plugins", value_name = "DIR")]
+    plugin_dirs: Vec<PathBuf>,
+    /// The results folder (resumed if it holds an earlier run of the same grid).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn parse_dz(s: &str) -> anyhow::Result<Vec<usize>> {
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .with_context(|| format!("--dz '{s}': '{v}' is not a latent size"))
+    };
+    let list: Vec<usize> = if let Some((a, b)) = s.split_once("..") {
+        let (a, b) = (parse(a)?, parse(b.trim_start_matches('='))?);
+        (a..=b).collect()
+    } else {
+        s.split(',').map(parse).collect::<Result<_, _>>()?
+    };
+    if list.is_empty() || list.contains(&0) {
+        bail!("--dz '{s}': expected latent sizes of at least 1");
+    }
+    Ok(list)
+}
+
+pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let dzs = parse_dz(&args.dz)?;
+    let mut loaded = Vec::new();
+    for file in &args.data {
+        match dataset::load(file, &args.load.options()?) {
+            Ok(d) => loaded.push((file.clone(), d)),
+            Err(e) => {
+                eprintln!("{e}");
+                return Ok(Status::Failed);
+            }
+        }
+    }
+    let models: Vec<ModelSpec> = args.models.iter().map(|m| ModelSpec::parse(m)).collect();
+    let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
+    for m in &models {
+        if let ModelSpec::Metric(name) = m {
+            metrics.insert(name.clone(), metric_by_name(name, &[], &args.plugin_dirs)?);
+        }
+    }
+    let train = TrainConfig {
+        dz: dzs[0],
+        hidden: args.hidden.clone(),
+        epochs: args.epochs,
+        lr: args.lr,
+        batch: None,
+        weights: LossWeights {
+            kl: args.kl[0],
+            dz: 0.0,
+            cz: 0.0,
+        },
+        seed: args.seed,
+        early_stop: None,
+    };
+    train.check().map_err(anyhow::Error::msg)?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let plan = SweepPlan {
+        datasets: loaded.iter().map(|(f, d)| (f.clone(), d)).collect(),
+        models,
+        dzs,
+        kls: args.kl.clone(),
+        train,
+        metric_weights: (args.w_dz, args.w_cz),
+        eval: EvalSettings {
+            pairs: args.pairs,
+            seed: args.seed,
+            algorithms: Algorithm::ALL.to_vec(),
+            paths: PathSettings {
+                k: args.k,
+                cost: EdgeCost::Distance,
+                steps: args.steps,
+            },
+        },
+        metrics,
+        jobs,
+    };
+    let started = Instant::now();
+    let total = sweep::cells(&plan).len();
+    eprintln!(
+        "sweep: {total} cells on {jobs} workers into {}",
+        args.out.display()
+    );
+    let results = sweep::run(&plan, &args.out, &|n, total, r, skipped| {
+        let c = &r.cell;
+        let what = match (&r.error, skipped) {
+            (_, true) => "already done".to_string(),
+            (Some(e), _) => format!("FAILED: {e}"),
+            (None, _) => format!(
+                "MSE {:.2} deg², interpolation AS {:.2} deg ({:.1} s)",
+                r.reconstruction_mse_deg2.unwrap_or(f64::NAN),
+                r.smoothness_mean
+                    .get("interpolation")
+                    .copied()
+                    .unwrap_or(f64::NAN),
+                r.seconds
+            ),
+        };
+        eprintln!(
+            "[{n}/{total}] {} {} d_z={} kl={}: {what}",
+            c.hand,
+            c.model.id(),
+            c.dz,
+            c.kl
+        );
+    })
+    .map_err(anyhow::Error::msg)?;
+    write_tables(&args.out, &results, &plan)?;
+    let failed = results.iter().filter(|r| r.error.is_some()).count();
+    for (_, ds) in &plan.datasets {
+        let hand = ds.hand().id();
+        for &kl in &plan.kls {
+            writeln!(out, "\n{hand}, KL weight {kl}: reconstruction MSE (deg²)")?;
+            write!(
+                out,
+                "{}",
+                figure_table(&results, hand, kl, &|r| r.reconstruction_mse_deg2)
+            )?;
+            writeln!(
+                out,
+                "{hand}, KL weight {kl}: mean accumulated smoothness, interpolation (deg)"
+            )?;
+            write!(
+                out,
+                "{}",
+                figure_table(&results, hand, kl, &|r| r
+                    .smoothness_mean
+                    .get("interpolation")
+                    .copied())
+            )?;
+        }
+    }
+    writeln!(
+        out,
+        "\n{total} cells ({failed} failed) in {:.1} s; tables in {}",
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    )?;
+    Ok(if failed > 0 {
+        Status::Failed
+    } else {
+        Status::Done
+    })
+}
+
+fn figure_table(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> String {
+    let csv = sweep::figure_csv(results, hand, kl, value);
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|h| format!(">{h}"))
+        .collect();
+    let refs: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut t = Table::new(&refs);
+    for l in lines {
+        t.row(
+            l.split(',')
+                .map(|v| {
+                    v.parse::<f64>().map_or(v.to_string(), |x| {
+                        if x.fract() == 0.0 && x < 100.0 {
+                            format!("{x}")
+                        } else {
+                            format!("{x:.2}")
+                        }
+                    })
+                })
+                .collect(),
+        );
+    }
+    t.to_string()
+}
+
+fn write_tables(
+    out: &std::path::Path,
+    results: &[CellResult],
+    plan: &SweepPlan<'_>,
+) -> anyhow::Result<()> {
+    let put = |name: String, text: String| {
+        dataset::write_atomically(&out.join(&name), text.as_bytes())
+            .with_context(|| format!("cannot write {name}"))
+    };
+    put("results.csv".into(), sweep::results_csv(results))?;
+    for (_, ds) in &plan.datasets {
+        let hand = ds.hand().id();
+        for &kl in &plan.kls {
+            put(
+                format!("reconstruction_{hand}_kl{kl}.csv"),
+                sweep::figure_csv(results, hand, kl, &|r| r.reconstruction_mse_deg2),
+            )?;
+            for a in Algorithm::ALL {
+                let id = a.id().to_string();
+                put(
+                    format!("smoothness_{hand}_{id}_kl{kl}.csv"),
+                    sweep::figure_csv(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
+                )?;
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,356 @@
+//! Sweeps: the thesis' grid of experiments, hands × models × latent sizes × KL weights, each
+//! cell trained, evaluated and written to its own folder.
+//!
+//! Cells run in parallel on worker threads (each training on its own single thread). A cell
+//! is finished once its `cell.json` says so; that file is written last and atomically, so a
+//! sweep stopped at any point resumes by skipping finished cells, and re-runs failed or
+//! half-done ones. A failing cell records its error and the sweep goes on.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::Dataset;
+use crate::eval::paths::Algorithm;
+use crate::eval::{evaluate, EvalSettings};
+use crate::model::fit::{fit, ModelKind};
+use crate::model::train::{StopHandle, TrainConfig};
+use crate::model::{Euclidean, LossWeights, Metric};
+
+/// A model column of the grid.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ModelSpec {
+    /// Principal components.
+    Pca,
+    /// The plain CVAE, no metric terms ("Original").
+    Original,
+    /// A CVAE with D_z and C_z under the named metric (a plugin, or `euclidean`).
+    Metric(String),
+}
+
+impl ModelSpec {
+    /// Parse `pca`, `original`, or a metric name.
+    pub fn parse(s: &str) -> Self {
+        match s {
+            "pca" => ModelSpec::Pca,
+            "original" => ModelSpec::Original,
+            other => ModelSpec::Metric(other.to_string()),
+        }
+    }
+
+    /// The name used in tables and folder names.
+    pub fn id(&self) -> &str {
+        match self {
+            ModelSpec::Pca => "pca",
+            ModelSpec::Original => "original",
+            ModelSpec::Metric(m) => m,
+        }
+    }
+}
+
+/// One cell of the grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Hand id of the dataset.
+    pub hand: String,
+    /// Model column.
+    pub model: ModelSpec,
+    /// Latent size.
+    pub dz: usize,
+    /// KL weight.
+    pub kl: f64,
+}
+
+impl Cell {
+    /// The cell's folder name.
+    pub fn id(&self) -> String {
+        format!(
+            "{}-{}-dz{}-kl{}",
+            self.hand,
+            self.model.id(),
+            self.dz,
+            self.kl
+        )
+    }
+}
+
+/// What a finished (or failed) cell recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell.
+    pub cell: Cell,
+    /// `None` when it succeeded, else the error.
+    pub error: Option<String>,
+    /// Reconstruction MSE, degrees².
+    pub reconstruction_mse_deg2: Option<f64>,
+    /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
+    pub smoothness_mean: BTreeMap<String, f64>,
+    /// Seconds the cell took.
+    pub seconds: f64,
+}
+
+/// The whole sweep's settings.
+pub struct SweepPlan<'a> {
+    /// One dataset per hand.
+    pub datasets: Vec<(PathBuf, &'a Dataset)>,
+    /// Model columns.
+    pub models: Vec<ModelSpec>,
+    /// Latent sizes.
+    pub dzs: Vec<usize>,
+    /// KL weights.
+    pub kls: Vec<f64>,
+    /// Training settings (d_z and the KL weight are set per cell).
+    pub train: TrainConfig,
+    /// D_z and C_z weights of metric models.
+    pub metric_weights: (f64, f64),
+    /// Evaluation settings.
+    pub eval: EvalSettings,
+    /// Metrics by name (plugins and `euclidean`).
+    pub metrics: BTreeMap<String, Box<dyn Metric>>,
+    /// Worker threads.
+    pub jobs: usize,
+}
+
+/// The cells of a plan, in table order.
+pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
+    let mut out = Vec::new();
+    for (k, (_, ds)) in plan.datasets.iter().enumerate() {
+        for m in &plan.models {
+            for &dz in &plan.dzs {
+                // PCA has no KL term: one cell per d_z.
+                let kls: &[f64] = if *m == ModelSpec::Pca {
+                    &plan.kls[..1]
+                } else {
+                    &plan.kls
+                };
+                for &kl in kls {
+                    out.push((
+                        k,
+                        Cell {
+                            hand: ds.hand().id().into(),
+                            model: m.clone(),
+                            dz,
+                            kl,
+                        },
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The file that marks a cell finished.
+pub const CELL_FILE: &str = "cell.json";
+
+/// A finished cell's result, if its folder has one that succeeded.
+pub fn finished(dir: &Path) -> Option<CellResult> {
+    let text = std::fs::read_to_string(dir.join(CELL_FILE)).ok()?;
+    serde_json::from_str::<CellResult>(&text)
+        .ok()
+        .filter(|r| r.error.is_none())
+}
+
+fn run_cell(
+    plan: &SweepPlan<'_>,
+    file: &Path,
+    ds: &Dataset,
+    cell: &Cell,
+    dir: &Path,
+) -> Result<CellResult, String> {
+    let started = Instant::now();
+    let mut config = plan.train.clone();
+    config.dz = cell.dz;
+    let (kind, metric, weights): (ModelKind, &dyn Metric, LossWeights) = match &cell.model {
+        ModelSpec::Pca => (ModelKind::Pca, &Euclidean, config.weights),
+        ModelSpec::Original => (
+            ModelKind::Cvae,
+            &Euclidean,
+            LossWeights {
+                kl: cell.kl,
+                dz: 0.0,
+                cz: 0.0,
+            },
+        ),
+        ModelSpec::Metric(name) => {
+            let m = plan
+                .metrics
+                .get(name)
+                .ok_or_else(|| format!("metric '{name}' was not found"))?;
+            let (dz, cz) = plan.metric_weights;
+            (
+                ModelKind::Cvae,
+                m.as_ref(),
+                LossWeights {
+                    kl: cell.kl,
+                    dz,
+                    cz,
+                },
+            )
+        }
+    };
+    config.weights = weights;
+    let mut model = fit(
+        ds,
+        file,
+        kind,
+        &config,
+        metric,
+        false,
+        &mut |_| {},
+        &StopHandle::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    model.save(&dir.join("model"))?;
+    let ev = evaluate(&model, ds, &plan.eval)?;
+    let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
+    crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let smoothness_mean = ev
+        .smoothness
+        .iter()
+        .filter_map(|(a, s)| s.map(|s| (a.id().to_string(), s.mean)))
+        .collect();
+    Ok(CellResult {
+        cell: cell.clone(),
+        error: None,
+        reconstruction_mse_deg2: Some(ev.reconstruction.mse_deg2),
+        smoothness_mean,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Run every unfinished cell of the plan into `out/cells/<id>/`; `on_cell` hears about each
+/// cell as it ends (index, total, result, skipped). Returns every cell's result in order.
+pub fn run(
+    plan: &SweepPlan<'_>,
+    out: &Path,
+    on_cell: &(dyn Fn(usize, usize, &CellResult, bool) + Sync),
+) -> Result<Vec<CellResult>, String> {
+    let cells = cells(plan);
+    let total = cells.len();
+    std::fs::create_dir_all(out.join("cells"))
+        .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let results: Mutex<Vec<Option<CellResult>>> = Mutex::new(vec![None; total]);
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..plan.jobs.max(1) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some((k, cell)) = cells.get(i) else { break };
+                let dir = out.join("cells").join(cell.id());
+                let (result, skipped) = match finished(&dir) {
+                    Some(r) => (r, true),
+                    None => {
+                        let (file, ds) = &plan.datasets[*k];
+                        let r =
+                            run_cell(plan, file, ds, cell, &dir).unwrap_or_else(|e| CellResult {
+                                cell: cell.clone(),
+                                error: Some(e),
+                                reconstruction_mse_deg2: None,
+                                smoothness_mean: BTreeMap::new(),
+                                seconds: 0.0,
+                            });
+                        let _ = std::fs::create_dir_all(&dir);
+                        if let Ok(text) = serde_json::to_string_pretty(&r) {
+                            let _ = crate::dataset::write_atomically(
+                                &dir.join(CELL_FILE),
+                                text.as_bytes(),
+                            );
+                        }
+                        (r, false)
+                    }
+                };
+                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                on_cell(n, total, &result, skipped);
+                if let Ok(mut list) = results.lock() {
+                    list[i] = Some(result);
+                }
+            });
+        }
+    });
+    let list = results
+        .into_inner()
+        .map_err(|_| "a sweep worker panicked".to_string())?;
+    Ok(list.into_iter().flatten().collect())
+}
+
+/// The results table: one row per cell.
+pub fn results_csv(results: &[CellResult]) -> String {
+    let mut s = String::from("hand,model,dz,kl,status,reconstruction_mse_deg2");
+    for a in Algorithm::ALL {
+        s.push_str(&format!(",smoothness_{}", a.id()));
+    }
+    s.push_str(",seconds,error\n");
+    for r in results {
+        let c = &r.cell;
+        let status = if r.error.is_some() { "failed" } else { "done" };
+        let rec = r
+            .reconstruction_mse_deg2
+            .map_or(String::new(), |v| v.to_string());
+        s.push_str(&format!(
+            "{},{},{},{},{status},{rec}",
+            c.hand,
+            c.model.id(),
+            c.dz,
+            c.kl
+        ));
+        for a in Algorithm::ALL {
+            s.push(',');
+            if let Some(v) = r.smoothness_mean.get(a.id()) {
+                s.push_str(&v.to_string());
+            }
+        }
+        let err = r.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
+        s.push_str(&format!(",{:.3},{err}\n", r.seconds));
+    }
+    s
+}
+
+/// A figure-style table for one hand and KL weight: rows d_z, columns models, cells `value`.
+pub fn figure_csv(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> String {
+    let mut models: Vec<&ModelSpec> = Vec::new();
+    let mut dzs: Vec<usize> = Vec::new();
+    for r in results.iter().filter(|r| r.cell.hand == hand) {
+        if !models.contains(&&r.cell.model) {
+            models.push(&r.cell.model);
+        }
+        if !dzs.contains(&r.cell.dz) {
+            dzs.push(r.cell.dz);
+        }
+    }
+    dzs.sort_unstable();
+    let mut s = String::from("dz");
+    for m in &models {
+        s.push(',');
+        s.push_str(m.id());
+    }
+    s.push('\n');
+    for dz in dzs {
+        s.push_str(&dz.to_string());
+        for m in &models {
+            s.push(',');
+            let cell = results.iter().find(|r| {
+                r.cell.hand == hand
+                    && &&r.cell.model == m
+                    && r.cell.dz == dz
+                    && (r.cell.kl == kl || r.cell.model == ModelSpec::Pca)
+            });
+            if let Some(v) = cell.and_then(value) {
+                s.push_str(&format!("{v}"));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,104 @@
+//! `synergy sweep` on the fixtures: the grid's tables, a failing cell that does not stop the
+//! rest, and resuming without retraining finished cells.
+
+use std::path::Path;
+
+use synergy_tests::{fixture, stderr, stdout, synergy};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn a_sweep_writes_its_tables_records_failures_and_resumes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("sweep");
+    let (icub, shadow) = (fixture("icub.csv"), fixture("shadow.csv"));
+    // d_z = 10 is beyond the iCub's 9 joints: its PCA cell fails, everything else runs.
+    let args = [
+        "sweep",
+        "--data",
+        s(&icub),
+        "--data",
+        s(&shadow),
+        "--models",
+        "pca,original,metric3-nearest-neighbour",
+        "--dz",
+        "2,10",
+        "--epochs",
+        "30",
+        "--pairs",
+        "6",
+        "--jobs",
+        "2",
+        "--out",
+        s(&out),
+    ];
+    let o = synergy(args);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a failed cell makes the sweep exit 1:\n{}",
+        stderr(&o)
+    );
+    let err = stderr(&o);
+    assert!(err.contains("sweep: 12 cells on 2 workers"), "{err}");
+    assert!(
+        err.contains("icub pca d_z=10 kl=0.001: FAILED: PCA: PCA latent size must be 1..=9"),
+        "{err}"
+    );
+    assert!(stdout(&o).contains("12 cells (1 failed)"), "{}", stdout(&o));
+
+    let results = std::fs::read_to_string(out.join("results.csv")).expect("results.csv");
+    let lines: Vec<&str> = results.lines().collect();
+    assert_eq!(lines.len(), 13, "{results}");
+    assert!(lines[0]
+        .starts_with("hand,model,dz,kl,status,reconstruction_mse_deg2,smoothness_real-neighbours"));
+    assert_eq!(lines.iter().filter(|l| l.contains(",failed,")).count(), 1);
+    let rec = std::fs::read_to_string(out.join("reconstruction_shadow_kl0.001.csv"))
+        .expect("figure table");
+    assert_eq!(
+        rec.lines().next(),
+        Some("dz,pca,original,metric3-nearest-neighbour")
+    );
+    assert_eq!(rec.lines().count(), 3);
+    assert!(out.join("smoothness_icub_a-star_kl0.001.csv").exists());
+    let cell = out.join("cells").join("shadow-original-dz2-kl0.001");
+    assert!(
+        cell.join("model").join("manifest.json").exists() && cell.join("evaluation.json").exists()
+    );
+
+    // Resume: finished cells are skipped (their files untouched), the failed one runs again.
+    let before = std::fs::metadata(cell.join("cell.json"))
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    // An interrupted cell (no cell.json) is run again too.
+    let half = out.join("cells").join("icub-original-dz2-kl0.001");
+    std::fs::remove_file(half.join("cell.json")).expect("remove");
+    let o = synergy(args);
+    let err = stderr(&o);
+    assert_eq!(err.matches("already done").count(), 10, "{err}");
+    assert!(err.contains("icub original d_z=2 kl=0.001: MSE"), "{err}");
+    assert!(err.contains("icub pca d_z=10 kl=0.001: FAILED"), "{err}");
+    let after = std::fs::metadata(cell.join("cell.json"))
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    assert_eq!(before, after, "a finished cell was redone");
+    // Numbers are identical (the re-run cell is deterministic); only its wall time differs.
+    let without_time = |t: &str| -> Vec<String> {
+        t.lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                let n = f.len();
+                f.remove(n - 2);
+                f.join(",")
+            })
+            .collect()
+    };
+    let again = std::fs::read_to_string(out.join("results.csv")).expect("results");
+    assert_eq!(
+        without_time(&again),
+        without_time(&results),
+        "resumed results differ"
+    );
+}
