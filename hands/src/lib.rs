@@ -3,13 +3,17 @@
 //! - [`spec`]: what a hand is (dataset joints in order, ranges in degrees, fingers), with the
 //!   [`icub`] and [`shadow`] hands;
 //! - [`catalogue`]: the 20 objects and 8 grasp types that label every grasp (thesis Appendix A);
-//! - [`sim`]: a MuJoCo simulation behind a small API of our own.
+//! - [`mjcf`]: MJCF scenes of both hands built from primitives;
+//! - [`sim`]: a MuJoCo simulation behind a small API of our own;
+//! - [`render`]: off-screen frames through OSMesa, written as PNG.
 //!
 //! This crate knows nothing of datasets, training or the interface: it must not depend on the
 //! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside [`sim`].
 
 pub mod catalogue;
 pub mod icub;
+pub mod mjcf;
+pub mod render;
 pub mod shadow;
 pub mod sim;
 pub mod spec;

@@ -7,6 +7,10 @@
 use std::sync::Arc;
 
 use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+
+use crate::mjcf::{self, Quality};
+use crate::spec::HandKind;
 
 /// What can go wrong loading or running a model.
 #[derive(Debug, thiserror::Error)]
@@ -15,6 +19,9 @@ pub enum SimError {
     /// MuJoCo refused the MJCF text (its compiler message is kept).
     #[error("MuJoCo could not load the model: {0}")]
     Load(String),
+    /// A posture that does not fit the hand.
+    #[error("bad posture: {0}")]
+    Posture(String),
 }
 
 /// A loaded model with its simulation state.
@@ -30,6 +37,57 @@ impl Simulation {
             Arc::new(MjModel::from_xml_string(xml).map_err(|e| SimError::Load(format!("{e:?}")))?);
         let data = MjData::new(Arc::clone(&model));
         Ok(Self { data, model })
+    }
+
+    /// The scene of a hand ([`mjcf::scene`]).
+    pub fn hand(hand: HandKind, quality: Quality) -> Result<Self, SimError> {
+        Self::from_mjcf_str(&mjcf::scene(hand, quality))
+    }
+
+    /// Set the hand's joints to a dataset posture (degrees, the hand's column order) and
+    /// recompute the kinematics. iCub axes go through the coupling law to the 20 joints.
+    pub fn set_posture(&mut self, hand: HandKind, degrees: &[f64]) -> Result<(), SimError> {
+        let spec = hand.spec();
+        if degrees.len() != spec.dof() {
+            return Err(SimError::Posture(format!(
+                "{} angles given, the {} hand has {}",
+                degrees.len(),
+                spec.name,
+                spec.dof()
+            )));
+        }
+        let joints: Vec<(&str, f64)> = match hand {
+            HandKind::Shadow => spec.joint_names().zip(degrees.iter().copied()).collect(),
+            HandKind::ICub => {
+                let axes: [f64; 9] = std::array::from_fn(|i| degrees[i]);
+                crate::icub::COUPLED_JOINTS
+                    .iter()
+                    .zip(crate::icub::coupled_joint_angles(&axes))
+                    .filter(|(j, _)| j.axis.is_some())
+                    .map(|(j, a)| (j.name, a))
+                    .collect()
+            }
+        };
+        for (name, deg) in joints {
+            let id = self
+                .model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, name)
+                .ok_or_else(|| SimError::Posture(format!("the model has no joint '{name}'")))?;
+            let adr = self.model.jnt_qposadr()[id] as usize;
+            self.data.qpos_mut()[adr] = deg.to_radians();
+        }
+        self.data.forward();
+        Ok(())
+    }
+
+    /// The model, for rendering.
+    pub(crate) fn model(&self) -> &MjModel {
+        &self.model
+    }
+
+    /// The state, for rendering.
+    pub(crate) fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
+        &mut self.data
     }
 
     /// Advance the simulation by `steps` physics steps.
@@ -92,6 +150,41 @@ mod tests {
         // Long enough to land: the ball rests on the floor at its radius.
         sim.step(1500);
         assert!((sim.qpos()[2] - 0.05).abs() < 5e-3, "z = {}", sim.qpos()[2]);
+    }
+
+    #[test]
+    fn both_hand_scenes_compile_with_their_joints() {
+        let shadow = Simulation::hand(HandKind::Shadow, Quality::Fast).expect("shadow scene loads");
+        assert_eq!(shadow.model.njnt(), 21);
+        assert_eq!(shadow.model.nu(), 21);
+        let icub = Simulation::hand(HandKind::ICub, Quality::Fast).expect("iCub scene loads");
+        assert_eq!(icub.model.njnt(), 19, "20 joints less the fixed middle_0");
+        assert_eq!(icub.model.nu(), 9);
+    }
+
+    #[test]
+    fn postures_set_joints_through_the_couplings() {
+        let mut sim = Simulation::hand(HandKind::ICub, Quality::Fast).expect("loads");
+        sim.set_posture(
+            HandKind::ICub,
+            &[30.0, 10.0, 20.0, 100.0, 40.0, 150.0, 50.0, 60.0, 270.0],
+        )
+        .expect("fits");
+        let q = |name: &str| {
+            let id = sim
+                .model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, name)
+                .expect("joint");
+            sim.qpos()[sim.model.jnt_qposadr()[id] as usize].to_degrees()
+        };
+        assert!((q("thumb_2") - 50.0).abs() < 1e-9 && (q("thumb_3") - 50.0).abs() < 1e-9);
+        assert!((q("little_3") - 90.0).abs() < 1e-9);
+        assert!((q("index_0") + 10.0).abs() < 1e-9, "index_0 = -(20 - 30/3)");
+        assert!(sim
+            .set_posture(HandKind::ICub, &[0.0; 3])
+            .unwrap_err()
+            .to_string()
+            .contains("3 angles given, the iCub hand has 9"));
     }
 
     #[test]

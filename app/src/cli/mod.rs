@@ -9,6 +9,7 @@ mod eval;
 mod hands;
 mod model;
 mod plugins;
+mod render;
 mod sweep;
 pub mod table;
 
@@ -53,6 +54,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Train and evaluate a grid of models × latent sizes × KL weights (resumable, parallel).
     Sweep(sweep::SweepArgs),
+    /// Render grasps or joint-space interpolations to PNG frames off-screen (OSMesa).
+    Render(render::RenderArgs),
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
@@ -218,5 +221,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Plugins(cmd) => plugins::run(cmd, out),
         Command::Eval(args) => eval::run(args, out),
         Command::Sweep(args) => sweep::run(args, out),
+        Command::Render(args) => render::run(args, out),
     }
 }

@@ -1,0 +1,399 @@
+//! MJCF scenes of our own for both hands, built from primitives (capsules, boxes, spheres)
+//! with the kinematics of `shared/hands-facts.md`: link offsets, joint axes and ranges.
+//!
+//! Each scene has a floor, lights and one camera (`front`) that frames the hand. Joints carry
+//! the dataset's names: the Shadow hand's 21 joints (`FFJ4` …), the iCub's 20 physical joints
+//! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]) tied to its 9 axes by joint equalities
+//! (middle_0 is fixed and left out). Angles in the files are degrees (`<compiler angle="degree">`).
+
+use std::fmt::Write as _;
+
+use crate::icub::COUPLED_JOINTS;
+use crate::spec::HandKind;
+
+/// Rendering quality, a property of the scene (shadow map size and multisampling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quality {
+    /// No shadows' detail to speak of, no multisampling: previews.
+    Fast,
+    /// MuJoCo's defaults (4096 shadow map, 4× multisampling).
+    Default,
+    /// 8192 shadow map, 8× multisampling.
+    High,
+}
+
+impl Quality {
+    fn visual(self) -> (u32, u32) {
+        match self {
+            Quality::Fast => (1024, 0),
+            Quality::Default => (4096, 4),
+            Quality::High => (8192, 8),
+        }
+    }
+}
+
+/// Largest frame the scenes allow (MuJoCo's offscreen buffer size).
+pub const MAX_FRAME: (u32, u32) = (1920, 1440);
+
+fn header(name: &str, quality: Quality, camera: &str) -> String {
+    let (shadow, samples) = quality.visual();
+    format!(
+        r#"<mujoco model="{name}">
+  <compiler angle="degree" autolimits="true"/>
+  <option timestep="0.002" impratio="10" cone="elliptic"/>
+  <visual>
+    <global offwidth="{}" offheight="{}"/>
+    <quality shadowsize="{shadow}" offsamples="{samples}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.74 0.77" width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="8 8"/>
+    <material name="hand" rgba="0.25 0.42 0.78 1"/>
+    <material name="palm" rgba="0.18 0.3 0.58 1"/>
+  </asset>
+  <default>
+    <joint damping="0.05" armature="0.0002" frictionloss="0.01"/>
+    <geom material="hand" solref="0.005 1" solimp="0.5 0.99 0.0001" friction="1 0.005 0.0001"/>
+  </default>
+  <worldbody>
+    <light name="key" pos="0.3 -0.5 0.8" dir="-0.3 0.5 -0.8" diffuse="0.8 0.8 0.8" castshadow="true"/>
+    <light name="fill" pos="-0.4 -0.3 0.6" dir="0.4 0.3 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>
+    <geom name="floor" type="plane" size="1 1 0.05" material="floor"/>
+    {camera}
+"#,
+        MAX_FRAME.0, MAX_FRAME.1
+    )
+}
+
+/// The scene of a hand.
+pub fn scene(hand: HandKind, quality: Quality) -> String {
+    match hand {
+        HandKind::Shadow => shadow(quality),
+        HandKind::ICub => icub(quality),
+    }
+}
+
+fn capsule(from: [f64; 3], to: [f64; 3], r: f64) -> String {
+    format!(
+        r#"<geom type="capsule" fromto="{} {} {} {} {} {}" size="{r}"/>"#,
+        from[0], from[1], from[2], to[0], to[1], to[2]
+    )
+}
+
+fn shadow(quality: Quality) -> String {
+    // Palm frame: fingers along +z, palm facing -y (hands-facts §1.1); the palm is the root.
+    let camera = r#"<camera name="front" pos="0.02 -0.42 0.17" xyaxes="1 0 0 0 0.2 1"/>"#;
+    let mut s = header("shadow_hand", quality, camera);
+    s.push_str(
+        r#"    <body name="palm" pos="0 0 0.06">
+      <geom name="palm" type="box" size="0.031 0.012 0.049" pos="0.011 0 0.038" material="palm"/>
+      <geom name="palm_heel" type="box" size="0.01 0.012 0.02" pos="-0.030 0 0.009" material="palm"/>
+"#,
+    );
+    // (prefix, knuckle position, J4 axis y sign)
+    let fingers = [
+        ("FF", [0.033, 0.0, 0.095], -1.0),
+        ("MF", [0.011, 0.0, 0.099], -1.0),
+        ("RF", [-0.011, 0.0, 0.095], 1.0),
+    ];
+    let finger = |s: &mut String, p: &str, pos: [f64; 3], sign: f64, indent: &str| {
+        let _ = write!(
+            s,
+            r#"{indent}<body name="{p}knuckle" pos="{} {} {}">
+{indent}  <joint name="{p}J4" axis="0 {sign} 0" range="-20 20"/>
+{indent}  <inertial pos="0 0 0" mass="0.008" diaginertia="1e-6 1e-6 1e-6"/>
+{indent}  <body name="{p}proximal">
+{indent}    <joint name="{p}J3" axis="1 0 0" range="-15 90"/>
+{indent}    {}
+{indent}    <body name="{p}middle" pos="0 0 0.045">
+{indent}      <joint name="{p}J2" axis="1 0 0" range="0 90"/>
+{indent}      {}
+{indent}      <body name="{p}distal" pos="0 0 0.025">
+{indent}        <joint name="{p}J1" axis="1 0 0" range="0 90"/>
+{indent}        {}
+{indent}      </body>
+{indent}    </body>
+{indent}  </body>
+{indent}</body>
+"#,
+            pos[0],
+            pos[1],
+            pos[2],
+            capsule([0.0, 0.0, 0.005], [0.0, 0.0, 0.045], 0.009),
+            capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.025], 0.009),
+            capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.017], 0.0085),
+        );
+    };
+    for (p, pos, sign) in fingers {
+        finger(&mut s, p, pos, sign, "      ");
+    }
+    // The little finger sits on the metacarpal; LFJ5 is not a dataset joint, so it is fixed.
+    s.push_str(
+        r#"      <body name="lfmetacarpal" pos="-0.033 0 0.02071">
+        <geom type="box" size="0.011 0.012 0.025" pos="0.002 0 0.033" material="palm"/>
+"#,
+    );
+    finger(&mut s, "LF", [0.0, 0.0, 0.06579], 1.0, "        ");
+    s.push_str("      </body>\n");
+    let _ = write!(
+        s,
+        r#"      <body name="thbase" pos="0.034 -0.00858 0.029" quat="0.92388 0 0.382683 0">
+        <joint name="THJ5" axis="0 0 -1" range="-60 60"/>
+        <geom type="sphere" size="0.013"/>
+        <body name="thproximal">
+          <joint name="THJ4" axis="1 0 0" range="0 70"/>
+          {}
+          <body name="thhub" pos="0 0 0.038">
+            <joint name="THJ3" axis="1 0 0" range="-12 12"/>
+            <geom type="sphere" size="0.011"/>
+            <body name="thmiddle">
+              <joint name="THJ2" axis="0 -1 0" range="-40 40"/>
+              {}
+              <geom type="sphere" size="0.010" pos="0 0 0.030"/>
+              <body name="thdistal" pos="0 0 0.032" quat="1 0 0 -1">
+                <joint name="THJ1" axis="1 0 0" range="-15 90"/>
+                {}
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <contact>
+    <exclude body1="thproximal" body2="thmiddle"/>
+  </contact>
+"#,
+        capsule([0.0, 0.0, 0.011], [0.0, 0.0, 0.029], 0.0105),
+        capsule([0.0, 0.0, 0.003], [0.0, 0.0, 0.021], 0.009),
+        capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.018], 0.0095),
+    );
+    // One position actuator per dataset joint; J1 and J2 are driven separately here, their
+    // tendon coupling (J0 = J1 + J2 on the real hand) is left to the grasp generator.
+    s.push_str("  <actuator>\n");
+    for j in crate::shadow::JOINTS.iter() {
+        let _ = writeln!(
+            s,
+            r#"    <position name="{0}" joint="{0}" kp="1" ctrlrange="{1} {2}" forcerange="-1 1"/>"#,
+            j.name, j.min_deg, j.max_deg
+        );
+    }
+    s.push_str("  </actuator>\n</mujoco>\n");
+    s
+}
+
+/// (name, parent, pos, quat) of the iCub links, hands-facts §2.2 (r_hand frame: fingers
+/// along -x, palm facing -y; every joint turns about its link's local z).
+const ICUB_LINKS: [(&str, &str, [f64; 3], [f64; 4]); 20] = [
+    (
+        "thumb_0",
+        "palm",
+        [-0.03185, -0.00406, 0.01920],
+        [0.0383, 0.6149, -0.0162, 0.7875],
+    ),
+    (
+        "thumb_1",
+        "thumb_0",
+        [0.0211, 0.0049, 0.0],
+        [0.7071, -0.7071, 0.0, 0.0],
+    ),
+    (
+        "thumb_2",
+        "thumb_1",
+        [0.026, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "thumb_3",
+        "thumb_2",
+        [0.022, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "index_0",
+        "palm",
+        [-0.05256, 0.00514, 0.03947],
+        [0.1201, 0.1143, -0.7273, 0.6659],
+    ),
+    (
+        "index_1",
+        "index_0",
+        [0.0148, 0.00175, 0.0],
+        [0.7071, 0.7071, 0.0, 0.0],
+    ),
+    (
+        "index_2",
+        "index_1",
+        [0.0259, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "index_3",
+        "index_2",
+        [0.022, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "middle_0",
+        "palm",
+        [-0.05754, 0.00604, 0.02378],
+        [0.0923, 0.0923, -0.7011, 0.7011],
+    ),
+    (
+        "middle_1",
+        "middle_0",
+        [0.0153, 0.0022, 0.0],
+        [0.7071, 0.7071, 0.0, 0.0],
+    ),
+    (
+        "middle_2",
+        "middle_1",
+        [0.0258, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "middle_3",
+        "middle_2",
+        [0.024, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "ring_0",
+        "palm",
+        [-0.06069, 0.00544, 0.00866],
+        [0.0851, 0.0245, -0.6987, 0.7100],
+    ),
+    (
+        "ring_1",
+        "ring_0",
+        [0.0148, 0.00175, 0.0],
+        [0.7071, 0.7071, 0.0, 0.0],
+    ),
+    ("ring_2", "ring_1", [0.0259, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
+    ("ring_3", "ring_2", [0.022, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
+    (
+        "little_0",
+        "palm",
+        [-0.06363, 0.00444, -0.01011],
+        [0.0851, 0.0245, -0.6987, 0.7100],
+    ),
+    (
+        "little_1",
+        "little_0",
+        [0.0148, -0.00175, 0.0],
+        [0.7071, 0.7071, 0.0, 0.0],
+    ),
+    (
+        "little_2",
+        "little_1",
+        [0.0219, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+    (
+        "little_3",
+        "little_2",
+        [0.019, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0],
+    ),
+];
+
+/// Length and radius of each link's capsule along its +x (hands-facts §2.5).
+fn icub_capsule(name: &str) -> (f64, f64) {
+    match name {
+        "thumb_0" => (0.021, 0.0065),
+        "thumb_1" | "index_1" | "ring_1" | "middle_1" => (0.026, 0.0065),
+        "little_1" => (0.022, 0.0065),
+        "thumb_2" | "index_2" | "ring_2" => (0.022, 0.006),
+        "middle_2" => (0.024, 0.006),
+        "little_2" => (0.019, 0.006),
+        "index_0" | "ring_0" | "little_0" | "middle_0" => (0.015, 0.006),
+        _ => (0.018, 0.0065), // distal links (x_3)
+    }
+}
+
+fn icub(quality: Quality) -> String {
+    let camera = r#"<camera name="front" pos="-0.05 -0.36 0.2" xyaxes="1 0 0 0 0.3 1"/>"#;
+    let mut s = header("icub_hand", quality, camera);
+    s.push_str(
+        r#"    <body name="palm" pos="0.02 0 0.08">
+      <geom name="palm" type="box" size="0.0394 0.0335 0.0149" pos="-0.0257 0.0063 0.0067" quat="0.7011 -0.7011 0.0923 0.0923" material="palm"/>
+"#,
+    );
+    // Nest the links: write each body, recursing into its children.
+    fn write_body(s: &mut String, name: &str, depth: usize) {
+        let Some((_, _, pos, quat)) = ICUB_LINKS.iter().find(|l| l.0 == name) else {
+            return;
+        };
+        let pad = "  ".repeat(depth + 3);
+        // middle_0 is fixed at 0 (no axis drives it): a body without a joint.
+        let joint = COUPLED_JOINTS
+            .iter()
+            .find(|j| j.name == name && j.axis.is_some());
+        let range = match name {
+            "index_0" => "-20 0".to_string(),
+            "ring_0" | "little_0" => "0 20".to_string(),
+            _ => "0 90".to_string(),
+        };
+        let (len, r) = icub_capsule(name);
+        let _ = writeln!(
+            s,
+            r#"{pad}<body name="{name}" pos="{} {} {}" quat="{} {} {} {}">"#,
+            pos[0], pos[1], pos[2], quat[0], quat[1], quat[2], quat[3]
+        );
+        if joint.is_some() {
+            let _ = writeln!(
+                s,
+                r#"{pad}  <joint name="{name}" axis="0 0 1" range="{range}"/>"#
+            );
+        }
+        let _ = writeln!(s, "{pad}  {}", capsule([0.0; 3], [len, 0.0, 0.0], r));
+        for child in ICUB_LINKS.iter().filter(|l| l.1 == name) {
+            write_body(s, child.0, depth + 1);
+        }
+        let _ = writeln!(s, "{pad}</body>");
+    }
+    for root in ICUB_LINKS.iter().filter(|l| l.1 == "palm") {
+        write_body(&mut s, root.0, 0);
+    }
+    s.push_str("    </body>\n  </worldbody>\n  <equality>\n");
+    // The couplingICubHandMk2 law as joint equalities (joint1 = polycoef(joint2)).
+    let ties = [
+        ("thumb_3", "thumb_2", 1.0),
+        ("index_3", "index_2", 1.0),
+        ("middle_3", "middle_2", 1.0),
+        ("ring_0", "index_0", -1.0),
+        ("little_0", "ring_0", 1.0),
+        ("ring_2", "ring_1", 1.0),
+        ("ring_3", "ring_1", 1.0),
+        ("little_1", "ring_1", 1.0),
+        ("little_2", "ring_1", 1.0),
+        ("little_3", "ring_1", 1.0),
+    ];
+    for (a, b, k) in ties {
+        let _ = writeln!(
+            s,
+            r#"    <joint joint1="{a}" joint2="{b}" polycoef="0 {k} 0 0 0"/>"#
+        );
+    }
+    s.push_str("  </equality>\n  <actuator>\n");
+    // The 9 axes drive their leader joints (the equalities carry the followers).
+    for (axis, leader) in [
+        ("hand_finger", "index_0"),
+        ("thumb_oppose", "thumb_0"),
+        ("thumb_proximal", "thumb_1"),
+        ("thumb_distal", "thumb_2"),
+        ("index_proximal", "index_1"),
+        ("index_distal", "index_2"),
+        ("middle_proximal", "middle_1"),
+        ("middle_distal", "middle_2"),
+        ("pinky", "ring_1"),
+    ] {
+        let _ = writeln!(
+            s,
+            r#"    <position name="{axis}" joint="{leader}" kp="0.5" forcerange="-2 2"/>"#
+        );
+    }
+    s.push_str("  </actuator>\n</mujoco>\n");
+    s
+}

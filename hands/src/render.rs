@@ -1,0 +1,246 @@
+//! Off-screen frames: MuJoCo's renderer on an OSMesa (CPU, llvmpipe) OpenGL context, so frames
+//! render with no display and no GPU, over SSH. Frames are RGB, top row first, and can be
+//! written as PNG.
+//!
+//! The recipe (`shared/design.md` §6): `OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, NULL)` and
+//! `OSMesaMakeCurrent` on a CPU buffer, then MuJoCo's context in offscreen mode; rows come back
+//! bottom-up and are flipped; the MuJoCo context is dropped while the GL context is current.
+
+use std::ffi::c_void;
+use std::path::Path;
+
+use mujoco_rs::prelude::MjModel;
+use mujoco_rs::wrappers::mj_rendering::{MjrContext, MjrRectangle};
+use mujoco_rs::wrappers::mj_visualization::{MjvCamera, MjvOption, MjvPerturb, MjvScene};
+
+use crate::mjcf::MAX_FRAME;
+use crate::sim::Simulation;
+
+const OSMESA_RGBA: u32 = 0x1908;
+const GL_UNSIGNED_BYTE: u32 = 0x1401;
+
+#[link(name = "OSMesa")]
+extern "C" {
+    fn OSMesaCreateContextExt(
+        format: u32,
+        depth: i32,
+        stencil: i32,
+        accum: i32,
+        share: *mut c_void,
+    ) -> *mut c_void;
+    fn OSMesaMakeCurrent(
+        ctx: *mut c_void,
+        buffer: *mut c_void,
+        kind: u32,
+        width: i32,
+        height: i32,
+    ) -> u8;
+    fn OSMesaDestroyContext(ctx: *mut c_void);
+}
+
+/// Why a frame could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// OSMesa refused to create or bind a context.
+    #[error("OSMesa: {0}")]
+    Context(String),
+    /// A frame size the scene does not allow.
+    #[error("frame size {0}×{1} is outside 16×16..={2}×{3}")]
+    Size(u32, u32, u32, u32),
+    /// MuJoCo could not read the frame back.
+    #[error("reading the frame: {0}")]
+    Read(String),
+    /// The PNG could not be written.
+    #[error("writing {path}: {message}")]
+    Write {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// An RGB frame, top row first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width × height × 3` bytes.
+    pub rgb: Vec<u8>,
+}
+
+impl Frame {
+    /// Write as PNG (through a temporary file and a rename).
+    pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
+        let fail = |message: String| RenderError::Write {
+            path: path.display().to_string(),
+            message,
+        };
+        let tmp = path.with_extension("png.tmp");
+        image::save_buffer_with_format(
+            &tmp,
+            &self.rgb,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| fail(e.to_string()))?;
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            fail(e.to_string())
+        })
+    }
+}
+
+/// An off-screen renderer for one model and frame size. Not `Send`: the GL context belongs to
+/// the thread that made it.
+pub struct Renderer {
+    ctx: *mut c_void,
+    // Boxed so its address stays fixed for OSMesa while the renderer moves.
+    _buffer: Box<[u8]>,
+    context: Option<MjrContext>,
+    scene: MjvScene,
+    width: u32,
+    height: u32,
+}
+
+impl Renderer {
+    /// A renderer for the simulation's model at `width × height`.
+    pub fn new(sim: &Simulation, width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::for_model(sim.model(), width, height)
+    }
+
+    fn for_model(model: &MjModel, width: u32, height: u32) -> Result<Self, RenderError> {
+        if !(16..=MAX_FRAME.0).contains(&width) || !(16..=MAX_FRAME.1).contains(&height) {
+            return Err(RenderError::Size(width, height, MAX_FRAME.0, MAX_FRAME.1));
+        }
+        // SAFETY: plain C calls; the buffer outlives the context (dropped after it in Drop),
+        // and MuJoCo's context is made while this GL context is current on this thread.
+        unsafe {
+            let ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut());
+            if ctx.is_null() {
+                return Err(RenderError::Context("OSMesaCreateContextExt failed".into()));
+            }
+            let mut buffer = vec![0u8; width as usize * height as usize * 4].into_boxed_slice();
+            if OSMesaMakeCurrent(
+                ctx,
+                buffer.as_mut_ptr().cast(),
+                GL_UNSIGNED_BYTE,
+                width as i32,
+                height as i32,
+            ) == 0
+            {
+                OSMesaDestroyContext(ctx);
+                return Err(RenderError::Context("OSMesaMakeCurrent failed".into()));
+            }
+            let mut context = MjrContext::new(model);
+            context.offscreen();
+            Ok(Self {
+                ctx,
+                _buffer: buffer,
+                context: Some(context),
+                scene: MjvScene::new(model, 2000),
+                width,
+                height,
+            })
+        }
+    }
+
+    /// Render the simulation's current state from its first camera.
+    pub fn render(&mut self, sim: &mut Simulation) -> Result<Frame, RenderError> {
+        let data = sim.data_mut();
+        let mut camera = MjvCamera::new_fixed(0);
+        self.scene.update(
+            data,
+            &MjvOption::default(),
+            &MjvPerturb::default(),
+            &mut camera,
+        );
+        let viewport = MjrRectangle {
+            left: 0,
+            bottom: 0,
+            width: self.width as i32,
+            height: self.height as i32,
+        };
+        let context = self
+            .context
+            .as_ref()
+            .ok_or_else(|| RenderError::Read("no context".into()))?;
+        self.scene.render(&viewport, context);
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut rgb = vec![0u8; w * h * 3];
+        context
+            .read_pixels(Some(&mut rgb), None, &viewport)
+            .map_err(|e| RenderError::Read(format!("{e:?}")))?;
+        // OpenGL rows are bottom-up.
+        let mut flipped = vec![0u8; rgb.len()];
+        for (row, chunk) in rgb.chunks_exact(w * 3).enumerate() {
+            flipped[(h - 1 - row) * w * 3..(h - row) * w * 3].copy_from_slice(chunk);
+        }
+        Ok(Frame {
+            width: self.width,
+            height: self.height,
+            rgb: flipped,
+        })
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // MuJoCo's context must go while the GL context is still current.
+        self.context = None;
+        // SAFETY: the context was created by OSMesaCreateContextExt and is destroyed once.
+        unsafe { OSMesaDestroyContext(self.ctx) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mjcf::Quality;
+    use crate::spec::HandKind;
+
+    /// Pixels close to the hand material's colour (0.25, 0.42, 0.78) under lighting: blue
+    /// clearly above red and green.
+    fn hand_pixels(f: &Frame) -> usize {
+        f.rgb
+            .chunks_exact(3)
+            .filter(|p| {
+                let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+                b > 60 && b > r + 40 && b > g + 15
+            })
+            .count()
+    }
+
+    #[test]
+    fn frames_show_the_hand_and_repeat_exactly() {
+        for hand in HandKind::ALL {
+            let mut sim = Simulation::hand(hand, Quality::Fast).expect("scene");
+            let mid: Vec<f64> = hand
+                .spec()
+                .joints
+                .iter()
+                .map(|j| (j.min_deg + j.max_deg) / 2.0)
+                .collect();
+            sim.set_posture(hand, &mid).expect("posture");
+            let mut r = Renderer::new(&sim, 320, 240).expect("renderer");
+            let a = r.render(&mut sim).expect("frame");
+            let b = r.render(&mut sim).expect("frame");
+            assert_eq!(a, b, "{hand:?}: the same state rendered differently");
+            let n = hand_pixels(&a);
+            assert!(
+                n > 320 * 240 / 100,
+                "{hand:?}: only {n} hand-coloured pixels"
+            );
+            let first = &a.rgb[..3];
+            assert!(
+                a.rgb.chunks_exact(3).any(|p| p != first),
+                "{hand:?}: a flat image"
+            );
+        }
+    }
+}

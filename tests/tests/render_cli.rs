@@ -1,0 +1,111 @@
+//! `synergy render` through OSMesa: real PNG files that show the hand.
+
+use std::path::Path;
+
+use synergy_tests::{fixture, stderr, stdout, synergy};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Hand-coloured (blue material) pixels of a PNG and its size.
+fn hand_pixels(png: &Path) -> (usize, u32, u32) {
+    let img = image::open(png).expect("a PNG").to_rgb8();
+    let n = img
+        .pixels()
+        .filter(|p| {
+            let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+            b > 60 && b > r + 40 && b > g + 15
+        })
+        .count();
+    (n, img.width(), img.height())
+}
+
+#[test]
+fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for (data, name) in [("icub.csv", "icub"), ("shadow.csv", "shadow")] {
+        let out = dir.path().join(name);
+        let o = synergy([
+            "render",
+            "--data",
+            s(&fixture(data)),
+            "--from-pair",
+            "0,4",
+            "--steps",
+            "3",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(stdout(&o).contains("wrote 3 frame(s)"), "{}", stdout(&o));
+        for k in 0..3 {
+            let (n, w, h) = hand_pixels(&out.join(format!("frame_{k:03}.png")));
+            assert_eq!((w, h), (320, 240));
+            assert!(
+                n > 320 * 240 / 100,
+                "{name} frame {k}: only {n} hand pixels"
+            );
+        }
+        let first = std::fs::read(out.join("frame_000.png")).expect("png");
+        let last = std::fs::read(out.join("frame_002.png")).expect("png");
+        assert_ne!(
+            first, last,
+            "{name}: the interpolation's ends look the same"
+        );
+        // The same input renders the same image.
+        let again = dir.path().join(format!("{name}-again"));
+        let o = synergy([
+            "render",
+            "--data",
+            s(&fixture(data)),
+            "--grasp",
+            "0",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--out",
+            s(&again),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(again.join("frame_000.png")).expect("png"),
+            first
+        );
+    }
+    let o = synergy([
+        "render",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--grasp",
+        "99",
+        "--out",
+        s(&dir.path().join("x")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("grasp index 99 is out of range"),
+        "{}",
+        stderr(&o)
+    );
+    let o = synergy([
+        "render",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--grasp",
+        "0",
+        "--out",
+        "/proc/no-such-dir/frames",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot create /proc/no-such-dir/frames"),
+        "{}",
+        stderr(&o)
+    );
+}
