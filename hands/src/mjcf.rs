@@ -184,7 +184,9 @@ fn shadow(quality: Quality) -> String {
 }
 
 /// (name, parent, pos, quat) of the iCub links, hands-facts §2.2 (r_hand frame: fingers
-/// along -x, palm facing -y; every joint turns about its link's local z).
+/// along -x, palm facing -y; every joint turns about its link's local z). The quaternions are
+/// the table's four-digit values (MuJoCo normalises them), not approximations of constants.
+#[allow(clippy::approx_constant)]
 const ICUB_LINKS: [(&str, &str, [f64; 3], [f64; 4]); 20] = [
     (
         "thumb_0",
