@@ -22,5 +22,6 @@ pub mod dataset;
 pub mod eval;
 pub mod log;
 pub mod model;
+pub mod plot;
 pub mod plugins;
 pub mod sweep;

@@ -312,6 +312,156 @@ pub fn results_csv(results: &[CellResult]) -> String {
     s
 }
 
+/// Reads one number of a cell's result (a figure's y value).
+type CellValue = Box<dyn Fn(&CellResult) -> Option<f64>>;
+
+/// One line per model (value against d_z) for one hand and KL weight.
+pub fn figure_series(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> Vec<crate::plot::Series> {
+    let mut models: Vec<&ModelSpec> = Vec::new();
+    for r in results.iter().filter(|r| r.cell.hand == hand) {
+        if !models.contains(&&r.cell.model) {
+            models.push(&r.cell.model);
+        }
+    }
+    models
+        .into_iter()
+        .map(|m| {
+            let mut points: Vec<(f64, Option<f64>)> = results
+                .iter()
+                .filter(|r| {
+                    r.cell.hand == hand
+                        && &r.cell.model == m
+                        && (r.cell.kl == kl || *m == ModelSpec::Pca)
+                })
+                .map(|r| (r.cell.dz as f64, value(r)))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            crate::plot::Series {
+                name: m.id().to_string(),
+                points,
+            }
+        })
+        .collect()
+}
+
+/// Write `report.md` (tables and plots of every figure) and the plots into `out`; returns
+/// the Markdown text.
+pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String> {
+    let mut hands: Vec<&str> = Vec::new();
+    let mut kls: Vec<f64> = Vec::new();
+    for r in results {
+        if !hands.contains(&r.cell.hand.as_str()) {
+            hands.push(&r.cell.hand);
+        }
+        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
+            kls.push(r.cell.kl);
+        }
+    }
+    if kls.is_empty() {
+        kls.extend(results.first().map(|r| r.cell.kl));
+    }
+    let failed: Vec<&CellResult> = results.iter().filter(|r| r.error.is_some()).collect();
+    let mut md = String::from("# Sweep report\n\n");
+    md.push_str(&format!(
+        "{} cells, {} failed. Reconstruction error is the MSE in degrees² over the dataset; smoothness is the mean accumulated smoothness (degrees) over the evaluated pairs.\n\n",
+        results.len(),
+        failed.len()
+    ));
+    let mut figure = 0;
+    for hand in &hands {
+        for &kl in &kls {
+            let mut charts: Vec<(String, String, CellValue)> = vec![(
+                "reconstruction".into(),
+                "reconstruction MSE (deg²)".into(),
+                Box::new(|r: &CellResult| r.reconstruction_mse_deg2),
+            )];
+            for a in Algorithm::ALL {
+                let id = a.id().to_string();
+                charts.push((
+                    format!("smoothness_{id}"),
+                    format!("accumulated smoothness, {id} (deg)"),
+                    Box::new(move |r: &CellResult| r.smoothness_mean.get(&id).copied()),
+                ));
+            }
+            for (stem, what, value) in &charts {
+                figure += 1;
+                let series = figure_series(results, hand, kl, value.as_ref());
+                let png = format!("{stem}_{hand}_kl{kl}.png");
+                let plotted = crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok();
+                md.push_str(&format!(
+                    "## Figure {figure}: {hand}, {what} against d_z (KL weight {kl})\n\n"
+                ));
+                if plotted {
+                    md.push_str(&format!("![{what}]({png})\n\n"));
+                    let legend: Vec<String> = series
+                        .iter()
+                        .enumerate()
+                        .map(|(k, s)| {
+                            format!(
+                                "{} = {}",
+                                crate::plot::PALETTE[k % crate::plot::PALETTE.len()].1,
+                                s.name
+                            )
+                        })
+                        .collect();
+                    md.push_str(&format!("Legend: {}.\n\n", legend.join(", ")));
+                }
+                let csv = figure_csv(results, hand, kl, value.as_ref());
+                let mut lines = csv.lines();
+                let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+                md.push_str(&format!(
+                    "| {} |\n|{}\n",
+                    header.join(" | "),
+                    "---|".repeat(header.len())
+                ));
+                for l in lines {
+                    let cells: Vec<String> = l
+                        .split(',')
+                        .map(|v| {
+                            v.parse::<f64>().map_or("—".into(), |x| {
+                                if x.fract() == 0.0 && x < 100.0 {
+                                    format!("{x}")
+                                } else {
+                                    format!("{x:.2}")
+                                }
+                            })
+                        })
+                        .collect();
+                    md.push_str(&format!("| {} |\n", cells.join(" | ")));
+                }
+                md.push('\n');
+            }
+        }
+    }
+    if !failed.is_empty() {
+        md.push_str("## Failed cells\n\n");
+        for r in failed {
+            md.push_str(&format!(
+                "- `{}`: {}\n",
+                r.cell.id(),
+                r.error.as_deref().unwrap_or("")
+            ));
+        }
+    }
+    crate::dataset::write_atomically(&out.join("report.md"), md.as_bytes())
+        .map_err(|e| format!("cannot write report.md: {e}"))?;
+    Ok(md)
+}
+
+/// The results a sweep folder holds (its `results.json`).
+pub fn read_results(out: &Path) -> Result<Vec<CellResult>, String> {
+    let path = out.join("results.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("{}: cannot read the sweep results: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a sweep results file: {e}", path.display()))
+}
+
 /// A figure-style table for one hand and KL weight: rows d_z, columns models, cells `value`.
 pub fn figure_csv(
     results: &[CellResult],

@@ -68,6 +68,40 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
         cell.join("model").join("manifest.json").exists() && cell.join("evaluation.json").exists()
     );
 
+    // The report: every figure as a plot and a table, the failed cell listed.
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    assert!(
+        report.contains("## Figure 1: icub, reconstruction MSE (deg²) against d_z"),
+        "{report}"
+    );
+    assert_eq!(
+        report.matches("## Figure ").count(),
+        10,
+        "2 hands × (reconstruction + 4 algorithms)"
+    );
+    assert!(
+        report.contains("- `icub-pca-dz10-kl0.001`: PCA: PCA latent size must be 1..=9"),
+        "{report}"
+    );
+    let png = out.join("smoothness_a-star_shadow_kl0.001.png");
+    let img = image::open(&png).expect("plot").to_rgb8();
+    let blue = img.pixels().filter(|p| p.0 == [31, 119, 180]).count();
+    assert!(blue > 200, "the first series is drawn: {blue} pixels");
+    let o = synergy(["report", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("shadow, KL weight 0.001: mean accumulated smoothness, a-star (deg)"),
+        "{}",
+        stdout(&o)
+    );
+    let o = synergy(["report", s(dir.path())]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("results.json: cannot read the sweep results"),
+        "{}",
+        stderr(&o)
+    );
+
     // Resume: finished cells are skipped (their files untouched), the failed one runs again.
     let before = std::fs::metadata(cell.join("cell.json"))
         .and_then(|m| m.modified())

@@ -56,6 +56,11 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Render grasps or joint-space interpolations to PNG frames off-screen (OSMesa).
     Render(render::RenderArgs),
+    /// Print a sweep's tables and write its report.md with the plots.
+    Report {
+        /// The sweep's results folder.
+        dir: PathBuf,
+    },
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
@@ -222,5 +227,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Eval(args) => eval::run(args, out),
         Command::Sweep(args) => sweep::run(args, out),
         Command::Render(args) => render::run(args, out),
+        Command::Report { dir } => sweep::report(&dir, out),
     }
 }

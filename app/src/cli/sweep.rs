@@ -182,6 +182,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     })
     .map_err(anyhow::Error::msg)?;
     write_tables(&args.out, &results, &plan)?;
+    sweep::write_report(&args.out, &results).map_err(anyhow::Error::msg)?;
     let failed = results.iter().filter(|r| r.error.is_some()).count();
     for (_, ds) in &plan.datasets {
         let hand = ds.hand().id();
@@ -217,6 +218,46 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     } else {
         Status::Done
     })
+}
+
+/// `synergy report DIR`: print a sweep's tables and (re)write its report.md and plots.
+pub(super) fn report(dir: &std::path::Path, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let results = sweep::read_results(dir).map_err(anyhow::Error::msg)?;
+    let mut hands: Vec<String> = Vec::new();
+    let mut kls: Vec<f64> = Vec::new();
+    for r in &results {
+        if !hands.contains(&r.cell.hand) {
+            hands.push(r.cell.hand.clone());
+        }
+        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
+            kls.push(r.cell.kl);
+        }
+    }
+    for hand in &hands {
+        for &kl in &kls {
+            writeln!(out, "\n{hand}, KL weight {kl}: reconstruction MSE (deg²)")?;
+            write!(
+                out,
+                "{}",
+                figure_table(&results, hand, kl, &|r| r.reconstruction_mse_deg2)
+            )?;
+            for a in Algorithm::ALL {
+                let id = a.id().to_string();
+                writeln!(
+                    out,
+                    "{hand}, KL weight {kl}: mean accumulated smoothness, {id} (deg)"
+                )?;
+                write!(
+                    out,
+                    "{}",
+                    figure_table(&results, hand, kl, &|r| r.smoothness_mean.get(&id).copied())
+                )?;
+            }
+        }
+    }
+    sweep::write_report(dir, &results).map_err(anyhow::Error::msg)?;
+    writeln!(out, "\nwrote {}", dir.join("report.md").display())?;
+    Ok(Status::Done)
 }
 
 fn figure_table(
@@ -263,6 +304,10 @@ fn write_tables(
             .with_context(|| format!("cannot write {name}"))
     };
     put("results.csv".into(), sweep::results_csv(results))?;
+    put(
+        "results.json".into(),
+        serde_json::to_string_pretty(results)?,
+    )?;
     for (_, ds) in &plan.datasets {
         let hand = ds.hand().id();
         for &kl in &plan.kls {
