@@ -8,12 +8,12 @@ use serde_json::json;
 
 use super::table::Table;
 use super::{DataCommand, Status};
-use crate::dataset::{self, prepare, Dataset, DatasetError, Format, LoadOptions, Summary};
+use crate::dataset::{self, prepare, DatasetError, Format, Summary};
 
 pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Status> {
     match cmd {
         DataCommand::Info { file, load, json } => {
-            let Some(ds) = load_or_report(&file, &load.options()?)? else {
+            let Some(ds) = load.load(&file)? else {
                 return Ok(Status::Failed);
             };
             let summary = Summary::of(&ds);
@@ -75,7 +75,7 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
             load,
             force,
         } => {
-            let Some(ds) = load_or_report(&input, &load.options()?)? else {
+            let Some(ds) = load.load(&input)? else {
                 return Ok(Status::Failed);
             };
             let format = Format::of_path(&output).map_err(anyhow::Error::msg)?;
@@ -118,7 +118,7 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
             seed,
             json,
         } => {
-            let Some(ds) = load_or_report(&file, &load.options()?)? else {
+            let Some(ds) = load.load(&file)? else {
                 return Ok(Status::Failed);
             };
             let pairs = prepare::draw_pairs(ds.labels(), count, seed);
@@ -143,17 +143,6 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
                 }
             }
             Ok(Status::Done)
-        }
-    }
-}
-
-/// Load a dataset; on problems print them all and return `None`.
-fn load_or_report(path: &Path, options: &LoadOptions) -> anyhow::Result<Option<Dataset>> {
-    match dataset::load(path, options) {
-        Ok(ds) => Ok(Some(ds)),
-        Err(e) => {
-            report(&e);
-            Ok(None)
         }
     }
 }

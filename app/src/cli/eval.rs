@@ -62,12 +62,8 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
         .data
         .clone()
         .unwrap_or_else(|| PathBuf::from(&model.manifest.dataset.file));
-    let ds = match dataset::load(&data, &args.load.options()?) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("{e}");
-            return Ok(Status::Failed);
-        }
+    let Some(ds) = args.load.load(&data)? else {
+        return Ok(Status::Failed);
     };
     if args.k == 0 || args.steps < 2 || args.pairs == 0 {
         anyhow::bail!("--k and --pairs must be at least 1 and --steps at least 2");

@@ -145,6 +145,17 @@ struct LoadArgs {
 }
 
 impl LoadArgs {
+    /// Read a dataset; on problems, print them all (stderr) and return `None`.
+    fn load(&self, path: &std::path::Path) -> anyhow::Result<Option<crate::dataset::Dataset>> {
+        match crate::dataset::load(path, &self.options()?) {
+            Ok(ds) => Ok(Some(ds)),
+            Err(e) => {
+                eprintln!("{e}");
+                Ok(None)
+            }
+        }
+    }
+
     fn options(&self) -> anyhow::Result<LoadOptions> {
         if !(self.tolerance >= 0.0 && self.tolerance.is_finite()) {
             anyhow::bail!(

@@ -87,16 +87,6 @@ pub(super) struct TrainArgs {
     json: bool,
 }
 
-fn load_dataset(path: &Path, load: &LoadArgs) -> anyhow::Result<Option<Dataset>> {
-    match dataset::load(path, &load.options()?) {
-        Ok(d) => Ok(Some(d)),
-        Err(e) => {
-            eprintln!("{e}");
-            Ok(None)
-        }
-    }
-}
-
 /// The built-in metric or a plugin by name. Plugins that fail to load are reported one line
 /// each when the wanted one is not found.
 pub(super) fn metric_by_name(
@@ -134,7 +124,7 @@ pub(super) fn metric_by_name(
 }
 
 pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+    let Some(ds) = args.load.load(&args.data)? else {
         return Ok(Status::Failed);
     };
     if args.out.join(MANIFEST_FILE).exists() && !args.force {
@@ -355,7 +345,7 @@ pub(super) struct EncodeArgs {
 
 pub(super) fn encode(args: EncodeArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
-    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+    let Some(ds) = args.load.load(&args.data)? else {
         return Ok(Status::Failed);
     };
     let e = model.encode_dataset(&ds).map_err(anyhow::Error::msg)?;
@@ -446,7 +436,7 @@ pub(super) struct ReconstructArgs {
 
 pub(super) fn reconstruct(args: ReconstructArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let model = TrainedModel::load(&args.model).map_err(anyhow::Error::msg)?;
-    let Some(ds) = load_dataset(&args.data, &args.load)? else {
+    let Some(ds) = args.load.load(&args.data)? else {
         return Ok(Status::Failed);
     };
     if ds.content_hash() != model.manifest.dataset.sha256 {

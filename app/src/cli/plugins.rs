@@ -10,7 +10,6 @@ use serde_json::json;
 use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::dataset::prepare::Prepared;
-use crate::dataset::{self};
 use crate::model::metric::check_or_project;
 use crate::model::MetricInput;
 use crate::plugins::{self, resolve_params, Plugin};
@@ -179,12 +178,8 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             strict,
         } => {
             let path = data.unwrap_or_else(default_dataset);
-            let ds = match dataset::load(&path, &load.options()?) {
-                Ok(d) => d,
-                Err(e) => {
-                    eprintln!("{e}");
-                    return Ok(Status::Failed);
-                }
+            let Some(ds) = load.load(&path)? else {
+                return Ok(Status::Failed);
             };
             let prepared = Prepared::new(&ds);
             let input = MetricInput {

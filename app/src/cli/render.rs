@@ -10,7 +10,6 @@ use synergy_hands::render::Renderer;
 use synergy_hands::sim::Simulation;
 
 use super::{plugins::default_dataset, LoadArgs, Status};
-use crate::dataset;
 
 /// `synergy render` arguments.
 #[derive(Debug, Args)]
@@ -45,12 +44,8 @@ pub(super) struct RenderArgs {
 
 pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let path = args.data.clone().unwrap_or_else(default_dataset);
-    let ds = match dataset::load(&path, &args.load.options()?) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("{e}");
-            return Ok(Status::Failed);
-        }
+    let Some(ds) = args.load.load(&path)? else {
+        return Ok(Status::Failed);
     };
     let check = |i: usize| -> anyhow::Result<usize> {
         if i >= ds.len() {

@@ -98,13 +98,10 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     let dzs = parse_dz(&args.dz)?;
     let mut loaded = Vec::new();
     for file in &args.data {
-        match dataset::load(file, &args.load.options()?) {
-            Ok(d) => loaded.push((file.clone(), d)),
-            Err(e) => {
-                eprintln!("{e}");
-                return Ok(Status::Failed);
-            }
-        }
+        let Some(d) = args.load.load(file)? else {
+            return Ok(Status::Failed);
+        };
+        loaded.push((file.clone(), d));
     }
     let models: Vec<ModelSpec> = args.models.iter().map(|m| ModelSpec::parse(m)).collect();
     let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
@@ -184,29 +181,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     write_tables(&args.out, &results, &plan)?;
     sweep::write_report(&args.out, &results).map_err(anyhow::Error::msg)?;
     let failed = results.iter().filter(|r| r.error.is_some()).count();
-    for (_, ds) in &plan.datasets {
-        let hand = ds.hand().id();
-        for &kl in &plan.kls {
-            writeln!(out, "\n{hand}, KL weight {kl}: reconstruction MSE (deg²)")?;
-            write!(
-                out,
-                "{}",
-                figure_table(&results, hand, kl, &|r| r.reconstruction_mse_deg2)
-            )?;
-            writeln!(
-                out,
-                "{hand}, KL weight {kl}: mean accumulated smoothness, interpolation (deg)"
-            )?;
-            write!(
-                out,
-                "{}",
-                figure_table(&results, hand, kl, &|r| r
-                    .smoothness_mean
-                    .get("interpolation")
-                    .copied())
-            )?;
-        }
-    }
+    print_tables(&results, out)?;
     writeln!(
         out,
         "\n{total} cells ({failed} failed) in {:.1} s; tables in {}",
@@ -223,9 +198,17 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
 /// `synergy report DIR`: print a sweep's tables and (re)write its report.md and plots.
 pub(super) fn report(dir: &std::path::Path, out: &mut dyn Write) -> anyhow::Result<Status> {
     let results = sweep::read_results(dir).map_err(anyhow::Error::msg)?;
+    print_tables(&results, out)?;
+    sweep::write_report(dir, &results).map_err(anyhow::Error::msg)?;
+    writeln!(out, "\nwrote {}", dir.join("report.md").display())?;
+    Ok(Status::Done)
+}
+
+/// Every figure's table, per hand and KL weight.
+fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<()> {
     let mut hands: Vec<String> = Vec::new();
     let mut kls: Vec<f64> = Vec::new();
-    for r in &results {
+    for r in results {
         if !hands.contains(&r.cell.hand) {
             hands.push(r.cell.hand.clone());
         }
@@ -239,7 +222,7 @@ pub(super) fn report(dir: &std::path::Path, out: &mut dyn Write) -> anyhow::Resu
             write!(
                 out,
                 "{}",
-                figure_table(&results, hand, kl, &|r| r.reconstruction_mse_deg2)
+                figure_table(results, hand, kl, &|r| r.reconstruction_mse_deg2)
             )?;
             for a in Algorithm::ALL {
                 let id = a.id().to_string();
@@ -250,14 +233,12 @@ pub(super) fn report(dir: &std::path::Path, out: &mut dyn Write) -> anyhow::Resu
                 write!(
                     out,
                     "{}",
-                    figure_table(&results, hand, kl, &|r| r.smoothness_mean.get(&id).copied())
+                    figure_table(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied())
                 )?;
             }
         }
     }
-    sweep::write_report(dir, &results).map_err(anyhow::Error::msg)?;
-    writeln!(out, "\nwrote {}", dir.join("report.md").display())?;
-    Ok(Status::Done)
+    Ok(())
 }
 
 fn figure_table(
