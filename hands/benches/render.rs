@@ -1,0 +1,177 @@
+//! Frames per second of off-screen rendering (render + PNG write) for a 9-step regrasp
+//! sequence at 640×480 per quality setting, beside the Python `mujoco` package's `Renderer`
+//! (MUJOCO_GL=osmesa) on the same scene when `$SYNERGY_BENCH_PYTHON` (default `python3`) can
+//! import mujoco; and `mj_step` per second of each hand's scene.
+//!
+//! `cargo bench -p synergy-hands --bench render`
+
+use std::process::Command;
+use std::time::Instant;
+
+use synergy_hands::mjcf::{scene, Quality};
+use synergy_hands::render::Renderer;
+use synergy_hands::sim::Simulation;
+use synergy_hands::HandKind;
+
+const STEPS: usize = 9;
+const ROUNDS: usize = 3;
+
+/// A 9-step joint-space interpolation from the hand's lower limits to mid-range.
+fn sequence(hand: HandKind) -> Vec<Vec<f64>> {
+    let joints = hand.spec().joints;
+    (0..STEPS)
+        .map(|k| {
+            let t = k as f64 / (STEPS - 1) as f64;
+            joints
+                .iter()
+                .map(|j| j.min_deg + t * 0.5 * j.span_deg())
+                .collect()
+        })
+        .collect()
+}
+
+fn ours(hand: HandKind, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
+    let mut sim = Simulation::hand(hand, quality).expect("scene");
+    let mut r = Renderer::new(&sim, 640, 480).expect("renderer");
+    let seq = sequence(hand);
+    let (mut render_s, mut total_s) = (0.0, 0.0);
+    for round in 0..=ROUNDS {
+        let start = Instant::now();
+        let mut render = 0.0;
+        for (k, p) in seq.iter().enumerate() {
+            sim.set_posture(hand, p).expect("posture");
+            let t = Instant::now();
+            let frame = r.render(&mut sim).expect("frame");
+            render += t.elapsed().as_secs_f64();
+            frame.save_png(&dir.join(format!("f{k}.png"))).expect("png");
+        }
+        if round > 0 {
+            render_s += render;
+            total_s += start.elapsed().as_secs_f64();
+        }
+    }
+    let frames = (STEPS * ROUNDS) as f64;
+    (frames / render_s, frames / total_s)
+}
+
+fn python_fps(hand: HandKind, quality: Quality, dir: &std::path::Path) -> Result<f64, String> {
+    let python = std::env::var("SYNERGY_BENCH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let xml = dir.join("scene.xml");
+    std::fs::write(&xml, scene(hand, quality)).map_err(|e| e.to_string())?;
+    let joints: Vec<String> = match hand {
+        HandKind::Shadow => hand.spec().joint_names().map(String::from).collect(),
+        HandKind::ICub => vec![],
+    };
+    let script = r#"
+import sys, time, json, math
+import mujoco
+m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)
+r = mujoco.Renderer(m, 480, 640)
+seq = json.loads(sys.argv[2]); names = json.loads(sys.argv[3]); out = sys.argv[4]
+from PIL import Image
+def frame(k, p):
+    for n, a in zip(names, p):
+        d.qpos[m.jnt_qposadr[m.joint(n).id]] = math.radians(a)
+    mujoco.mj_forward(m, d); r.update_scene(d, camera=0)
+    Image.fromarray(r.render()).save(f"{out}/p{k}.png")
+for k, p in enumerate(seq): frame(k, p)
+t = time.perf_counter()
+for _ in range(3):
+    for k, p in enumerate(seq): frame(k, p)
+print(len(seq) * 3 / (time.perf_counter() - t))
+"#;
+    let seq = serde_json_like(&sequence(hand));
+    let names = format!(
+        "[{}]",
+        joints
+            .iter()
+            .map(|j| format!("\"{j}\""))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let out = Command::new(&python)
+        .env("MUJOCO_GL", "osmesa")
+        .args([
+            "-c",
+            script,
+            xml.to_str().unwrap_or(""),
+            &seq,
+            &names,
+            dir.to_str().unwrap_or(""),
+        ])
+        .output()
+        .map_err(|e| format!("cannot run {python}: {e}"))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        return Err(err.lines().last().unwrap_or("failed").to_string());
+    }
+    String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .map_err(|e| format!("{e}"))
+}
+
+fn serde_json_like(seq: &[Vec<f64>]) -> String {
+    let rows: Vec<String> = seq
+        .iter()
+        .map(|r| {
+            format!(
+                "[{}]",
+                r.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        })
+        .collect();
+    format!("[{}]", rows.join(","))
+}
+
+fn main() {
+    let dir = std::env::temp_dir().join(format!("synergy-render-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    println!("9-step sequence at 640×480, {ROUNDS} timed rounds; fps = frames per second\n");
+    println!(
+        "{:<7} {:<8} {:>11} {:>15} {:>15} {:>8}",
+        "hand", "quality", "render fps", "render+PNG fps", "Python fps", "ratio"
+    );
+    for hand in HandKind::ALL {
+        for (q, name) in [
+            (Quality::Fast, "fast"),
+            (Quality::Default, "default"),
+            (Quality::High, "high"),
+        ] {
+            let (render, export) = ours(hand, q, &dir);
+            // The Python peer sets joints by name; the iCub's couplings are ours, so it is
+            // timed on the Shadow scene only.
+            let (py, ratio) = if hand == HandKind::Shadow {
+                match python_fps(hand, q, &dir) {
+                    Ok(p) => (format!("{p:.1}"), format!("{:.2}", export / p)),
+                    Err(e) => {
+                        eprintln!("Python peer skipped: {e}");
+                        ("—".into(), "—".into())
+                    }
+                }
+            } else {
+                ("—".into(), "—".into())
+            };
+            println!(
+                "{:<7} {:<8} {render:>11.1} {export:>15.1} {py:>15} {ratio:>8}",
+                hand.id(),
+                name
+            );
+        }
+    }
+    println!();
+    for hand in HandKind::ALL {
+        let mut sim = Simulation::hand(hand, Quality::Fast).expect("scene");
+        let t = Instant::now();
+        sim.step(20_000);
+        println!(
+            "mj_step, {} scene: {:.0} steps/s",
+            hand.id(),
+            20_000.0 / t.elapsed().as_secs_f64()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
