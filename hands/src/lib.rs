@@ -11,6 +11,7 @@
 //! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside [`sim`].
 
 pub mod catalogue;
+pub mod grasp;
 pub mod icub;
 pub mod mjcf;
 pub mod render;

@@ -54,20 +54,38 @@ fn header(name: &str, quality: Quality, camera: &str) -> String {
   </asset>
   <default>
     <joint damping="0.05" armature="0.0002" frictionloss="0.01"/>
-    <geom material="hand" solref="0.005 1" solimp="0.5 0.99 0.0001" friction="1 0.005 0.0001"/>
+    <geom material="hand" solref="0.005 1" solimp="0.5 0.99 0.0001" friction="1 0.005 0.0001" contype="1" conaffinity="0"/>
   </default>
   <worldbody>
     <light name="key" pos="0.3 -0.5 0.8" dir="-0.3 0.5 -0.8" diffuse="0.8 0.8 0.8" castshadow="true"/>
     <light name="fill" pos="-0.4 -0.3 0.6" dir="0.4 0.3 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>
-    <geom name="floor" type="plane" size="1 1 0.05" material="floor"/>
+    <geom name="floor" type="plane" size="1 1 0.05" material="floor" contype="2" conaffinity="2"/>
     {camera}
 "#,
         MAX_FRAME.0, MAX_FRAME.1
     )
 }
 
-/// The scene of a hand.
+/// The scene of a hand holding nothing.
 pub fn scene(hand: HandKind, quality: Quality) -> String {
+    hand_scene(hand, quality)
+}
+
+/// The scene of a hand with a free object body `object` (MJCF `<body>` text), placed in the
+/// world body. Gravity is off: the grasp tests apply the object's weight as an external force
+/// in chosen directions. Hand geoms collide only with the object (contype 1, conaffinity 0;
+/// the object has contype 2, conaffinity 1), never with each other or the floor.
+pub fn scene_with_object(hand: HandKind, quality: Quality, object: &str) -> String {
+    let s = hand_scene(hand, quality);
+    let s = s.replacen(
+        r#"<option timestep="0.002""#,
+        r#"<option gravity="0 0 0" timestep="0.002""#,
+        1,
+    );
+    s.replacen("  </worldbody>", &format!("{object}\n  </worldbody>"), 1)
+}
+
+fn hand_scene(hand: HandKind, quality: Quality) -> String {
     match hand {
         HandKind::Shadow => shadow(quality),
         HandKind::ICub => icub(quality),

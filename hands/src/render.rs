@@ -114,7 +114,7 @@ impl Renderer {
         Self::for_model(sim.model(), width, height)
     }
 
-    fn for_model(model: &MjModel, width: u32, height: u32) -> Result<Self, RenderError> {
+    pub(crate) fn for_model(model: &MjModel, width: u32, height: u32) -> Result<Self, RenderError> {
         if !(16..=MAX_FRAME.0).contains(&width) || !(16..=MAX_FRAME.1).contains(&height) {
             return Err(RenderError::Size(width, height, MAX_FRAME.0, MAX_FRAME.1));
         }
@@ -152,7 +152,14 @@ impl Renderer {
 
     /// Render the simulation's current state from its first camera.
     pub fn render(&mut self, sim: &mut Simulation) -> Result<Frame, RenderError> {
-        let data = sim.data_mut();
+        self.render_data(sim.data_mut())
+    }
+
+    /// Render a state of the model this renderer was made for.
+    pub(crate) fn render_data(
+        &mut self,
+        data: &mut mujoco_rs::prelude::MjData<std::sync::Arc<MjModel>>,
+    ) -> Result<Frame, RenderError> {
         let mut camera = MjvCamera::new_fixed(0);
         self.scene.update(
             data,

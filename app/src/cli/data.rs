@@ -111,6 +111,90 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
             )?;
             Ok(Status::Done)
         }
+        DataCommand::Generate {
+            hand,
+            count,
+            seed,
+            out: path,
+            force,
+        } => {
+            if path.exists() && !force {
+                anyhow::bail!("{} exists: pass --force to replace it", path.display());
+            }
+            let started = std::time::Instant::now();
+            let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let mut last = std::time::Instant::now();
+            let mut progress = |kept: usize, attempts: usize| {
+                if last.elapsed() >= std::time::Duration::from_millis(if tty { 100 } else { 5000 })
+                    || kept == count
+                {
+                    last = std::time::Instant::now();
+                    let msg = format!(
+                        "generating: {kept}/{count} held, {attempts} attempts ({:.0} s)",
+                        started.elapsed().as_secs_f64()
+                    );
+                    if tty {
+                        eprint!("\r\x1b[2K{msg}");
+                    } else {
+                        eprintln!("{msg}");
+                    }
+                }
+            };
+            let (grasps, tally) = synergy_hands::grasp::generate(hand, count, seed, &mut progress)
+                .map_err(anyhow::Error::msg)?;
+            if tty {
+                eprintln!();
+            }
+            let d = hand.spec().dof();
+            let angles: Vec<f64> = grasps
+                .iter()
+                .flat_map(|g| g.degrees.iter().copied())
+                .collect();
+            let labels = grasps
+                .iter()
+                .map(|g| dataset::Label {
+                    object: g.object,
+                    grasp: g.grasp,
+                })
+                .collect();
+            let poses = grasps.iter().map(|g| g.pose).collect();
+            let ds = dataset::Dataset::new(
+                hand,
+                angles,
+                labels,
+                Some(poses),
+                &dataset::LoadOptions::default(),
+            )
+            .map_err(|e| {
+                anyhow::anyhow!("the generated grasps do not form a valid dataset:\n{e}")
+            })?;
+            debug_assert_eq!(ds.dof(), d);
+            dataset::save(&ds, &path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            let mut t = Table::new(&[">object", ">grasp type", ">kept", ">rejected"]);
+            let (mut k_all, mut r_all) = (0, 0);
+            for ((o, g), (k, r)) in &tally {
+                t.row(vec![
+                    o.to_string(),
+                    g.to_string(),
+                    k.to_string(),
+                    r.to_string(),
+                ]);
+                k_all += k;
+                r_all += r;
+            }
+            write!(out, "{t}")?;
+            writeln!(
+                out,
+                "wrote {}: {} {} grasps ({k_all} kept, {r_all} rejected, {:.0}% accepted) in {:.1} s, seed {seed}",
+                path.display(),
+                ds.len(),
+                hand.spec().name,
+                100.0 * k_all as f64 / (k_all + r_all).max(1) as f64,
+                started.elapsed().as_secs_f64()
+            )?;
+            Ok(Status::Done)
+        }
         DataCommand::Pairs {
             file,
             load,

@@ -112,6 +112,24 @@ enum DataCommand {
         #[arg(long)]
         force: bool,
     },
+    /// Generate a dataset of grasps the simulated hand holds (MuJoCo), seeded.
+    Generate {
+        /// `icub` or `shadow`.
+        #[arg(long, value_parser = parse_hand)]
+        hand: HandKind,
+        /// Grasps to keep.
+        #[arg(long, default_value_t = 100)]
+        count: usize,
+        /// Random seed; the same seed gives the same file.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output: a .csv file, or a folder for the NumPy pair.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace the output if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Draw same-object test pairs (0-based grasp indices) with a seed.
     Pairs {
         /// The dataset.

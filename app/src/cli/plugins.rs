@@ -55,17 +55,10 @@ pub(super) enum PluginsCommand {
     },
 }
 
-/// The dataset used when none is named: the bundled iCub data, or until the grasp generator
-/// has made it, the iCub test fixture.
+/// The dataset used when none is named: the bundled iCub data of this checkout.
 pub(super) fn default_dataset() -> PathBuf {
     let app = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let root = app.parent().unwrap_or(app);
-    let bundled = root.join("data").join("icub.csv");
-    if bundled.exists() {
-        bundled
-    } else {
-        root.join("tests").join("fixtures").join("icub.csv")
-    }
+    app.parent().unwrap_or(app).join("data").join("icub.csv")
 }
 
 fn params_text(p: &Plugin) -> String {

@@ -83,6 +83,31 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let hand = ds.hand();
+    // With recorded object poses, a single grasp is shown holding its object.
+    let held = match (args.grasp, ds.poses()) {
+        (Some(i), Some(poses)) => {
+            let object = synergy_hands::object(ds.labels()[i].object)
+                .ok_or_else(|| anyhow::anyhow!("unknown object"))?;
+            let mut scene =
+                synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
+            scene.set_state(ds.grasp(i), &poses[i]);
+            Some(scene)
+        }
+        _ => None,
+    };
+    if let Some(mut scene) = held {
+        let mut renderer = scene.renderer(args.width, args.height)?;
+        let frame = scene.frame(&mut renderer)?;
+        let file = args.out.join("frame_000.png");
+        frame.save_png(&file)?;
+        writeln!(
+            out,
+            "wrote 1 frame(s) of the {} hand holding its object to {}",
+            hand.spec().name,
+            args.out.display()
+        )?;
+        return Ok(Status::Done);
+    }
     let mut sim = Simulation::hand(hand, quality)?;
     let mut renderer = Renderer::new(&sim, args.width, args.height)?;
     for (k, p) in postures.iter().enumerate() {

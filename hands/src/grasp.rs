@@ -1,0 +1,671 @@
+//! Physically generated grasps: an object is placed in front of the palm (with seeded pose
+//! jitter), the fingers close under position control from an open pre-shape toward the grasp
+//! type's closed pre-shape until they meet it, and the grasp is kept only if a hold test passes.
+//!
+//! The hold test frees the object and pushes it with its own weight in six directions (±x,
+//! ±y, ±z, 0.25 s each; the scenes have gravity off so the direction can be chosen): it passes
+//! when at least two fingers touch the object at the end and the object moved less than
+//! [`MAX_DRIFT_M`]. The hand holds a recorded posture by aiming every flexion joint
+//! [`SQUEEZE_DEG`] further than the recorded angle ([`squeeze_targets`]); generation keeps only
+//! grasps that pass the test when re-simulated this way from the recorded state, so every kept
+//! grasp can be re-simulated from the dataset alone.
+
+use std::sync::Arc;
+
+use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+
+use crate::catalogue::{Approach, Object, Shape, OBJECTS};
+use crate::mjcf::{scene_with_object, Quality};
+use crate::spec::HandKind;
+
+/// Largest object drift during the hold test (metres).
+pub const MAX_DRIFT_M: f64 = 0.015;
+/// How far past a recorded angle each flexion joint aims to keep its grip (degrees).
+pub const SQUEEZE_DEG: f64 = 15.0;
+/// Object density (kg/m³): light, hollow-ish household objects.
+const DENSITY: f64 = 250.0;
+
+/// Size factor of the object set for a hand (the iCub hand is child-sized).
+pub fn object_scale(hand: HandKind) -> f64 {
+    match hand {
+        HandKind::Shadow => 1.0,
+        HandKind::ICub => 0.55,
+    }
+}
+
+/// Where objects go for a hand: the centre point in front of the palm face (world frame) and
+/// the palm body's world position (poses are recorded relative to it; the palm is not rotated).
+fn placement(hand: HandKind) -> ([f64; 3], [f64; 3]) {
+    match hand {
+        // Palm at (0, 0, 0.06), face at y = -0.012, fingers from z 0.155 up.
+        HandKind::Shadow => ([0.012, -0.012, 0.175], [0.0, 0.0, 0.06]),
+        // Palm at (0.02, 0, 0.08), face at y ≈ -0.009, fingers along -x from x ≈ -0.03.
+        HandKind::ICub => ([-0.045, -0.009, 0.10], [0.02, 0.0, 0.08]),
+    }
+}
+
+/// MJCF geom attributes and the half-extent along the palm normal (y) of an object, sized for
+/// the hand and oriented for its approach.
+fn object_geom(o: &Object, scale: f64) -> (String, f64, f64) {
+    let mm = |v: f64| v * scale / 1000.0;
+    match o.shape {
+        Shape::Sphere { diameter_mm } => {
+            let r = mm(diameter_mm) / 2.0;
+            (
+                format!(r#"type="sphere" size="{r}""#),
+                r,
+                DENSITY * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3),
+            )
+        }
+        Shape::Cylinder {
+            diameter_mm,
+            height_mm,
+        } => {
+            let (r, h) = (mm(diameter_mm) / 2.0, mm(height_mm) / 2.0);
+            let mass = DENSITY * std::f64::consts::PI * r * r * 2.0 * h;
+            match o.approach {
+                // End face toward the palm: the axis along the palm normal.
+                Approach::Top => (
+                    format!(r#"type="cylinder" size="{r} {h}" euler="90 0 0""#),
+                    h,
+                    mass,
+                ),
+                // Mantle toward the palm: the axis across the palm (x).
+                _ => (
+                    format!(r#"type="cylinder" size="{r} {h}" euler="0 90 0""#),
+                    r,
+                    mass,
+                ),
+            }
+        }
+        Shape::Box {
+            length_mm,
+            width_mm,
+            depth_mm,
+        } => {
+            let (l, w, d) = (mm(length_mm) / 2.0, mm(width_mm) / 2.0, mm(depth_mm) / 2.0);
+            let mass = DENSITY * 8.0 * l * w * d;
+            // (x, y, z) half-sizes: y is the extent along the palm normal.
+            let (x, y, z) = match o.approach {
+                Approach::LargeSide => (w, d, l),
+                Approach::SmallSide => (d, l, w),
+                Approach::MediumSide => (l, w, d),
+                _ => (w, d, l),
+            };
+            (format!(r#"type="box" size="{x} {y} {z}""#), y, mass)
+        }
+    }
+}
+
+/// The grasp types that suit an object (ids of thesis Table A.2).
+pub fn suitable_grasps(o: &Object) -> &'static [u8] {
+    match (o.shape, o.approach) {
+        (Shape::Sphere { .. }, _) => &[1, 2, 4, 5, 8],
+        (Shape::Cylinder { diameter_mm, .. }, _) if diameter_mm <= 15.0 => &[3, 4, 6, 7, 8],
+        (Shape::Cylinder { .. }, Approach::Top) => &[1, 2, 4, 7, 8],
+        (Shape::Cylinder { .. }, _) => &[2, 3, 5, 8],
+        (Shape::Box { .. }, _) => &[1, 2, 3, 5, 7],
+    }
+}
+
+/// Closed pre-shape of a grasp type: per dataset joint, the fraction of its range to aim for.
+fn closed_preshape(hand: HandKind, grasp: u8) -> Vec<f64> {
+    match hand {
+        HandKind::Shadow => {
+            // (first, middle, ring, little) finger flexion and the thumb (THJ5, THJ4, THJ2, THJ1).
+            let (ff, mf, rf, lf, th): (f64, f64, f64, f64, [f64; 4]) = match grasp {
+                1 | 4 => (0.9, 0.9, 0.5, 0.5, [0.7, 0.9, 0.5, 0.6]),
+                2 | 7 => (0.9, 0.6, 0.6, 0.6, [0.75, 0.9, 0.5, 0.7]),
+                3 | 8 => (0.8, 0.8, 0.8, 0.8, [0.4, 0.6, 0.5, 0.7]),
+                5 => (0.7, 0.7, 0.7, 0.7, [0.7, 0.9, 0.5, 0.3]),
+                _ => (0.9, 0.9, 0.9, 0.9, [0.6, 0.8, 0.5, 0.6]),
+            };
+            let finger = |f: f64| [0.5, f, f, f];
+            let mut v = Vec::with_capacity(21);
+            for f in [ff, mf, rf, lf] {
+                v.extend(finger(f));
+            }
+            v.extend([th[0], th[1], 0.5, th[2], th[3]]);
+            v
+        }
+        HandKind::ICub => {
+            // hand_finger, thumb oppose/proximal/distal, index, middle, pinky.
+            let (spread, thumb, index, middle, pinky): (f64, [f64; 3], f64, f64, f64) = match grasp
+            {
+                1 | 4 => (0.5, [0.9, 0.6, 0.6], 0.9, 0.9, 0.4),
+                2 | 7 => (0.5, [0.9, 0.6, 0.7], 0.9, 0.5, 0.5),
+                3 | 8 => (0.9, [0.3, 0.6, 0.6], 0.8, 0.8, 0.8),
+                5 => (0.9, [0.9, 0.5, 0.3], 0.6, 0.6, 0.6),
+                _ => (0.8, [0.8, 0.6, 0.6], 0.9, 0.9, 0.9),
+            };
+            vec![
+                spread, thumb[0], thumb[1], thumb[2], index, index, middle, middle, pinky,
+            ]
+        }
+    }
+}
+
+/// Open pre-shape: fingers nearly straight, thumb part-way opposed.
+fn open_preshape(hand: HandKind, closed: &[f64]) -> Vec<f64> {
+    match hand {
+        HandKind::Shadow => {
+            let mut v: Vec<f64> = closed.iter().map(|c| 0.12 * c).collect();
+            for j in [0, 4, 8, 12, 18] {
+                v[j] = closed[j]; // abduction and THJ3 stay where the grasp wants them
+            }
+            v[16] = closed[16];
+            v[17] = 0.5 * closed[17];
+            v
+        }
+        HandKind::ICub => {
+            let mut v: Vec<f64> = closed.iter().map(|c| 0.1 * c).collect();
+            v[0] = closed[0];
+            v[1] = closed[1];
+            v
+        }
+    }
+}
+
+/// Whether a dataset joint closes the hand when its angle grows (abduction joints do not).
+fn is_flexion(hand: HandKind, j: usize) -> bool {
+    match hand {
+        HandKind::Shadow => !matches!(j, 0 | 4 | 8 | 12 | 16 | 18),
+        HandKind::ICub => j != 0,
+    }
+}
+
+/// The targets that hold a recorded posture: flexion joints aim [`SQUEEZE_DEG`] further.
+pub fn squeeze_targets(hand: HandKind, degrees: &[f64]) -> Vec<f64> {
+    hand.spec()
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            let extra = if is_flexion(hand, j) {
+                SQUEEZE_DEG
+            } else {
+                0.0
+            };
+            (degrees[j] + extra).clamp(joint.min_deg, joint.max_deg)
+        })
+        .collect()
+}
+
+/// A compiled hand + object scene with the ids the tests need.
+pub struct GraspScene {
+    hand: HandKind,
+    model: Arc<MjModel>,
+    data: MjData<Arc<MjModel>>,
+    object_body: usize,
+    object_qpos: usize,
+    object_qvel: usize,
+    mass: f64,
+    centre: [f64; 3],
+    palm: [f64; 3],
+    /// Joint qpos address of each physical hand joint, by name order of the hand's joints.
+    joint_adr: Vec<(&'static str, usize)>,
+    /// Actuator index per dataset joint.
+    actuators: Vec<usize>,
+    finger_bodies: Vec<(usize, usize)>,
+}
+
+/// The outcome of a hold test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hold {
+    /// Fingers touching the object at the end.
+    pub fingers: usize,
+    /// Largest object displacement from the start of the test (metres).
+    pub drift: f64,
+}
+
+impl Hold {
+    /// Whether the object counts as held.
+    pub fn held(&self) -> bool {
+        self.fingers >= 2 && self.drift < MAX_DRIFT_M
+    }
+}
+
+impl GraspScene {
+    /// The scene of `hand` with catalogue object `object`.
+    pub fn new(hand: HandKind, object: &Object) -> Result<Self, String> {
+        let (geom, _, mass) = object_geom(object, object_scale(hand));
+        let body = format!(
+            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="0.9 0.55 0.15 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"/></body>"#
+        );
+        let xml = scene_with_object(hand, Quality::Fast, &body);
+        let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("{e:?}"))?);
+        let data = MjData::new(Arc::clone(&model));
+        let id = |t: MjtObjBase, n: &str| {
+            model
+                .name_to_id(t, n)
+                .ok_or_else(|| format!("no {n} in the scene"))
+        };
+        let object_body = id(MjtObjBase::mjOBJ_BODY, "object")?;
+        let oj = id(MjtObjBase::mjOBJ_JOINT, "object")?;
+        let object_qpos = model.jnt_qposadr()[oj] as usize;
+        let object_qvel = model.jnt_dofadr()[oj] as usize;
+        let names: Vec<&'static str> = match hand {
+            HandKind::Shadow => hand.spec().joint_names().collect(),
+            HandKind::ICub => crate::icub::COUPLED_JOINTS
+                .iter()
+                .filter(|j| j.axis.is_some())
+                .map(|j| j.name)
+                .collect(),
+        };
+        let mut joint_adr = Vec::new();
+        for n in names {
+            joint_adr.push((
+                n,
+                model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, n)?] as usize,
+            ));
+        }
+        let mut actuators = Vec::new();
+        for n in hand.spec().joint_names() {
+            actuators.push(id(MjtObjBase::mjOBJ_ACTUATOR, n)?);
+        }
+        // Each finger's bodies (for counting finger contacts): body id → finger index.
+        let mut finger_bodies = Vec::new();
+        let prefixes: &[&str] = match hand {
+            HandKind::Shadow => &["FF", "MF", "RF", "LF", "th"],
+            HandKind::ICub => &["thumb", "index", "middle", "ring", "little"],
+        };
+        for b in 0..model.ffi().nbody as usize {
+            let Some(name) = body_name(&model, b) else {
+                continue;
+            };
+            let lower = name.to_ascii_lowercase();
+            if let Some(f) = prefixes
+                .iter()
+                .position(|p| lower.starts_with(&p.to_ascii_lowercase()))
+            {
+                finger_bodies.push((b, f));
+            }
+        }
+        let (centre, palm) = placement(hand);
+        Ok(Self {
+            hand,
+            model,
+            data,
+            object_body,
+            object_qpos,
+            object_qvel,
+            mass,
+            centre,
+            palm,
+            joint_adr,
+            actuators,
+            finger_bodies,
+        })
+    }
+
+    fn object_pos(&self) -> [f64; 3] {
+        let q = self.data.qpos();
+        [
+            q[self.object_qpos],
+            q[self.object_qpos + 1],
+            q[self.object_qpos + 2],
+        ]
+    }
+
+    /// Put the hand at `degrees` (dataset joints) with the object at `pose` (palm frame:
+    /// position, then unit quaternion w x y z), everything at rest.
+    pub fn set_state(&mut self, degrees: &[f64], pose: &[f64; 7]) {
+        self.data.reset();
+        let joints = self.physical(degrees);
+        for (k, (_, adr)) in self.joint_adr.iter().enumerate() {
+            self.data.qpos_mut()[*adr] = joints[k].to_radians();
+        }
+        let a = self.object_qpos;
+        for i in 0..3 {
+            self.data.qpos_mut()[a + i] = self.palm[i] + pose[i];
+        }
+        for i in 0..4 {
+            self.data.qpos_mut()[a + 3 + i] = pose[3 + i];
+        }
+        self.set_targets(degrees);
+        self.data.forward();
+    }
+
+    /// Dataset joints → physical joint angles in `joint_adr` order (degrees).
+    fn physical(&self, degrees: &[f64]) -> Vec<f64> {
+        match self.hand {
+            HandKind::Shadow => degrees.to_vec(),
+            HandKind::ICub => {
+                let axes: [f64; 9] = std::array::from_fn(|i| degrees[i]);
+                crate::icub::COUPLED_JOINTS
+                    .iter()
+                    .zip(crate::icub::coupled_joint_angles(&axes))
+                    .filter(|(j, _)| j.axis.is_some())
+                    .map(|(_, a)| a)
+                    .collect()
+            }
+        }
+    }
+
+    /// Actuator targets for dataset joints (degrees). iCub actuators drive leader joints: the
+    /// axis value goes through the coupling's gain.
+    fn set_targets(&mut self, degrees: &[f64]) {
+        let targets: Vec<f64> = match self.hand {
+            HandKind::Shadow => degrees.iter().map(|d| d.to_radians()).collect(),
+            HandKind::ICub => {
+                let gains = [1.0 / 3.0, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0 / 3.0];
+                let offsets = [-20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+                (0..9)
+                    .map(|i| (gains[i] * degrees[i] + offsets[i]).to_radians())
+                    .collect()
+            }
+        };
+        for (k, a) in self.actuators.clone().into_iter().enumerate() {
+            self.data.ctrl_mut()[a] = targets[k];
+        }
+    }
+
+    /// The hand's current posture as dataset joints (degrees, clamped to the ranges).
+    pub fn posture(&self) -> Vec<f64> {
+        let q = |name: &str| -> f64 {
+            self.joint_adr
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(0.0, |(_, a)| self.data.qpos()[*a].to_degrees())
+        };
+        let raw: Vec<f64> = match self.hand {
+            HandKind::Shadow => self.hand.spec().joint_names().map(q).collect(),
+            HandKind::ICub => vec![
+                3.0 * (20.0 + q("index_0")),
+                q("thumb_0"),
+                q("thumb_1"),
+                q("thumb_2") + q("thumb_3"),
+                q("index_1"),
+                q("index_2") + q("index_3"),
+                q("middle_1"),
+                q("middle_2") + q("middle_3"),
+                q("ring_1") + q("ring_2") + q("ring_3"),
+            ],
+        };
+        raw.iter()
+            .zip(self.hand.spec().joints)
+            .map(|(v, j)| v.clamp(j.min_deg, j.max_deg))
+            .collect()
+    }
+
+    /// The object's pose in the palm frame (position, quaternion w x y z).
+    pub fn object_pose(&self) -> [f64; 7] {
+        let q = self.data.qpos();
+        let a = self.object_qpos;
+        [
+            q[a] - self.palm[0],
+            q[a + 1] - self.palm[1],
+            q[a + 2] - self.palm[2],
+            q[a + 3],
+            q[a + 4],
+            q[a + 5],
+            q[a + 6],
+        ]
+    }
+
+    /// Distinct fingers touching the object.
+    pub fn finger_contacts(&self) -> usize {
+        let mut fingers = [false; 5];
+        let bodyid = self.model.geom_bodyid();
+        for c in self.data.contact() {
+            let (b1, b2) = (
+                bodyid[c.geom[0] as usize] as usize,
+                bodyid[c.geom[1] as usize] as usize,
+            );
+            let other = if b1 == self.object_body {
+                b2
+            } else if b2 == self.object_body {
+                b1
+            } else {
+                continue;
+            };
+            if let Some((_, f)) = self.finger_bodies.iter().find(|(b, _)| *b == other) {
+                fingers[*f] = true;
+            }
+        }
+        fingers.iter().filter(|f| **f).count()
+    }
+
+    fn step(&mut self, n: usize) {
+        for _ in 0..n {
+            self.data.step();
+        }
+    }
+
+    /// The hold test from the current state.
+    pub fn hold_test(&mut self) -> Hold {
+        let start = self.object_pos();
+        let weight = self.mass * 9.81;
+        let mut drift: f64 = 0.0;
+        for dir in [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ] {
+            let b = self.object_body;
+            self.data.xfrc_applied_mut()[b] = [
+                dir[0] * weight,
+                dir[1] * weight,
+                dir[2] * weight,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            for _ in 0..5 {
+                self.step(25);
+                let p = self.object_pos();
+                drift = drift.max(
+                    ((p[0] - start[0]).powi(2)
+                        + (p[1] - start[1]).powi(2)
+                        + (p[2] - start[2]).powi(2))
+                    .sqrt(),
+                );
+            }
+        }
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
+        self.step(25);
+        Hold {
+            fingers: self.finger_contacts(),
+            drift,
+        }
+    }
+
+    /// One attempt: close from the open to the closed pre-shape around the object placed at
+    /// `offset` (metres, from the placement point) with orientation `quat`; then the hold test.
+    /// The recorded posture and pose, or `None`.
+    fn attempt(
+        &mut self,
+        closed: &[f64],
+        offset: [f64; 3],
+        quat: [f64; 4],
+        half_depth: f64,
+    ) -> Option<(Vec<f64>, [f64; 7])> {
+        let spec = self.hand.spec();
+        let deg = |fr: &[f64]| -> Vec<f64> {
+            fr.iter()
+                .zip(spec.joints)
+                .map(|(f, j)| j.min_deg + f * j.span_deg())
+                .collect()
+        };
+        let open = deg(&open_preshape(self.hand, closed));
+        let closed = deg(closed);
+        let mut pose = [0.0; 7];
+        for (i, p) in pose.iter_mut().take(3).enumerate() {
+            *p = self.centre[i] - self.palm[i] + offset[i];
+        }
+        pose[1] -= half_depth + 0.004;
+        pose[3..].copy_from_slice(&quat);
+        self.set_state(&open, &pose);
+        // Close over 0.4 s with the object pinned, then let it settle free for 0.2 s.
+        let pinned: Vec<f64> = self.data.qpos()[self.object_qpos..self.object_qpos + 7].to_vec();
+        for k in 1..=200 {
+            let t = k as f64 / 200.0;
+            let target: Vec<f64> = open
+                .iter()
+                .zip(&closed)
+                .map(|(o, c)| o + t.min(1.0) * (c - o))
+                .collect();
+            self.set_targets(&target);
+            self.data.step();
+            self.data.qpos_mut()[self.object_qpos..self.object_qpos + 7].copy_from_slice(&pinned);
+            for v in &mut self.data.qvel_mut()[self.object_qvel..self.object_qvel + 6] {
+                *v = 0.0;
+            }
+        }
+        self.step(100);
+        if self.finger_contacts() < 2 {
+            return None;
+        }
+        let posture = self.posture();
+        let pose = self.object_pose();
+        // Keep it only if it also holds when re-simulated from the recorded state alone.
+        self.set_state(&posture, &pose);
+        self.set_targets(&squeeze_targets(self.hand, &posture));
+        self.step(50);
+        self.hold_test().held().then_some((posture, pose))
+    }
+
+    /// Re-simulate a recorded grasp (posture, pose) with the squeeze rule and run the hold test.
+    pub fn resimulate(&mut self, posture: &[f64], pose: &[f64; 7]) -> Hold {
+        self.set_state(posture, pose);
+        self.set_targets(&squeeze_targets(self.hand, posture));
+        self.step(50);
+        self.hold_test()
+    }
+}
+
+impl GraspScene {
+    /// A renderer for this scene.
+    pub fn renderer(
+        &self,
+        width: u32,
+        height: u32,
+    ) -> Result<crate::render::Renderer, crate::render::RenderError> {
+        crate::render::Renderer::for_model(&self.model, width, height)
+    }
+
+    /// Render the current state (hand and object).
+    pub fn frame(
+        &mut self,
+        r: &mut crate::render::Renderer,
+    ) -> Result<crate::render::Frame, crate::render::RenderError> {
+        r.render_data(&mut self.data)
+    }
+}
+
+fn body_name(model: &MjModel, id: usize) -> Option<String> {
+    let adr = *model.name_bodyadr().get(id)? as usize;
+    let names = model.names();
+    let bytes: Vec<u8> = names[adr..]
+        .iter()
+        .take_while(|c| **c != 0)
+        .map(|c| *c as u8)
+        .collect();
+    String::from_utf8(bytes).ok()
+}
+
+/// A generated grasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Generated {
+    /// Object id.
+    pub object: u8,
+    /// Grasp-type id.
+    pub grasp: u8,
+    /// Dataset joint angles, degrees.
+    pub degrees: Vec<f64>,
+    /// Object pose in the palm frame.
+    pub pose: [f64; 7],
+}
+
+/// Generation counts per (object, grasp type): (kept, rejected).
+pub type Tally = std::collections::BTreeMap<(u8, u8), (usize, usize)>;
+
+/// Generate `count` held grasps for `hand`, seeded. Objects take turns; each attempt draws a
+/// suitable grasp type, pre-shape jitter and object pose jitter. `on_progress(kept, attempts)`
+/// is called after every attempt. Fails if the acceptance rate is too low to reach `count`
+/// within 20 attempts per grasp.
+pub fn generate(
+    hand: HandKind,
+    count: usize,
+    seed: u64,
+    on_progress: &mut dyn FnMut(usize, usize),
+) -> Result<(Vec<Generated>, Tally), String> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut scenes: Vec<GraspScene> = OBJECTS
+        .iter()
+        .map(|o| GraspScene::new(hand, o))
+        .collect::<Result<_, _>>()?;
+    let mut kept = Vec::with_capacity(count);
+    let mut tally = Tally::new();
+    let mut attempts = 0;
+    loop {
+        if kept.len() >= count {
+            // Every object needs two grasps to form test pairs: drop objects seen once and go on.
+            let once: Vec<u8> = (1..=OBJECTS.len() as u8)
+                .filter(|o| kept.iter().filter(|g: &&Generated| g.object == *o).count() == 1)
+                .collect();
+            if once.is_empty() {
+                break;
+            }
+            kept.retain(|g| !once.contains(&g.object));
+        }
+        if attempts >= 20 * count.max(1) {
+            return Err(format!(
+                "only {} of {count} grasps held after {attempts} attempts",
+                kept.len()
+            ));
+        }
+        let k = attempts % OBJECTS.len();
+        attempts += 1;
+        let object = &OBJECTS[k];
+        let types = suitable_grasps(object);
+        let grasp = types[rng.gen_range(0..types.len())];
+        let closed: Vec<f64> = closed_preshape(hand, grasp)
+            .iter()
+            .map(|f| (f + rng.gen_range(-0.08..0.08)).clamp(0.0, 1.0))
+            .collect();
+        let s = object_scale(hand) * 0.005;
+        let offset = [
+            rng.gen_range(-s..s),
+            rng.gen_range(-s..s),
+            rng.gen_range(-s..s),
+        ];
+        // A small random rotation (up to about 10 degrees).
+        let axis = [
+            rng.gen_range(-1.0..1.0f64),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        ];
+        let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+            .sqrt()
+            .max(1e-9);
+        let half = rng.gen_range(0.0..10f64).to_radians() / 2.0;
+        let quat = [
+            half.cos(),
+            half.sin() * axis[0] / norm,
+            half.sin() * axis[1] / norm,
+            half.sin() * axis[2] / norm,
+        ];
+        let (_, half_depth, _) = object_geom(object, object_scale(hand));
+        let entry = tally.entry((object.id, grasp)).or_default();
+        match scenes[k].attempt(&closed, offset, quat, half_depth) {
+            Some((degrees, pose)) => {
+                entry.0 += 1;
+                kept.push(Generated {
+                    object: object.id,
+                    grasp,
+                    degrees,
+                    pose,
+                });
+            }
+            None => entry.1 += 1,
+        }
+        on_progress(kept.len(), attempts);
+    }
+    Ok((kept, tally))
+}
