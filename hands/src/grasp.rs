@@ -317,11 +317,9 @@ impl GraspScene {
             self.data.qpos_mut()[*adr] = joints[k].to_radians();
         }
         let a = self.object_qpos;
-        for i in 0..3 {
-            self.data.qpos_mut()[a + i] = self.palm[i] + pose[i];
-        }
-        for i in 0..4 {
-            self.data.qpos_mut()[a + 3 + i] = pose[3 + i];
+        let q = &mut self.data.qpos_mut()[a..a + 7];
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = if i < 3 { self.palm[i] + pose[i] } else { pose[i] };
         }
         self.set_targets(degrees);
         self.data.forward();
