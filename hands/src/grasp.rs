@@ -319,7 +319,11 @@ impl GraspScene {
         let a = self.object_qpos;
         let q = &mut self.data.qpos_mut()[a..a + 7];
         for (i, v) in q.iter_mut().enumerate() {
-            *v = if i < 3 { self.palm[i] + pose[i] } else { pose[i] };
+            *v = if i < 3 {
+                self.palm[i] + pose[i]
+            } else {
+                pose[i]
+            };
         }
         self.set_targets(degrees);
         self.data.forward();
@@ -666,4 +670,99 @@ pub fn generate(
         on_progress(kept.len(), attempts);
     }
     Ok((kept, tally))
+}
+
+/// How a replayed regrasp ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplayOutcome {
+    /// The object touched the hand at every control step and is held at the end.
+    Success,
+    /// No part of the hand touched the object during control step `step` (0-based).
+    ContactLost {
+        /// The control step.
+        step: usize,
+    },
+    /// The object moved more than [`DROP_M`] from where it started.
+    Dropped {
+        /// The control step.
+        step: usize,
+    },
+    /// At the end fewer than two fingers hold the object.
+    NotHeld {
+        /// Fingers touching it at the end.
+        fingers: usize,
+    },
+}
+
+/// Object displacement that counts as dropped (metres).
+pub const DROP_M: f64 = 0.05;
+
+/// Simulation steps of settling per control step (0.2 s).
+pub const SETTLE_STEPS: usize = 100;
+
+/// One control step of a replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayStep {
+    /// Fewest fingers touching the object during the step.
+    pub min_fingers: usize,
+    /// Fingers touching it at the end of the step.
+    pub fingers: usize,
+    /// Object displacement from the start at the end of the step (metres).
+    pub drift: f64,
+}
+
+impl GraspScene {
+    /// Replay a regrasp: start from a recorded grasp (posture and object pose), then drive the
+    /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
+    /// with the object's weight pulling it down (-z) throughout.
+    pub fn replay(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+    ) -> (ReplayOutcome, Vec<ReplayStep>) {
+        self.set_state(start, pose);
+        self.set_targets(&squeeze_targets(self.hand, start));
+        self.step(50);
+        let origin = self.object_pos();
+        let weight = self.mass * 9.81;
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
+        let mut steps = Vec::with_capacity(targets.len());
+        let mut outcome = None;
+        for (k, t) in targets.iter().enumerate() {
+            self.set_targets(&squeeze_targets(self.hand, t));
+            let mut min_fingers = usize::MAX;
+            for _ in 0..SETTLE_STEPS / 10 {
+                self.step(10);
+                min_fingers = min_fingers.min(self.finger_contacts());
+            }
+            let p = self.object_pos();
+            let drift = ((p[0] - origin[0]).powi(2)
+                + (p[1] - origin[1]).powi(2)
+                + (p[2] - origin[2]).powi(2))
+            .sqrt();
+            steps.push(ReplayStep {
+                min_fingers,
+                fingers: self.finger_contacts(),
+                drift,
+            });
+            if outcome.is_none() {
+                if drift > DROP_M {
+                    outcome = Some(ReplayOutcome::Dropped { step: k });
+                } else if min_fingers == 0 {
+                    outcome = Some(ReplayOutcome::ContactLost { step: k });
+                }
+            }
+        }
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
+        let outcome = outcome.unwrap_or_else(|| {
+            let fingers = steps.last().map_or(0, |s| s.fingers);
+            if fingers >= 2 {
+                ReplayOutcome::Success
+            } else {
+                ReplayOutcome::NotHeld { fingers }
+            }
+        });
+        (outcome, steps)
+    }
 }

@@ -10,6 +10,7 @@ mod hands;
 mod model;
 mod plugins;
 mod render;
+mod simulate;
 mod sweep;
 pub mod table;
 
@@ -56,6 +57,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Render grasps or joint-space interpolations to PNG frames off-screen (OSMesa).
     Render(render::RenderArgs),
+    /// Replay regrasps in MuJoCo from recorded grasps and judge them by contact.
+    Simulate(simulate::SimulateArgs),
     /// Print a sweep's tables and write its report.md with the plots.
     Report {
         /// The sweep's results folder.
@@ -257,5 +260,6 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Sweep(args) => sweep::run(args, out),
         Command::Render(args) => render::run(args, out),
         Command::Report { dir } => sweep::report(&dir, out),
+        Command::Simulate(args) => simulate::run(args, out),
     }
 }

@@ -1,0 +1,288 @@
+//! `synergy simulate`: replay regrasps in MuJoCo from a recorded grasp and judge them.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _};
+use clap::Args;
+use serde_json::json;
+use synergy_hands::grasp::{GraspScene, ReplayOutcome, ReplayStep};
+
+use super::table::Table;
+use super::{plugins::default_dataset, LoadArgs, Status};
+use crate::dataset::{prepare::draw_pairs, Dataset};
+
+/// `synergy simulate` arguments.
+#[derive(Debug, Args)]
+pub(super) struct SimulateArgs {
+    /// Dataset with object poses (default: the bundled iCub dataset).
+    #[arg(long)]
+    data: Option<PathBuf>,
+    #[command(flatten)]
+    load: LoadArgs,
+    /// Replay the joint-space interpolation from grasp I to grasp J (0-based rows).
+    #[arg(long, value_name = "I,J", value_delimiter = ',', conflicts_with_all = ["sequence", "pairs"])]
+    from_pair: Option<Vec<usize>>,
+    /// Replay joint targets from a CSV file (header: the hand's joint names; degrees).
+    #[arg(long, requires = "start", conflicts_with = "pairs")]
+    sequence: Option<PathBuf>,
+    /// The grasp a --sequence starts from (its posture and object pose).
+    #[arg(long)]
+    start: Option<usize>,
+    /// Replay the interpolations of this many seeded same-object pairs and report the rate.
+    #[arg(long)]
+    pairs: Option<usize>,
+    /// Points of an interpolation (both ends included).
+    #[arg(long, default_value_t = 9)]
+    steps: usize,
+    /// Seed of the pair draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn interpolation(ds: &Dataset, a: usize, b: usize, n: usize) -> Vec<Vec<f64>> {
+    let n = n.max(2);
+    (0..n)
+        .map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            ds.grasp(a)
+                .iter()
+                .zip(ds.grasp(b))
+                .map(|(x, y)| (1.0 - t) * x + t * y)
+                .collect()
+        })
+        .collect()
+}
+
+fn read_sequence(path: &Path, ds: &Dataset) -> anyhow::Result<Vec<Vec<f64>>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let Some((_, header)) = lines.next() else {
+        bail!(
+            "{}: the file is empty: expected a header of joint names",
+            path.display()
+        );
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let spec = ds.spec();
+    let cols: Vec<usize> = spec
+        .joint_names()
+        .map(|j| {
+            names.iter().position(|n| *n == j).with_context(|| {
+                format!(
+                    "{}:1: no column '{j}' (the {} hand's joints are {})",
+                    path.display(),
+                    spec.name,
+                    spec.joint_names().collect::<Vec<_>>().join(",")
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        if f.len() != names.len() {
+            bail!(
+                "{}:{}: expected {} fields as in the header, found {}",
+                path.display(),
+                i + 1,
+                names.len(),
+                f.len()
+            );
+        }
+        let mut row = Vec::with_capacity(cols.len());
+        for (j, &c) in cols.iter().enumerate() {
+            let v: f64 = f[c]
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}:{}:{} ({}): expected a number of degrees, found '{}'",
+                        path.display(),
+                        i + 1,
+                        c + 1,
+                        spec.joints[j].name,
+                        f[c]
+                    )
+                })?;
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    if rows.is_empty() {
+        bail!("{}: no targets after the header", path.display());
+    }
+    Ok(rows)
+}
+
+/// Refuse targets beyond a joint's range (0.5° tolerance), naming the step and the joint.
+fn check_limits(ds: &Dataset, targets: &[Vec<f64>]) -> anyhow::Result<()> {
+    for (k, t) in targets.iter().enumerate() {
+        for (v, j) in t.iter().zip(ds.spec().joints) {
+            if *v < j.min_deg - 0.5 || *v > j.max_deg + 0.5 {
+                bail!(
+                    "joint limit: step {k} sets {} = {v}, outside {}..{} degrees",
+                    j.name,
+                    j.min_deg,
+                    j.max_deg
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn outcome_text(o: &ReplayOutcome) -> String {
+    match o {
+        ReplayOutcome::Success => {
+            "success: the object stayed in contact at every step and is held at the end".into()
+        }
+        ReplayOutcome::ContactLost { step } => format!("failure: contact lost at step {step}"),
+        ReplayOutcome::Dropped { step } => format!("failure: object dropped at step {step}"),
+        ReplayOutcome::NotHeld { fingers } => {
+            format!("failure: only {fingers} finger(s) hold the object at the end")
+        }
+    }
+}
+
+fn outcome_json(o: &ReplayOutcome) -> serde_json::Value {
+    match o {
+        ReplayOutcome::Success => json!({"success": true}),
+        ReplayOutcome::ContactLost { step } => {
+            json!({"success": false, "reason": "contact-lost", "step": step})
+        }
+        ReplayOutcome::Dropped { step } => {
+            json!({"success": false, "reason": "dropped", "step": step})
+        }
+        ReplayOutcome::NotHeld { fingers } => {
+            json!({"success": false, "reason": "not-held", "fingers": fingers})
+        }
+    }
+}
+
+fn replay(
+    ds: &Dataset,
+    start: usize,
+    targets: &[Vec<f64>],
+) -> anyhow::Result<(ReplayOutcome, Vec<ReplayStep>)> {
+    let poses = ds.poses().context(
+        "the dataset has no object poses (obj_* columns): a regrasp starts from a recorded grasp",
+    )?;
+    let object = synergy_hands::object(ds.labels()[start].object).context("unknown object")?;
+    let mut scene = GraspScene::new(ds.hand(), object).map_err(anyhow::Error::msg)?;
+    Ok(scene.replay(ds.grasp(start), &poses[start], targets))
+}
+
+pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let path = args.data.clone().unwrap_or_else(default_dataset);
+    let Some(ds) = args.load.load(&path)? else {
+        return Ok(Status::Failed);
+    };
+    let index = |i: usize| -> anyhow::Result<usize> {
+        if i >= ds.len() {
+            bail!(
+                "grasp index {i} is out of range: {} has grasps 0..={}",
+                path.display(),
+                ds.len() - 1
+            );
+        }
+        Ok(i)
+    };
+    if let Some(n) = args.pairs {
+        let pairs = draw_pairs(ds.labels(), n, args.seed);
+        let mut results = Vec::new();
+        for &(a, b) in &pairs {
+            let (o, _) = replay(&ds, a, &interpolation(&ds, a, b, args.steps))?;
+            results.push((a, b, o));
+        }
+        let ok = results
+            .iter()
+            .filter(|r| r.2 == ReplayOutcome::Success)
+            .count();
+        if args.json {
+            let list: Vec<_> = results
+                .iter()
+                .map(|(a, b, o)| json!({"a": a, "b": b, "outcome": outcome_json(o)}))
+                .collect();
+            writeln!(
+                out,
+                "{}",
+                serde_json::to_string_pretty(
+                    &json!({"pairs": list, "successful": ok, "failed": results.len() - ok})
+                )?
+            )?;
+        } else {
+            let mut t = Table::new(&[">a", ">b", ">object", "outcome"]);
+            for (a, b, o) in &results {
+                t.row(vec![
+                    a.to_string(),
+                    b.to_string(),
+                    ds.labels()[*a].object.to_string(),
+                    outcome_text(o),
+                ]);
+            }
+            write!(out, "{t}")?;
+            writeln!(
+                out,
+                "{ok} of {} joint-space regrasps succeeded ({:.0}%)",
+                results.len(),
+                100.0 * ok as f64 / results.len().max(1) as f64
+            )?;
+        }
+        return Ok(Status::Done);
+    }
+    let (start, targets) = match (&args.from_pair, &args.sequence) {
+        (Some(p), _) if p.len() == 2 => {
+            let (a, b) = (index(p[0])?, index(p[1])?);
+            if ds.labels()[a].object != ds.labels()[b].object {
+                eprintln!("note: grasps {a} and {b} hold different objects; the replay keeps grasp {a}'s object");
+            }
+            (a, interpolation(&ds, a, b, args.steps))
+        }
+        (Some(_), _) => bail!("--from-pair takes two grasp indices, I,J"),
+        (None, Some(file)) => (index(args.start.unwrap_or(0))?, read_sequence(file, &ds)?),
+        (None, None) => bail!("give --from-pair I,J, --sequence FILE --start I, or --pairs N"),
+    };
+    check_limits(&ds, &targets)?;
+    let (outcome, steps) = replay(&ds, start, &targets)?;
+    if args.json {
+        let list: Vec<_> = steps
+            .iter()
+            .map(
+                |s| json!({"min_fingers": s.min_fingers, "fingers": s.fingers, "drift_m": s.drift}),
+            )
+            .collect();
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(
+                &json!({"start": start, "outcome": outcome_json(&outcome), "steps": list})
+            )?
+        )?;
+    } else {
+        let mut t = Table::new(&[">step", ">fewest fingers", ">fingers at end", ">drift mm"]);
+        for (k, s) in steps.iter().enumerate() {
+            t.row(vec![
+                k.to_string(),
+                s.min_fingers.to_string(),
+                s.fingers.to_string(),
+                format!("{:.1}", s.drift * 1000.0),
+            ]);
+        }
+        write!(out, "{t}")?;
+        writeln!(out, "{}", outcome_text(&outcome))?;
+    }
+    Ok(if outcome == ReplayOutcome::Success {
+        Status::Done
+    } else {
+        Status::Failed
+    })
+}

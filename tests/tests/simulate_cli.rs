@@ -1,0 +1,120 @@
+//! `synergy simulate`: regrasps replayed in MuJoCo from the bundled grasps.
+
+use std::path::Path;
+
+use synergy_tests::{fixture, repo_root, stderr, stdout, synergy};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
+    let icub = repo_root().join("data/icub.csv");
+    // A same-object pair from the seeded draw replays to success.
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--pairs",
+        "6",
+        "--seed",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert!(v["successful"].as_u64().expect("count") >= 4, "{v}");
+    let (a, b) = (
+        v["pairs"][0]["a"].as_u64().expect("a"),
+        v["pairs"][0]["b"].as_u64().expect("b"),
+    );
+
+    let pair = format!("{a},{b}");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--from-pair",
+        &pair,
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["steps"].as_array().map(Vec::len), Some(9));
+    assert!(v["steps"][0]["fingers"].as_u64() >= Some(2), "{v}");
+
+    // Opening the hand completely loses the object: a failure with its step and reason.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let seq = dir.path().join("open.csv");
+    std::fs::write(&seq, "hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0\n").expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&seq),
+        "--start",
+        &a.to_string(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("failure: contact lost at step")
+            || text.contains("failure: object dropped at step")
+            || text.contains("failure: only"),
+        "{text}"
+    );
+
+    // Bad inputs: a target beyond a joint limit, a malformed sequence, an index out of range,
+    // a dataset without object poses.
+    std::fs::write(&seq, "hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n0,0,0,0,0,0,0,0,300\n").expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&seq),
+        "--start",
+        "0",
+    ]);
+    assert!(
+        stderr(&o).contains("joint limit: step 0 sets pinky = 300, outside 0..270 degrees"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(&seq, "hand_finger,thumb_oppose\n1,x\n").expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&seq),
+        "--start",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no column 'thumb_proximal'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = synergy(["simulate", "--data", s(&icub), "--from-pair", "0,9999"]);
+    assert!(
+        stderr(&o).contains("grasp index 9999 is out of range"),
+        "{}",
+        stderr(&o)
+    );
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&fixture("shadow.csv")),
+        "--from-pair",
+        "0,1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("the dataset has no object poses"),
+        "{}",
+        stderr(&o)
+    );
+}
