@@ -24,4 +24,5 @@ pub mod log;
 pub mod model;
 pub mod plot;
 pub mod plugins;
+pub mod sequence;
 pub mod sweep;

@@ -89,6 +89,10 @@ pub struct CellResult {
     pub reconstruction_mse_deg2: Option<f64>,
     /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
     pub smoothness_mean: BTreeMap<String, f64>,
+    /// Share of the evaluated pairs whose decoded interpolation path succeeds in simulation
+    /// (percent), when the sweep simulates.
+    #[serde(default)]
+    pub simulation_success_pct: Option<f64>,
     /// Seconds the cell took.
     pub seconds: f64,
 }
@@ -113,6 +117,8 @@ pub struct SweepPlan<'a> {
     pub metrics: BTreeMap<String, Box<dyn Metric>>,
     /// Worker threads.
     pub jobs: usize,
+    /// Replay each cell's interpolation paths in MuJoCo (thesis Table 5.1).
+    pub simulate: bool,
 }
 
 /// The cells of a plan, in table order.
@@ -210,6 +216,23 @@ fn run_cell(
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
     crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
         .map_err(|e| e.to_string())?;
+    let simulation_success_pct = if plan.simulate {
+        let runs = crate::eval::simulate_paths(
+            &model,
+            ds,
+            Algorithm::Interpolation,
+            &plan.eval.paths,
+            plan.eval.pairs,
+            plan.eval.seed,
+        )?;
+        let ok = runs
+            .iter()
+            .filter(|r| r.2 == synergy_hands::grasp::ReplayOutcome::Success)
+            .count();
+        Some(100.0 * ok as f64 / runs.len().max(1) as f64)
+    } else {
+        None
+    };
     let smoothness_mean = ev
         .smoothness
         .iter()
@@ -220,6 +243,7 @@ fn run_cell(
         error: None,
         reconstruction_mse_deg2: Some(ev.reconstruction.mse_deg2),
         smoothness_mean,
+        simulation_success_pct,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -254,6 +278,7 @@ pub fn run(
                                 error: Some(e),
                                 reconstruction_mse_deg2: None,
                                 smoothness_mean: BTreeMap::new(),
+                                simulation_success_pct: None,
                                 seconds: 0.0,
                             });
                         let _ = std::fs::create_dir_all(&dir);
@@ -286,7 +311,7 @@ pub fn results_csv(results: &[CellResult]) -> String {
     for a in Algorithm::ALL {
         s.push_str(&format!(",smoothness_{}", a.id()));
     }
-    s.push_str(",seconds,error\n");
+    s.push_str(",simulation_success_pct,seconds,error\n");
     for r in results {
         let c = &r.cell;
         let status = if r.error.is_some() { "failed" } else { "done" };
@@ -307,7 +332,10 @@ pub fn results_csv(results: &[CellResult]) -> String {
             }
         }
         let err = r.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
-        s.push_str(&format!(",{:.3},{err}\n", r.seconds));
+        let sim = r
+            .simulation_success_pct
+            .map_or(String::new(), |v| v.to_string());
+        s.push_str(&format!(",{sim},{:.3},{err}\n", r.seconds));
     }
     s
 }
@@ -380,6 +408,13 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 "reconstruction MSE (deg²)".into(),
                 Box::new(|r: &CellResult| r.reconstruction_mse_deg2),
             )];
+            if results.iter().any(|r| r.simulation_success_pct.is_some()) {
+                charts.push((
+                    "simulation".into(),
+                    "regrasp success in simulation, interpolation (%)".into(),
+                    Box::new(|r: &CellResult| r.simulation_success_pct),
+                ));
+            }
             for a in Algorithm::ALL {
                 let id = a.id().to_string();
                 charts.push((

@@ -721,12 +721,48 @@ impl GraspScene {
         pose: &[f64; 7],
         targets: &[Vec<f64>],
     ) -> (ReplayOutcome, Vec<ReplayStep>) {
+        self.replay_observed(start, pose, targets, &mut |_| {})
+    }
+
+    /// [`GraspScene::replay`], rendering a frame at the start and after every control step.
+    pub fn replay_frames(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        renderer: &mut crate::render::Renderer,
+    ) -> Result<
+        (ReplayOutcome, Vec<ReplayStep>, Vec<crate::render::Frame>),
+        crate::render::RenderError,
+    > {
+        let mut frames = Vec::new();
+        let mut failure = None;
+        let (o, s) = self.replay_observed(start, pose, targets, &mut |data| match renderer
+            .render_data(data)
+        {
+            Ok(f) => frames.push(f),
+            Err(e) => failure = Some(e),
+        });
+        match failure {
+            Some(e) => Err(e),
+            None => Ok((o, s, frames)),
+        }
+    }
+
+    fn replay_observed(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>),
+    ) -> (ReplayOutcome, Vec<ReplayStep>) {
         self.set_state(start, pose);
         self.set_targets(&squeeze_targets(self.hand, start));
         self.step(50);
         let origin = self.object_pos();
         let weight = self.mass * 9.81;
         self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
+        observe(&mut self.data);
         let mut steps = Vec::with_capacity(targets.len());
         let mut outcome = None;
         for (k, t) in targets.iter().enumerate() {
@@ -746,6 +782,7 @@ impl GraspScene {
                 fingers: self.finger_contacts(),
                 drift,
             });
+            observe(&mut self.data);
             if outcome.is_none() {
                 if drift > DROP_M {
                     outcome = Some(ReplayOutcome::Dropped { step: k });

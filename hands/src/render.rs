@@ -96,6 +96,36 @@ impl Frame {
     }
 }
 
+/// Tile frames (all of one size) into one contact sheet, `columns` wide, each frame shrunk by
+/// `shrink` (nearest pixel), with a 4-pixel white gutter.
+pub fn contact_sheet(frames: &[Frame], columns: usize, shrink: u32) -> Option<Frame> {
+    let first = frames.first()?;
+    let (fw, fh) = (
+        (first.width / shrink.max(1)) as usize,
+        (first.height / shrink.max(1)) as usize,
+    );
+    let cols = columns.clamp(1, frames.len());
+    let rows = frames.len().div_ceil(cols);
+    let gap = 4;
+    let (w, h) = (cols * (fw + gap) + gap, rows * (fh + gap) + gap);
+    let mut rgb = vec![255u8; w * h * 3];
+    for (k, f) in frames.iter().enumerate() {
+        let (ox, oy) = (gap + (k % cols) * (fw + gap), gap + (k / cols) * (fh + gap));
+        for y in 0..fh {
+            for x in 0..fw {
+                let src = ((y * shrink as usize) * f.width as usize + x * shrink as usize) * 3;
+                let dst = ((oy + y) * w + ox + x) * 3;
+                rgb[dst..dst + 3].copy_from_slice(&f.rgb[src..src + 3]);
+            }
+        }
+    }
+    Some(Frame {
+        width: w as u32,
+        height: h as u32,
+        rgb,
+    })
+}
+
 /// An off-screen renderer for one model and frame size. Not `Send`: the GL context belongs to
 /// the thread that made it.
 pub struct Renderer {

@@ -24,7 +24,9 @@ fn hand_pixels(png: &Path) -> (usize, u32, u32) {
 #[test]
 fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for (data, name) in [("icub.csv", "icub"), ("shadow.csv", "shadow")] {
+    // The Shadow fixture has no object poses: frames of the hand alone (the iCub hand is
+    // rendered below, from a sequence and physically from the bundled data).
+    for (data, name) in [("shadow.csv", "shadow")] {
         let out = dir.path().join(name);
         let o = synergy([
             "render",
@@ -51,6 +53,7 @@ fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
                 "{name} frame {k}: only {n} hand pixels"
             );
         }
+        assert!(out.join("sheet.png").exists(), "{name}: no contact sheet");
         let first = std::fs::read(out.join("frame_000.png")).expect("png");
         let last = std::fs::read(out.join("frame_002.png")).expect("png");
         assert_ne!(

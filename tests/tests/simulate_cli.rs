@@ -118,3 +118,74 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         stderr(&o)
     );
 }
+
+#[test]
+fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = repo_root().join("data/icub.csv");
+    let model = dir.path().join("pca");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&icub),
+        "--model",
+        "pca",
+        "--dz",
+        "4",
+        "--out",
+        s(&model),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--model",
+        s(&model),
+        "--pairs",
+        "4",
+        "--algorithm",
+        "a-star",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["pairs"].as_array().map(Vec::len), Some(4));
+    let ok = v["successful"].as_u64().expect("count") + v["failed"].as_u64().expect("count");
+    assert_eq!(ok, 4);
+
+    let out = dir.path().join("sweep");
+    let o = synergy([
+        "sweep",
+        "--data",
+        s(&icub),
+        "--models",
+        "pca",
+        "--dz",
+        "3",
+        "--pairs",
+        "4",
+        "--simulate",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("% held in simulation"),
+        "{}",
+        stderr(&o)
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).expect("results");
+    let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).expect("row").split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "simulation_success_pct")
+        .expect("column");
+    let pct: f64 = row[col].parse().expect("a percentage");
+    assert!((0.0..=100.0).contains(&pct));
+    assert!(std::fs::read_to_string(out.join("report.md"))
+        .expect("report")
+        .contains("regrasp success in simulation"));
+}

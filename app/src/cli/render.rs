@@ -20,8 +20,11 @@ pub(super) struct RenderArgs {
     #[command(flatten)]
     load: LoadArgs,
     /// Render grasp I (0-based row of the dataset).
-    #[arg(long, conflicts_with = "from_pair")]
+    #[arg(long, conflicts_with_all = ["from_pair", "sequence"])]
     grasp: Option<usize>,
+    /// Render a sequence of joint targets (CSV: header of joint names, degrees).
+    #[arg(long, conflicts_with = "from_pair")]
+    sequence: Option<PathBuf>,
     /// Render the joint-space interpolation from grasp I to grasp J.
     #[arg(long, value_name = "I,J", value_delimiter = ',')]
     from_pair: Option<Vec<usize>>,
@@ -59,6 +62,10 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     };
     let postures: Vec<Vec<f64>> = match (&args.grasp, &args.from_pair) {
         (Some(i), None) => vec![ds.grasp(check(*i)?).to_vec()],
+        (None, None) if args.sequence.is_some() => crate::sequence::read(
+            args.sequence.as_deref().unwrap_or(std::path::Path::new("")),
+            ds.spec(),
+        )?,
         (None, Some(pair)) if pair.len() != 2 => bail!("--from-pair takes two grasp indices, I,J"),
         (None, Some(pair)) => {
             let (a, b) = (ds.grasp(check(pair[0])?), ds.grasp(check(pair[1])?));
@@ -73,7 +80,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
                 })
                 .collect()
         }
-        _ => bail!("give --grasp I or --from-pair I,J"),
+        _ => bail!("give --grasp I, --from-pair I,J or --sequence FILE"),
     };
     let quality = match args.quality.as_str() {
         "default" => Quality::Default,
@@ -95,6 +102,21 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         }
         _ => None,
     };
+    // With recorded object poses, a pair is replayed physically: the object moves with the hand.
+    if let (Some(pair), Some(poses)) = (&args.from_pair, ds.poses()) {
+        let a = pair[0];
+        let object = synergy_hands::object(ds.labels()[a].object)
+            .ok_or_else(|| anyhow::anyhow!("unknown object"))?;
+        let mut scene =
+            synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
+        let mut renderer = scene.renderer(args.width, args.height)?;
+        let (outcome, _, frames) =
+            scene.replay_frames(ds.grasp(a), &poses[a], &postures, &mut renderer)?;
+        // The first frame is the start grasp before any control step.
+        write_frames(&args.out, &frames)?;
+        writeln!(out, "wrote {} frames and sheet.png of the {} hand regrasping its object to {} ({outcome:?})", frames.len(), hand.spec().name, args.out.display())?;
+        return Ok(Status::Done);
+    }
     if let Some(mut scene) = held {
         let mut renderer = scene.renderer(args.width, args.height)?;
         let frame = scene.frame(&mut renderer)?;
@@ -110,19 +132,42 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     }
     let mut sim = Simulation::hand(hand, quality)?;
     let mut renderer = Renderer::new(&sim, args.width, args.height)?;
-    for (k, p) in postures.iter().enumerate() {
+    let mut frames = Vec::with_capacity(postures.len());
+    for p in &postures {
         sim.set_posture(hand, p)?;
-        let frame = renderer.render(&mut sim)?;
-        let file = args.out.join(format!("frame_{k:03}.png"));
-        frame.save_png(&file)?;
-        eprintln!("[{}/{}] {}", k + 1, postures.len(), file.display());
+        frames.push(renderer.render(&mut sim)?);
     }
+    write_frames(&args.out, &frames)?;
+    let sheet = if frames.len() > 1 {
+        " and sheet.png"
+    } else {
+        ""
+    };
     writeln!(
         out,
-        "wrote {} frame(s) of the {} hand to {}",
+        "wrote {} frame(s){sheet} of the {} hand to {}",
         postures.len(),
         hand.spec().name,
         args.out.display()
     )?;
     Ok(Status::Done)
+}
+
+/// frame_000.png … and, for more than one frame, a contact sheet sheet.png.
+fn write_frames(
+    dir: &std::path::Path,
+    frames: &[synergy_hands::render::Frame],
+) -> anyhow::Result<()> {
+    for (k, f) in frames.iter().enumerate() {
+        let file = dir.join(format!("frame_{k:03}.png"));
+        f.save_png(&file)?;
+        eprintln!("[{}/{}] {}", k + 1, frames.len(), file.display());
+    }
+    if frames.len() > 1 {
+        let cols = (frames.len() as f64).sqrt().ceil() as usize;
+        if let Some(sheet) = synergy_hands::render::contact_sheet(frames, cols, 2) {
+            sheet.save_png(&dir.join("sheet.png"))?;
+        }
+    }
+    Ok(())
 }

@@ -1,7 +1,7 @@
 //! `synergy simulate`: replay regrasps in MuJoCo from a recorded grasp and judge them.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
 use clap::Args;
@@ -32,6 +32,14 @@ pub(super) struct SimulateArgs {
     /// Replay the interpolations of this many seeded same-object pairs and report the rate.
     #[arg(long)]
     pairs: Option<usize>,
+    /// With --pairs: replay the pairs' paths decoded by this model instead of joint-space
+    /// interpolation.
+    #[arg(long, requires = "pairs")]
+    model: Option<PathBuf>,
+    /// With --model: the path algorithm (real-neighbours, latent-neighbours, a-star,
+    /// interpolation).
+    #[arg(long, default_value = "interpolation")]
+    algorithm: crate::eval::paths::Algorithm,
     /// Points of an interpolation (both ends included).
     #[arg(long, default_value_t = 9)]
     steps: usize,
@@ -55,72 +63,6 @@ fn interpolation(ds: &Dataset, a: usize, b: usize, n: usize) -> Vec<Vec<f64>> {
                 .collect()
         })
         .collect()
-}
-
-fn read_sequence(path: &Path, ds: &Dataset) -> anyhow::Result<Vec<Vec<f64>>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let Some((_, header)) = lines.next() else {
-        bail!(
-            "{}: the file is empty: expected a header of joint names",
-            path.display()
-        );
-    };
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let spec = ds.spec();
-    let cols: Vec<usize> = spec
-        .joint_names()
-        .map(|j| {
-            names.iter().position(|n| *n == j).with_context(|| {
-                format!(
-                    "{}:1: no column '{j}' (the {} hand's joints are {})",
-                    path.display(),
-                    spec.name,
-                    spec.joint_names().collect::<Vec<_>>().join(",")
-                )
-            })
-        })
-        .collect::<Result<_, _>>()?;
-    let mut rows = Vec::new();
-    for (i, l) in lines {
-        let f: Vec<&str> = l.split(',').map(str::trim).collect();
-        if f.len() != names.len() {
-            bail!(
-                "{}:{}: expected {} fields as in the header, found {}",
-                path.display(),
-                i + 1,
-                names.len(),
-                f.len()
-            );
-        }
-        let mut row = Vec::with_capacity(cols.len());
-        for (j, &c) in cols.iter().enumerate() {
-            let v: f64 = f[c]
-                .parse()
-                .ok()
-                .filter(|v: &f64| v.is_finite())
-                .with_context(|| {
-                    format!(
-                        "{}:{}:{} ({}): expected a number of degrees, found '{}'",
-                        path.display(),
-                        i + 1,
-                        c + 1,
-                        spec.joints[j].name,
-                        f[c]
-                    )
-                })?;
-            row.push(v);
-        }
-        rows.push(row);
-    }
-    if rows.is_empty() {
-        bail!("{}: no targets after the header", path.display());
-    }
-    Ok(rows)
 }
 
 /// Refuse targets beyond a joint's range (0.5° tolerance), naming the step and the joint.
@@ -197,12 +139,30 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
         Ok(i)
     };
     if let Some(n) = args.pairs {
-        let pairs = draw_pairs(ds.labels(), n, args.seed);
-        let mut results = Vec::new();
-        for &(a, b) in &pairs {
-            let (o, _) = replay(&ds, a, &interpolation(&ds, a, b, args.steps))?;
-            results.push((a, b, o));
-        }
+        let model = match &args.model {
+            Some(dir) => Some(
+                crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?,
+            ),
+            None => None,
+        };
+        let settings = crate::eval::paths::PathSettings {
+            steps: args.steps,
+            ..Default::default()
+        };
+        let results = match &model {
+            Some(m) => crate::eval::simulate_paths(m, &ds, args.algorithm, &settings, n, args.seed)
+                .map_err(anyhow::Error::msg)?,
+            None => draw_pairs(ds.labels(), n, args.seed)
+                .into_iter()
+                .map(|(a, b)| {
+                    Ok((
+                        a,
+                        b,
+                        replay(&ds, a, &interpolation(&ds, a, b, args.steps))?.0,
+                    ))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?,
+        };
         let ok = results
             .iter()
             .filter(|r| r.2 == ReplayOutcome::Success)
@@ -230,9 +190,13 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
                 ]);
             }
             write!(out, "{t}")?;
+            let what = match &args.model {
+                Some(dir) => format!("{} paths decoded by {}", args.algorithm.id(), dir.display()),
+                None => "joint-space interpolations".to_string(),
+            };
             writeln!(
                 out,
-                "{ok} of {} joint-space regrasps succeeded ({:.0}%)",
+                "{ok} of {} regrasps ({what}) succeeded ({:.0}%)",
                 results.len(),
                 100.0 * ok as f64 / results.len().max(1) as f64
             )?;
@@ -248,7 +212,10 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
             (a, interpolation(&ds, a, b, args.steps))
         }
         (Some(_), _) => bail!("--from-pair takes two grasp indices, I,J"),
-        (None, Some(file)) => (index(args.start.unwrap_or(0))?, read_sequence(file, &ds)?),
+        (None, Some(file)) => (
+            index(args.start.unwrap_or(0))?,
+            crate::sequence::read(file, ds.spec())?,
+        ),
         (None, None) => bail!("give --from-pair I,J, --sequence FILE --start I, or --pairs N"),
     };
     check_limits(&ds, &targets)?;

@@ -44,8 +44,9 @@ pub(super) struct SweepArgs {
     /// C_z weight of metric models.
     #[arg(long, default_value_t = 1.0)]
     w_cz: f64,
-    /// Training epochs per cell.
-    #[arg(long, default_value_t = 500)]
+    /// Training epochs per cell (1500 reaches within about 10% of the 3000-epoch
+    /// reconstruction error on the bundled iCub data).
+    #[arg(long, default_value_t = 1500)]
     epochs: usize,
     /// Adam learning rate.
     #[arg(long, default_value_t = 3e-3)]
@@ -74,6 +75,9 @@ pub(super) struct SweepArgs {
     /// The results folder (resumed if it holds an earlier run of the same grid).
     #[arg(long)]
     out: PathBuf,
+    /// Also replay every cell's interpolation paths in MuJoCo and record the success rate.
+    #[arg(long)]
+    simulate: bool,
 }
 
 fn parse_dz(s: &str) -> anyhow::Result<Vec<usize>> {
@@ -147,6 +151,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         },
         metrics,
         jobs,
+        simulate: args.simulate,
     };
     let started = Instant::now();
     let total = sweep::cells(&plan).len();
@@ -184,7 +189,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     print_tables(&results, out)?;
     writeln!(
         out,
-        "\n{total} cells ({failed} failed) in {:.1} s; tables in {}",
+        "\n{total} cells ({failed} failed) in {:.1} s; tables, plots and report.md in {}",
         started.elapsed().as_secs_f64(),
         args.out.display()
     )?;
@@ -224,6 +229,17 @@ fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<(
                 "{}",
                 figure_table(results, hand, kl, &|r| r.reconstruction_mse_deg2)
             )?;
+            if results.iter().any(|r| r.simulation_success_pct.is_some()) {
+                writeln!(
+                    out,
+                    "{hand}, KL weight {kl}: regrasp success in simulation, interpolation (%)"
+                )?;
+                write!(
+                    out,
+                    "{}",
+                    figure_table(results, hand, kl, &|r| r.simulation_success_pct)
+                )?;
+            }
             for a in Algorithm::ALL {
                 let id = a.id().to_string();
                 writeln!(

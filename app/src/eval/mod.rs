@@ -202,6 +202,66 @@ pub fn evaluate(
     })
 }
 
+/// Replay in MuJoCo the paths `algorithm` finds for `pairs` seeded same-object pairs: each
+/// decoded path (degrees, clamped to the joint ranges) drives the hand from the start grasp's
+/// recorded posture and object pose. Unreachable pairs count as failures (contact lost at
+/// step 0 is not claimed; they are reported as not held with 0 fingers).
+pub fn simulate_paths(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    algorithm: Algorithm,
+    settings: &PathSettings,
+    pairs: usize,
+    seed: u64,
+) -> Result<Vec<(usize, usize, synergy_hands::grasp::ReplayOutcome)>, String> {
+    use synergy_hands::grasp::{GraspScene, ReplayOutcome};
+    let poses = dataset
+        .poses()
+        .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
+    let z = model.encode_dataset(dataset)?.mu;
+    let by_object = dataset.grasps_by_object();
+    let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
+    let mut out = Vec::new();
+    for (a, b) in draw_pairs(dataset.labels(), pairs, seed) {
+        let object = dataset.labels()[a].object;
+        let decoder = ModelDecoder { model, object };
+        let decoded = decoder.decode(&z)?;
+        let outcome = match find_path(
+            algorithm,
+            (a, b),
+            &z,
+            &decoded,
+            &by_object[&object],
+            &decoder,
+            settings,
+        )? {
+            Outcome::Reached(p) => {
+                let targets: Vec<Vec<f64>> = p
+                    .grasps
+                    .row_iter()
+                    .map(|r| {
+                        r.iter()
+                            .zip(dataset.spec().joints)
+                            .map(|(v, j)| v.clamp(j.min_deg, j.max_deg))
+                            .collect()
+                    })
+                    .collect();
+                let scene = match scenes.entry(object) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        let o = synergy_hands::object(object).ok_or("unknown object")?;
+                        e.insert(GraspScene::new(dataset.hand(), o)?)
+                    }
+                };
+                scene.replay(dataset.grasp(a), &poses[a], &targets).0
+            }
+            Outcome::Unreachable { .. } => ReplayOutcome::NotHeld { fingers: 0 },
+        };
+        out.push((a, b, outcome));
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
