@@ -165,12 +165,14 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
             (_, true) => "already done".to_string(),
             (Some(e), _) => format!("FAILED: {e}"),
             (None, _) => format!(
-                "MSE {:.2} deg², interpolation AS {:.2} deg ({:.1} s)",
+                "MSE {:.2} deg², interpolation AS {:.2} deg{} ({:.1} s)",
                 r.reconstruction_mse_deg2.unwrap_or(f64::NAN),
                 r.smoothness_mean
                     .get("interpolation")
                     .copied()
                     .unwrap_or(f64::NAN),
+                r.simulation_success_pct
+                    .map_or(String::new(), |p| format!(", {p:.0}% held in simulation")),
                 r.seconds
             ),
         };
