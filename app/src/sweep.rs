@@ -227,7 +227,7 @@ fn run_cell(
         )?;
         let ok = runs
             .iter()
-            .filter(|r| r.2 == synergy_hands::grasp::ReplayOutcome::Success)
+            .filter(|r| r.outcome == synergy_hands::grasp::ReplayOutcome::Success)
             .count();
         Some(100.0 * ok as f64 / runs.len().max(1) as f64)
     } else {
@@ -470,6 +470,59 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     md.push_str(&format!("| {} |\n", cells.join(" | ")));
                 }
                 md.push('\n');
+            }
+        }
+    }
+    // Accumulated smoothness in each model: one line per algorithm (thesis §5.2.1).
+    for hand in &hands {
+        for &kl in &kls {
+            let mut models: Vec<&ModelSpec> = Vec::new();
+            for r in results.iter().filter(|r| r.cell.hand == *hand) {
+                if !models.contains(&&r.cell.model) {
+                    models.push(&r.cell.model);
+                }
+            }
+            for m in models {
+                figure += 1;
+                let series: Vec<crate::plot::Series> = Algorithm::ALL
+                    .iter()
+                    .map(|a| {
+                        let mut points: Vec<(f64, Option<f64>)> = results
+                            .iter()
+                            .filter(|r| {
+                                r.cell.hand == *hand
+                                    && &r.cell.model == m
+                                    && (r.cell.kl == kl || *m == ModelSpec::Pca)
+                            })
+                            .map(|r| (r.cell.dz as f64, r.smoothness_mean.get(a.id()).copied()))
+                            .collect();
+                        points.sort_by(|x, y| x.0.total_cmp(&y.0));
+                        crate::plot::Series {
+                            name: a.id().to_string(),
+                            points,
+                        }
+                    })
+                    .collect();
+                let png = format!("model_{}_{hand}_kl{kl}.png", m.id());
+                md.push_str(&format!("## Figure {figure}: {hand}, accumulated smoothness in the {} model against d_z (KL weight {kl})\n\n", m.id()));
+                if crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok() {
+                    let legend: Vec<String> = series
+                        .iter()
+                        .enumerate()
+                        .map(|(k, s)| {
+                            format!(
+                                "{} = {}",
+                                crate::plot::PALETTE[k % crate::plot::PALETTE.len()].1,
+                                s.name
+                            )
+                        })
+                        .collect();
+                    md.push_str(&format!(
+                        "![smoothness in {}]({png})\n\nLegend: {}.\n\n",
+                        m.id(),
+                        legend.join(", ")
+                    ));
+                }
             }
         }
     }

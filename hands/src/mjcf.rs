@@ -1,7 +1,8 @@
 //! MJCF scenes of our own for both hands, built from primitives (capsules, boxes, spheres)
 //! with the kinematics of `shared/hands-facts.md`: link offsets, joint axes and ranges.
 //!
-//! Each scene has a floor, lights and one camera (`front`) that frames the hand. Joints carry
+//! Each scene has a floor, lights and two cameras that frame the hand: `front` (facing the
+//! palm) and `side`. Joints carry
 //! the dataset's names: the Shadow hand's 21 joints (`FFJ4` …), the iCub's 20 physical joints
 //! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]) tied to its 9 axes by joint equalities
 //! (middle_0 is fixed and left out). Angles in the files are degrees (`<compiler angle="degree">`).
@@ -101,7 +102,8 @@ fn capsule(from: [f64; 3], to: [f64; 3], r: f64) -> String {
 
 fn shadow(quality: Quality) -> String {
     // Palm frame: fingers along +z, palm facing -y (hands-facts §1.1); the palm is the root.
-    let camera = r#"<camera name="front" pos="0.02 -0.42 0.17" xyaxes="1 0 0 0 0.2 1"/>"#;
+    let camera = r#"<camera name="front" pos="0.02 -0.42 0.17" xyaxes="1 0 0 0 0.2 1"/>
+    <camera name="side" pos="0.45 -0.12 0.2" xyaxes="0.26 0.97 0 -0.2 0.05 1"/>"#;
     let mut s = header("shadow_hand", quality, camera);
     s.push_str(
         r#"    <body name="palm" pos="0 0 0.06">
@@ -333,7 +335,8 @@ fn icub_capsule(name: &str) -> (f64, f64) {
 }
 
 fn icub(quality: Quality) -> String {
-    let camera = r#"<camera name="front" pos="-0.05 -0.36 0.2" xyaxes="1 0 0 0 0.3 1"/>"#;
+    let camera = r#"<camera name="front" pos="-0.05 -0.36 0.2" xyaxes="1 0 0 0 0.3 1"/>
+    <camera name="side" pos="-0.05 0.05 0.45" xyaxes="1 0 0 0 1 0.5"/>"#;
     let mut s = header("icub_hand", quality, camera);
     s.push_str(
         r#"    <body name="palm" pos="0.02 0 0.08">

@@ -48,6 +48,9 @@ pub enum RenderError {
     /// A frame size the scene does not allow.
     #[error("frame size {0}×{1} is outside 16×16..={2}×{3}")]
     Size(u32, u32, u32, u32),
+    /// No camera of that name.
+    #[error("no camera '{0}' in the scene: expected one of {1}")]
+    Camera(String, String),
     /// MuJoCo could not read the frame back.
     #[error("reading the frame: {0}")]
     Read(String),
@@ -136,6 +139,9 @@ pub struct Renderer {
     scene: MjvScene,
     width: u32,
     height: u32,
+    /// The model's camera names, by id.
+    cameras: Vec<String>,
+    camera: usize,
 }
 
 impl Renderer {
@@ -169,6 +175,16 @@ impl Renderer {
             }
             let mut context = MjrContext::new(model);
             context.offscreen();
+            let cameras = (0..model.ffi().ncam as usize)
+                .map(|id| {
+                    let adr = model.name_camadr()[id] as usize;
+                    model.names()[adr..]
+                        .iter()
+                        .take_while(|c| **c != 0)
+                        .map(|c| *c as u8 as char)
+                        .collect()
+                })
+                .collect();
             Ok(Self {
                 ctx,
                 _buffer: buffer,
@@ -176,11 +192,23 @@ impl Renderer {
                 scene: MjvScene::new(model, 2000),
                 width,
                 height,
+                cameras,
+                camera: 0,
             })
         }
     }
 
-    /// Render the simulation's current state from its first camera.
+    /// Render from the camera with this name (the scenes have `front` and `side`).
+    pub fn set_camera(&mut self, name: &str) -> Result<(), RenderError> {
+        self.camera = self
+            .cameras
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| RenderError::Camera(name.to_string(), self.cameras.join(", ")))?;
+        Ok(())
+    }
+
+    /// Render the simulation's current state from the chosen camera (`front` unless set).
     pub fn render(&mut self, sim: &mut Simulation) -> Result<Frame, RenderError> {
         self.render_data(sim.data_mut())
     }
@@ -190,7 +218,7 @@ impl Renderer {
         &mut self,
         data: &mut mujoco_rs::prelude::MjData<std::sync::Arc<MjModel>>,
     ) -> Result<Frame, RenderError> {
-        let mut camera = MjvCamera::new_fixed(0);
+        let mut camera = MjvCamera::new_fixed(self.camera);
         self.scene.update(
             data,
             &MjvOption::default(),

@@ -155,6 +155,49 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
     let ok = v["successful"].as_u64().expect("count") + v["failed"].as_u64().expect("count");
     assert_eq!(ok, 4);
 
+    // --render writes each pair's replay; --hand picks the bundled dataset of that hand.
+    let frames = dir.path().join("frames");
+    let o = synergy([
+        "simulate",
+        "--hand",
+        "shadow",
+        "--pairs",
+        "1",
+        "--seed",
+        "2",
+        "--render",
+        s(&frames),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let pair = std::fs::read_dir(&frames)
+        .expect("frames")
+        .flatten()
+        .next()
+        .expect("a pair folder")
+        .path();
+    assert!(pair
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with("pair_")));
+    assert!(pair.join("sheet.png").exists() && pair.join("frame_009.png").exists());
+    let o = synergy([
+        "render",
+        "--hand",
+        "shadow",
+        "--grasp",
+        "1",
+        "--camera",
+        "top",
+        "--out",
+        s(&dir.path().join("cam")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no camera 'top' in the scene: expected one of front, side"),
+        "{}",
+        stderr(&o)
+    );
+
     let out = dir.path().join("sweep");
     let o = synergy([
         "sweep",

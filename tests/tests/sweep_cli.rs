@@ -76,9 +76,10 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(
         report.matches("## Figure ").count(),
-        10,
-        "2 hands × (reconstruction + 4 algorithms)"
+        16,
+        "2 hands × (reconstruction + 4 algorithms + 3 models' smoothness)"
     );
+    assert!(out.join("model_original_shadow_kl0.001.png").exists());
     assert!(
         report.contains("- `icub-pca-dz10-kl0.001`: PCA: PCA latent size must be 1..=9"),
         "{report}"

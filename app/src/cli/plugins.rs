@@ -57,8 +57,14 @@ pub(super) enum PluginsCommand {
 
 /// The dataset used when none is named: the bundled iCub data of this checkout.
 pub(super) fn default_dataset() -> PathBuf {
+    default_dataset_for(None)
+}
+
+/// The bundled dataset of a hand (the iCub's when none is given).
+pub(super) fn default_dataset_for(hand: Option<synergy_hands::HandKind>) -> PathBuf {
     let app = Path::new(env!("CARGO_MANIFEST_DIR"));
-    app.parent().unwrap_or(app).join("data").join("icub.csv")
+    let file = format!("{}.csv", hand.unwrap_or(synergy_hands::HandKind::ICub).id());
+    app.parent().unwrap_or(app).join("data").join(file)
 }
 
 fn params_text(p: &Plugin) -> String {

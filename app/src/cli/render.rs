@@ -9,7 +9,7 @@ use synergy_hands::mjcf::Quality;
 use synergy_hands::render::Renderer;
 use synergy_hands::sim::Simulation;
 
-use super::{plugins::default_dataset, LoadArgs, Status};
+use super::{plugins::default_dataset_for, LoadArgs, Status};
 
 /// `synergy render` arguments.
 #[derive(Debug, Args)]
@@ -43,10 +43,16 @@ pub(super) struct RenderArgs {
     /// `fast` (previews), `default` (MuJoCo's) or `high`.
     #[arg(long, default_value = "fast", value_parser = ["fast", "default", "high"])]
     quality: String,
+    /// The camera: `front` (facing the palm) or `side`.
+    #[arg(long, default_value = "front")]
+    camera: String,
 }
 
 pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let path = args.data.clone().unwrap_or_else(default_dataset);
+    let path = args
+        .data
+        .clone()
+        .unwrap_or_else(|| default_dataset_for(args.load.hand));
     let Some(ds) = args.load.load(&path)? else {
         return Ok(Status::Failed);
     };
@@ -110,6 +116,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         let mut scene =
             synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
         let mut renderer = scene.renderer(args.width, args.height)?;
+        renderer.set_camera(&args.camera)?;
         let (outcome, _, frames) =
             scene.replay_frames(ds.grasp(a), &poses[a], &postures, &mut renderer)?;
         // The first frame is the start grasp before any control step.
@@ -119,6 +126,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     }
     if let Some(mut scene) = held {
         let mut renderer = scene.renderer(args.width, args.height)?;
+        renderer.set_camera(&args.camera)?;
         let frame = scene.frame(&mut renderer)?;
         let file = args.out.join("frame_000.png");
         frame.save_png(&file)?;
@@ -132,6 +140,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     }
     let mut sim = Simulation::hand(hand, quality)?;
     let mut renderer = Renderer::new(&sim, args.width, args.height)?;
+    renderer.set_camera(&args.camera)?;
     let mut frames = Vec::with_capacity(postures.len());
     for p in &postures {
         sim.set_posture(hand, p)?;
@@ -154,7 +163,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
 }
 
 /// frame_000.png … and, for more than one frame, a contact sheet sheet.png.
-fn write_frames(
+pub(super) fn write_frames(
     dir: &std::path::Path,
     frames: &[synergy_hands::render::Frame],
 ) -> anyhow::Result<()> {

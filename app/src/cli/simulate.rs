@@ -1,7 +1,7 @@
 //! `synergy simulate`: replay regrasps in MuJoCo from a recorded grasp and judge them.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
 use clap::Args;
@@ -9,7 +9,7 @@ use serde_json::json;
 use synergy_hands::grasp::{GraspScene, ReplayOutcome, ReplayStep};
 
 use super::table::Table;
-use super::{plugins::default_dataset, LoadArgs, Status};
+use super::{plugins::default_dataset_for, LoadArgs, Status};
 use crate::dataset::{prepare::draw_pairs, Dataset};
 
 /// `synergy simulate` arguments.
@@ -46,6 +46,10 @@ pub(super) struct SimulateArgs {
     /// Seed of the pair draw.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// With --pairs: also write each pair's replay as frames and a contact sheet into
+    /// DIR/pair_A_B/.
+    #[arg(long, value_name = "DIR", requires = "pairs")]
+    render: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -123,8 +127,37 @@ fn replay(
     Ok(scene.replay(ds.grasp(start), &poses[start], targets))
 }
 
+/// Each replayed pair's frames and contact sheet, in DIR/pair_A_B/.
+fn render_pairs(
+    ds: &Dataset,
+    pairs: &[crate::eval::SimulatedPair],
+    dir: &Path,
+) -> anyhow::Result<()> {
+    let poses = ds.poses().context("the dataset has no object poses")?;
+    for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
+        let out = dir.join(format!("pair_{}_{}", p.a, p.b));
+        std::fs::create_dir_all(&out)
+            .with_context(|| format!("cannot create {}", out.display()))?;
+        let object = synergy_hands::object(ds.labels()[p.a].object).context("unknown object")?;
+        let mut scene = GraspScene::new(ds.hand(), object).map_err(anyhow::Error::msg)?;
+        let mut renderer = scene.renderer(640, 480)?;
+        let (_, _, frames) =
+            scene.replay_frames(ds.grasp(p.a), &poses[p.a], &p.targets, &mut renderer)?;
+        super::render::write_frames(&out, &frames)?;
+    }
+    eprintln!(
+        "wrote the frames of {} pair(s) to {}",
+        pairs.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
 pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let path = args.data.clone().unwrap_or_else(default_dataset);
+    let path = args
+        .data
+        .clone()
+        .unwrap_or_else(|| default_dataset_for(args.load.hand));
     let Some(ds) = args.load.load(&path)? else {
         return Ok(Status::Failed);
     };
@@ -149,20 +182,30 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
             steps: args.steps,
             ..Default::default()
         };
-        let results = match &model {
+        let simulated = match &model {
             Some(m) => crate::eval::simulate_paths(m, &ds, args.algorithm, &settings, n, args.seed)
                 .map_err(anyhow::Error::msg)?,
             None => draw_pairs(ds.labels(), n, args.seed)
                 .into_iter()
                 .map(|(a, b)| {
-                    Ok((
+                    let targets = interpolation(&ds, a, b, args.steps);
+                    let outcome = replay(&ds, a, &targets)?.0;
+                    Ok(crate::eval::SimulatedPair {
                         a,
                         b,
-                        replay(&ds, a, &interpolation(&ds, a, b, args.steps))?.0,
-                    ))
+                        outcome,
+                        targets,
+                    })
                 })
                 .collect::<anyhow::Result<Vec<_>>>()?,
         };
+        if let Some(dir) = &args.render {
+            render_pairs(&ds, &simulated, dir)?;
+        }
+        let results: Vec<(usize, usize, ReplayOutcome)> = simulated
+            .into_iter()
+            .map(|p| (p.a, p.b, p.outcome))
+            .collect();
         let ok = results
             .iter()
             .filter(|r| r.2 == ReplayOutcome::Success)

@@ -202,6 +202,19 @@ pub fn evaluate(
     })
 }
 
+/// One pair replayed in simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulatedPair {
+    /// Start grasp.
+    pub a: usize,
+    /// Goal grasp.
+    pub b: usize,
+    /// How the replay ended.
+    pub outcome: synergy_hands::grasp::ReplayOutcome,
+    /// The joint targets replayed (degrees; empty when the path was unreachable).
+    pub targets: Vec<Vec<f64>>,
+}
+
 /// Replay in MuJoCo the paths `algorithm` finds for `pairs` seeded same-object pairs: each
 /// decoded path (degrees, clamped to the joint ranges) drives the hand from the start grasp's
 /// recorded posture and object pose. Unreachable pairs count as failures (contact lost at
@@ -213,7 +226,7 @@ pub fn simulate_paths(
     settings: &PathSettings,
     pairs: usize,
     seed: u64,
-) -> Result<Vec<(usize, usize, synergy_hands::grasp::ReplayOutcome)>, String> {
+) -> Result<Vec<SimulatedPair>, String> {
     use synergy_hands::grasp::{GraspScene, ReplayOutcome};
     let poses = dataset
         .poses()
@@ -226,6 +239,7 @@ pub fn simulate_paths(
         let object = dataset.labels()[a].object;
         let decoder = ModelDecoder { model, object };
         let decoded = decoder.decode(&z)?;
+        let mut targets_used = Vec::new();
         let outcome = match find_path(
             algorithm,
             (a, b),
@@ -253,11 +267,18 @@ pub fn simulate_paths(
                         e.insert(GraspScene::new(dataset.hand(), o)?)
                     }
                 };
-                scene.replay(dataset.grasp(a), &poses[a], &targets).0
+                let outcome = scene.replay(dataset.grasp(a), &poses[a], &targets).0;
+                targets_used = targets;
+                outcome
             }
             Outcome::Unreachable { .. } => ReplayOutcome::NotHeld { fingers: 0 },
         };
-        out.push((a, b, outcome));
+        out.push(SimulatedPair {
+            a,
+            b,
+            outcome,
+            targets: targets_used,
+        });
     }
     Ok(out)
 }
