@@ -16,6 +16,16 @@ pub const PALETTE: [([u8; 3], &str); 8] = [
     ([127, 127, 127], "grey"),
 ];
 
+/// "blue = a, orange = b": which colour is which series.
+pub fn legend(series: &[Series]) -> String {
+    series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| format!("{} = {}", PALETTE[k % PALETTE.len()].1, s.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// One line: points (x, y); a missing y breaks the line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {

@@ -433,18 +433,8 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 ));
                 if plotted {
                     md.push_str(&format!("![{what}]({png})\n\n"));
-                    let legend: Vec<String> = series
-                        .iter()
-                        .enumerate()
-                        .map(|(k, s)| {
-                            format!(
-                                "{} = {}",
-                                crate::plot::PALETTE[k % crate::plot::PALETTE.len()].1,
-                                s.name
-                            )
-                        })
-                        .collect();
-                    md.push_str(&format!("Legend: {}.\n\n", legend.join(", ")));
+                    let legend = crate::plot::legend(&series);
+                    md.push_str(&format!("Legend: {}.\n\n", legend));
                 }
                 let csv = figure_csv(results, hand, kl, value.as_ref());
                 let mut lines = csv.lines();
@@ -506,21 +496,11 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 let png = format!("model_{}_{hand}_kl{kl}.png", m.id());
                 md.push_str(&format!("## Figure {figure}: {hand}, accumulated smoothness in the {} model against d_z (KL weight {kl})\n\n", m.id()));
                 if crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok() {
-                    let legend: Vec<String> = series
-                        .iter()
-                        .enumerate()
-                        .map(|(k, s)| {
-                            format!(
-                                "{} = {}",
-                                crate::plot::PALETTE[k % crate::plot::PALETTE.len()].1,
-                                s.name
-                            )
-                        })
-                        .collect();
+                    let legend = crate::plot::legend(&series);
                     md.push_str(&format!(
                         "![smoothness in {}]({png})\n\nLegend: {}.\n\n",
                         m.id(),
-                        legend.join(", ")
+                        legend
                     ));
                 }
             }

@@ -333,15 +333,10 @@ impl GraspScene {
     fn physical(&self, degrees: &[f64]) -> Vec<f64> {
         match self.hand {
             HandKind::Shadow => degrees.to_vec(),
-            HandKind::ICub => {
-                let axes: [f64; 9] = std::array::from_fn(|i| degrees[i]);
-                crate::icub::COUPLED_JOINTS
-                    .iter()
-                    .zip(crate::icub::coupled_joint_angles(&axes))
-                    .filter(|(j, _)| j.axis.is_some())
-                    .map(|(_, a)| a)
-                    .collect()
-            }
+            HandKind::ICub => crate::icub::moving_joint_angles(degrees)
+                .into_iter()
+                .map(|(_, a)| a)
+                .collect(),
         }
     }
 

@@ -145,6 +145,17 @@ pub fn coupled_joint_angles(axes_deg: &[f64; 9]) -> [f64; 20] {
     })
 }
 
+/// The moving physical joints (all but middle_0) and their angles for dataset axes (degrees).
+pub fn moving_joint_angles(axes_deg: &[f64]) -> Vec<(&'static str, f64)> {
+    let axes: [f64; 9] = std::array::from_fn(|i| axes_deg.get(i).copied().unwrap_or(0.0));
+    COUPLED_JOINTS
+        .iter()
+        .zip(coupled_joint_angles(&axes))
+        .filter(|(j, _)| j.axis.is_some())
+        .map(|(j, a)| (j.name, a))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -58,15 +58,7 @@ impl Simulation {
         }
         let joints: Vec<(&str, f64)> = match hand {
             HandKind::Shadow => spec.joint_names().zip(degrees.iter().copied()).collect(),
-            HandKind::ICub => {
-                let axes: [f64; 9] = std::array::from_fn(|i| degrees[i]);
-                crate::icub::COUPLED_JOINTS
-                    .iter()
-                    .zip(crate::icub::coupled_joint_angles(&axes))
-                    .filter(|(j, _)| j.axis.is_some())
-                    .map(|(j, a)| (j.name, a))
-                    .collect()
-            }
+            HandKind::ICub => crate::icub::moving_joint_angles(degrees),
         };
         for (name, deg) in joints {
             let id = self

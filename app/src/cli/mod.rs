@@ -165,6 +165,34 @@ struct LoadArgs {
     max_errors: usize,
 }
 
+/// The dataset a command works on: `--data`, else the bundled one of `--hand` (the iCub's by
+/// default); problems are printed and give `None`.
+fn load_or_bundled(
+    data: &Option<PathBuf>,
+    load: &LoadArgs,
+) -> anyhow::Result<Option<(PathBuf, crate::dataset::Dataset)>> {
+    let path = data
+        .clone()
+        .unwrap_or_else(|| plugins::default_dataset_for(load.hand));
+    Ok(load.load(&path)?.map(|ds| (path, ds)))
+}
+
+/// A 0-based grasp index of a dataset, or an error naming the valid range.
+fn grasp_index(
+    ds: &crate::dataset::Dataset,
+    path: &std::path::Path,
+    i: usize,
+) -> anyhow::Result<usize> {
+    if i >= ds.len() {
+        anyhow::bail!(
+            "grasp index {i} is out of range: {} has grasps 0..={}",
+            path.display(),
+            ds.len() - 1
+        );
+    }
+    Ok(i)
+}
+
 impl LoadArgs {
     /// Read a dataset; on problems, print them all (stderr) and return `None`.
     fn load(&self, path: &std::path::Path) -> anyhow::Result<Option<crate::dataset::Dataset>> {

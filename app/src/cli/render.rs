@@ -9,7 +9,7 @@ use synergy_hands::mjcf::Quality;
 use synergy_hands::render::Renderer;
 use synergy_hands::sim::Simulation;
 
-use super::{plugins::default_dataset_for, LoadArgs, Status};
+use super::{LoadArgs, Status};
 
 /// `synergy render` arguments.
 #[derive(Debug, Args)]
@@ -49,23 +49,10 @@ pub(super) struct RenderArgs {
 }
 
 pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let path = args
-        .data
-        .clone()
-        .unwrap_or_else(|| default_dataset_for(args.load.hand));
-    let Some(ds) = args.load.load(&path)? else {
+    let Some((path, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
     };
-    let check = |i: usize| -> anyhow::Result<usize> {
-        if i >= ds.len() {
-            bail!(
-                "grasp index {i} is out of range: {} has grasps 0..={}",
-                path.display(),
-                ds.len() - 1
-            );
-        }
-        Ok(i)
-    };
+    let check = |i: usize| super::grasp_index(&ds, &path, i);
     let postures: Vec<Vec<f64>> = match (&args.grasp, &args.from_pair) {
         (Some(i), None) => vec![ds.grasp(check(*i)?).to_vec()],
         (None, None) if args.sequence.is_some() => crate::sequence::read(

@@ -9,7 +9,7 @@ use serde_json::json;
 use synergy_hands::grasp::{GraspScene, ReplayOutcome, ReplayStep};
 
 use super::table::Table;
-use super::{plugins::default_dataset_for, LoadArgs, Status};
+use super::{LoadArgs, Status};
 use crate::dataset::{prepare::draw_pairs, Dataset};
 
 /// `synergy simulate` arguments.
@@ -154,23 +154,10 @@ fn render_pairs(
 }
 
 pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let path = args
-        .data
-        .clone()
-        .unwrap_or_else(|| default_dataset_for(args.load.hand));
-    let Some(ds) = args.load.load(&path)? else {
+    let Some((path, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
     };
-    let index = |i: usize| -> anyhow::Result<usize> {
-        if i >= ds.len() {
-            bail!(
-                "grasp index {i} is out of range: {} has grasps 0..={}",
-                path.display(),
-                ds.len() - 1
-            );
-        }
-        Ok(i)
-    };
+    let index = |i: usize| super::grasp_index(&ds, &path, i);
     if let Some(n) = args.pairs {
         let model = match &args.model {
             Some(dir) => Some(
