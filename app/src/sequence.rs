@@ -1,6 +1,7 @@
-//! Joint-target sequences: a CSV whose header names the hand's joints (any order, extra
-//! columns ignored) and whose rows are targets in degrees, for `synergy simulate --sequence`
-//! and `synergy render --sequence`.
+//! Joint-target sequences for `synergy simulate --sequence` and `synergy render --sequence`,
+//! in degrees: a CSV whose header names the hand's joints (any order, extra columns ignored)
+//! with one target per row, or a JSON file (`.json`) holding an array of targets, each an
+//! array in the hand's column order or an object from joint name to angle.
 
 use std::path::Path;
 
@@ -11,6 +12,9 @@ use synergy_hands::HandSpec;
 pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        return from_json(path, &text, spec);
+    }
     let mut lines = text
         .lines()
         .enumerate()
@@ -71,4 +75,54 @@ pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
         bail!("{}: no targets after the header", path.display());
     }
     Ok(rows)
+}
+
+fn from_json(path: &Path, text: &str, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
+    let p = path.display();
+    let value: serde_json::Value =
+        serde_json::from_str(text).with_context(|| format!("{p}: not valid JSON"))?;
+    let steps = value
+        .as_array()
+        .with_context(|| format!("{p}: expected an array of targets"))?;
+    if steps.is_empty() {
+        bail!("{p}: the sequence has no targets");
+    }
+    let d = spec.dof();
+    steps
+        .iter()
+        .enumerate()
+        .map(|(k, step)| -> anyhow::Result<Vec<f64>> {
+            let number = |v: &serde_json::Value, what: &str| {
+                v.as_f64().filter(|x| x.is_finite()).with_context(|| {
+                    format!("{p}: target {k}, {what}: expected a number of degrees, found {v}")
+                })
+            };
+            match step {
+                serde_json::Value::Array(values) if values.len() == d => values
+                    .iter()
+                    .zip(spec.joints)
+                    .map(|(v, j)| number(v, j.name))
+                    .collect(),
+                serde_json::Value::Array(values) => {
+                    bail!(
+                        "{p}: target {k} has {} angles, the {} hand has {d}",
+                        values.len(),
+                        spec.name
+                    )
+                }
+                serde_json::Value::Object(map) => spec
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        number(
+                            map.get(j.name)
+                                .with_context(|| format!("{p}: target {k} has no '{}'", j.name))?,
+                            j.name,
+                        )
+                    })
+                    .collect(),
+                other => bail!("{p}: target {k}: expected an array or an object, found {other}"),
+            }
+        })
+        .collect()
 }

@@ -7,6 +7,13 @@
 //! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]) tied to its 9 axes by joint equalities
 //! (middle_0 is fixed and left out). Angles in the files are degrees (`<compiler angle="degree">`).
 
+//!
+//! Contact choices, made so that grasps hold without jitter: MuJoCo Menagerie's hand contact
+//! softness (`solref 0.005 1`, `solimp 0.5 0.99 0.0001`), friction 1 on the hand, objects with
+//! `condim 4` (torsional friction) and friction (1, 0.02, 0.002), `impratio 10` with elliptic
+//! cones for less slip, and contype/conaffinity so that hand geoms touch only the object: the
+//! capsules of these primitive models overlap the palm where the real links are nested.
+
 use std::fmt::Write as _;
 
 use crate::icub::COUPLED_JOINTS;

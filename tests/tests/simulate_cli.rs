@@ -65,6 +65,56 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         "{text}"
     );
 
+    // The same opening as JSON: arrays in column order, or objects by joint name.
+    let json = dir.path().join("open.json");
+    let names = [
+        "hand_finger",
+        "thumb_oppose",
+        "thumb_proximal",
+        "thumb_distal",
+        "index_proximal",
+        "index_distal",
+        "middle_proximal",
+        "middle_distal",
+        "pinky",
+    ];
+    let by_name: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .map(|n| (n.to_string(), serde_json::json!(0.0)))
+        .collect();
+    std::fs::write(
+        &json,
+        serde_json::json!([[0, 0, 0, 0, 0, 0, 0, 0, 0], by_name]).to_string(),
+    )
+    .expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&json),
+        "--start",
+        &a.to_string(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["steps"].as_array().map(Vec::len), Some(2), "{v}");
+    std::fs::write(&json, "[[1, 2]]").expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&json),
+        "--start",
+        "0",
+    ]);
+    assert!(
+        stderr(&o).contains("open.json: target 0 has 2 angles, the iCub hand has 9"),
+        "{}",
+        stderr(&o)
+    );
+
     // Bad inputs: a target beyond a joint limit, a malformed sequence, an index out of range,
     // a dataset without object poses.
     std::fs::write(&seq, "hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n0,0,0,0,0,0,0,0,300\n").expect("write");
