@@ -12,7 +12,10 @@ use synergy_hands::HandSpec;
 pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
         return from_json(path, &text, spec);
     }
     let mut lines = text
