@@ -143,6 +143,11 @@ pub fn evaluate(
     let z = model.encode_dataset(dataset)?.mu;
     let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
     let by_object = dataset.grasps_by_object();
+    // A*'s graph depends only on the codes: one for every pair.
+    let graph = settings
+        .algorithms
+        .contains(&Algorithm::AStar)
+        .then(|| paths::knn_graph(&z, settings.paths.k));
     // All codes decoded under each object's condition, once per object.
     let mut decoded: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
     let mut results = Vec::new();
@@ -161,6 +166,7 @@ pub fn evaluate(
                 &z,
                 dec,
                 &by_object[&object],
+                graph.as_deref(),
                 &decoder,
                 &settings.paths,
             )?;
@@ -233,19 +239,25 @@ pub fn simulate_paths(
         .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
     let z = model.encode_dataset(dataset)?.mu;
     let by_object = dataset.grasps_by_object();
+    let graph = (algorithm == Algorithm::AStar).then(|| paths::knn_graph(&z, settings.k));
     let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
+    let mut decoded_by_object: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
     let mut out = Vec::new();
     for (a, b) in draw_pairs(dataset.labels(), pairs, seed) {
         let object = dataset.labels()[a].object;
         let decoder = ModelDecoder { model, object };
-        let decoded = decoder.decode(&z)?;
+        let decoded = match decoded_by_object.entry(object) {
+            std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::btree_map::Entry::Vacant(e) => e.insert(decoder.decode(&z)?),
+        };
         let mut targets_used = Vec::new();
         let outcome = match find_path(
             algorithm,
             (a, b),
             &z,
-            &decoded,
+            decoded,
             &by_object[&object],
+            graph.as_deref(),
             &decoder,
             settings,
         )? {
@@ -339,6 +351,7 @@ mod tests {
                     &z,
                     &dec,
                     &by_object[&object],
+                    Some(&graph),
                     &decoder,
                     &settings,
                 )

@@ -185,13 +185,17 @@ fn greedy(
 
 /// Run one algorithm for the pair (a, b). `z` holds every dataset code (rows); `same_object`
 /// lists the codes of a's object (a and b among them); `decoded` is `decoder.decode(z)`, passed
-/// in so that one decoding serves every pair of an object.
+/// in so that one decoding serves every pair of an object; `graph` is A*'s
+/// `knn_graph(z, settings.k)`, passed in so that one graph serves every pair (built here when
+/// `None`).
+#[allow(clippy::too_many_arguments)] // each is a distinct input the callers compute once
 pub fn find_path(
     algorithm: Algorithm,
     (a, b): (usize, usize),
     z: &DMatrix<f64>,
     decoded: &DMatrix<f64>,
     same_object: &[usize],
+    graph: Option<&[Vec<usize>]>,
     decoder: &dyn Decoder,
     settings: &PathSettings,
 ) -> Result<Outcome, String> {
@@ -211,8 +215,15 @@ pub fn find_path(
             greedy(a, b, same_object, latent_dist),
         )),
         Algorithm::AStar => {
-            let graph = knn_graph(z, settings.k);
-            match a_star(&graph, a, b, &grasp_dist, settings.cost) {
+            let built;
+            let graph = match graph {
+                Some(g) => g,
+                None => {
+                    built = knn_graph(z, settings.k);
+                    &built
+                }
+            };
+            match a_star(graph, a, b, &grasp_dist, settings.cost) {
                 Ok(idx) => Outcome::Reached(path_through(algorithm, z, decoded, idx)),
                 Err(explored) => Outcome::Unreachable {
                     algorithm,
@@ -482,6 +493,7 @@ mod tests {
             &z,
             &z,
             &[0, 5],
+            None,
             &IdentityDecoder,
             &PathSettings {
                 k: 2,
@@ -512,6 +524,7 @@ mod tests {
             &z,
             &decoded,
             &[0, 1],
+            None,
             &dec,
             &PathSettings::default(),
         )
@@ -541,6 +554,7 @@ mod tests {
                     &z,
                     &z,
                     &all,
+                    None,
                     &IdentityDecoder,
                     &PathSettings::default(),
                 )
