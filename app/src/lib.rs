@@ -24,5 +24,7 @@ pub mod log;
 pub mod model;
 pub mod plot;
 pub mod plugins;
+pub mod regrasp;
 pub mod sequence;
 pub mod sweep;
+pub mod tui;

@@ -730,13 +730,31 @@ impl GraspScene {
         (ReplayOutcome, Vec<ReplayStep>, Vec<crate::render::Frame>),
         crate::render::RenderError,
     > {
+        self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| {})
+    }
+
+    /// [`GraspScene::replay_frames`], calling `on_frame(done, total)` after every frame so
+    /// that a long render can show its progress (`total` is `targets.len() + 1`).
+    pub fn replay_frames_with_progress(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        renderer: &mut crate::render::Renderer,
+        on_frame: &mut dyn FnMut(usize, usize),
+    ) -> Result<
+        (ReplayOutcome, Vec<ReplayStep>, Vec<crate::render::Frame>),
+        crate::render::RenderError,
+    > {
         let mut frames = Vec::new();
         let mut failure = None;
-        let (o, s) = self.replay_observed(start, pose, targets, &mut |data| match renderer
-            .render_data(data)
-        {
-            Ok(f) => frames.push(f),
-            Err(e) => failure = Some(e),
+        let total = targets.len() + 1;
+        let (o, s) = self.replay_observed(start, pose, targets, &mut |data| {
+            match renderer.render_data(data) {
+                Ok(f) => frames.push(f),
+                Err(e) => failure = Some(e),
+            }
+            on_frame(frames.len(), total);
         });
         match failure {
             Some(e) => Err(e),

@@ -2,14 +2,13 @@
 
 use std::fmt::Write as _;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::Args;
 
 use super::table::Table;
 use super::{LoadArgs, Status};
-use crate::dataset;
 use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
 use crate::eval::{evaluate, EvalSettings, Evaluation};
 use crate::model::checkpoint::TrainedModel;
@@ -84,7 +83,8 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
     };
     let ev = evaluate(&model, &ds, &settings).map_err(anyhow::Error::msg)?;
     let dir = args.out.clone().unwrap_or_else(|| args.model.join("eval"));
-    write_files(&dir, &ev, &ds)
+    crate::eval::write_files(&dir, &ev, &ds)
+        .map_err(anyhow::Error::msg)
         .with_context(|| format!("cannot write the evaluation to {}", dir.display()))?;
     if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&ev)?)?;
@@ -148,59 +148,4 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
     }
     s.push_str(&t.to_string());
     s
-}
-
-fn write_files(dir: &Path, ev: &Evaluation, ds: &dataset::Dataset) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let put = |name: &str, text: &str| dataset::write_atomically(&dir.join(name), text.as_bytes());
-    put("evaluation.json", &serde_json::to_string_pretty(ev)?)?;
-    let mut csv = String::from("algorithm,count,mean,median,std,min,max,unreachable\n");
-    for (alg, st) in &ev.smoothness {
-        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
-        match st {
-            Some(s) => {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{},{},{u}",
-                    alg.id(),
-                    s.count,
-                    s.mean,
-                    s.median,
-                    s.std,
-                    s.min,
-                    s.max
-                );
-            }
-            None => {
-                let _ = writeln!(csv, "{},0,,,,,,{u}", alg.id());
-            }
-        }
-    }
-    put("smoothness.csv", &csv)?;
-    let mut pairs = String::from("a,b,object,algorithm,smoothness,points\n");
-    for p in &ev.pairs {
-        let sm = p.smoothness.map_or(String::new(), |v| v.to_string());
-        let len = p.length.map_or(String::new(), |v| v.to_string());
-        let _ = writeln!(
-            pairs,
-            "{},{},{},{},{sm},{len}",
-            p.a,
-            p.b,
-            p.object,
-            p.algorithm.id()
-        );
-    }
-    put("pairs.csv", &pairs)?;
-    let mut rec = String::from("joint,mse_deg2\n");
-    for (j, e) in ds
-        .spec()
-        .joints
-        .iter()
-        .zip(&ev.reconstruction.per_joint_deg2)
-    {
-        let _ = writeln!(rec, "{},{e}", j.name);
-    }
-    let _ = writeln!(rec, "all,{}", ev.reconstruction.mse_deg2);
-    put("reconstruction.csv", &rec)?;
-    Ok(())
 }

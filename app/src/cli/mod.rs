@@ -13,6 +13,7 @@ mod render;
 mod simulate;
 mod sweep;
 pub mod table;
+mod tui;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -28,8 +29,9 @@ use crate::dataset::LoadOptions;
 #[derive(Debug, Parser)]
 #[command(name = "synergy", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
+    /// Without a subcommand, the terminal workbench opens on the bundled iCub dataset.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -67,6 +69,8 @@ enum Command {
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
+    /// Open the terminal workbench (the default), or replay a key script on a headless one.
+    Tui(tui::TuiArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -275,7 +279,11 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 }
 
 fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
-    match cli.command {
+    let Some(command) = cli.command else {
+        return tui::run(tui::TuiArgs::default_interactive(), out);
+    };
+    match command {
+        Command::Tui(args) => tui::run(args, out),
         Command::Data(cmd) => data::run(cmd, out),
         Command::Hands(cmd) => hands::run(cmd, out),
         Command::Train(args) => model::train(args, out),

@@ -62,9 +62,7 @@ pub(super) fn default_dataset() -> PathBuf {
 
 /// The bundled dataset of a hand (the iCub's when none is given).
 pub(super) fn default_dataset_for(hand: Option<synergy_hands::HandKind>) -> PathBuf {
-    let app = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file = format!("{}.csv", hand.unwrap_or(synergy_hands::HandKind::ICub).id());
-    app.parent().unwrap_or(app).join("data").join(file)
+    crate::dataset::bundled(hand.unwrap_or(synergy_hands::HandKind::ICub))
 }
 
 fn params_text(p: &Plugin) -> String {

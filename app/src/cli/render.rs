@@ -149,21 +149,14 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     Ok(Status::Done)
 }
 
-/// frame_000.png … and, for more than one frame, a contact sheet sheet.png.
-pub(super) fn write_frames(
+/// Write frame_000.png … and, for more than one frame, sheet.png, one progress line each.
+fn write_frames(
     dir: &std::path::Path,
     frames: &[synergy_hands::render::Frame],
 ) -> anyhow::Result<()> {
-    for (k, f) in frames.iter().enumerate() {
-        let file = dir.join(format!("frame_{k:03}.png"));
-        f.save_png(&file)?;
-        eprintln!("[{}/{}] {}", k + 1, frames.len(), file.display());
-    }
-    if frames.len() > 1 {
-        let cols = (frames.len() as f64).sqrt().ceil() as usize;
-        if let Some(sheet) = synergy_hands::render::contact_sheet(frames, cols, 2) {
-            sheet.save_png(&dir.join("sheet.png"))?;
-        }
-    }
+    crate::regrasp::write_frames(dir, frames, &mut |k, n, file| {
+        eprintln!("[{}/{n}] {}", k + 1, file.display())
+    })
+    .map_err(anyhow::Error::msg)?;
     Ok(())
 }

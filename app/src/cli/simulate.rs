@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context as _};
 use clap::Args;
 use serde_json::json;
-use synergy_hands::grasp::{GraspScene, ReplayOutcome, ReplayStep};
+use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
 
 use super::table::Table;
 use super::{LoadArgs, Status};
@@ -86,19 +86,6 @@ fn check_limits(ds: &Dataset, targets: &[Vec<f64>]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn outcome_text(o: &ReplayOutcome) -> String {
-    match o {
-        ReplayOutcome::Success => {
-            "success: the object stayed in contact at every step and is held at the end".into()
-        }
-        ReplayOutcome::ContactLost { step } => format!("failure: contact lost at step {step}"),
-        ReplayOutcome::Dropped { step } => format!("failure: object dropped at step {step}"),
-        ReplayOutcome::NotHeld { fingers } => {
-            format!("failure: only {fingers} finger(s) hold the object at the end")
-        }
-    }
-}
-
 fn outcome_json(o: &ReplayOutcome) -> serde_json::Value {
     match o {
         ReplayOutcome::Success => json!({"success": true}),
@@ -119,12 +106,7 @@ fn replay(
     start: usize,
     targets: &[Vec<f64>],
 ) -> anyhow::Result<(ReplayOutcome, Vec<ReplayStep>)> {
-    let poses = ds.poses().context(
-        "the dataset has no object poses (obj_* columns): a regrasp starts from a recorded grasp",
-    )?;
-    let object = synergy_hands::object(ds.labels()[start].object).context("unknown object")?;
-    let mut scene = GraspScene::new(ds.hand(), object).map_err(anyhow::Error::msg)?;
-    Ok(scene.replay(ds.grasp(start), &poses[start], targets))
+    crate::regrasp::replay(ds, start, targets).map_err(anyhow::Error::msg)
 }
 
 /// Each replayed pair's frames and contact sheet, in DIR/pair_A_B/.
@@ -133,17 +115,11 @@ fn render_pairs(
     pairs: &[crate::eval::SimulatedPair],
     dir: &Path,
 ) -> anyhow::Result<()> {
-    let poses = ds.poses().context("the dataset has no object poses")?;
+    ds.poses().context("the dataset has no object poses")?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
-        std::fs::create_dir_all(&out)
-            .with_context(|| format!("cannot create {}", out.display()))?;
-        let object = synergy_hands::object(ds.labels()[p.a].object).context("unknown object")?;
-        let mut scene = GraspScene::new(ds.hand(), object).map_err(anyhow::Error::msg)?;
-        let mut renderer = scene.renderer(640, 480)?;
-        let (_, _, frames) =
-            scene.replay_frames(ds.grasp(p.a), &poses[p.a], &p.targets, &mut renderer)?;
-        super::render::write_frames(&out, &frames)?;
+        crate::regrasp::render_replay(ds, p.a, &p.targets, &out, (640, 480), &mut |_, _| {})
+            .map_err(anyhow::Error::msg)?;
     }
     eprintln!(
         "wrote the frames of {} pair(s) to {}",
@@ -216,7 +192,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
                     a.to_string(),
                     b.to_string(),
                     ds.labels()[*a].object.to_string(),
-                    outcome_text(o),
+                    crate::regrasp::outcome_text(o),
                 ]);
             }
             write!(out, "{t}")?;
@@ -275,7 +251,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
             ]);
         }
         write!(out, "{t}")?;
-        writeln!(out, "{}", outcome_text(&outcome))?;
+        writeln!(out, "{}", crate::regrasp::outcome_text(&outcome))?;
     }
     Ok(if outcome == ReplayOutcome::Success {
         Status::Done

@@ -225,6 +225,15 @@ impl Format {
     }
 }
 
+/// The bundled dataset of a hand, `data/<hand>.csv` in the source tree.
+pub fn bundled(hand: HandKind) -> std::path::PathBuf {
+    let app = Path::new(env!("CARGO_MANIFEST_DIR"));
+    app.parent()
+        .unwrap_or(app)
+        .join("data")
+        .join(format!("{}.csv", hand.id()))
+}
+
 /// Read a dataset from a CSV file or a NumPy pair, by [`Format::of_path`].
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Dataset, DatasetError> {
     match Format::of_path(path) {

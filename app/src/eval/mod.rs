@@ -208,6 +208,105 @@ pub fn evaluate(
     })
 }
 
+/// Every algorithm's path for one pair (a, b) of the same object, as the latent view shows
+/// them: `z` holds the dataset's codes (`model.encode_dataset(dataset)?.mu`).
+pub fn pair_paths(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    z: &DMatrix<f64>,
+    (a, b): (usize, usize),
+    settings: &PathSettings,
+) -> Result<Vec<Outcome>, String> {
+    let object = dataset.labels()[a].object;
+    if dataset.labels()[b].object != object {
+        return Err(format!(
+            "grasps {a} and {b} hold different objects: a regrasp keeps its object"
+        ));
+    }
+    let decoder = ModelDecoder { model, object };
+    let decoded = decoder.decode(z)?;
+    let same: Vec<usize> = dataset.grasps_by_object()[&object].clone();
+    let graph = paths::knn_graph(z, settings.k);
+    Algorithm::ALL
+        .iter()
+        .map(|&alg| {
+            find_path(
+                alg,
+                (a, b),
+                z,
+                &decoded,
+                &same,
+                Some(&graph),
+                &decoder,
+                settings,
+            )
+        })
+        .collect()
+}
+
+/// Write an evaluation to `dir` (created): evaluation.json (everything), smoothness.csv (per
+/// algorithm), pairs.csv (per pair and algorithm) and reconstruction.csv (per joint).
+pub fn write_files(dir: &std::path::Path, ev: &Evaluation, ds: &Dataset) -> Result<(), String> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let put = |name: &str, text: &str| {
+        let file = dir.join(name);
+        crate::dataset::write_atomically(&file, text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", file.display()))
+    };
+    let json = serde_json::to_string_pretty(ev).map_err(|e| e.to_string())?;
+    put("evaluation.json", &json)?;
+    let mut csv = String::from("algorithm,count,mean,median,std,min,max,unreachable\n");
+    for (alg, st) in &ev.smoothness {
+        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
+        match st {
+            Some(s) => {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{},{},{},{},{},{u}",
+                    alg.id(),
+                    s.count,
+                    s.mean,
+                    s.median,
+                    s.std,
+                    s.min,
+                    s.max
+                );
+            }
+            None => {
+                let _ = writeln!(csv, "{},0,,,,,,{u}", alg.id());
+            }
+        }
+    }
+    put("smoothness.csv", &csv)?;
+    let mut pairs = String::from("a,b,object,algorithm,smoothness,points\n");
+    for p in &ev.pairs {
+        let sm = p.smoothness.map_or(String::new(), |v| v.to_string());
+        let len = p.length.map_or(String::new(), |v| v.to_string());
+        let _ = writeln!(
+            pairs,
+            "{},{},{},{},{sm},{len}",
+            p.a,
+            p.b,
+            p.object,
+            p.algorithm.id()
+        );
+    }
+    put("pairs.csv", &pairs)?;
+    let mut rec = String::from("joint,mse_deg2\n");
+    for (j, e) in ds
+        .spec()
+        .joints
+        .iter()
+        .zip(&ev.reconstruction.per_joint_deg2)
+    {
+        let _ = writeln!(rec, "{},{e}", j.name);
+    }
+    let _ = writeln!(rec, "all,{}", ev.reconstruction.mse_deg2);
+    put("reconstruction.csv", &rec)?;
+    Ok(())
+}
+
 /// One pair replayed in simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulatedPair {

@@ -1,0 +1,104 @@
+//! `synergy tui` (and `synergy` with no arguments): the terminal workbench, interactive or
+//! replaying a key script on a headless terminal.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::Status;
+use crate::tui::{replay, App, Workbench};
+
+/// `synergy tui` arguments.
+#[derive(Debug, Args)]
+pub(super) struct TuiArgs {
+    /// Dataset to open (default: the bundled iCub dataset).
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Also look for metric plugins in this folder (repeatable; before $SYNERGY_PLUGIN_PATH
+    /// and the executable's folder).
+    #[arg(long = "plugins", value_name = "DIR")]
+    plugin_dirs: Vec<PathBuf>,
+    /// Where runs and renders are written.
+    #[arg(long, default_value = "synergy-runs")]
+    out: PathBuf,
+    /// Run this key script on a headless terminal instead of the real one (see README).
+    #[arg(long, value_name = "FILE")]
+    replay: Option<PathBuf>,
+    /// Headless terminal size for --replay, WIDTHxHEIGHT.
+    #[arg(long, default_value = "120x40", value_parser = replay::parse_size, requires = "replay")]
+    size: Option<(u16, u16)>,
+    /// Folder for the script's `dump` files and the final screen (final.txt).
+    #[arg(long, value_name = "DIR", requires = "replay")]
+    dump: Option<PathBuf>,
+}
+
+impl TuiArgs {
+    /// What `synergy` with no arguments runs.
+    pub(super) fn default_interactive() -> Self {
+        Self {
+            data: None,
+            plugin_dirs: Vec::new(),
+            out: PathBuf::from("synergy-runs"),
+            replay: None,
+            size: None,
+            dump: None,
+        }
+    }
+}
+
+pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    // Read the script first: a typo in it should not cost a dataset load.
+    let script = match &args.replay {
+        Some(file) => {
+            let text = std::fs::read_to_string(file).map_err(|e| {
+                anyhow::anyhow!("cannot read the key script {}: {e}", file.display())
+            })?;
+            Some(replay::parse(file, &text).map_err(anyhow::Error::msg)?)
+        }
+        None => None,
+    };
+    let out_dir = if args.out.is_absolute() {
+        args.out.clone()
+    } else {
+        std::env::current_dir()?.join(&args.out)
+    };
+    let wb = Workbench::new(args.data.as_deref(), args.plugin_dirs.clone(), out_dir)
+        .map_err(anyhow::Error::msg)?;
+    let mut app = App::new(wb);
+    match (script, &args.replay) {
+        (Some(steps), Some(file)) => {
+            let opts = replay::Options {
+                script: file.clone(),
+                size: args.size.unwrap_or((120, 40)),
+                dump: args.dump.clone(),
+            };
+            match replay::run(&mut app, &steps, &opts) {
+                Ok(()) => {
+                    writeln!(
+                        out,
+                        "replayed {} step(s) of {}",
+                        steps.len(),
+                        file.display()
+                    )?;
+                    Ok(Status::Done)
+                }
+                Err(f) => {
+                    eprintln!("{}", f.message);
+                    if !f.screen.is_empty() {
+                        let (w, h) = opts.size;
+                        eprintln!(
+                            "--- screen ({w}×{h}) ---\n{}--- end of screen ---",
+                            f.screen
+                        );
+                    }
+                    Ok(Status::Failed)
+                }
+            }
+        }
+        _ => {
+            crate::tui::run(app)?;
+            Ok(Status::Done)
+        }
+    }
+}

@@ -1,0 +1,560 @@
+//! The application: the tab bar, the status line, popups (help, prompt, confirm), global keys,
+//! and the one background job. Screens get keys and draw; what they ask for comes back as an
+//! [`Action`] that the app carries out.
+
+use std::sync::mpsc::Sender;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style, Stylize};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Clear, Paragraph, Tabs, Wrap};
+use ratatui::Frame;
+
+use super::jobs::{Job, Kind, Message, Output};
+use super::keys::is_interrupt;
+use super::screens::{
+    dataset::DatasetScreen, latent::LatentScreen, metrics::MetricsScreen, regrasp::RegraspScreen,
+    results::ResultsScreen, train::TrainScreen,
+};
+use super::widgets::{centred, InputResult, TextInput};
+use super::workbench::Workbench;
+use crate::model::train::StopHandle;
+
+/// The screens, in tab order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tab {
+    /// The dataset.
+    Dataset,
+    /// Metric plugins and G.
+    Metrics,
+    /// Training.
+    Train,
+    /// Result tables.
+    Results,
+    /// Latent codes and paths.
+    Latent,
+    /// Regrasp simulation and rendering.
+    Regrasp,
+}
+
+impl Tab {
+    /// Every tab, in order.
+    pub const ALL: [Tab; 6] = [
+        Tab::Dataset,
+        Tab::Metrics,
+        Tab::Train,
+        Tab::Results,
+        Tab::Latent,
+        Tab::Regrasp,
+    ];
+
+    /// The tab's title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Tab::Dataset => "Dataset",
+            Tab::Metrics => "Metrics",
+            Tab::Train => "Train",
+            Tab::Results => "Results",
+            Tab::Latent => "Latent",
+            Tab::Regrasp => "Regrasp",
+        }
+    }
+
+    fn index(self) -> usize {
+        Tab::ALL.iter().position(|t| *t == self).unwrap_or(0)
+    }
+}
+
+/// Work for a background job: runs on its thread with the message sender and stop handle.
+pub type Work = Box<dyn FnOnce(&Sender<Message>, &StopHandle) -> Result<Output, String> + Send>;
+
+/// What a screen asks the app to do.
+pub enum Action {
+    /// Nothing.
+    None,
+    /// Show a message in the status line.
+    Info(String),
+    /// Show an error in the status line.
+    Error(String),
+    /// Ask for a text; the answer goes to the screen's `on_prompt` with `id`.
+    Prompt {
+        /// Which question, for the screen.
+        id: u8,
+        /// The question.
+        title: String,
+        /// The starting text.
+        value: String,
+        /// Whether Tab completes paths.
+        paths: bool,
+    },
+    /// Start a background job.
+    Start {
+        /// Its kind.
+        kind: Kind,
+        /// What it does.
+        label: String,
+        /// The work.
+        work: Work,
+    },
+    /// Cancel the running job.
+    Cancel,
+    /// Switch screen.
+    Goto(Tab),
+}
+
+/// Key help: (keys, what they do).
+pub type KeyHelp = &'static [(&'static str, &'static str)];
+
+const GLOBAL_KEYS: KeyHelp = &[
+    ("1..6, Tab, S-Tab", "switch screen"),
+    ("?", "this help (Esc closes)"),
+    ("q", "quit (asks when a job runs)"),
+    ("Ctrl-C", "quit now, cancelling any job"),
+];
+
+enum Popup {
+    Help,
+    ConfirmQuit,
+    Prompt {
+        id: u8,
+        title: String,
+        input: TextInput,
+    },
+}
+
+/// How a status message looks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Level {
+    Info,
+    Error,
+}
+
+/// The workbench application.
+pub struct App {
+    /// The shared state.
+    pub wb: Workbench,
+    tab: Tab,
+    dataset: DatasetScreen,
+    metrics: MetricsScreen,
+    train: TrainScreen,
+    results: ResultsScreen,
+    latent: LatentScreen,
+    regrasp: RegraspScreen,
+    popup: Option<Popup>,
+    status: Option<(Level, String)>,
+    job: Option<Job>,
+    quit: bool,
+}
+
+impl App {
+    /// The app on a workbench, showing the Dataset screen.
+    pub fn new(wb: Workbench) -> Self {
+        Self {
+            wb,
+            tab: Tab::Dataset,
+            dataset: DatasetScreen::default(),
+            metrics: MetricsScreen::default(),
+            train: TrainScreen::default(),
+            results: ResultsScreen::default(),
+            latent: LatentScreen::default(),
+            regrasp: RegraspScreen::default(),
+            popup: None,
+            status: Some((
+                Level::Info,
+                "Welcome: ? lists the keys of each screen, 1..6 switch screens".into(),
+            )),
+            job: None,
+            quit: false,
+        }
+    }
+
+    /// Whether the user asked to quit.
+    pub fn should_quit(&self) -> bool {
+        self.quit
+    }
+
+    /// Whether a background job is running.
+    pub fn job_running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// The screen shown.
+    pub fn tab(&self) -> Tab {
+        self.tab
+    }
+
+    /// Cancel the job, if any, and wait a moment for it to notice.
+    pub fn shutdown(&mut self) {
+        if let Some(job) = &self.job {
+            job.cancel();
+        }
+    }
+
+    /// Handle a key press.
+    pub fn handle_key(&mut self, key: KeyEvent) {
+        if is_interrupt(&key) {
+            self.shutdown();
+            self.quit = true;
+            return;
+        }
+        if let Some(popup) = self.popup.take() {
+            self.popup_key(popup, key);
+            return;
+        }
+        match key.code {
+            KeyCode::Char('q') => {
+                if self.job.is_some() {
+                    self.popup = Some(Popup::ConfirmQuit);
+                } else {
+                    self.quit = true;
+                }
+                return;
+            }
+            KeyCode::Char('?') => {
+                self.popup = Some(Popup::Help);
+                return;
+            }
+            KeyCode::Tab => {
+                self.tab = Tab::ALL[(self.tab.index() + 1) % Tab::ALL.len()];
+                return;
+            }
+            KeyCode::BackTab => {
+                self.tab = Tab::ALL[(self.tab.index() + Tab::ALL.len() - 1) % Tab::ALL.len()];
+                return;
+            }
+            KeyCode::Char(c @ '1'..='6') if key.modifiers == KeyModifiers::NONE => {
+                self.tab = Tab::ALL[(c as u8 - b'1') as usize];
+                return;
+            }
+            _ => {}
+        }
+        let job = self.job.as_ref().map(|j| j.kind);
+        let action = match self.tab {
+            Tab::Dataset => self.dataset.handle_key(key, &mut self.wb),
+            Tab::Metrics => self.metrics.handle_key(key, &mut self.wb),
+            Tab::Train => self.train.handle_key(key, &mut self.wb, job),
+            Tab::Results => self.results.handle_key(key, &mut self.wb),
+            Tab::Latent => self.latent.handle_key(key, &mut self.wb),
+            Tab::Regrasp => self.regrasp.handle_key(key, &mut self.wb, job),
+        };
+        self.apply(action);
+    }
+
+    fn popup_key(&mut self, popup: Popup, key: KeyEvent) {
+        match popup {
+            Popup::Help => {
+                if !matches!(
+                    key.code,
+                    KeyCode::Esc | KeyCode::Char('?' | 'q') | KeyCode::Enter
+                ) {
+                    self.popup = Some(Popup::Help);
+                }
+            }
+            Popup::ConfirmQuit => match key.code {
+                KeyCode::Char('y' | 'Y') => {
+                    self.shutdown();
+                    self.quit = true;
+                }
+                KeyCode::Char('n' | 'N') | KeyCode::Esc => {}
+                _ => self.popup = Some(Popup::ConfirmQuit),
+            },
+            Popup::Prompt {
+                id,
+                title,
+                mut input,
+            } => match input.handle(key) {
+                InputResult::Editing => self.popup = Some(Popup::Prompt { id, title, input }),
+                InputResult::Cancel => self.info("cancelled"),
+                InputResult::Submit => {
+                    let value = input.value;
+                    let action = match self.tab {
+                        Tab::Dataset => self.dataset.on_prompt(id, &value, &mut self.wb),
+                        Tab::Metrics => self.metrics.on_prompt(id, &value, &mut self.wb),
+                        Tab::Train => self.train.on_prompt(id, &value, &mut self.wb),
+                        Tab::Results => self.results.on_prompt(id, &value, &mut self.wb),
+                        Tab::Latent => self.latent.on_prompt(id, &value, &mut self.wb),
+                        Tab::Regrasp => self.regrasp.on_prompt(id, &value, &mut self.wb),
+                    };
+                    self.apply(action);
+                }
+            },
+        }
+    }
+
+    fn info(&mut self, text: impl Into<String>) {
+        self.status = Some((Level::Info, text.into()));
+    }
+
+    fn error(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        crate::log::write(&format!("tui: {text}"));
+        self.status = Some((Level::Error, text));
+    }
+
+    fn apply(&mut self, action: Action) {
+        match action {
+            Action::None => {}
+            Action::Info(t) => self.info(t),
+            Action::Error(t) => self.error(t),
+            Action::Prompt {
+                id,
+                title,
+                value,
+                paths,
+            } => {
+                self.popup = Some(Popup::Prompt {
+                    id,
+                    title,
+                    input: TextInput::new(&value, paths),
+                })
+            }
+            Action::Start { kind, label, work } => {
+                if let Some(j) = &self.job {
+                    self.error(format!(
+                        "a job is running ({}): wait for it or cancel it first",
+                        j.label
+                    ));
+                    return;
+                }
+                self.info(format!("started: {label}"));
+                self.job = Some(Job::spawn(kind, label, work));
+            }
+            Action::Cancel => match &self.job {
+                Some(j) => {
+                    j.cancel();
+                    self.info(format!("cancelling {}…", j.label));
+                }
+                None => self.info("no job is running"),
+            },
+            Action::Goto(tab) => self.tab = tab,
+        }
+    }
+
+    /// Take in what the running job sent; called before every frame.
+    pub fn tick(&mut self) {
+        let Some(job) = &mut self.job else {
+            return;
+        };
+        let kind = job.kind;
+        let label = job.label.clone();
+        let elapsed = job.elapsed();
+        for m in job.poll() {
+            match m {
+                Message::Train(e) => {
+                    if let crate::model::train::TrainEvent::Warning(w) = &e {
+                        self.status = Some((Level::Error, format!("warning: {w}")));
+                    }
+                    self.train.on_event(e);
+                }
+                Message::Phase(_) | Message::Progress(..) => {}
+                Message::Done(result) => {
+                    self.job = None;
+                    self.finish(kind, &label, elapsed, result);
+                    return;
+                }
+            }
+        }
+    }
+
+    fn finish(
+        &mut self,
+        kind: Kind,
+        label: &str,
+        elapsed: std::time::Duration,
+        result: Result<Output, String>,
+    ) {
+        match result {
+            Err(e) => {
+                if kind == Kind::Train {
+                    self.train.on_failed(&e);
+                }
+                self.error(format!("{label} failed: {e}"));
+            }
+            Ok(Output::Run(run)) => {
+                let text = format!(
+                    "run {} finished in {:.1} s: reconstruction MSE {:.2} deg², saved to {}",
+                    run.id,
+                    elapsed.as_secs_f64(),
+                    run.evaluation.reconstruction.mse_deg2,
+                    super::widgets::short_path(&run.dir)
+                );
+                self.wb.runs.push(*run);
+                self.wb.current_run = Some(self.wb.runs.len() - 1);
+                self.wb.pair = None;
+                self.latent.reset();
+                self.train.on_finished();
+                self.info(text);
+            }
+            Ok(out @ (Output::Simulated { .. } | Output::Rendered { .. })) => {
+                let text = self.regrasp.on_output(out);
+                self.info(text);
+            }
+        }
+    }
+
+    /// Draw the whole screen.
+    pub fn draw(&mut self, f: &mut Frame) {
+        let area = f.area();
+        if area.width < 60 || area.height < 16 {
+            f.render_widget(
+                Paragraph::new(format!(
+                    "The terminal is {}×{}: Synergy Workbench needs at least 60×16 (80×24 \
+                     recommended). Enlarge it, or press q to quit.",
+                    area.width, area.height
+                ))
+                .wrap(Wrap { trim: true }),
+                area,
+            );
+            return;
+        }
+        let [tabs, body, status] = Layout::vertical([
+            Constraint::Length(1),
+            Constraint::Min(0),
+            Constraint::Length(1),
+        ])
+        .areas(area);
+        self.draw_tabs(f, tabs);
+        let job = self.job.as_ref();
+        match self.tab {
+            Tab::Dataset => self.dataset.draw(f, body, &self.wb),
+            Tab::Metrics => self.metrics.draw(f, body, &mut self.wb),
+            Tab::Train => self.train.draw(f, body, &self.wb, job),
+            Tab::Results => self.results.draw(f, body, &self.wb),
+            Tab::Latent => self.latent.draw(f, body, &self.wb),
+            Tab::Regrasp => self.regrasp.draw(f, body, &self.wb, job),
+        }
+        self.draw_status(f, status);
+        match &self.popup {
+            None => {}
+            Some(Popup::Help) => self.draw_help(f, area),
+            Some(Popup::ConfirmQuit) => {
+                let r = centred(area, 52, 5);
+                f.render_widget(Clear, r);
+                let label = self.job.as_ref().map_or("", |j| j.label.as_str());
+                f.render_widget(
+                    Paragraph::new(vec![
+                        Line::from(format!("A job is running: {label}.")),
+                        Line::from("Quit and cancel it? y / n"),
+                    ])
+                    .wrap(Wrap { trim: true })
+                    .block(Block::bordered().title(" Quit? ").yellow()),
+                    r,
+                );
+            }
+            Some(Popup::Prompt { title, input, .. }) => {
+                let extra = input.candidates.len().min(8) as u16;
+                let r = centred(area, area.width.saturating_sub(8).min(90), 3 + extra);
+                f.render_widget(Clear, r);
+                let (text, cursor) = input.display();
+                let width = r.width.saturating_sub(2) as usize;
+                // Keep the cursor in view on long paths.
+                let skip = (cursor + 1).saturating_sub(width);
+                let shown: String = text.chars().skip(skip).collect();
+                let mut lines = vec![Line::from(shown)];
+                lines.extend(
+                    input
+                        .candidates
+                        .iter()
+                        .take(8)
+                        .map(|c| Line::from(c.clone().dark_gray())),
+                );
+                f.render_widget(
+                    Paragraph::new(lines).block(
+                        Block::bordered()
+                            .title(format!(" {title} "))
+                            .title_bottom(" Enter: ok · Esc: cancel · Tab: complete ")
+                            .cyan(),
+                    ),
+                    r,
+                );
+                f.set_cursor_position((r.x + 1 + (cursor - skip) as u16, r.y + 1));
+            }
+        }
+    }
+
+    fn draw_tabs(&self, f: &mut Frame, area: Rect) {
+        let titles: Vec<Line> = Tab::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, t)| Line::from(format!("{} {}", i + 1, t.title())))
+            .collect();
+        let [left, right] =
+            Layout::horizontal([Constraint::Min(0), Constraint::Length(26)]).areas(area);
+        f.render_widget(
+            Tabs::new(titles)
+                .select(self.tab.index())
+                .highlight_style(Style::default().add_modifier(Modifier::REVERSED | Modifier::BOLD))
+                .divider("│"),
+            left,
+        );
+        let hand = self.wb.data.dataset.spec().name;
+        f.render_widget(
+            Line::from(format!("{hand} · N={} · ? help", self.wb.data.summary.n))
+                .right_aligned()
+                .dark_gray(),
+            right,
+        );
+    }
+
+    fn draw_status(&self, f: &mut Frame, area: Rect) {
+        let mut spans = Vec::new();
+        if let Some(job) = &self.job {
+            let progress = match job.progress {
+                Some((d, t)) if t > 0 => format!(" {d}/{t}"),
+                _ => String::new(),
+            };
+            let what = if job.cancelling() {
+                "cancelling"
+            } else {
+                job.phase.as_str()
+            };
+            spans.push(
+                Span::from(format!(
+                    " ⏵ {what}{progress} ({:.0} s) ",
+                    job.elapsed().as_secs_f64()
+                ))
+                .black()
+                .on_yellow(),
+            );
+            spans.push(Span::from(" "));
+        }
+        if let Some((level, text)) = &self.status {
+            let style = match level {
+                Level::Info => Style::default().fg(Color::Gray),
+                Level::Error => Style::default().fg(Color::LightRed).bold(),
+            };
+            spans.push(Span::styled(text.clone(), style));
+        }
+        f.render_widget(Line::from(spans), area);
+    }
+
+    fn draw_help(&self, f: &mut Frame, area: Rect) {
+        let keys: KeyHelp = match self.tab {
+            Tab::Dataset => DatasetScreen::KEYS,
+            Tab::Metrics => MetricsScreen::KEYS,
+            Tab::Train => TrainScreen::KEYS,
+            Tab::Results => ResultsScreen::KEYS,
+            Tab::Latent => LatentScreen::KEYS,
+            Tab::Regrasp => RegraspScreen::KEYS,
+        };
+        let mut lines = vec![Line::from(format!("{} screen", self.tab.title()).bold())];
+        let row =
+            |k: &str, v: &str| Line::from(vec![format!("{k:>18}  ").cyan(), v.to_string().into()]);
+        lines.extend(keys.iter().map(|(k, v)| row(k, v)));
+        lines.push(Line::from(""));
+        lines.push(Line::from("Everywhere".bold()));
+        lines.extend(GLOBAL_KEYS.iter().map(|(k, v)| row(k, v)));
+        lines.push(Line::from(""));
+        lines.push(Line::from(
+            "Arrows and vim keys (h j k l) both move.".dark_gray(),
+        ));
+        let h = (lines.len() as u16 + 2).min(area.height);
+        let r = centred(area, 72, h);
+        f.render_widget(Clear, r);
+        f.render_widget(
+            Paragraph::new(lines).block(Block::bordered().title(" Help · Esc closes ")),
+            r,
+        );
+    }
+}

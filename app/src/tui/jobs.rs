@@ -1,0 +1,268 @@
+//! Long work off the draw loop: each job runs on its own thread and reports through a channel
+//! that the UI drains every frame (`Job::poll`), so input and drawing never wait on it.
+
+use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use nalgebra::DMatrix;
+use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
+use synergy_hands::render::Frame;
+
+use super::workbench::Run;
+use crate::dataset::Dataset;
+use crate::eval::{evaluate, EvalSettings};
+use crate::model::fit::{fit, ModelKind};
+use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
+use crate::model::Metric;
+
+/// What a job sends while it runs.
+pub enum Message {
+    /// A training event (epochs, warnings).
+    Train(TrainEvent),
+    /// The job moved to another phase (`evaluating`, `rendering`, ...).
+    Phase(String),
+    /// Units done of a total.
+    Progress(usize, usize),
+    /// The job ended.
+    Done(Result<Output, String>),
+}
+
+/// What a finished job hands back.
+pub enum Output {
+    /// A trained and evaluated model.
+    Run(Box<Run>),
+    /// A replayed regrasp.
+    Simulated {
+        /// How it ended.
+        outcome: ReplayOutcome,
+        /// Per control step.
+        steps: Vec<ReplayStep>,
+    },
+    /// A rendered regrasp.
+    Rendered {
+        /// How the replay ended.
+        outcome: ReplayOutcome,
+        /// The frames, for the preview.
+        frames: Vec<Frame>,
+        /// The PNG files written.
+        files: Vec<PathBuf>,
+    },
+}
+
+/// Which kind of job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Training (and evaluating) a model.
+    Train,
+    /// Replaying a regrasp.
+    Simulate,
+    /// Rendering a regrasp to PNG.
+    Render,
+}
+
+/// A job running on its thread.
+pub struct Job {
+    /// Its kind.
+    pub kind: Kind,
+    /// What it does, for the status line.
+    pub label: String,
+    /// The current phase.
+    pub phase: String,
+    /// Units done and total, when known.
+    pub progress: Option<(usize, usize)>,
+    /// When it started.
+    pub started: Instant,
+    stop: StopHandle,
+    rx: Receiver<Message>,
+    finished: bool,
+}
+
+impl Job {
+    /// Run `work` on a new thread. A panic in it ends the job with an error, not the UI.
+    pub fn spawn(
+        kind: Kind,
+        label: String,
+        work: impl FnOnce(&Sender<Message>, &StopHandle) -> Result<Output, String> + Send + 'static,
+    ) -> Self {
+        let (tx, rx) = mpsc::channel();
+        let stop = StopHandle::default();
+        let worker_stop = stop.clone();
+        let spawned = std::thread::Builder::new()
+            .name(format!("job-{kind:?}"))
+            .spawn(move || {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    work(&tx, &worker_stop)
+                }))
+                .unwrap_or_else(|panic| {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    Err(format!("the job panicked: {what}"))
+                });
+                let _ = tx.send(Message::Done(result));
+            });
+        let rx = match spawned {
+            Ok(_) => rx,
+            Err(e) => {
+                // No thread: report the failure as the job's end.
+                let (tx, rx) = mpsc::channel();
+                let _ = tx.send(Message::Done(Err(format!("cannot start a thread: {e}"))));
+                rx
+            }
+        };
+        Self {
+            kind,
+            phase: label.clone(),
+            label,
+            progress: None,
+            started: Instant::now(),
+            stop,
+            rx,
+            finished: false,
+        }
+    }
+
+    /// Ask the job to stop at its next check.
+    pub fn cancel(&self) {
+        self.stop.stop();
+    }
+
+    /// Whether a stop was asked for.
+    pub fn cancelling(&self) -> bool {
+        self.stop.is_stopped()
+    }
+
+    /// Every message that arrived since the last call; phase and progress are kept here.
+    pub fn poll(&mut self) -> Vec<Message> {
+        let mut out = Vec::new();
+        loop {
+            match self.rx.try_recv() {
+                Ok(m) => {
+                    match &m {
+                        Message::Phase(p) => self.phase = p.clone(),
+                        Message::Progress(d, t) => self.progress = Some((*d, *t)),
+                        Message::Train(TrainEvent::Epoch(e)) => {
+                            self.progress = Some((e.epoch, e.epochs))
+                        }
+                        Message::Done(_) => self.finished = true,
+                        Message::Train(TrainEvent::Warning(_)) => {}
+                    }
+                    out.push(m);
+                }
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    if !self.finished {
+                        self.finished = true;
+                        out.push(Message::Done(Err("the job ended without a result".into())));
+                    }
+                    break;
+                }
+            }
+        }
+        out
+    }
+
+    /// Time since the start.
+    pub fn elapsed(&self) -> Duration {
+        self.started.elapsed()
+    }
+}
+
+/// Everything a training job needs, owned so that it can move to the job's thread.
+pub struct TrainRequest {
+    /// The run's number.
+    pub id: usize,
+    /// The dataset and its file.
+    pub data: Arc<Dataset>,
+    /// Its file, recorded in the manifest.
+    pub file: PathBuf,
+    /// PCA or CVAE.
+    pub kind: ModelKind,
+    /// The settings.
+    pub config: TrainConfig,
+    /// The metric for D_z and C_z.
+    pub metric: Box<dyn Metric>,
+    /// Where to save the model (its evaluation goes to `dir/eval`).
+    pub dir: PathBuf,
+}
+
+/// Train, save, evaluate and encode: the same steps as `synergy train` then `synergy eval`.
+pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Result<Output, String> {
+    let started = Instant::now();
+    let mut send = |e: &TrainEvent| {
+        let _ = tx.send(Message::Train(e.clone()));
+    };
+    let mut trained = fit(
+        &req.data,
+        &req.file,
+        req.kind,
+        &req.config,
+        req.metric.as_ref(),
+        false,
+        &mut send,
+        stop,
+    )
+    .map_err(|e| e.to_string())?;
+    let _ = tx.send(Message::Phase("saving".into()));
+    trained.save(&req.dir)?;
+    let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
+    let evaluation = evaluate(&trained, &req.data, &EvalSettings::default())?;
+    crate::eval::write_files(&req.dir.join("eval"), &evaluation, &req.data)?;
+    let codes: DMatrix<f64> = trained.encode_dataset(&req.data)?.mu;
+    Ok(Output::Run(Box::new(Run {
+        id: req.id,
+        dir: req.dir,
+        kind: req.kind,
+        metric: req.metric.name(),
+        config: req.config,
+        data: req.data,
+        model: Arc::new(trained),
+        evaluation,
+        codes,
+        seconds: started.elapsed().as_secs_f64(),
+    })))
+}
+
+/// A regrasp to replay: grasp `start` of `data`, then `targets` (degrees).
+pub struct RegraspRequest {
+    /// The dataset (with object poses).
+    pub data: Arc<Dataset>,
+    /// Start grasp.
+    pub start: usize,
+    /// Joint targets.
+    pub targets: Vec<Vec<f64>>,
+}
+
+/// Replay a regrasp in MuJoCo.
+pub fn simulate(req: RegraspRequest) -> Result<Output, String> {
+    let (outcome, steps) = crate::regrasp::replay(&req.data, req.start, &req.targets)?;
+    Ok(Output::Simulated { outcome, steps })
+}
+
+/// Replay and render a regrasp to `dir`, reporting each frame.
+pub fn render(
+    req: RegraspRequest,
+    dir: PathBuf,
+    size: (u32, u32),
+    tx: &Sender<Message>,
+) -> Result<Output, String> {
+    let rendered = crate::regrasp::render_replay(
+        &req.data,
+        req.start,
+        &req.targets,
+        &dir,
+        size,
+        &mut |done, total| {
+            let _ = tx.send(Message::Progress(done, total));
+        },
+    )?;
+    Ok(Output::Rendered {
+        outcome: rendered.outcome,
+        frames: rendered.frames,
+        files: rendered.files,
+    })
+}

@@ -1,0 +1,79 @@
+//! The terminal workbench (ratatui on crossterm): screens for the dataset, metric plugins,
+//! training, results, the latent space and regrasps, all calling the same library functions as
+//! the CLI. Long work runs on a job thread ([`jobs`]); the draw loop only polls it.
+//!
+//! - [`workbench`]: the state the screens share and the operations on it;
+//! - [`app`]: tabs, status line, popups, global keys, the job;
+//! - [`screens`]: one module per screen;
+//! - [`replay`]: scripted keys on a headless terminal;
+//! - [`keys`], [`widgets`]: key names and small drawing pieces.
+
+pub mod app;
+pub mod jobs;
+pub mod keys;
+pub mod replay;
+pub mod screens;
+pub mod widgets;
+pub mod workbench;
+
+use std::time::{Duration, Instant};
+
+use ratatui::crossterm::event::{self, Event, KeyEventKind};
+
+pub use app::App;
+pub use workbench::Workbench;
+
+/// How often the loop wakes to take in job messages and redraw when nothing is typed: well
+/// under the 50 ms a key may wait.
+const POLL: Duration = Duration::from_millis(25);
+
+/// Run the workbench in the terminal until the user quits. The terminal is restored on every
+/// exit: normal, error, Ctrl-C (a key in raw mode) and a panic on the UI thread. A panic on a
+/// job thread ends only that job (it is caught there), so the hook leaves the screen alone.
+pub fn run(mut app: App) -> std::io::Result<()> {
+    let mut terminal = ratatui::try_init()?;
+    let restore_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().name() == Some("main") {
+            // ratatui's hook restores the terminal, then prints the panic as usual.
+            restore_hook(info);
+        } else {
+            crate::log::write(&format!("panic in a background job: {info}"));
+        }
+    }));
+    let result = event_loop(&mut app, &mut terminal);
+    app.shutdown();
+    let restored = ratatui::try_restore();
+    result.and(restored)
+}
+
+fn event_loop(app: &mut App, terminal: &mut ratatui::DefaultTerminal) -> std::io::Result<()> {
+    let mut last_draw = Instant::now() - Duration::from_secs(1);
+    let mut dirty = true;
+    loop {
+        app.tick();
+        // Redraw on input, while a job runs (live progress), and now and then otherwise.
+        if dirty || app.job_running() || last_draw.elapsed() > Duration::from_millis(500) {
+            terminal.draw(|f| app.draw(f))?;
+            last_draw = Instant::now();
+            dirty = false;
+        }
+        if app.should_quit() {
+            return Ok(());
+        }
+        if event::poll(POLL)? {
+            // Take every pending event before drawing again, so key repeat never lags.
+            loop {
+                match event::read()? {
+                    Event::Key(k) if k.kind != KeyEventKind::Release => app.handle_key(k),
+                    Event::Resize(..) => {}
+                    _ => {}
+                }
+                dirty = true;
+                if app.should_quit() || !event::poll(Duration::ZERO)? {
+                    break;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,336 @@
+//! Scripted key replay: run the workbench on a headless terminal (ratatui's `TestBackend`)
+//! from a plain-text script of keys and directives, for tests and automation.
+//!
+//! A script line is a comment (`#`), a directive, or keys separated by spaces (see
+//! [`super::keys::parse`]). Directives:
+//!
+//! - `type TEXT`: type the text literally (spaces included);
+//! - `wait [SECONDS]`: wait until no job runs (default timeout 600 s);
+//! - `wait-for TEXT`: wait until the screen shows TEXT (timeout 600 s);
+//! - `assert TEXT` / `assert-not TEXT`: the screen must (not) contain TEXT;
+//! - `dump NAME`: write the screen to DIR/NAME.txt (DIR from `--dump`, else `.`);
+//! - `sleep MILLISECONDS`; `resize WxH`.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::KeyEvent;
+use ratatui::Terminal;
+
+use super::app::App;
+use super::keys;
+
+/// One step of a script.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// Press these keys in turn.
+    Keys(Vec<KeyEvent>),
+    /// Type a text.
+    Type(String),
+    /// Wait for the job to end, at most this long.
+    Wait(Duration),
+    /// Wait for a text on the screen, at most this long.
+    WaitFor(String, Duration),
+    /// The screen must contain the text.
+    Assert(String),
+    /// The screen must not contain the text.
+    AssertNot(String),
+    /// Write the screen to NAME.txt.
+    Dump(String),
+    /// Pause.
+    Sleep(Duration),
+    /// Change the terminal size.
+    Resize(u16, u16),
+}
+
+/// A parsed script line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScriptLine {
+    /// 1-based line number.
+    pub number: usize,
+    /// The line as written.
+    pub text: String,
+    /// What it does.
+    pub step: Step,
+}
+
+const DEFAULT_TIMEOUT: Duration = Duration::from_secs(600);
+
+/// Parse `WxH`.
+pub fn parse_size(s: &str) -> Result<(u16, u16), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not a size: expected WIDTHxHEIGHT, like 120x40"))?;
+    match (w.trim().parse::<u16>(), h.trim().parse::<u16>()) {
+        (Ok(w), Ok(h)) if w >= 20 && h >= 5 => Ok((w, h)),
+        _ => Err(format!(
+            "'{s}' is not a size: expected WIDTHxHEIGHT with at least 20x5, like 120x40"
+        )),
+    }
+}
+
+/// Parse a whole script; errors name the file and line.
+pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
+    let mut out = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let number = i + 1;
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let at = |e: String| format!("{}:{number}: {e}", file.display());
+        let (word, rest) = line.split_once(' ').unwrap_or((line, ""));
+        let rest_raw = raw.trim_start().split_once(' ').map_or("", |(_, r)| r);
+        let need = |what: &str| {
+            if rest.trim().is_empty() {
+                Err(at(format!("`{word}` needs {what}")))
+            } else {
+                Ok(rest.trim().to_string())
+            }
+        };
+        let step = match word {
+            "type" => Step::Type(rest_raw.to_string()),
+            "wait" if rest.trim().is_empty() => Step::Wait(DEFAULT_TIMEOUT),
+            "wait" => match rest.trim().parse::<f64>() {
+                Ok(s) if s > 0.0 && s.is_finite() => Step::Wait(Duration::from_secs_f64(s)),
+                _ => return Err(at(format!("`wait` takes seconds, got '{}'", rest.trim()))),
+            },
+            "wait-for" => Step::WaitFor(need("a text")?, DEFAULT_TIMEOUT),
+            "assert" => Step::Assert(need("a text")?),
+            "assert-not" => Step::AssertNot(need("a text")?),
+            "dump" => {
+                let name = need("a file name")?;
+                if name.contains('/') || name.contains("..") {
+                    return Err(at(format!("`dump` takes a plain name, got '{name}'")));
+                }
+                Step::Dump(name)
+            }
+            "sleep" => match rest.trim().parse::<u64>() {
+                Ok(ms) => Step::Sleep(Duration::from_millis(ms)),
+                Err(_) => {
+                    return Err(at(format!(
+                        "`sleep` takes milliseconds, got '{}'",
+                        rest.trim()
+                    )))
+                }
+            },
+            "resize" => {
+                let (w, h) = parse_size(rest.trim()).map_err(at)?;
+                Step::Resize(w, h)
+            }
+            _ => Step::Keys(
+                line.split_whitespace()
+                    .map(keys::parse)
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(at)?,
+            ),
+        };
+        out.push(ScriptLine {
+            number,
+            text: line.to_string(),
+            step,
+        });
+    }
+    Ok(out)
+}
+
+/// The screen as text, one line per row (trailing spaces kept off).
+pub fn screen_text(terminal: &Terminal<TestBackend>) -> String {
+    let buf = terminal.backend().buffer();
+    let mut s = String::new();
+    for y in 0..buf.area.height {
+        let mut line = String::new();
+        for x in 0..buf.area.width {
+            line.push_str(buf[(x, y)].symbol());
+        }
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    s
+}
+
+/// Why a replay stopped.
+#[derive(Debug)]
+pub struct Failure {
+    /// What failed, with the script's file and line.
+    pub message: String,
+    /// The screen at that moment.
+    pub screen: String,
+}
+
+/// Replay options.
+pub struct Options {
+    /// The script.
+    pub script: PathBuf,
+    /// Terminal size.
+    pub size: (u16, u16),
+    /// Folder of `dump` files and the final screen.
+    pub dump: Option<PathBuf>,
+}
+
+fn draw(app: &mut App, t: &mut Terminal<TestBackend>) -> Result<(), String> {
+    app.tick();
+    t.draw(|f| app.draw(f))
+        .map(|_| ())
+        .map_err(|e| format!("drawing failed: {e}"))
+}
+
+/// Run the script's steps on `app`.
+pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Failure> {
+    let (w, h) = opts.size;
+    let mut t = Terminal::new(TestBackend::new(w, h)).map_err(|e| Failure {
+        message: format!("cannot make the headless terminal: {e}"),
+        screen: String::new(),
+    })?;
+    let dump_dir = opts.dump.clone().unwrap_or_else(|| PathBuf::from("."));
+    let fail = |t: &Terminal<TestBackend>, line: &ScriptLine, what: String| Failure {
+        message: format!(
+            "{}:{}: `{}`: {what}",
+            opts.script.display(),
+            line.number,
+            line.text
+        ),
+        screen: screen_text(t),
+    };
+    draw(app, &mut t).map_err(|e| Failure {
+        message: e,
+        screen: String::new(),
+    })?;
+    for line in steps {
+        if app.should_quit() {
+            break;
+        }
+        match &line.step {
+            Step::Keys(keys) => {
+                for k in keys {
+                    app.handle_key(*k);
+                    draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+                }
+            }
+            Step::Type(text) => {
+                for c in text.chars() {
+                    app.handle_key(keys::plain(ratatui::crossterm::event::KeyCode::Char(c)));
+                }
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+            }
+            Step::Wait(limit) => {
+                let start = Instant::now();
+                while app.job_running() {
+                    if start.elapsed() > *limit {
+                        return Err(fail(
+                            &t,
+                            line,
+                            format!("the job still runs after {:.0} s", limit.as_secs_f64()),
+                        ));
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                    app.tick();
+                }
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+            }
+            Step::WaitFor(text, limit) => {
+                let start = Instant::now();
+                loop {
+                    draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+                    if screen_text(&t).contains(text.as_str()) {
+                        break;
+                    }
+                    if start.elapsed() > *limit {
+                        return Err(fail(
+                            &t,
+                            line,
+                            format!(
+                                "the screen did not show \"{text}\" within {:.0} s",
+                                limit.as_secs_f64()
+                            ),
+                        ));
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+            Step::Assert(text) => {
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+                if !screen_text(&t).contains(text.as_str()) {
+                    return Err(fail(
+                        &t,
+                        line,
+                        format!("assertion failed: the screen does not contain \"{text}\""),
+                    ));
+                }
+            }
+            Step::AssertNot(text) => {
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+                if screen_text(&t).contains(text.as_str()) {
+                    return Err(fail(
+                        &t,
+                        line,
+                        format!("assertion failed: the screen contains \"{text}\""),
+                    ));
+                }
+            }
+            Step::Dump(name) => {
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+                write_screen(&dump_dir, name, &screen_text(&t)).map_err(|e| fail(&t, line, e))?;
+            }
+            Step::Sleep(d) => {
+                std::thread::sleep(*d);
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+            }
+            Step::Resize(w, h) => {
+                t.backend_mut().resize(*w, *h);
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+            }
+        }
+    }
+    if opts.dump.is_some() {
+        write_screen(&dump_dir, "final", &screen_text(&t)).map_err(|e| Failure {
+            message: e,
+            screen: String::new(),
+        })?;
+    }
+    app.shutdown();
+    Ok(())
+}
+
+fn write_screen(dir: &Path, name: &str, text: &str) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let file = dir.join(format!("{name}.txt"));
+    std::fs::write(&file, text).map_err(|e| format!("cannot write {}: {e}", file.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scripts_parse_keys_and_directives_and_name_bad_lines() {
+        let f = Path::new("s.keys");
+        let steps = parse(
+            f,
+            "# comment\n1 Tab Enter\ntype a b\nwait\nwait 2.5\nassert iCub hand\nassert-not x\n\
+             dump one\nsleep 5\nresize 80x24\nwait-for done\n",
+        )
+        .unwrap();
+        let kinds: Vec<&Step> = steps.iter().map(|s| &s.step).collect();
+        assert!(matches!(kinds[0], Step::Keys(k) if k.len() == 3));
+        assert_eq!(kinds[1], &Step::Type("a b".into()));
+        assert_eq!(kinds[2], &Step::Wait(DEFAULT_TIMEOUT));
+        assert_eq!(kinds[3], &Step::Wait(Duration::from_millis(2500)));
+        assert_eq!(kinds[4], &Step::Assert("iCub hand".into()));
+        assert_eq!(kinds[5], &Step::AssertNot("x".into()));
+        assert_eq!(kinds[6], &Step::Dump("one".into()));
+        assert_eq!(kinds[7], &Step::Sleep(Duration::from_millis(5)));
+        assert_eq!(kinds[8], &Step::Resize(80, 24));
+        assert_eq!(kinds[9], &Step::WaitFor("done".into(), DEFAULT_TIMEOUT));
+        assert_eq!(steps[0].number, 2);
+        let e = parse(f, "1\nTab Entr\n").unwrap_err();
+        assert!(e.starts_with("s.keys:2: unknown key 'Entr'"), "{e}");
+        let e = parse(f, "assert\n").unwrap_err();
+        assert_eq!(e, "s.keys:1: `assert` needs a text");
+        let e = parse(f, "resize 10\n").unwrap_err();
+        assert!(e.contains("not a size"), "{e}");
+        let e = parse(f, "dump ../x\n").unwrap_err();
+        assert!(e.contains("plain name"), "{e}");
+    }
+}

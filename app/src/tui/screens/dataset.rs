@@ -1,0 +1,192 @@
+//! The Dataset screen: the file in use, its hand and size, grasps per object and grasp type,
+//! per-joint ranges; opening another file; the problems of a file that failed to load.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::Stylize;
+use ratatui::text::Line;
+use ratatui::widgets::{Block, Paragraph, Wrap};
+use ratatui::Frame;
+use synergy_hands::HandKind;
+
+use crate::tui::app::{Action, KeyHelp};
+use crate::tui::widgets::{bar, range_track, short_path};
+use crate::tui::workbench::Workbench;
+
+const OPEN: u8 = 0;
+
+/// Dataset screen state.
+#[derive(Debug, Default)]
+pub struct DatasetScreen {
+    scroll: usize,
+}
+
+impl DatasetScreen {
+    /// Its keys.
+    pub const KEYS: KeyHelp = &[
+        ("o", "open a dataset file (.csv, or a NumPy pair folder)"),
+        ("b", "open the bundled dataset of the other hand"),
+        ("j/k, ↓/↑", "scroll the lists"),
+        ("x", "clear the list of load problems"),
+    ];
+
+    /// Handle a key.
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench) -> Action {
+        match key.code {
+            KeyCode::Char('o') => {
+                let start = wb
+                    .data
+                    .path
+                    .parent()
+                    .map(|p| format!("{}/", short_path(p)))
+                    .unwrap_or_default();
+                Action::Prompt {
+                    id: OPEN,
+                    title: "Open dataset (.csv or NumPy folder)".into(),
+                    value: start,
+                    paths: true,
+                }
+            }
+            KeyCode::Char('b') => {
+                let other = match wb.data.dataset.hand() {
+                    HandKind::ICub => HandKind::Shadow,
+                    HandKind::Shadow => HandKind::ICub,
+                };
+                self.open(wb, &crate::dataset::bundled(other))
+            }
+            KeyCode::Char('j') | KeyCode::Down => {
+                self.scroll += 1;
+                Action::None
+            }
+            KeyCode::Char('k') | KeyCode::Up => {
+                self.scroll = self.scroll.saturating_sub(1);
+                Action::None
+            }
+            KeyCode::Char('x') => {
+                wb.load_problems = None;
+                Action::None
+            }
+            _ => Action::None,
+        }
+    }
+
+    fn open(&mut self, wb: &mut Workbench, path: &std::path::Path) -> Action {
+        match wb.open_dataset(path) {
+            Ok(()) => {
+                self.scroll = 0;
+                Action::Info(format!(
+                    "loaded {}: {} grasps of the {} hand",
+                    short_path(path),
+                    wb.data.summary.n,
+                    wb.data.dataset.spec().name
+                ))
+            }
+            Err(e) => Action::Error(e),
+        }
+    }
+
+    /// A prompt's answer.
+    pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        match id {
+            OPEN if value.trim().is_empty() => Action::Info("no file given".into()),
+            OPEN => self.open(wb, std::path::Path::new(value.trim())),
+            _ => Action::None,
+        }
+    }
+
+    /// Draw.
+    pub fn draw(&self, f: &mut Frame, area: Rect, wb: &Workbench) {
+        let s = &wb.data.summary;
+        let problems = wb.load_problems.as_ref();
+        let problem_rows = problems.map_or(0, |(_, p)| (p.len() as u16 + 2).min(area.height / 3));
+        let [head, lists, errs] = Layout::vertical([
+            Constraint::Length(2),
+            Constraint::Min(0),
+            Constraint::Length(problem_rows),
+        ])
+        .areas(area);
+        f.render_widget(
+            Paragraph::new(vec![
+                Line::from(vec![" file ".dark_gray(), short_path(&wb.data.path).bold()]),
+                Line::from(vec![
+                    " hand ".dark_gray(),
+                    wb.data.dataset.spec().name.bold(),
+                    "   grasps N ".dark_gray(),
+                    s.n.to_string().bold(),
+                    "   joints D ".dark_gray(),
+                    s.d.to_string().bold(),
+                    "   object poses ".dark_gray(),
+                    if s.has_poses { "yes" } else { "no" }.bold(),
+                ]),
+            ]),
+            head,
+        );
+        let [left, right] =
+            Layout::horizontal([Constraint::Percentage(45), Constraint::Percentage(55)])
+                .areas(lists);
+        let [objects, types] =
+            Layout::vertical([Constraint::Min(0), Constraint::Length(10)]).areas(left);
+        let counts = |items: &[crate::dataset::summary::LabelCount], area: Rect| {
+            let max = items.iter().map(|c| c.count).max().unwrap_or(1) as f64;
+            let name_w = 20usize;
+            let bar_w = (area.width as usize).saturating_sub(name_w + 8).max(1);
+            items
+                .iter()
+                .filter(|c| c.count > 0)
+                .skip(self.scroll)
+                .map(|c| {
+                    Line::from(vec![
+                        format!("{:<name_w$.name_w$}", c.name).into(),
+                        format!("{:>4} ", c.count).bold(),
+                        bar(c.count as f64, max, bar_w).cyan(),
+                    ])
+                })
+                .collect::<Vec<_>>()
+        };
+        let present = s.objects.iter().filter(|c| c.count > 0).count();
+        f.render_widget(
+            Paragraph::new(counts(&s.objects, objects))
+                .block(Block::bordered().title(format!(" Grasps per object ({present} of 20) "))),
+            objects,
+        );
+        f.render_widget(
+            Paragraph::new(counts(&s.grasp_types, types))
+                .block(Block::bordered().title(" Grasps per grasp type ")),
+            types,
+        );
+        let track_w = (right.width as usize).saturating_sub(16 + 18).max(4);
+        let joints: Vec<Line> = s
+            .joints
+            .iter()
+            .skip(self.scroll)
+            .map(|j| {
+                Line::from(vec![
+                    format!("{:<16.16}", j.name).into(),
+                    range_track(j.range_min, j.range_max, j.min, j.mean, j.max, track_w).green(),
+                    format!(" {:>5.0}..{:<5.0}", j.min, j.max).dark_gray(),
+                ])
+            })
+            .collect();
+        f.render_widget(
+            Paragraph::new(joints).block(
+                Block::bordered()
+                    .title(" Joint ranges, degrees (━ data min..max, ┃ mean, · joint limits) "),
+            ),
+            right,
+        );
+        if let Some((path, lines)) = problems {
+            let text: Vec<Line> = lines.iter().map(|l| Line::from(l.clone())).collect();
+            f.render_widget(
+                Paragraph::new(text).wrap(Wrap { trim: false }).block(
+                    Block::bordered()
+                        .title(format!(
+                            " {} could not be loaded (x clears) ",
+                            short_path(path)
+                        ))
+                        .light_red(),
+                ),
+                errs,
+            );
+        }
+    }
+}

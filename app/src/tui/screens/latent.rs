@@ -1,0 +1,386 @@
+//! The Latent screen: the current run's latent codes as a scatter coloured by object (the first
+//! two dimensions, or a PCA projection when d_z > 2), a keyboard pick of two grasps of one
+//! object, every algorithm's path between them drawn, and their smoothness.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style, Stylize};
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::canvas::{Canvas, Line as CLine, Points};
+use ratatui::widgets::{Block, Paragraph, Row, Table};
+use ratatui::Frame;
+
+use nalgebra::DMatrix;
+
+use crate::eval::paths::{Algorithm, Outcome};
+use crate::model::Pca;
+use crate::tui::app::{Action, KeyHelp};
+use crate::tui::widgets::colour;
+use crate::tui::workbench::Workbench;
+
+/// Latent screen state.
+#[derive(Default)]
+pub struct LatentScreen {
+    object: usize,
+    cursor: usize,
+    start: Option<usize>,
+    /// (run index, the 2-D projection of its codes, the projection for new points).
+    projection: Option<(usize, DMatrix<f64>, Option<Pca>)>,
+    random_pairs: u64,
+}
+
+/// Colours of the algorithms' paths, in [`Algorithm::ALL`] order.
+const PATH_COLOURS: [Color; 4] = [
+    Color::LightRed,
+    Color::LightGreen,
+    Color::White,
+    Color::Yellow,
+];
+
+impl LatentScreen {
+    /// Its keys.
+    pub const KEYS: KeyHelp = &[
+        ("h/l, ←/→", "choose the object"),
+        ("j/k, ↓/↑", "choose a grasp of it"),
+        (
+            "Enter",
+            "mark the grasp as start, then as goal (finds the paths)",
+        ),
+        ("r", "a random same-object pair (seeded, repeatable)"),
+        ("a", "choose the algorithm whose path Regrasp uses"),
+        ("n", "show the next run"),
+    ];
+
+    /// Forget the selection (a new run arrived).
+    pub fn reset(&mut self) {
+        self.start = None;
+        self.projection = None;
+    }
+
+    fn objects(wb: &Workbench) -> Vec<(u8, Vec<usize>)> {
+        wb.run()
+            .map(|r| r.data.grasps_by_object().into_iter().collect())
+            .unwrap_or_default()
+    }
+
+    /// Handle a key.
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench) -> Action {
+        if wb.run().is_none() {
+            return Action::Info("no run yet: train one on the Train screen (3)".into());
+        }
+        let objects = Self::objects(wb);
+        let n_obj = objects.len().max(1);
+        let grasps = objects.get(self.object).map_or(0, |o| o.1.len()).max(1);
+        match key.code {
+            KeyCode::Char('l') | KeyCode::Right => {
+                self.object = (self.object + 1) % n_obj;
+                self.cursor = 0;
+                self.start = None;
+            }
+            KeyCode::Char('h') | KeyCode::Left => {
+                self.object = (self.object + n_obj - 1) % n_obj;
+                self.cursor = 0;
+                self.start = None;
+            }
+            KeyCode::Char('j') | KeyCode::Down => self.cursor = (self.cursor + 1) % grasps,
+            KeyCode::Char('k') | KeyCode::Up => self.cursor = (self.cursor + grasps - 1) % grasps,
+            KeyCode::Enter => {
+                let Some(&g) = objects.get(self.object).and_then(|o| o.1.get(self.cursor)) else {
+                    return Action::None;
+                };
+                match self.start {
+                    None => {
+                        self.start = Some(g);
+                        return Action::Info(format!("start: grasp {g}; now choose the goal"));
+                    }
+                    Some(a) if a == g => {
+                        return Action::Error("the goal must differ from the start".into())
+                    }
+                    Some(a) => {
+                        self.start = None;
+                        return pick(wb, a, g);
+                    }
+                }
+            }
+            KeyCode::Char('r') => {
+                let Some(run) = wb.run() else {
+                    return Action::None;
+                };
+                self.random_pairs += 1;
+                let pairs =
+                    crate::dataset::prepare::draw_pairs(run.data.labels(), 1, self.random_pairs);
+                let Some(&(a, b)) = pairs.first() else {
+                    return Action::Error("no object has two grasps".into());
+                };
+                let object = run.data.labels()[a].object;
+                if let Some(k) = objects.iter().position(|o| o.0 == object) {
+                    self.object = k;
+                    self.cursor = objects[k].1.iter().position(|&i| i == b).unwrap_or(0);
+                }
+                self.start = None;
+                return pick(wb, a, b);
+            }
+            KeyCode::Char('a') => {
+                let k = Algorithm::ALL
+                    .iter()
+                    .position(|a| *a == wb.algorithm)
+                    .unwrap_or(0);
+                wb.algorithm = Algorithm::ALL[(k + 1) % Algorithm::ALL.len()];
+                return Action::Info(format!("Regrasp uses the {} path", wb.algorithm.id()));
+            }
+            KeyCode::Char('n') => {
+                let n = wb.runs.len();
+                wb.current_run = wb.current_run.map(|i| (i + 1) % n);
+                wb.pair = None;
+                self.reset();
+                self.object = 0;
+                self.cursor = 0;
+                if let Some(r) = wb.run() {
+                    return Action::Info(format!("showing run {}", r.id));
+                }
+            }
+            _ => {}
+        }
+        Action::None
+    }
+
+    /// A prompt's answer (this screen asks none).
+    pub fn on_prompt(&mut self, _id: u8, _value: &str, _wb: &mut Workbench) -> Action {
+        Action::None
+    }
+
+    fn project(&mut self, wb: &Workbench) {
+        let Some(i) = wb.current_run else {
+            return;
+        };
+        if self.projection.as_ref().is_some_and(|p| p.0 == i) {
+            return;
+        }
+        let codes = &wb.runs[i].codes;
+        let (xy, pca) = if codes.ncols() <= 2 {
+            (codes.clone(), None)
+        } else {
+            match Pca::fit(codes, 2) {
+                Ok(p) => (p.encode(codes), Some(p)),
+                Err(_) => (codes.columns(0, 2).into_owned(), None),
+            }
+        };
+        self.projection = Some((i, xy, pca));
+    }
+
+    /// Draw.
+    pub fn draw(&mut self, f: &mut Frame, area: Rect, wb: &Workbench) {
+        let Some(run) = wb.run() else {
+            f.render_widget(
+                Paragraph::new(vec![
+                    Line::from("No run yet."),
+                    Line::from("Train a model on the Train screen (3, then s): its latent codes appear here."),
+                ])
+                .block(Block::bordered().title(" Latent space ")),
+                area,
+            );
+            return;
+        };
+        self.project(wb);
+        let Some((_, xy, pca)) = &self.projection else {
+            return;
+        };
+        let objects = Self::objects(wb);
+        let [plot, side] =
+            Layout::horizontal([Constraint::Min(30), Constraint::Length(42)]).areas(area);
+        let to_2d = |z: &DMatrix<f64>| -> DMatrix<f64> {
+            match pca {
+                Some(p) => p.encode(z),
+                None if z.ncols() >= 2 => z.columns(0, 2).into_owned(),
+                None => DMatrix::from_fn(z.nrows(), 2, |r, c| if c == 0 { z[(r, 0)] } else { 0.0 }),
+            }
+        };
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for r in 0..xy.nrows() {
+            x0 = x0.min(xy[(r, 0)]);
+            x1 = x1.max(xy[(r, 0)]);
+            y0 = y0.min(xy[(r, 1)]);
+            y1 = y1.max(xy[(r, 1)]);
+        }
+        let pad = |a: f64, b: f64| ((b - a) * 0.05).max(1e-6);
+        let (px, py) = (pad(x0, x1), pad(y0, y1));
+        let by_colour: Vec<(usize, Vec<(f64, f64)>)> = objects
+            .iter()
+            .enumerate()
+            .map(|(k, (_, idx))| (k, idx.iter().map(|&i| (xy[(i, 0)], xy[(i, 1)])).collect()))
+            .collect();
+        let pair = wb
+            .pair
+            .as_ref()
+            .filter(|p| p.run == wb.current_run.unwrap_or(usize::MAX));
+        let paths: Vec<(usize, Vec<(f64, f64)>)> = pair
+            .map(|p| {
+                p.paths
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, o)| match o {
+                        Outcome::Reached(path) => {
+                            let pts = to_2d(&path.latent);
+                            Some((
+                                k,
+                                (0..pts.nrows())
+                                    .map(|r| (pts[(r, 0)], pts[(r, 1)]))
+                                    .collect(),
+                            ))
+                        }
+                        Outcome::Unreachable { .. } => None,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let cursor = objects
+            .get(self.object)
+            .and_then(|o| o.1.get(self.cursor))
+            .map(|&i| (xy[(i, 0)], xy[(i, 1)]));
+        let start = self.start.map(|i| (xy[(i, 0)], xy[(i, 1)]));
+        let dims = if run.codes.ncols() > 2 {
+            format!("PCA projection of d_z = {}", run.codes.ncols())
+        } else {
+            "z1 × z2".to_string()
+        };
+        let selected = self.object;
+        f.render_widget(
+            Canvas::default()
+                .block(Block::bordered().title(format!(
+                    " Run {} codes ({dims}), coloured by object ",
+                    run.id
+                )))
+                .marker(Marker::Braille)
+                .x_bounds([x0 - px, x1 + px])
+                .y_bounds([y0 - py, y1 + py])
+                .paint(move |ctx| {
+                    for (k, pts) in &by_colour {
+                        // The chosen object's codes stand out; the rest stay in their colour.
+                        let c = if *k == selected {
+                            Color::White
+                        } else {
+                            colour(*k)
+                        };
+                        ctx.draw(&Points {
+                            coords: pts,
+                            color: c,
+                        });
+                    }
+                    ctx.layer();
+                    for (k, pts) in &paths {
+                        for w in pts.windows(2) {
+                            ctx.draw(&CLine {
+                                x1: w[0].0,
+                                y1: w[0].1,
+                                x2: w[1].0,
+                                y2: w[1].1,
+                                color: PATH_COLOURS[*k],
+                            });
+                        }
+                    }
+                    if let Some((x, y)) = start {
+                        ctx.print(x, y, Line::from("S".bold().light_green()));
+                    }
+                    if let Some((x, y)) = cursor {
+                        ctx.print(x, y, Line::from("◆".bold().yellow()));
+                    }
+                }),
+            plot,
+        );
+
+        let [list, table] =
+            Layout::vertical([Constraint::Min(5), Constraint::Length(8)]).areas(side);
+        let (object, grasps) = objects
+            .get(self.object)
+            .map_or((0, &[][..]), |(o, g)| (*o, g.as_slice()));
+        let name = synergy_hands::object(object).map_or("?", |o| o.name);
+        let visible = list.height.saturating_sub(2) as usize;
+        let first = self.cursor.saturating_sub(visible.saturating_sub(1));
+        let rows: Vec<Row> = grasps
+            .iter()
+            .enumerate()
+            .skip(first)
+            .take(visible.max(1))
+            .map(|(k, &i)| {
+                let gt =
+                    synergy_hands::grasp_type(run.data.labels()[i].grasp).map_or("?", |g| g.name);
+                let mark = if Some(i) == self.start {
+                    "S"
+                } else if pair.is_some_and(|p| p.a == i) {
+                    "a"
+                } else if pair.is_some_and(|p| p.b == i) {
+                    "b"
+                } else {
+                    ""
+                };
+                let r = Row::new(vec![mark.to_string(), i.to_string(), gt.to_string()]);
+                if k == self.cursor {
+                    r.style(Style::default().add_modifier(Modifier::REVERSED))
+                } else {
+                    r
+                }
+            })
+            .collect();
+        f.render_widget(
+            Table::new(
+                rows,
+                [
+                    Constraint::Length(1),
+                    Constraint::Length(4),
+                    Constraint::Min(0),
+                ],
+            )
+            .block(Block::bordered().title(format!(
+                " {name} ({}/{}) · {} grasps ",
+                self.object + 1,
+                objects.len(),
+                grasps.len()
+            ))),
+            list,
+        );
+        let rows: Vec<Row> = Algorithm::ALL
+            .iter()
+            .enumerate()
+            .map(|(k, alg)| {
+                let (s, n) = match pair.map(|p| &p.paths[k]) {
+                    Some(Outcome::Reached(p)) => {
+                        (format!("{:.1}", p.smoothness), p.latent.nrows().to_string())
+                    }
+                    Some(Outcome::Unreachable { .. }) => ("unreachable".into(), "—".into()),
+                    None => ("—".into(), "—".into()),
+                };
+                let chosen = if *alg == wb.algorithm { "▶" } else { " " };
+                Row::new(vec![format!("{chosen}{}", alg.id()), s, n])
+                    .style(Style::default().fg(PATH_COLOURS[k]))
+            })
+            .collect();
+        let title = match pair {
+            Some(p) => format!(" Paths {} → {} ", p.a, p.b),
+            None => " Paths (Enter start, Enter goal) ".to_string(),
+        };
+        f.render_widget(
+            Table::new(
+                rows,
+                [
+                    Constraint::Min(18),
+                    Constraint::Length(11),
+                    Constraint::Length(6),
+                ],
+            )
+            .header(Row::new(vec!["algorithm", "smooth. °", "points"]).bold())
+            .block(Block::bordered().title(title)),
+            table,
+        );
+    }
+}
+
+fn pick(wb: &mut Workbench, a: usize, b: usize) -> Action {
+    match wb.choose_pair(a, b) {
+        Ok(()) => Action::Info(format!(
+            "paths from grasp {a} to {b} found; a chooses the one Regrasp uses ({})",
+            wb.algorithm.id()
+        )),
+        Err(e) => Action::Error(e),
+    }
+}

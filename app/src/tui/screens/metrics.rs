@@ -1,0 +1,290 @@
+//! The Metrics screen: the built-in metric and the plugins found (name, version, file), the
+//! libraries that failed to load, the chosen metric's parameters (editable), and its G for the
+//! current dataset and d_z with eigenvalues and SPD status.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Modifier, Style, Stylize};
+use ratatui::text::Line;
+use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
+use ratatui::Frame;
+
+use crate::tui::app::{Action, KeyHelp};
+use crate::tui::widgets::short_path;
+use crate::tui::workbench::{MetricPreview, Workbench};
+
+const EDIT: u8 = 0;
+
+/// What a preview was made for: metric, d_z, parameter values, dataset file and size.
+type PreviewKey = (usize, usize, Vec<(String, f64)>, std::path::PathBuf, usize);
+
+/// Metrics screen state.
+#[derive(Default)]
+pub struct MetricsScreen {
+    param: usize,
+    preview: Option<MetricPreview>,
+    preview_of: Option<PreviewKey>,
+}
+
+impl MetricsScreen {
+    /// Its keys.
+    pub const KEYS: KeyHelp = &[
+        ("j/k, ↓/↑", "choose the metric used for training"),
+        ("h/l, ←/→", "choose a parameter"),
+        ("Enter, e", "edit the chosen parameter"),
+        (
+            "+ / -",
+            "latent size d_z of the preview (shared with Train)",
+        ),
+        ("r", "reload the plugins from disk"),
+    ];
+
+    /// Handle a key.
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench) -> Action {
+        let n = wb.metric_names().len();
+        let params = wb
+            .metric
+            .checked_sub(1)
+            .map_or(0, |i| wb.discovery.plugins[i].params.len());
+        match key.code {
+            KeyCode::Char('j') | KeyCode::Down => {
+                wb.metric = (wb.metric + 1) % n;
+                self.param = 0;
+            }
+            KeyCode::Char('k') | KeyCode::Up => {
+                wb.metric = (wb.metric + n - 1) % n;
+                self.param = 0;
+            }
+            KeyCode::Char('l') | KeyCode::Right if params > 0 => {
+                self.param = (self.param + 1) % params
+            }
+            KeyCode::Char('h') | KeyCode::Left if params > 0 => {
+                self.param = (self.param + params - 1) % params
+            }
+            KeyCode::Char('+' | '=') => wb.dz = (wb.dz + 1).min(9),
+            KeyCode::Char('-') => wb.dz = (wb.dz.saturating_sub(1)).max(2),
+            KeyCode::Enter | KeyCode::Char('e') => {
+                let Some(p) = wb.metric.checked_sub(1) else {
+                    return Action::Info("the euclidean metric (G = I) has no parameters".into());
+                };
+                let Some(spec) = wb.discovery.plugins[p].params.get(self.param) else {
+                    return Action::Info(format!(
+                        "{} has no parameters",
+                        wb.metric_names()[wb.metric]
+                    ));
+                };
+                return Action::Prompt {
+                    id: EDIT,
+                    title: format!("{} ({} ..= {})", spec.name, spec.min, spec.max),
+                    value: wb.params[p][self.param].1.to_string(),
+                    paths: false,
+                };
+            }
+            KeyCode::Char('r') => {
+                let chosen = wb.metric_names().get(wb.metric).cloned();
+                wb.discovery = crate::plugins::discover(&wb.plugin_dirs);
+                wb.params = wb
+                    .discovery
+                    .plugins
+                    .iter()
+                    .map(|p| {
+                        p.params
+                            .iter()
+                            .map(|s| (s.name.to_string(), s.default))
+                            .collect()
+                    })
+                    .collect();
+                wb.metric = chosen
+                    .and_then(|c| wb.metric_names().iter().position(|n| *n == c))
+                    .unwrap_or(0);
+                self.preview_of = None;
+                return Action::Info(format!(
+                    "{} plugin(s) loaded, {} failed",
+                    wb.discovery.plugins.len(),
+                    wb.discovery.failures.len()
+                ));
+            }
+            _ => {}
+        }
+        Action::None
+    }
+
+    /// A prompt's answer.
+    pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        if id != EDIT {
+            return Action::None;
+        }
+        match wb.set_param(self.param, value) {
+            Ok(()) => Action::Info("parameter set; G recomputed".into()),
+            Err(e) => Action::Error(e),
+        }
+    }
+
+    fn refresh(&mut self, wb: &mut Workbench) {
+        let params = wb
+            .metric
+            .checked_sub(1)
+            .map(|i| wb.params[i].clone())
+            .unwrap_or_default();
+        let key = (
+            wb.metric,
+            wb.dz,
+            params,
+            wb.data.path.clone(),
+            wb.data.summary.n,
+        );
+        if self.preview_of.as_ref() != Some(&key) {
+            self.preview = Some(wb.metric_preview());
+            self.preview_of = Some(key);
+        }
+    }
+
+    /// Draw (recomputing G when the metric, its parameters, d_z or the dataset changed).
+    pub fn draw(&mut self, f: &mut Frame, area: Rect, wb: &mut Workbench) {
+        self.refresh(wb);
+        let [left, right] =
+            Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)])
+                .areas(area);
+        let failures = wb.discovery.failures.len() as u16;
+        let [list, fail] = Layout::vertical([
+            Constraint::Min(0),
+            Constraint::Length(if failures > 0 { failures * 2 + 2 } else { 0 }),
+        ])
+        .areas(left);
+        let mut rows = vec![Row::new(vec![
+            "euclidean".to_string(),
+            "builtin".into(),
+            "G = I".into(),
+        ])];
+        for p in &wb.discovery.plugins {
+            rows.push(Row::new(vec![
+                p.name.clone(),
+                p.version.clone(),
+                p.path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+            ]));
+        }
+        let rows: Vec<Row> = rows
+            .into_iter()
+            .enumerate()
+            .map(|(i, r)| {
+                if i == wb.metric {
+                    r.style(Style::default().add_modifier(Modifier::REVERSED))
+                } else {
+                    r
+                }
+            })
+            .collect();
+        f.render_widget(
+            Table::new(
+                rows,
+                [
+                    Constraint::Percentage(45),
+                    Constraint::Length(8),
+                    Constraint::Min(0),
+                ],
+            )
+            .header(Row::new(vec!["metric", "version", "file"]).bold())
+            .block(Block::bordered().title(" Metrics (the highlighted one trains) ")),
+            list,
+        );
+        if failures > 0 {
+            let lines: Vec<Line> = wb
+                .discovery
+                .failures
+                .iter()
+                .map(|e| Line::from(format!("✗ {}: {}", short_path(&e.path), e.summary)))
+                .collect();
+            f.render_widget(
+                Paragraph::new(lines).wrap(Wrap { trim: true }).block(
+                    Block::bordered()
+                        .title(" Libraries that failed to load ")
+                        .light_red(),
+                ),
+                fail,
+            );
+        }
+
+        // Parameters, then G.
+        let params: Vec<Row> = match wb.metric.checked_sub(1) {
+            None => vec![Row::new(vec![
+                "—".to_string(),
+                "".into(),
+                "G is the identity".into(),
+            ])],
+            Some(i) => wb.discovery.plugins[i]
+                .params
+                .iter()
+                .zip(&wb.params[i])
+                .enumerate()
+                .map(|(k, (spec, (_, v)))| {
+                    let r = Row::new(vec![
+                        spec.name.to_string(),
+                        format!("{v}"),
+                        format!("{}..={} · {}", spec.min, spec.max, spec.help),
+                    ]);
+                    if k == self.param {
+                        r.style(Style::default().add_modifier(Modifier::REVERSED))
+                    } else {
+                        r
+                    }
+                })
+                .collect(),
+        };
+        let prows = params.len() as u16 + 3;
+        let [ptable, gview] =
+            Layout::vertical([Constraint::Length(prows), Constraint::Min(0)]).areas(right);
+        f.render_widget(
+            Table::new(
+                params,
+                [
+                    Constraint::Length(12),
+                    Constraint::Length(10),
+                    Constraint::Min(0),
+                ],
+            )
+            .header(Row::new(vec!["parameter", "value", "range · meaning"]).bold())
+            .block(Block::bordered().title(" Parameters (Enter edits) ")),
+            ptable,
+        );
+        let mut lines = Vec::new();
+        if let Some(p) = &self.preview {
+            match &p.g {
+                Ok(g) => {
+                    for r in 0..g.nrows() {
+                        let cells: Vec<String> = (0..g.ncols())
+                            .map(|c| format!("{:>8.3}", g[(r, c)]))
+                            .collect();
+                        lines.push(Line::from(cells.join(" ")));
+                    }
+                    let eig: Vec<String> =
+                        p.eigenvalues.iter().map(|e| format!("{e:.4}")).collect();
+                    lines.push(Line::from(""));
+                    lines.push(Line::from(vec![
+                        "eigenvalues ".dark_gray(),
+                        eig.join("  ").into(),
+                    ]));
+                    lines.push(match &p.spd {
+                        Ok(()) => Line::from("SPD: yes, symmetric positive definite".green()),
+                        Err(e) => {
+                            Line::from(format!("SPD: no, {e} (training projects it)").light_red())
+                        }
+                    });
+                }
+                Err(e) => lines.push(Line::from(format!("the metric failed: {e}").light_red())),
+            }
+        }
+        f.render_widget(
+            Paragraph::new(lines)
+                .wrap(Wrap { trim: false })
+                .block(Block::bordered().title(format!(
+                    " G for {} grasps, d_z = {} (+/- change) ",
+                    wb.data.summary.n,
+                    self.preview.as_ref().map_or(wb.dz, |p| p.dz)
+                ))),
+            gview,
+        );
+    }
+}

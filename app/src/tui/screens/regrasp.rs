@@ -1,0 +1,332 @@
+//! The Regrasp screen: the chosen path's joint trajectories, its replay in MuJoCo (success, or
+//! the step where it failed), and its frames rendered to PNG with a terminal preview.
+
+use std::path::PathBuf;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Style, Stylize};
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Wrap};
+use ratatui::Frame;
+use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
+use synergy_hands::render::Frame as Image;
+
+use crate::eval::paths::Algorithm;
+use crate::tui::app::{Action, KeyHelp};
+use crate::tui::jobs::{self, Job, Kind, Output, RegraspRequest};
+use crate::tui::widgets::{colour, short_path, HalfBlockImage};
+use crate::tui::workbench::Workbench;
+
+/// Frame size of renders: small enough to be quick, large enough to see the fingers.
+const RENDER_SIZE: (u32, u32) = (320, 240);
+
+/// Which path a result belongs to: (run, a, b, algorithm).
+type PathKey = (usize, usize, usize, Algorithm);
+
+/// Regrasp screen state.
+#[derive(Default)]
+pub struct RegraspScreen {
+    /// The path of the job running or last run.
+    job_key: Option<PathKey>,
+    simulated: Option<(PathKey, ReplayOutcome, Vec<ReplayStep>)>,
+    rendered: Option<(PathKey, ReplayOutcome, Vec<Image>, Vec<PathBuf>)>,
+    frame: usize,
+}
+
+fn key_of(wb: &Workbench) -> Option<PathKey> {
+    wb.chosen_path()
+        .map(|(p, _)| (p.run, p.a, p.b, wb.algorithm))
+}
+
+impl RegraspScreen {
+    /// Its keys.
+    pub const KEYS: KeyHelp = &[
+        ("s", "simulate the path in MuJoCo (contact check)"),
+        ("r", "render the path's frames to PNG"),
+        (
+            "[ / ], h/l",
+            "previous / next rendered frame in the preview",
+        ),
+        ("a", "use the next algorithm's path"),
+    ];
+
+    fn request(wb: &Workbench) -> Result<(RegraspRequest, PathKey), String> {
+        let (pair, path) = wb.chosen_path().ok_or(
+            "no path: pick a pair on the Latent screen (5) whose chosen algorithm reached the goal",
+        )?;
+        let run = &wb.runs[pair.run];
+        let targets = crate::regrasp::targets_within_limits(&run.data, &path.grasps);
+        Ok((
+            RegraspRequest {
+                data: run.data.clone(),
+                start: pair.a,
+                targets,
+            },
+            (pair.run, pair.a, pair.b, wb.algorithm),
+        ))
+    }
+
+    /// Handle a key.
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench, _job: Option<Kind>) -> Action {
+        match key.code {
+            KeyCode::Char('s') => match Self::request(wb) {
+                Ok((req, key)) => {
+                    self.job_key = Some(key);
+                    Action::Start {
+                        kind: Kind::Simulate,
+                        label: format!("simulating {} → {} ({})", key.1, key.2, key.3.id()),
+                        work: Box::new(move |_, _| jobs::simulate(req)),
+                    }
+                }
+                Err(e) => Action::Error(e),
+            },
+            KeyCode::Char('r') => match Self::request(wb) {
+                Ok((req, key)) => {
+                    self.job_key = Some(key);
+                    let dir = wb.out_dir.join("renders").join(format!(
+                        "run{}-{}-{}-{}",
+                        wb.runs[key.0].id,
+                        key.1,
+                        key.2,
+                        key.3.id()
+                    ));
+                    Action::Start {
+                        kind: Kind::Render,
+                        label: format!("rendering {} → {} ({})", key.1, key.2, key.3.id()),
+                        work: Box::new(move |tx, _| jobs::render(req, dir, RENDER_SIZE, tx)),
+                    }
+                }
+                Err(e) => Action::Error(e),
+            },
+            KeyCode::Char(']' | 'l') | KeyCode::Right => {
+                let n = self.rendered.as_ref().map_or(1, |r| r.2.len()).max(1);
+                self.frame = (self.frame + 1) % n;
+                Action::None
+            }
+            KeyCode::Char('[' | 'h') | KeyCode::Left => {
+                let n = self.rendered.as_ref().map_or(1, |r| r.2.len()).max(1);
+                self.frame = (self.frame + n - 1) % n;
+                Action::None
+            }
+            KeyCode::Char('a') => {
+                let k = Algorithm::ALL
+                    .iter()
+                    .position(|a| *a == wb.algorithm)
+                    .unwrap_or(0);
+                wb.algorithm = Algorithm::ALL[(k + 1) % Algorithm::ALL.len()];
+                Action::Info(format!("using the {} path", wb.algorithm.id()))
+            }
+            _ => Action::None,
+        }
+    }
+
+    /// A prompt's answer (this screen asks none).
+    pub fn on_prompt(&mut self, _id: u8, _value: &str, _wb: &mut Workbench) -> Action {
+        Action::None
+    }
+
+    /// A finished simulate or render job; the status line's text.
+    pub fn on_output(&mut self, out: Output) -> String {
+        let Some(key) = self.job_key else {
+            return String::new();
+        };
+        match out {
+            Output::Simulated { outcome, steps } => {
+                let text = format!("simulated: {}", crate::regrasp::outcome_text(&outcome));
+                self.simulated = Some((key, outcome, steps));
+                text
+            }
+            Output::Rendered {
+                outcome,
+                frames,
+                files,
+            } => {
+                let dir = files
+                    .first()
+                    .and_then(|f| f.parent())
+                    .map(short_path)
+                    .unwrap_or_default();
+                let text = format!("rendered {} frames to {dir}", files.len());
+                self.frame = 0;
+                self.rendered = Some((key, outcome, frames, files));
+                text
+            }
+            Output::Run(_) => String::new(),
+        }
+    }
+
+    /// Draw.
+    pub fn draw(&self, f: &mut Frame, area: Rect, wb: &Workbench, job: Option<&Job>) {
+        let Some((pair, path)) = wb.chosen_path() else {
+            let why = match &wb.pair {
+                None => "No pair yet: on the Latent screen (5) pick a start and a goal grasp.",
+                Some(_) => "The chosen algorithm did not reach the goal: press a for another.",
+            };
+            f.render_widget(
+                Paragraph::new(why).block(Block::bordered().title(" Regrasp ")),
+                area,
+            );
+            return;
+        };
+        let run = &wb.runs[pair.run];
+        let key = key_of(wb);
+        let [chart, lower] =
+            Layout::vertical([Constraint::Percentage(45), Constraint::Percentage(55)]).areas(area);
+        // Joint trajectories.
+        let g = &path.grasps;
+        let spec = run.data.spec();
+        let series: Vec<Vec<(f64, f64)>> = (0..g.ncols())
+            .map(|j| (0..g.nrows()).map(|r| (r as f64, g[(r, j)])).collect())
+            .collect();
+        let (lo, hi) = g
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+        let (lo, hi) = if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        };
+        let legend = g.ncols() <= 10;
+        let datasets: Vec<Dataset> = series
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let d = Dataset::default()
+                    .marker(Marker::Braille)
+                    .graph_type(GraphType::Line)
+                    .style(Style::default().fg(colour(j)))
+                    .data(s);
+                if legend {
+                    d.name(spec.joints[j].name)
+                } else {
+                    d
+                }
+            })
+            .collect();
+        let steps = (g.nrows().max(2) - 1) as f64;
+        let mut c = Chart::new(datasets)
+            .block(Block::bordered().title(format!(
+                " {} path {} → {}: {} joints over {} points, smoothness {:.1}° ",
+                wb.algorithm.id(),
+                pair.a,
+                pair.b,
+                g.ncols(),
+                g.nrows(),
+                path.smoothness
+            )))
+            .x_axis(
+                Axis::default()
+                    .bounds([0.0, steps])
+                    .labels(vec!["0".to_string(), format!("{steps:.0}")]),
+            )
+            .y_axis(
+                Axis::default()
+                    .bounds([lo, hi])
+                    .labels(vec![format!("{lo:.0}°"), format!("{hi:.0}°")]),
+            );
+        if !legend {
+            c = c.hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)));
+        }
+        f.render_widget(c, chart);
+
+        let [info, preview] =
+            Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)])
+                .areas(lower);
+        let [sim, gauge, files] = Layout::vertical([
+            Constraint::Min(4),
+            Constraint::Length(3),
+            Constraint::Length(4),
+        ])
+        .areas(info);
+        let mut lines = Vec::new();
+        match &self.simulated {
+            Some((k, outcome, steps)) if Some(*k) == key => {
+                let text = crate::regrasp::outcome_text(outcome);
+                lines.push(if *outcome == ReplayOutcome::Success {
+                    Line::from(text.green().bold())
+                } else {
+                    Line::from(text.light_red().bold())
+                });
+                let fingers: Vec<String> =
+                    steps.iter().map(|s| s.min_fingers.to_string()).collect();
+                lines.push(Line::from(format!(
+                    "fingers in contact per step: {}",
+                    fingers.join(" ")
+                )));
+                if let Some(s) = steps.last() {
+                    lines.push(Line::from(format!(
+                        "object drift at the end: {:.1} mm",
+                        s.drift * 1e3
+                    )));
+                }
+            }
+            _ => lines.push(Line::from("s simulates this path in MuJoCo".dark_gray())),
+        }
+        f.render_widget(
+            Paragraph::new(lines)
+                .wrap(Wrap { trim: true })
+                .block(Block::bordered().title(" Simulation ")),
+            sim,
+        );
+        let rendering = job.filter(|j| j.kind == Kind::Render);
+        let (ratio, label) = match (rendering, &self.rendered) {
+            (Some(j), _) => match j.progress {
+                Some((d, t)) => (d as f64 / t.max(1) as f64, format!("frame {d}/{t}")),
+                None => (0.0, "starting the renderer".into()),
+            },
+            (None, Some((k, _, frames, _))) if Some(*k) == key => {
+                (1.0, format!("{} frames rendered", frames.len()))
+            }
+            _ => (0.0, "r renders the frames".into()),
+        };
+        f.render_widget(
+            Gauge::default()
+                .ratio(ratio.clamp(0.0, 1.0))
+                .label(label)
+                .gauge_style(Style::default().fg(ratatui::style::Color::Cyan))
+                .block(Block::bordered().title(" Render ")),
+            gauge,
+        );
+        let current = self.rendered.as_ref().filter(|r| Some(r.0) == key);
+        let where_to = match current {
+            Some((_, outcome, _, files)) => vec![
+                Line::from(format!("{} PNGs + sheet.png in", files.len())),
+                Line::from(
+                    files
+                        .first()
+                        .and_then(|f| f.parent())
+                        .map(short_path)
+                        .unwrap_or_default()
+                        .bold(),
+                ),
+                Line::from(crate::regrasp::outcome_text(outcome).dark_gray()),
+            ],
+            None => vec![Line::from(format!(
+                "frames go under {}",
+                short_path(&wb.out_dir.join("renders"))
+            ))],
+        };
+        f.render_widget(Paragraph::new(where_to).wrap(Wrap { trim: true }), files);
+        match current {
+            Some((_, _, frames, _)) if !frames.is_empty() => {
+                let k = self.frame.min(frames.len() - 1);
+                let block = Block::bordered().title(format!(
+                    " Frame {}/{} ([ ] step) ",
+                    k + 1,
+                    frames.len()
+                ));
+                let inner = block.inner(preview);
+                f.render_widget(block, preview);
+                f.render_widget(HalfBlockImage(&frames[k]), inner);
+            }
+            _ => f.render_widget(
+                Paragraph::new("the preview shows rendered frames")
+                    .dark_gray()
+                    .block(Block::bordered().title(" Preview ")),
+                preview,
+            ),
+        }
+    }
+}

@@ -1,0 +1,323 @@
+//! Small drawing pieces shared by the screens: the text prompt with path completion, the
+//! half-block image preview, text bars, colours and popup placement.
+
+use std::path::Path;
+
+use ratatui::buffer::Buffer;
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Style};
+use ratatui::widgets::Widget;
+use synergy_hands::render::Frame as Image;
+
+/// Colours for series and objects, distinct on dark and light terminals.
+pub const PALETTE: [Color; 10] = [
+    Color::Cyan,
+    Color::Yellow,
+    Color::Magenta,
+    Color::Green,
+    Color::LightRed,
+    Color::Blue,
+    Color::LightGreen,
+    Color::LightMagenta,
+    Color::LightYellow,
+    Color::LightCyan,
+];
+
+/// The colour of series `i`.
+pub fn colour(i: usize) -> Color {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A `w`×`h` rectangle centred in `area` (clipped to it).
+pub fn centred(area: Rect, w: u16, h: u16) -> Rect {
+    let w = w.min(area.width);
+    let h = h.min(area.height);
+    Rect::new(
+        area.x + (area.width - w) / 2,
+        area.y + (area.height - h) / 2,
+        w,
+        h,
+    )
+}
+
+/// `value` of `max` as a bar of `width` cells (eighth blocks for the last cell).
+pub fn bar(value: f64, max: f64, width: usize) -> String {
+    const EIGHTHS: [char; 8] = [' ', '▏', '▎', '▍', '▌', '▋', '▊', '▉'];
+    if max.is_nan() || max <= 0.0 || width == 0 {
+        return String::new();
+    }
+    let cells = (value / max).clamp(0.0, 1.0) * width as f64;
+    let full = cells.floor() as usize;
+    let mut s = "█".repeat(full);
+    let rest = ((cells - full as f64) * 8.0).floor() as usize;
+    if full < width && rest > 0 {
+        s.push(EIGHTHS[rest]);
+    }
+    s
+}
+
+/// A joint's range as a track of `width` cells: `·` the joint's limits, `━` the data's
+/// min..max, `┃` the mean.
+pub fn range_track(lo: f64, hi: f64, min: f64, mean: f64, max: f64, width: usize) -> String {
+    let span = (hi - lo).max(f64::MIN_POSITIVE);
+    let at = |v: f64| (((v - lo) / span).clamp(0.0, 1.0) * (width.max(1) - 1) as f64).round();
+    let (a, m, b) = (at(min) as usize, at(mean) as usize, at(max) as usize);
+    (0..width)
+        .map(|k| {
+            if k == m {
+                '┃'
+            } else if (a..=b).contains(&k) {
+                '━'
+            } else {
+                '·'
+            }
+        })
+        .collect()
+}
+
+/// A one-line text field with a cursor; for paths, Tab completes from the file system.
+#[derive(Debug, Clone, Default)]
+pub struct TextInput {
+    /// The text.
+    pub value: String,
+    /// Cursor position in characters.
+    cursor: usize,
+    /// Whether Tab completes paths.
+    pub paths: bool,
+    /// Candidates shown after an ambiguous completion.
+    pub candidates: Vec<String>,
+}
+
+/// What a key did to a text field.
+#[derive(Debug, PartialEq, Eq)]
+pub enum InputResult {
+    /// Keep editing.
+    Editing,
+    /// Enter: take the value.
+    Submit,
+    /// Esc: drop it.
+    Cancel,
+}
+
+impl TextInput {
+    /// A field holding `value`, cursor at the end.
+    pub fn new(value: &str, paths: bool) -> Self {
+        Self {
+            value: value.to_string(),
+            cursor: value.chars().count(),
+            paths,
+            candidates: Vec::new(),
+        }
+    }
+
+    fn byte_at(&self, chars: usize) -> usize {
+        self.value
+            .char_indices()
+            .nth(chars)
+            .map_or(self.value.len(), |(i, _)| i)
+    }
+
+    /// Apply a key.
+    pub fn handle(&mut self, key: KeyEvent) -> InputResult {
+        match key.code {
+            KeyCode::Enter => return InputResult::Submit,
+            KeyCode::Esc => return InputResult::Cancel,
+            KeyCode::Char(c) => {
+                let at = self.byte_at(self.cursor);
+                self.value.insert(at, c);
+                self.cursor += 1;
+            }
+            KeyCode::Backspace if self.cursor > 0 => {
+                self.cursor -= 1;
+                let at = self.byte_at(self.cursor);
+                self.value.remove(at);
+            }
+            KeyCode::Delete if self.cursor < self.value.chars().count() => {
+                let at = self.byte_at(self.cursor);
+                self.value.remove(at);
+            }
+            KeyCode::Left => self.cursor = self.cursor.saturating_sub(1),
+            KeyCode::Right => self.cursor = (self.cursor + 1).min(self.value.chars().count()),
+            KeyCode::Home => self.cursor = 0,
+            KeyCode::End => self.cursor = self.value.chars().count(),
+            KeyCode::Tab if self.paths => self.complete(),
+            _ => {}
+        }
+        InputResult::Editing
+    }
+
+    /// Complete the path to the longest common prefix of the entries it starts; list them
+    /// when several remain.
+    fn complete(&mut self) {
+        let (dir, stem) = match self.value.rfind('/') {
+            Some(i) => (&self.value[..=i], &self.value[i + 1..]),
+            None => ("", self.value.as_str()),
+        };
+        let read = if dir.is_empty() { "." } else { dir };
+        let Ok(entries) = std::fs::read_dir(read) else {
+            self.candidates = vec![format!("cannot read folder {read}")];
+            return;
+        };
+        let mut names: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .filter_map(|e| {
+                let mut name = e.file_name().to_string_lossy().into_owned();
+                if !name.starts_with(stem) || (name.starts_with('.') && !stem.starts_with('.')) {
+                    return None;
+                }
+                if e.path().is_dir() {
+                    name.push('/');
+                }
+                Some(name)
+            })
+            .collect();
+        names.sort();
+        let Some(first) = names.first() else {
+            self.candidates = vec![format!("nothing in {read} starts with '{stem}'")];
+            return;
+        };
+        let common = names.iter().fold(first.clone(), |acc, n| {
+            acc.chars()
+                .zip(n.chars())
+                .take_while(|(a, b)| a == b)
+                .map(|(a, _)| a)
+                .collect()
+        });
+        self.value = format!("{dir}{common}");
+        self.cursor = self.value.chars().count();
+        self.candidates = if names.len() > 1 { names } else { Vec::new() };
+    }
+
+    /// The text with a visible cursor, for drawing.
+    pub fn display(&self) -> (String, usize) {
+        (self.value.clone(), self.cursor)
+    }
+}
+
+/// A frame drawn with upper-half blocks: each cell shows two pixels, the upper as the
+/// foreground colour and the lower as the background, so it works over plain SSH in any
+/// true-colour terminal. The image is scaled to fit, keeping its aspect ratio.
+pub struct HalfBlockImage<'a>(pub &'a Image);
+
+impl Widget for HalfBlockImage<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let img = self.0;
+        if area.width == 0 || area.height == 0 || img.width == 0 || img.height == 0 {
+            return;
+        }
+        // Terminal cells are about twice as tall as wide: one cell = 1 × 2 pixels of output.
+        let (cols, rows) = (area.width as f64, area.height as f64 * 2.0);
+        let scale = (cols / img.width as f64).min(rows / img.height as f64);
+        let (w, h) = (
+            ((img.width as f64 * scale) as u16).max(1),
+            ((img.height as f64 * scale) as u16).max(2),
+        );
+        let x0 = area.x + (area.width - w.min(area.width)) / 2;
+        let pixel = |px: u16, py: u16| -> Color {
+            // Box-average the source pixels under the output pixel.
+            let (sx0, sx1) = (
+                (px as f64 / scale) as u32,
+                (((px + 1) as f64 / scale) as u32).max(px as u32 + 1),
+            );
+            let (sy0, sy1) = (
+                (py as f64 / scale) as u32,
+                (((py + 1) as f64 / scale) as u32).max(py as u32 + 1),
+            );
+            let (mut r, mut g, mut b, mut n) = (0u32, 0u32, 0u32, 0u32);
+            for y in sy0..sy1.min(img.height) {
+                for x in sx0..sx1.min(img.width) {
+                    let i = ((y * img.width + x) * 3) as usize;
+                    r += img.rgb[i] as u32;
+                    g += img.rgb[i + 1] as u32;
+                    b += img.rgb[i + 2] as u32;
+                    n += 1;
+                }
+            }
+            let n = n.max(1);
+            Color::Rgb((r / n) as u8, (g / n) as u8, (b / n) as u8)
+        };
+        for cy in 0..(h / 2).min(area.height) {
+            for cx in 0..w.min(area.width) {
+                let cell = &mut buf[(x0 + cx, area.y + cy)];
+                cell.set_symbol("▀");
+                cell.set_style(
+                    Style::default()
+                        .fg(pixel(cx, cy * 2))
+                        .bg(pixel(cx, cy * 2 + 1)),
+                );
+            }
+        }
+    }
+}
+
+/// `path` shown relative to the current folder when it lies inside it.
+pub fn short_path(path: &Path) -> String {
+    std::env::current_dir()
+        .ok()
+        .and_then(|cwd| {
+            path.strip_prefix(&cwd)
+                .ok()
+                .map(|p| p.display().to_string())
+        })
+        .unwrap_or_else(|| path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ratatui::crossterm::event::KeyModifiers;
+
+    #[test]
+    fn bars_and_tracks_have_their_width() {
+        assert_eq!(bar(5.0, 10.0, 4), "██");
+        assert_eq!(bar(10.0, 10.0, 4), "████");
+        assert_eq!(bar(1.0, 8.0, 1), "▏");
+        assert_eq!(bar(1.0, 0.0, 4), "");
+        let t = range_track(0.0, 100.0, 0.0, 50.0, 100.0, 11);
+        assert_eq!(t, "━━━━━┃━━━━━");
+        let t = range_track(0.0, 100.0, 50.0, 60.0, 70.0, 11);
+        assert_eq!(t, "·····━┃━···");
+    }
+
+    #[test]
+    fn text_input_edits_and_completes_paths() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("grasps_a.csv"), "").unwrap();
+        std::fs::write(dir.path().join("grasps_b.csv"), "").unwrap();
+        std::fs::create_dir(dir.path().join("other")).unwrap();
+        let base = format!("{}/", dir.path().display());
+        let mut t = TextInput::new(&format!("{base}g"), true);
+        let key = |c| KeyEvent::new(c, KeyModifiers::NONE);
+        assert_eq!(t.handle(key(KeyCode::Tab)), InputResult::Editing);
+        assert_eq!(t.value, format!("{base}grasps_"));
+        assert_eq!(t.candidates, vec!["grasps_a.csv", "grasps_b.csv"]);
+        t.handle(key(KeyCode::Char('b')));
+        t.handle(key(KeyCode::Tab));
+        assert_eq!(t.value, format!("{base}grasps_b.csv"));
+        t.handle(key(KeyCode::Backspace));
+        t.handle(key(KeyCode::Home));
+        t.handle(key(KeyCode::Delete));
+        assert_eq!(t.value, format!("{base}grasps_b.cs")[1..]);
+        assert_eq!(t.handle(key(KeyCode::Enter)), InputResult::Submit);
+        let mut o = TextInput::new(&format!("{base}o"), true);
+        o.handle(key(KeyCode::Tab));
+        assert_eq!(o.value, format!("{base}other/"));
+    }
+
+    #[test]
+    fn half_blocks_show_the_upper_and_lower_pixel() {
+        // 2×2 image: top row red, bottom row blue, drawn into 2×1 cells.
+        let img = Image {
+            width: 2,
+            height: 2,
+            rgb: vec![255, 0, 0, 255, 0, 0, 0, 0, 255, 0, 0, 255],
+        };
+        let mut buf = Buffer::empty(Rect::new(0, 0, 2, 1));
+        HalfBlockImage(&img).render(buf.area, &mut buf);
+        let c = &buf[(0, 0)];
+        assert_eq!(c.symbol(), "▀");
+        assert_eq!(c.fg, Color::Rgb(255, 0, 0));
+        assert_eq!(c.bg, Color::Rgb(0, 0, 255));
+    }
+}

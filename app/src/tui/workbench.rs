@@ -1,0 +1,339 @@
+//! What the screens share: the dataset, the metric plugins and their parameters, the finished
+//! runs, and the pair and path picked in the latent view. Every operation calls the library;
+//! screens only read this state and ask for changes.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use nalgebra::DMatrix;
+
+use crate::dataset::prepare::Prepared;
+use crate::dataset::summary::Summary;
+use crate::dataset::{self, Dataset, LoadOptions};
+use crate::eval::paths::{Algorithm, Outcome, PathSettings};
+use crate::eval::Evaluation;
+use crate::model::checkpoint::TrainedModel;
+use crate::model::fit::ModelKind;
+use crate::model::metric::{check_tensor, MetricInput};
+use crate::model::train::TrainConfig;
+use crate::model::{Euclidean, Metric};
+use crate::plugins::{self, Discovery, PluginMetric};
+use crate::sweep::CellResult;
+
+/// A loaded dataset with its summary.
+pub struct LoadedData {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// The grasps.
+    pub dataset: Arc<Dataset>,
+    /// Counts and joint statistics.
+    pub summary: Summary,
+    /// Scaled data and distances, made when a metric first needs them.
+    prepared: Option<Arc<Prepared>>,
+}
+
+impl LoadedData {
+    fn new(path: PathBuf, dataset: Dataset) -> Self {
+        let summary = Summary::of(&dataset);
+        Self {
+            path,
+            dataset: Arc::new(dataset),
+            summary,
+            prepared: None,
+        }
+    }
+}
+
+/// A trained and evaluated model of this session.
+pub struct Run {
+    /// 1-based, in the order runs finished.
+    pub id: usize,
+    /// Where it was saved (manifest, weights, eval/).
+    pub dir: PathBuf,
+    /// `cvae` or `pca`.
+    pub kind: ModelKind,
+    /// The metric's name (`euclidean` or a plugin's).
+    pub metric: String,
+    /// The settings it was trained with.
+    pub config: TrainConfig,
+    /// The dataset it was trained and evaluated on.
+    pub data: Arc<Dataset>,
+    /// The model.
+    pub model: Arc<TrainedModel>,
+    /// Its evaluation (reconstruction and smoothness).
+    pub evaluation: Evaluation,
+    /// The dataset's latent codes μ (N × d_z).
+    pub codes: DMatrix<f64>,
+    /// Training and evaluation wall time.
+    pub seconds: f64,
+}
+
+impl Run {
+    /// The model column of the results tables: `pca`, `original` (no metric terms), or the
+    /// metric's name.
+    pub fn model_label(&self) -> String {
+        match self.kind {
+            ModelKind::Pca => "pca".into(),
+            ModelKind::Cvae if self.config.weights.dz == 0.0 && self.config.weights.cz == 0.0 => {
+                "original".into()
+            }
+            ModelKind::Cvae => self.metric.clone(),
+        }
+    }
+
+    /// The run as a row of the results table (the shape a sweep cell has).
+    pub fn as_cell(&self) -> CellResult {
+        CellResult {
+            cell: crate::sweep::Cell {
+                hand: self.data.hand().id().to_string(),
+                model: crate::sweep::ModelSpec::parse(&self.model_label()),
+                dz: self.config.dz,
+                kl: self.config.weights.kl,
+            },
+            error: None,
+            reconstruction_mse_deg2: Some(self.evaluation.reconstruction.mse_deg2),
+            smoothness_mean: self
+                .evaluation
+                .smoothness
+                .iter()
+                .filter_map(|(a, s)| s.map(|s| (a.id().to_string(), s.mean)))
+                .collect(),
+            simulation_success_pct: None,
+            seconds: self.seconds,
+        }
+    }
+}
+
+/// The pair picked in the latent view and every algorithm's path for it.
+pub struct PairChoice {
+    /// Which run's codes.
+    pub run: usize,
+    /// Start grasp.
+    pub a: usize,
+    /// Goal grasp.
+    pub b: usize,
+    /// Each algorithm's outcome, in [`Algorithm::ALL`] order.
+    pub paths: Vec<Outcome>,
+}
+
+/// A metric's G for a latent size, and what the checks say about it.
+pub struct MetricPreview {
+    /// Latent size.
+    pub dz: usize,
+    /// G, or why the metric failed.
+    pub g: Result<DMatrix<f64>, String>,
+    /// Eigenvalues of the symmetric part, ascending.
+    pub eigenvalues: Vec<f64>,
+    /// `Ok` when G is symmetric positive definite, else the reason.
+    pub spd: Result<(), String>,
+}
+
+/// The shared state.
+pub struct Workbench {
+    /// The dataset in use.
+    pub data: LoadedData,
+    /// Problems of the last dataset that failed to load (it was not taken).
+    pub load_problems: Option<(PathBuf, Vec<String>)>,
+    /// Plugin folders searched first.
+    pub plugin_dirs: Vec<PathBuf>,
+    /// The plugins found and the libraries that failed.
+    pub discovery: Discovery,
+    /// 0: the built-in `euclidean`; i: `discovery.plugins[i - 1]`.
+    pub metric: usize,
+    /// Parameter values of every plugin (NAME, value), defaults until edited.
+    pub params: Vec<Vec<(String, f64)>>,
+    /// Latent size shared by the metric preview and the training form.
+    pub dz: usize,
+    /// Finished runs.
+    pub runs: Vec<Run>,
+    /// The run the latent view shows (index into `runs`).
+    pub current_run: Option<usize>,
+    /// A sweep folder's results, when one was opened.
+    pub sweep: Option<(PathBuf, Vec<CellResult>)>,
+    /// The latent view's pair.
+    pub pair: Option<PairChoice>,
+    /// The algorithm whose path the regrasp screen uses.
+    pub algorithm: Algorithm,
+    /// Where runs and renders are written.
+    pub out_dir: PathBuf,
+    /// Path settings of the latent view.
+    pub path_settings: PathSettings,
+}
+
+impl Workbench {
+    /// Load `data` (or the bundled iCub dataset) and discover the plugins. A dataset that fails
+    /// to load is an error here: there is nothing to show yet.
+    pub fn new(
+        data: Option<&Path>,
+        plugin_dirs: Vec<PathBuf>,
+        out_dir: PathBuf,
+    ) -> Result<Self, String> {
+        let path = data.map_or_else(
+            || dataset::bundled(synergy_hands::HandKind::ICub),
+            Path::to_path_buf,
+        );
+        let ds = dataset::load(&path, &LoadOptions::default()).map_err(|e| e.to_string())?;
+        let discovery = plugins::discover(&plugin_dirs);
+        let params = discovery
+            .plugins
+            .iter()
+            .map(|p| {
+                p.params
+                    .iter()
+                    .map(|s| (s.name.to_string(), s.default))
+                    .collect()
+            })
+            .collect();
+        Ok(Self {
+            data: LoadedData::new(path, ds),
+            load_problems: None,
+            plugin_dirs,
+            discovery,
+            metric: 0,
+            params,
+            dz: 3,
+            runs: Vec::new(),
+            current_run: None,
+            sweep: None,
+            pair: None,
+            algorithm: Algorithm::AStar,
+            out_dir,
+            path_settings: PathSettings::default(),
+        })
+    }
+
+    /// Load another dataset; on problems keep the current one and record them.
+    pub fn open_dataset(&mut self, path: &Path) -> Result<(), String> {
+        match dataset::load(path, &LoadOptions::default()) {
+            Ok(ds) => {
+                self.data = LoadedData::new(path.to_path_buf(), ds);
+                self.load_problems = None;
+                Ok(())
+            }
+            Err(e) => {
+                let mut lines: Vec<String> = e.problems.iter().map(|p| p.to_string()).collect();
+                if e.omitted > 0 {
+                    lines.push(format!("... and {} more problems", e.omitted));
+                }
+                self.load_problems = Some((path.to_path_buf(), lines));
+                Err(format!(
+                    "{}: {} problem(s); the dataset in use is unchanged",
+                    path.display(),
+                    e.total()
+                ))
+            }
+        }
+    }
+
+    /// The metric names in menu order: `euclidean`, then the plugins.
+    pub fn metric_names(&self) -> Vec<String> {
+        std::iter::once("euclidean".to_string())
+            .chain(self.discovery.plugins.iter().map(|p| p.name.clone()))
+            .collect()
+    }
+
+    /// The chosen metric with its parameter values, ready for training.
+    pub fn metric_object(&self) -> Result<Box<dyn Metric>, String> {
+        if self.metric == 0 {
+            return Ok(Box::new(Euclidean));
+        }
+        let plugin = self.discovery.plugins[self.metric - 1].clone();
+        let given: Vec<String> = self.params[self.metric - 1]
+            .iter()
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect();
+        PluginMetric::new(plugin, &given).map(|m| Box::new(m) as Box<dyn Metric>)
+    }
+
+    /// Set parameter `k` of the chosen plugin from text, checked against its range.
+    pub fn set_param(&mut self, k: usize, text: &str) -> Result<(), String> {
+        let Some(plugin) = self.metric.checked_sub(1) else {
+            return Err("the euclidean metric has no parameters".into());
+        };
+        let spec = &self.discovery.plugins[plugin].params[k];
+        let given = [format!("{}={}", spec.name, text.trim())];
+        let resolved = plugins::resolve_params(std::slice::from_ref(spec), &given)?;
+        self.params[plugin][k].1 = resolved[0].1;
+        Ok(())
+    }
+
+    /// G of the chosen metric for the current dataset and d_z, with its checks.
+    pub fn metric_preview(&mut self) -> MetricPreview {
+        let prepared = self
+            .data
+            .prepared
+            .get_or_insert_with(|| Arc::new(Prepared::new(&self.data.dataset)))
+            .clone();
+        let dz = self.dz;
+        let g = self.metric_object().and_then(|m| {
+            m.tensor(
+                &MetricInput {
+                    dataset: &self.data.dataset,
+                    prepared: &prepared,
+                },
+                dz,
+            )
+        });
+        let (eigenvalues, spd) = match &g {
+            Ok(g) if g.shape() == (dz, dz) && g.iter().all(|v| v.is_finite()) => {
+                let sym = (g + g.transpose()) * 0.5;
+                let mut e: Vec<f64> = sym.symmetric_eigenvalues().iter().copied().collect();
+                e.sort_by(f64::total_cmp);
+                (e, check_tensor(g, dz))
+            }
+            Ok(g) => (Vec::new(), check_tensor(g, dz)),
+            Err(e) => (Vec::new(), Err(e.clone())),
+        };
+        MetricPreview {
+            dz,
+            g,
+            eigenvalues,
+            spd,
+        }
+    }
+
+    /// The run the latent view shows.
+    pub fn run(&self) -> Option<&Run> {
+        self.current_run.and_then(|i| self.runs.get(i))
+    }
+
+    /// Pick pair (a, b) in the current run and find every algorithm's path.
+    pub fn choose_pair(&mut self, a: usize, b: usize) -> Result<(), String> {
+        let i = self
+            .current_run
+            .ok_or("no run yet: train one on the Train screen")?;
+        let run = &self.runs[i];
+        let paths = crate::eval::pair_paths(
+            &run.model,
+            &run.data,
+            &run.codes,
+            (a, b),
+            &self.path_settings,
+        )?;
+        self.pair = Some(PairChoice {
+            run: i,
+            a,
+            b,
+            paths,
+        });
+        Ok(())
+    }
+
+    /// The chosen algorithm's path of the chosen pair, when it reached the goal.
+    pub fn chosen_path(&self) -> Option<(&PairChoice, &crate::eval::paths::Path)> {
+        let pair = self.pair.as_ref()?;
+        let k = Algorithm::ALL.iter().position(|a| *a == self.algorithm)?;
+        match &pair.paths[k] {
+            Outcome::Reached(p) => Some((pair, p)),
+            Outcome::Unreachable { .. } => None,
+        }
+    }
+
+    /// Open a sweep folder's results.
+    pub fn open_sweep(&mut self, dir: &Path) -> Result<usize, String> {
+        let results = crate::sweep::read_results(dir)?;
+        let n = results.len();
+        self.sweep = Some((dir.to_path_buf(), results));
+        Ok(n)
+    }
+}
