@@ -463,7 +463,7 @@ impl App {
                     Paragraph::new(lines).block(
                         Block::bordered()
                             .title(format!(" {title} "))
-                            .title_bottom(" Enter: ok · Esc: cancel · Tab: complete ")
+                            .title_bottom(" Enter: ok · Esc: cancel · Tab: complete · C-u: clear ")
                             .cyan(),
                     ),
                     r,
@@ -479,8 +479,11 @@ impl App {
             .enumerate()
             .map(|(i, t)| Line::from(format!("{} {}", i + 1, t.title())))
             .collect();
-        let [left, right] =
-            Layout::horizontal([Constraint::Min(0), Constraint::Length(26)]).areas(area);
+        let [left, right] = Layout::horizontal([
+            Constraint::Min(0),
+            Constraint::Length(if area.width >= 100 { 26 } else { 0 }),
+        ])
+        .areas(area);
         f.render_widget(
             Tabs::new(titles)
                 .select(self.tab.index())

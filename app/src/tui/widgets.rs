@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use ratatui::buffer::Buffer;
-use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
 use ratatui::widgets::Widget;
@@ -123,6 +123,11 @@ impl TextInput {
         match key.code {
             KeyCode::Enter => return InputResult::Submit,
             KeyCode::Esc => return InputResult::Cancel,
+            // Ctrl-U clears the line, as in a shell.
+            KeyCode::Char('u') if key.modifiers.contains(KeyModifiers::CONTROL) => {
+                self.value.clear();
+                self.cursor = 0;
+            }
             KeyCode::Char(c) => {
                 let at = self.byte_at(self.cursor);
                 self.value.insert(at, c);
@@ -266,7 +271,6 @@ pub fn short_path(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ratatui::crossterm::event::KeyModifiers;
 
     #[test]
     fn bars_and_tracks_have_their_width() {
@@ -300,6 +304,8 @@ mod tests {
         t.handle(key(KeyCode::Delete));
         assert_eq!(t.value, format!("{base}grasps_b.cs")[1..]);
         assert_eq!(t.handle(key(KeyCode::Enter)), InputResult::Submit);
+        t.handle(KeyEvent::new(KeyCode::Char('u'), KeyModifiers::CONTROL));
+        assert_eq!(t.value, "");
         let mut o = TextInput::new(&format!("{base}o"), true);
         o.handle(key(KeyCode::Tab));
         assert_eq!(o.value, format!("{base}other/"));

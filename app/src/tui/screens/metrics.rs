@@ -148,7 +148,11 @@ impl MetricsScreen {
         let failures = wb.discovery.failures.len() as u16;
         let [list, fail] = Layout::vertical([
             Constraint::Min(0),
-            Constraint::Length(if failures > 0 { failures * 2 + 2 } else { 0 }),
+            Constraint::Length(if failures > 0 {
+                (failures * 3 + 2).min(area.height / 2)
+            } else {
+                0
+            }),
         ])
         .areas(left);
         let mut rows = vec![Row::new(vec![
@@ -269,7 +273,13 @@ impl MetricsScreen {
                     lines.push(match &p.spd {
                         Ok(()) => Line::from("SPD: yes, symmetric positive definite".green()),
                         Err(e) => {
-                            Line::from(format!("SPD: no, {e} (training projects it)").light_red())
+                            // Training projects a G that is only indefinite; others it refuses.
+                            let then = if e.starts_with("G is not positive definite") {
+                                "training projects it to the nearest SPD matrix"
+                            } else {
+                                "training refuses it"
+                            };
+                            Line::from(format!("SPD: no, {e}; {then}").light_red())
                         }
                     });
                 }

@@ -408,7 +408,7 @@ impl TrainScreen {
             .collect();
         let ylabels: Vec<String> = [lo, (lo + hi) / 2.0, hi]
             .iter()
-            .map(|e| format!("1e{e:.0}"))
+            .map(|e| format!("1e{}", *e as i64))
             .collect();
         f.render_widget(
             Chart::new(datasets)

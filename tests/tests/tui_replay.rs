@@ -1,0 +1,258 @@
+//! The terminal workbench driven by key scripts on the headless terminal (`synergy tui
+//! --replay`): every screen, a training to completion, a pair in the latent view, a simulated
+//! and rendered regrasp with real PNGs, and the error paths where the TUI reports and goes on.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use synergy_tests::{fixture, repo_root, stderr, stdout, synergy, test_plugins};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Replay `script` (written to DIR/script.keys) with extra arguments; runs and renders go to
+/// DIR/runs, screens to DIR/screens.
+fn replay(dir: &Path, script: &str, size: &str, extra: &[&str]) -> Output {
+    let file = dir.join("script.keys");
+    std::fs::write(&file, script).expect("write script");
+    let mut args: Vec<String> = vec![
+        "tui".into(),
+        "--replay".into(),
+        s(&file).into(),
+        "--size".into(),
+        size.into(),
+        "--dump".into(),
+        s(&dir.join("screens")).into(),
+        "--out".into(),
+        s(&dir.join("runs")).into(),
+    ];
+    args.extend(extra.iter().map(|a| a.to_string()));
+    synergy(args)
+}
+
+fn screen(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join("screens").join(format!("{name}.txt")))
+        .unwrap_or_else(|e| panic!("screen {name}: {e}"))
+}
+
+#[track_caller]
+fn assert_ok(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stdout:\n{}\nstderr:\n{}",
+        stdout(o),
+        stderr(o)
+    );
+}
+
+/// Hand-coloured (blue material) pixels of a PNG.
+fn hand_pixels(png: &Path) -> usize {
+    let img = image::open(png).expect("a PNG").to_rgb8();
+    img.pixels()
+        .filter(|p| {
+            let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+            b > 60 && b > r + 40 && b > g + 15
+        })
+        .count()
+}
+
+#[test]
+fn the_tour_script_visits_every_screen_on_the_bundled_dataset() {
+    // The README's example script, as shipped.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = std::fs::read_to_string(repo_root().join("tests/replay/tour.keys"))
+        .expect("tests/replay/tour.keys");
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+    let ds = screen(dir.path(), "dataset");
+    assert!(ds.contains("data/icub.csv"), "{ds}");
+    assert!(ds.contains("grasps N 536"), "{ds}");
+    assert!(ds.contains("Grasps per object (19 of 20)"), "{ds}");
+    assert!(ds.contains("thumb_oppose"), "{ds}");
+    let help = screen(dir.path(), "help");
+    assert!(help.contains("open a dataset file"), "{help}");
+    assert!(help.contains("Ctrl-C"), "{help}");
+}
+
+#[test]
+fn a_malformed_dataset_is_listed_and_the_session_keeps_the_old_one() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let bad = dir.path().join("bad.csv");
+    let good = std::fs::read_to_string(fixture("icub.csv")).expect("fixture");
+    let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+    // Row 3: a word for an angle; row 5: one field short.
+    lines[3] = lines[3].replacen(|c: char| c.is_ascii_digit(), "x", 1);
+    let mut short: Vec<&str> = lines[5].split(',').collect();
+    short.pop();
+    lines[5] = short.join(",");
+    std::fs::write(&bad, lines.join("\n") + "\n").expect("write");
+    let script = format!(
+        "o\nC-u\ntype {}\nEnter\ndump after-bad\nassert could not be loaded\n\
+         assert grasps N 536\nx\nassert-not could not be loaded\n\
+         o\nC-u\ntype {}\nEnter\nassert grasps N 40\nb\nassert Shadow\n",
+        bad.display(),
+        fixture("icub.csv").display()
+    );
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+    let after = screen(dir.path(), "after-bad");
+    assert!(after.contains("bad.csv:4"), "{after}");
+    assert!(after.contains("bad.csv:6"), "{after}");
+    assert!(
+        after.contains("problem(s); the dataset in use is unchanged"),
+        "{after}"
+    );
+}
+
+#[test]
+fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let broken = test_plugins();
+    // The test folder comes first: euclidean, test-faulty, then the shipped plugins.
+    // Down to metric1, set alpha = 2 (then an out-of-range value, refused), grow d_z; then
+    // the faulty test plugin: a panic and a non-SPD G are reported, and the session goes on.
+    let script = "2\nassert Libraries that failed to load\nassert not_a_library\n\
+         j j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\nassert alpha        2\n\
+         dump metric1\nEnter\nC-u\ntype -5\nEnter\nassert is outside 0..=1000000\n\
+         + +\nassert d_z = 5\nassert SPD: yes\n\
+         k\nassert test-faulty\nEnter\nC-u\ntype 1\nEnter\n\
+         assert the metric failed\nEnter\nC-u\ntype 5\nEnter\nassert SPD: no\n\
+         Enter\nC-u\ntype 0\nEnter\nassert SPD: yes\n";
+    let o = replay(dir.path(), script, "120x40", &["--plugins", s(&broken.dir)]);
+    assert_ok(&o);
+    let m = screen(dir.path(), "metric1");
+    // metric1 at alpha = 2, beta = 1 on the bundled iCub data, d_z = 3: G's diagonal is
+    // 2 × the off-diagonal + 1 … checked only loosely here (unit tests check the maths):
+    // symmetric, three eigenvalues, SPD.
+    assert!(m.contains("eigenvalues"), "{m}");
+    assert!(m.contains("SPD: yes"), "{m}");
+}
+
+#[test]
+fn train_read_results_pick_a_pair_simulate_and_render() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = dir.path().join("export.csv");
+    let script = format!(
+        "3\nj j Enter\nC-u\ntype 150\nEnter\nassert epochs   150\n\
+         s\nwait\nassert finished: see the run below\ndump train\n\
+         4\nassert run 1\nl l l l l s\nassert sorted by MSE\nx\nC-u\ntype {}\nEnter\n\
+         assert wrote 1 rows\ndump results\n\
+         5\nr\nassert Paths\nassert a-star\ndump latent\n\
+         6\ns\nwait\nassert simulated:\ndump simulated\n\
+         r\nwait\nassert frames rendered\n] ]\ndump rendered\n",
+        csv.display()
+    );
+    let o = replay(
+        dir.path(),
+        &script,
+        "120x40",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_ok(&o);
+    let train = screen(dir.path(), "train");
+    assert!(train.contains("epoch 150/150"), "{train}");
+    // The model was saved with its evaluation.
+    let runs: Vec<PathBuf> = std::fs::read_dir(dir.path().join("runs"))
+        .expect("runs")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join("manifest.json").exists())
+        .collect();
+    assert_eq!(runs.len(), 1, "{runs:?}");
+    assert!(runs[0].join("eval/smoothness.csv").exists());
+    let exported = std::fs::read_to_string(&csv).expect("exported CSV");
+    assert!(
+        exported.starts_with("source,hand,model,dz,kl"),
+        "{exported}"
+    );
+    assert!(
+        exported.contains("run 1,icub,euclidean,3,0.001,done,"),
+        "{exported}"
+    );
+    let sim = screen(dir.path(), "simulated");
+    assert!(
+        sim.contains("success: the object") || sim.contains("failure:"),
+        "{sim}"
+    );
+    // The frames exist and show the hand.
+    let renders = dir.path().join("runs/renders");
+    let folder = std::fs::read_dir(&renders)
+        .expect("renders")
+        .flatten()
+        .next()
+        .expect("a render folder")
+        .path();
+    let frames: Vec<PathBuf> = (0..)
+        .map(|k| folder.join(format!("frame_{k:03}.png")))
+        .take_while(|p| p.exists())
+        .collect();
+    assert!(frames.len() >= 2, "{frames:?}");
+    for f in &frames {
+        assert!(
+            hand_pixels(f) > 320 * 240 / 100,
+            "{} shows no hand",
+            f.display()
+        );
+    }
+    assert!(folder.join("sheet.png").exists());
+    let shown = screen(dir.path(), "rendered");
+    assert!(
+        shown.contains(&format!("Frame 3/{}", frames.len())),
+        "{shown}"
+    );
+    assert!(shown.contains('▀'), "no half-block preview:\n{shown}");
+}
+
+#[test]
+fn training_can_be_cancelled_and_quitting_asks_while_a_job_runs() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
+         q\nassert Quit and cancel it? y / n\nn\nassert-not Quit and cancel\n\
+         c\nwait\nassert training was cancelled\n\
+         j j j j Enter\nC-u\ntype 0,64\nEnter\nassert hidden: '0,64' is not\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "120x40",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_ok(&o);
+}
+
+#[test]
+fn screens_fit_80x24_and_follow_resizes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "assert 1 Dataset\nassert grasps N 536\n2\nassert euclidean\n3\nassert Settings\n\
+         4\nassert MSE\n5\nassert No run yet\n6\nassert No pair yet\n\
+         resize 200x50\nassert iCub · N=536 · ? help\nresize 50x12\nassert The terminal is 50×12\n\
+         resize 80x24\nassert 6 Regrasp\n";
+    let o = replay(dir.path(), script, "80x24", &[]);
+    assert_ok(&o);
+}
+
+#[test]
+fn a_failed_assertion_exits_nonzero_with_the_line_and_the_screen() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = replay(dir.path(), "2\nassert no such text\n", "100x30", &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("script.keys:2: `assert no such text`: assertion failed"),
+        "{err}"
+    );
+    assert!(err.contains("--- screen (100×30) ---"), "{err}");
+    assert!(
+        err.contains("Metrics (the highlighted one trains)"),
+        "{err}"
+    );
+    // A script that does not parse is refused before anything runs, naming the line.
+    let o = replay(dir.path(), "2\nTab Entr\n", "100x30", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("script.keys:2: unknown key 'Entr'"),
+        "{}",
+        stderr(&o)
+    );
+}
