@@ -1,7 +1,7 @@
 //! Synergy Workbench: learn and use hand synergy spaces.
 //!
 //! The library behind the `synergy` binary. Modules are UI-free and shared by the CLI and the
-//! (forthcoming) TUI, which only call into them:
+//! TUI, which only call into them:
 //!
 //! - [`dataset`]: grasp datasets (CSV and the NumPy pair), validation, preparation;
 //! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
@@ -11,7 +11,9 @@
 //! - [`codes`]: latent codes as CSV;
 //! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
 //! - [`log`]: the log file behind one-line messages;
-//! - [`cli`]: the command line, a thin layer that parses arguments and prints results.
+//! - [`regrasp`]: regrasps replayed in MuJoCo and rendered to PNG;
+//! - [`cli`]: the command line, a thin layer that parses arguments and prints results;
+//! - [`tui`]: the terminal workbench, screens over the same library calls.
 //!
 //! Joint angles are in degrees at every public boundary; models see the [0, 1] training scale
 //! of [`dataset::prepare::Scaler`].

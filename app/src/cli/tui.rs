@@ -97,6 +97,14 @@ pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> 
             }
         }
         _ => {
+            use std::io::IsTerminal;
+            if !(std::io::stdout().is_terminal() && std::io::stdin().is_terminal()) {
+                anyhow::bail!(
+                    "the workbench needs a terminal (stdin and stdout are not one): run a \
+                     subcommand (synergy --help), or replay a key script with synergy tui \
+                     --replay FILE"
+                );
+            }
             crate::tui::run(app)?;
             Ok(Status::Done)
         }

@@ -124,8 +124,9 @@ impl DatasetScreen {
         let [left, right] =
             Layout::horizontal([Constraint::Percentage(45), Constraint::Percentage(55)])
                 .areas(lists);
+        let types_rows = s.grasp_types.iter().filter(|c| c.count > 0).count() as u16 + 2;
         let [objects, types] =
-            Layout::vertical([Constraint::Min(0), Constraint::Length(10)]).areas(left);
+            Layout::vertical([Constraint::Min(0), Constraint::Length(types_rows)]).areas(left);
         let counts = |items: &[crate::dataset::summary::LabelCount], area: Rect| {
             let max = items.iter().map(|c| c.count).max().unwrap_or(1) as f64;
             let name_w = 20usize;
