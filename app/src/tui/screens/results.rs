@@ -48,6 +48,8 @@ pub struct ResultsScreen {
 /// One table row: where it came from and its numbers.
 struct ResultRow<'a> {
     source: String,
+    /// The session run it shows (index into `Workbench::runs`), for sweep cells `None`.
+    run: Option<usize>,
     cell: &'a CellResult,
 }
 
@@ -99,6 +101,7 @@ impl ResultsScreen {
                 } else {
                     "sweep".into()
                 },
+                run: (i < wb.runs.len()).then_some(i),
                 cell: c,
             })
             .collect();
@@ -284,7 +287,106 @@ impl ResultsScreen {
             top,
             &mut self.table,
         );
-        self.draw_chart(f, bottom, &rows);
+        let [details, chart] =
+            Layout::horizontal([Constraint::Length(58), Constraint::Min(20)]).areas(bottom);
+        let selected = self.table.selected().and_then(|i| rows.get(i));
+        self.draw_details(f, details, wb, selected);
+        self.draw_chart(f, chart, &rows);
+    }
+
+    /// The selected row in full: a run's statistics per algorithm, or a sweep cell's record.
+    fn draw_details(&self, f: &mut Frame, area: Rect, wb: &Workbench, row: Option<&ResultRow<'_>>) {
+        let block = Block::bordered();
+        let Some(row) = row else {
+            f.render_widget(
+                ratatui::widgets::Paragraph::new("j/k selects a row to see it in full")
+                    .dark_gray()
+                    .block(block.title(" Selected ")),
+                area,
+            );
+            return;
+        };
+        match row.run.map(|i| &wb.runs[i]) {
+            Some(run) => {
+                let ev = &run.evaluation;
+                let rows: Vec<Row> = ev
+                    .smoothness
+                    .iter()
+                    .map(|(alg, st)| {
+                        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
+                        let mut cells = vec![alg.id().to_string()];
+                        match st {
+                            Some(st) => cells.extend(
+                                [st.mean, st.median, st.std, st.min, st.max]
+                                    .iter()
+                                    .map(|v| format!("{v:.2}")),
+                            ),
+                            None => cells.extend(std::iter::repeat_n("—".to_string(), 5)),
+                        }
+                        cells.push(u.to_string());
+                        Row::new(cells)
+                    })
+                    .collect();
+                f.render_widget(
+                    Table::new(
+                        rows,
+                        [
+                            Constraint::Length(17),
+                            Constraint::Length(6),
+                            Constraint::Length(6),
+                            Constraint::Length(6),
+                            Constraint::Length(6),
+                            Constraint::Length(6),
+                            Constraint::Length(4),
+                        ],
+                    )
+                    .header(
+                        Row::new(vec![
+                            "algorithm",
+                            "mean",
+                            "median",
+                            "std",
+                            "min",
+                            "max",
+                            "unr.",
+                        ])
+                        .bold(),
+                    )
+                    .block(block.title(format!(
+                        " {} · MSE {:.2}°² · {} ",
+                        row.source,
+                        ev.reconstruction.mse_deg2,
+                        short_path(&run.dir)
+                    ))),
+                    area,
+                );
+            }
+            None => {
+                let c = row.cell;
+                let mut lines = vec![ratatui::text::Line::from(format!(
+                    "cell {} · {:.1} s",
+                    c.cell.id(),
+                    c.seconds
+                ))];
+                if let Some(e) = &c.error {
+                    lines.push(ratatui::text::Line::from(
+                        format!("failed: {e}").light_red(),
+                    ));
+                }
+                for (alg, v) in &c.smoothness_mean {
+                    lines.push(ratatui::text::Line::from(format!("{alg:<18} mean {v:.2}°")));
+                }
+                if let Some(p) = c.simulation_success_pct {
+                    lines.push(ratatui::text::Line::from(format!(
+                        "simulated regrasps held: {p:.0}%"
+                    )));
+                }
+                f.render_widget(
+                    ratatui::widgets::Paragraph::new(lines).block(block.title(" Sweep cell ")),
+                    area,
+                );
+            }
+        }
     }
 
     fn draw_chart(&self, f: &mut Frame, area: Rect, rows: &[ResultRow<'_>]) {
@@ -317,8 +419,21 @@ impl ResultsScreen {
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         }
+        let dzs = rows.iter().map(|r| r.cell.cell.dz);
+        let (dz_lo, dz_hi) = (
+            dzs.clone().min().unwrap_or(2).min(2),
+            dzs.max().unwrap_or(9).max(9),
+        );
         let pad = ((hi - lo) * 0.05).max(1e-9);
-        let (lo, hi) = (lo - pad, hi + pad);
+        // Errors, smoothness and rates are never negative: keep the axis from dipping below 0.
+        let (lo, hi) = (
+            if lo >= 0.0 {
+                (lo - pad).max(0.0)
+            } else {
+                lo - pad
+            },
+            hi + pad,
+        );
         let datasets: Vec<Dataset> = series
             .iter()
             .enumerate()
@@ -343,8 +458,12 @@ impl ResultsScreen {
                 )))
                 .x_axis(
                     Axis::default()
-                        .bounds([1.5, 9.5])
-                        .labels((2..=9).map(|d| d.to_string()).collect::<Vec<_>>()),
+                        .bounds([dz_lo as f64 - 0.5, dz_hi as f64 + 0.5])
+                        .labels(if dz_hi - dz_lo <= 10 {
+                            (dz_lo..=dz_hi).map(|d| d.to_string()).collect::<Vec<_>>()
+                        } else {
+                            vec![dz_lo.to_string(), dz_hi.to_string()]
+                        }),
                 )
                 .y_axis(
                     Axis::default()
