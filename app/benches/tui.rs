@@ -143,6 +143,28 @@ fn main() {
         "heaviest at 200×50: {} {:.3} ms per frame (target < 5 ms)",
         heaviest.0, heaviest.1
     );
+
+    // Responsiveness while a training runs on its job thread: key press to finished frame.
+    press(&mut app, "3 j j Enter C-u 100000 Enter s");
+    let mut t = Terminal::new(TestBackend::new(200, 50)).expect("terminal");
+    let mut latency = Vec::new();
+    for k in 0..300 {
+        let t0 = Instant::now();
+        app.handle_key(key(if k % 2 == 0 { '4' } else { '3' }));
+        app.tick();
+        t.draw(|f| app.draw(f)).expect("draw");
+        latency.push(t0.elapsed().as_secs_f64() * 1e3);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    press(&mut app, "3 c");
+    wait(&mut app);
+    let mut sorted = latency.clone();
+    sorted.sort_by(f64::total_cmp);
+    println!(
+        "key to frame while training runs (200×50, Train and Results screens): median {:.3} ms, max {:.3} ms (budget 50 ms)",
+        median(latency),
+        sorted[sorted.len() - 1]
+    );
     println!(
         "startup to first frame, in process (dataset + plugins + first 200×50 frame): median {:.1} ms of {} (target < 200 ms)",
         median(startup.clone()),

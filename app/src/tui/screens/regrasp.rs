@@ -206,7 +206,7 @@ impl RegraspScreen {
             })
             .collect();
         let steps = (g.nrows().max(2) - 1) as f64;
-        let mut c = Chart::new(datasets)
+        let c = Chart::new(datasets)
             .block(Block::bordered().title(format!(
                 " {} path {} → {}: {} joints over {} points, smoothness {:.1}° ",
                 wb.algorithm.id(),
@@ -226,9 +226,13 @@ impl RegraspScreen {
                     .bounds([lo, hi])
                     .labels(vec![format!("{lo:.0}°"), format!("{hi:.0}°")]),
             );
-        if !legend {
-            c = c.hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)));
-        }
+        // The joint legend is tall (one line per joint): show it whenever it fits beside the
+        // lines, and never for the Shadow hand's 21 joints.
+        let c = if legend {
+            c.hidden_legend_constraints((Constraint::Ratio(1, 3), Constraint::Ratio(9, 10)))
+        } else {
+            c.hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)))
+        };
         f.render_widget(c, chart);
 
         let [info, preview] =

@@ -269,7 +269,7 @@ impl ResultsScreen {
         let widths = [
             Constraint::Length(6),
             Constraint::Length(6),
-            Constraint::Min(8),
+            Constraint::Length(26),
             Constraint::Length(4),
             Constraint::Length(6),
             Constraint::Length(7),

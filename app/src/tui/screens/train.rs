@@ -5,7 +5,7 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Modifier, Style, Stylize};
 use ratatui::symbols::Marker;
-use ratatui::text::Line;
+use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Row, Table};
 use ratatui::Frame;
 
@@ -343,16 +343,21 @@ impl TrainScreen {
         );
         let mut lines = Vec::new();
         if let Some(r) = &self.last {
+            // The term names in their series' colours: the chart's legend on small screens.
             let t = &r.terms;
-            let f = |v: Option<f64>| v.map_or("—".into(), |v| format!("{v:.5}"));
-            lines.push(Line::from(format!(
-                "MSE {}  KL {}  D_z {}  C_z {}  total {}",
-                f(Some(t.mse)),
-                f(Some(t.kl)),
-                f(t.dz),
-                f(t.cz),
-                f(Some(t.total))
-            )));
+            let values = [Some(t.mse), Some(t.kl), t.dz, t.cz, Some(t.total)];
+            let mut spans = Vec::new();
+            for (k, v) in values.iter().enumerate() {
+                spans.push(Span::styled(
+                    TERMS[k],
+                    Style::default().fg(colour(k)).bold(),
+                ));
+                spans.push(Span::from(format!(
+                    " {}  ",
+                    v.map_or("—".into(), |v| format!("{v:.5}"))
+                )));
+            }
+            lines.push(Line::from(spans));
         }
         if let Some(m) = &self.result {
             lines.push(Line::from(m.clone().bold()));
