@@ -97,6 +97,15 @@ fn a_malformed_dataset_is_listed_and_the_session_keeps_the_old_one() {
     );
     let o = replay(dir.path(), &script, "120x40", &[]);
     assert_ok(&o);
+    // The same file on the command line: the session opens on the bundled dataset and lists
+    // the problems.
+    let o = replay(
+        dir.path(),
+        "assert grasps N 536\nassert could not be loaded\nassert opened the bundled iCub dataset instead\n",
+        "120x40",
+        &["--data", s(&bad)],
+    );
+    assert_ok(&o);
     let after = screen(dir.path(), "after-bad");
     assert!(after.contains("bad.csv:4"), "{after}");
     assert!(after.contains("bad.csv:6"), "{after}");

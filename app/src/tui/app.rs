@@ -149,7 +149,14 @@ pub struct App {
 
 impl App {
     /// The app on a workbench, showing the Dataset screen.
-    pub fn new(wb: Workbench) -> Self {
+    pub fn new(mut wb: Workbench) -> Self {
+        let status = match wb.notice.take() {
+            Some(n) => (Level::Error, n),
+            None => (
+                Level::Info,
+                "Welcome: ? lists the keys of each screen, 1..6 switch screens".into(),
+            ),
+        };
         Self {
             wb,
             tab: Tab::Dataset,
@@ -160,10 +167,7 @@ impl App {
             latent: LatentScreen::default(),
             regrasp: RegraspScreen::default(),
             popup: None,
-            status: Some((
-                Level::Info,
-                "Welcome: ? lists the keys of each screen, 1..6 switch screens".into(),
-            )),
+            status: Some(status),
             job: None,
             quit: false,
         }

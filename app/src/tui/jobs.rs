@@ -266,3 +266,59 @@ pub fn render(
         files: rendered.files,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finish(job: &mut Job) -> Vec<Message> {
+        let started = Instant::now();
+        let mut all = Vec::new();
+        while started.elapsed() < Duration::from_secs(10) {
+            let got = job.poll();
+            let done = got.iter().any(|m| matches!(m, Message::Done(_)));
+            all.extend(got);
+            if done {
+                return all;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        panic!("the job did not finish");
+    }
+
+    #[test]
+    fn a_panicking_job_ends_with_an_error_and_progress_is_kept() {
+        let mut job = Job::spawn(Kind::Render, "boom".into(), |tx, _| {
+            let _ = tx.send(Message::Phase("halfway".into()));
+            let _ = tx.send(Message::Progress(3, 7));
+            panic!("deliberate");
+        });
+        let msgs = finish(&mut job);
+        match msgs.last() {
+            Some(Message::Done(Err(e))) => assert_eq!(e, "the job panicked: deliberate"),
+            _ => panic!("expected an error at the end"),
+        }
+        assert_eq!(job.phase, "halfway");
+        assert_eq!(job.progress, Some((3, 7)));
+    }
+
+    #[test]
+    fn a_cancelled_job_sees_its_stop_handle() {
+        let mut job = Job::spawn(Kind::Train, "spin".into(), |_, stop| {
+            let started = Instant::now();
+            while !stop.is_stopped() {
+                if started.elapsed() > Duration::from_secs(5) {
+                    return Err("never stopped".into());
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err("cancelled".into())
+        });
+        job.cancel();
+        assert!(job.cancelling());
+        match finish(&mut job).last() {
+            Some(Message::Done(Err(e))) => assert_eq!(e, "cancelled"),
+            _ => panic!("expected the cancellation"),
+        }
+    }
+}

@@ -128,12 +128,23 @@ pub struct MetricPreview {
     pub spd: Result<(), String>,
 }
 
+/// One line per problem, and a count of those the reader left out.
+fn problem_lines(e: &dataset::DatasetError) -> Vec<String> {
+    let mut lines: Vec<String> = e.problems.iter().map(|p| p.to_string()).collect();
+    if e.omitted > 0 {
+        lines.push(format!("... and {} more problems", e.omitted));
+    }
+    lines
+}
+
 /// The shared state.
 pub struct Workbench {
     /// The dataset in use.
     pub data: LoadedData,
     /// Problems of the last dataset that failed to load (it was not taken).
     pub load_problems: Option<(PathBuf, Vec<String>)>,
+    /// Something to tell the user when the session opens (a `--data` file that failed).
+    pub notice: Option<String>,
     /// Plugin folders searched first.
     pub plugin_dirs: Vec<PathBuf>,
     /// The plugins found and the libraries that failed.
@@ -161,18 +172,36 @@ pub struct Workbench {
 }
 
 impl Workbench {
-    /// Load `data` (or the bundled iCub dataset) and discover the plugins. A dataset that fails
-    /// to load is an error here: there is nothing to show yet.
+    /// Load `data` (or the bundled iCub dataset) and discover the plugins. When `data` fails
+    /// to load, the session opens on the bundled dataset with its problems listed (see
+    /// `notice`); only a bundled dataset that cannot be read is an error.
     pub fn new(
         data: Option<&Path>,
         plugin_dirs: Vec<PathBuf>,
         out_dir: PathBuf,
     ) -> Result<Self, String> {
-        let path = data.map_or_else(
-            || dataset::bundled(synergy_hands::HandKind::ICub),
-            Path::to_path_buf,
-        );
-        let ds = dataset::load(&path, &LoadOptions::default()).map_err(|e| e.to_string())?;
+        let bundled = dataset::bundled(synergy_hands::HandKind::ICub);
+        let options = LoadOptions::default();
+        let mut load_problems = None;
+        let mut notice = None;
+        let (path, ds) = match data.map(|p| (p, dataset::load(p, &options))) {
+            Some((p, Ok(ds))) => (p.to_path_buf(), ds),
+            Some((p, Err(e))) => {
+                notice = Some(format!(
+                    "{}: {} problem(s), listed on the Dataset screen; opened the bundled iCub \
+                     dataset instead",
+                    p.display(),
+                    e.total()
+                ));
+                load_problems = Some((p.to_path_buf(), problem_lines(&e)));
+                let ds = dataset::load(&bundled, &options).map_err(|e| e.to_string())?;
+                (bundled, ds)
+            }
+            None => {
+                let ds = dataset::load(&bundled, &options).map_err(|e| e.to_string())?;
+                (bundled, ds)
+            }
+        };
         let discovery = plugins::discover(&plugin_dirs);
         let params = discovery
             .plugins
@@ -186,7 +215,8 @@ impl Workbench {
             .collect();
         Ok(Self {
             data: LoadedData::new(path, ds),
-            load_problems: None,
+            load_problems,
+            notice,
             plugin_dirs,
             discovery,
             metric: 0,
@@ -211,11 +241,7 @@ impl Workbench {
                 Ok(())
             }
             Err(e) => {
-                let mut lines: Vec<String> = e.problems.iter().map(|p| p.to_string()).collect();
-                if e.omitted > 0 {
-                    lines.push(format!("... and {} more problems", e.omitted));
-                }
-                self.load_problems = Some((path.to_path_buf(), lines));
+                self.load_problems = Some((path.to_path_buf(), problem_lines(&e)));
                 Err(format!(
                     "{}: {} problem(s); the dataset in use is unchanged",
                     path.display(),
