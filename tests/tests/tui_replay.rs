@@ -186,6 +186,10 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
         sim.contains("success: the object") || sim.contains("failure:"),
         "{sim}"
     );
+    if sim.contains("failure:") {
+        // The failing step is marked on the joint chart.
+        assert!(sim.contains("replay failed"), "{sim}");
+    }
     // The frames exist and show the hand.
     let renders = dir.path().join("runs/renders");
     let folder = std::fs::read_dir(&renders)

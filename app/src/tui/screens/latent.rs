@@ -103,6 +103,10 @@ impl LatentScreen {
                     }
                 }
             }
+            KeyCode::Esc if self.start.is_some() => {
+                self.start = None;
+                return Action::Info("start cleared".into());
+            }
             KeyCode::Char('r') => {
                 let Some(run) = wb.run() else {
                     return Action::None;

@@ -205,6 +205,28 @@ impl RegraspScreen {
                 }
             })
             .collect();
+        // Where the replay failed, if it did: a red line at that control step (step k drives
+        // the hand to path point k).
+        let failed_at = match &self.simulated {
+            Some((k, ReplayOutcome::ContactLost { step } | ReplayOutcome::Dropped { step }, _))
+                if Some(*k) == key =>
+            {
+                Some(*step as f64)
+            }
+            _ => None,
+        };
+        let marker: Vec<(f64, f64)> = failed_at.map_or(Vec::new(), |x| vec![(x, lo), (x, hi)]);
+        let mut datasets = datasets;
+        if !marker.is_empty() {
+            datasets.push(
+                Dataset::default()
+                    .name("replay failed")
+                    .marker(Marker::Braille)
+                    .graph_type(GraphType::Line)
+                    .style(Style::default().fg(ratatui::style::Color::Red))
+                    .data(&marker),
+            );
+        }
         let steps = (g.nrows().max(2) - 1) as f64;
         let c = Chart::new(datasets)
             .block(Block::bordered().title(format!(
