@@ -222,7 +222,8 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
 #[test]
 fn training_can_be_cancelled_and_quitting_asks_while_a_job_runs() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let script = "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
+    let script =
+        "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\ns\nassert a job is running\n\
          q\nassert Quit and cancel it? y / n\nn\nassert-not Quit and cancel\n\
          c\nwait\nassert training was cancelled\n\
          j j j j Enter\nC-u\ntype 0,64\nEnter\nassert hidden: '0,64' is not\n";

@@ -69,8 +69,12 @@ impl RegraspScreen {
     }
 
     /// Handle a key.
-    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench, _job: Option<Kind>) -> Action {
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench, job: Option<Kind>) -> Action {
         match key.code {
+            // One job at a time; refuse here so that the running job's result keeps its path.
+            KeyCode::Char('s' | 'r') if job.is_some() => {
+                Action::Error("a job is running: wait for it (the status line shows it)".into())
+            }
             KeyCode::Char('s') => match Self::request(wb) {
                 Ok((req, key)) => {
                     self.job_key = Some(key);

@@ -107,6 +107,11 @@ impl TrainScreen {
                     paths: false,
                 }
             }
+            KeyCode::Char('s') if job.is_some() => {
+                return Action::Error(
+                    "a job is running: wait for it or cancel it (c) before training".into(),
+                )
+            }
             KeyCode::Char('s') => return self.start(wb),
             KeyCode::Char('c') => {
                 return if job == Some(Kind::Train) {
