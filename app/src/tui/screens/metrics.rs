@@ -155,6 +155,14 @@ impl MetricsScreen {
             }),
         ])
         .areas(left);
+        // The chosen metric in full under the list: what it computes and its whole file path.
+        let selected_about = match wb.metric.checked_sub(1) {
+            None => " built in: G = I, the plain Euclidean latent distance ".to_string(),
+            Some(i) => {
+                let p = &wb.discovery.plugins[i];
+                format!(" {} · {} ", p.description, short_path(&p.path))
+            }
+        };
         let mut rows = vec![Row::new(vec![
             "euclidean".to_string(),
             "builtin".into(),
@@ -191,7 +199,11 @@ impl MetricsScreen {
                 ],
             )
             .header(Row::new(vec!["metric", "version", "file"]).bold())
-            .block(Block::bordered().title(" Metrics (the highlighted one trains) ")),
+            .block(
+                Block::bordered()
+                    .title(" Metrics (the highlighted one trains) ")
+                    .title_bottom(selected_about),
+            ),
             list,
         );
         if failures > 0 {
