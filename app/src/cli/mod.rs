@@ -27,7 +27,15 @@ use crate::dataset::LoadOptions;
 /// Learn and use hand synergy spaces: grasp datasets, latent models, metric plugins, regrasp
 /// evaluation and simulation.
 #[derive(Debug, Parser)]
-#[command(name = "synergy", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "synergy",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    after_help = "Without a command, synergy opens the terminal workbench on the bundled iCub \
+                  dataset (see `synergy tui --help`)."
+)]
 pub struct Cli {
     /// Without a subcommand, the terminal workbench opens on the bundled iCub dataset.
     #[command(subcommand)]
@@ -70,6 +78,7 @@ enum Command {
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
     /// Open the terminal workbench (the default), or replay a key script on a headless one.
+    #[command(after_long_help = tui::SCRIPT_HELP)]
     Tui(tui::TuiArgs),
 }
 

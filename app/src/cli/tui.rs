@@ -9,6 +9,24 @@ use clap::Args;
 use super::Status;
 use crate::tui::{replay, App, Workbench};
 
+/// The key-script format, for `synergy tui --help`.
+pub(super) const SCRIPT_HELP: &str = "\
+Key scripts (--replay FILE), one step per line:
+  # comment
+  KEY KEY ...        keys separated by spaces: Enter Tab BackTab Esc Up Down Left Right Home
+                     End PageUp PageDown Backspace Delete Space F1..F12, C-x (Control),
+                     Char(x), or one character
+  type TEXT          type TEXT literally, spaces included
+  wait [SECONDS]     wait until no job runs (default timeout 600 s)
+  wait-for TEXT      wait until the screen shows TEXT (timeout 600 s)
+  assert TEXT        the screen must contain TEXT
+  assert-not TEXT    the screen must not contain TEXT
+  dump NAME          write the screen to DIR/NAME.txt (DIR from --dump, else .)
+  sleep MS           pause
+  resize WxH         change the terminal size
+A failed assertion or timeout exits 1 with FILE:LINE, the step and the screen.
+Example: tests/replay/tour.keys.";
+
 /// `synergy tui` arguments.
 #[derive(Debug, Args)]
 pub(super) struct TuiArgs {
