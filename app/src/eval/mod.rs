@@ -12,7 +12,7 @@ use crate::dataset::prepare::draw_pairs;
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
 use crate::model::fit::{reconstruction_error, ReconstructionError};
-use paths::{find_path, Algorithm, Decoder, Outcome, PathSettings};
+use paths::{find_path, Algorithm, Decoder, Outcome, PathInputs, PathSettings};
 
 /// A trained model's decoder under one object's condition, in degrees.
 pub struct ModelDecoder<'a> {
@@ -163,12 +163,14 @@ pub fn evaluate(
             let outcome = find_path(
                 alg,
                 (a, b),
-                &z,
-                dec,
-                &by_object[&object],
-                graph.as_deref(),
-                &decoder,
-                &settings.paths,
+                &PathInputs {
+                    z: &z,
+                    decoded: dec,
+                    same_object: &by_object[&object],
+                    graph: graph.as_deref(),
+                    decoder: &decoder,
+                    settings: &settings.paths,
+                },
             )?;
             let (smoothness, length) = match &outcome {
                 Outcome::Reached(p) => (Some(p.smoothness), Some(p.latent.nrows())),
@@ -227,20 +229,17 @@ pub fn pair_paths(
     let decoded = decoder.decode(z)?;
     let same: Vec<usize> = dataset.grasps_by_object()[&object].clone();
     let graph = paths::knn_graph(z, settings.k);
+    let inputs = PathInputs {
+        z,
+        decoded: &decoded,
+        same_object: &same,
+        graph: Some(&graph),
+        decoder: &decoder,
+        settings,
+    };
     Algorithm::ALL
         .iter()
-        .map(|&alg| {
-            find_path(
-                alg,
-                (a, b),
-                z,
-                &decoded,
-                &same,
-                Some(&graph),
-                &decoder,
-                settings,
-            )
-        })
+        .map(|&alg| find_path(alg, (a, b), &inputs))
         .collect()
 }
 
@@ -353,12 +352,14 @@ pub fn simulate_paths(
         let outcome = match find_path(
             algorithm,
             (a, b),
-            &z,
-            decoded,
-            &by_object[&object],
-            graph.as_deref(),
-            &decoder,
-            settings,
+            &PathInputs {
+                z: &z,
+                decoded,
+                same_object: &by_object[&object],
+                graph: graph.as_deref(),
+                decoder: &decoder,
+                settings,
+            },
         )? {
             Outcome::Reached(p) => {
                 let targets: Vec<Vec<f64>> = p
@@ -447,12 +448,14 @@ mod tests {
                 let Outcome::Reached(p) = find_path(
                     alg,
                     (a, b),
-                    &z,
-                    &dec,
-                    &by_object[&object],
-                    Some(&graph),
-                    &decoder,
-                    &settings,
+                    &PathInputs {
+                        z: &z,
+                        decoded: &dec,
+                        same_object: &by_object[&object],
+                        graph: Some(&graph),
+                        decoder: &decoder,
+                        settings: &settings,
+                    },
                 )
                 .expect("runs") else {
                     continue;

@@ -183,22 +183,40 @@ fn greedy(
     path
 }
 
-/// Run one algorithm for the pair (a, b). `z` holds every dataset code (rows); `same_object`
-/// lists the codes of a's object (a and b among them); `decoded` is `decoder.decode(z)`, passed
-/// in so that one decoding serves every pair of an object; `graph` is A*'s
-/// `knn_graph(z, settings.k)`, passed in so that one graph serves every pair (built here when
-/// `None`).
-#[allow(clippy::too_many_arguments)] // each is a distinct input the callers compute once
+/// What the paths of one evaluation share, computed once by the caller: `z` holds every
+/// dataset code (rows); `same_object` lists the codes of the pair's object (a and b among
+/// them); `decoded` is `decoder.decode(z)`, so that one decoding serves every pair of an
+/// object; `graph` is A*'s `knn_graph(z, settings.k)`, so that one graph serves every pair
+/// (built per call when `None`).
+pub struct PathInputs<'a> {
+    /// Every dataset code, N × d_z.
+    pub z: &'a DMatrix<f64>,
+    /// `decoder.decode(z)`, degrees.
+    pub decoded: &'a DMatrix<f64>,
+    /// Dataset indices of the pair's object.
+    pub same_object: &'a [usize],
+    /// A*'s k-NN graph of `z`, if already built.
+    pub graph: Option<&'a [Vec<usize>]>,
+    /// The decoder under the pair's object condition.
+    pub decoder: &'a dyn Decoder,
+    /// Path settings.
+    pub settings: &'a PathSettings,
+}
+
+/// Run one algorithm for the pair (a, b).
 pub fn find_path(
     algorithm: Algorithm,
     (a, b): (usize, usize),
-    z: &DMatrix<f64>,
-    decoded: &DMatrix<f64>,
-    same_object: &[usize],
-    graph: Option<&[Vec<usize>]>,
-    decoder: &dyn Decoder,
-    settings: &PathSettings,
+    inputs: &PathInputs<'_>,
 ) -> Result<Outcome, String> {
+    let &PathInputs {
+        z,
+        decoded,
+        same_object,
+        graph,
+        decoder,
+        settings,
+    } = inputs;
     let grasp_dist = |i: usize, j: usize| (decoded.row(i) - decoded.row(j)).norm();
     let latent_dist = |i: usize, j: usize| (z.row(i) - z.row(j)).norm();
     Ok(match algorithm {
@@ -490,14 +508,16 @@ mod tests {
         let out = find_path(
             Algorithm::AStar,
             (0, 5),
-            &z,
-            &z,
-            &[0, 5],
-            None,
-            &IdentityDecoder,
-            &PathSettings {
-                k: 2,
-                ..PathSettings::default()
+            &PathInputs {
+                z: &z,
+                decoded: &z,
+                same_object: &[0, 5],
+                graph: None,
+                decoder: &IdentityDecoder,
+                settings: &PathSettings {
+                    k: 2,
+                    ..PathSettings::default()
+                },
             },
         )
         .expect("runs");
@@ -521,12 +541,14 @@ mod tests {
         let out = find_path(
             Algorithm::Interpolation,
             (0, 1),
-            &z,
-            &decoded,
-            &[0, 1],
-            None,
-            &dec,
-            &PathSettings::default(),
+            &PathInputs {
+                z: &z,
+                decoded: &decoded,
+                same_object: &[0, 1],
+                graph: None,
+                decoder: &dec,
+                settings: &PathSettings::default(),
+            },
         )
         .expect("runs");
         let Outcome::Reached(p) = out else {
@@ -551,12 +573,14 @@ mod tests {
                 let out = find_path(
                     alg,
                     (a, b),
-                    &z,
-                    &z,
-                    &all,
-                    None,
-                    &IdentityDecoder,
-                    &PathSettings::default(),
+                    &PathInputs {
+                        z: &z,
+                        decoded: &z,
+                        same_object: &all,
+                        graph: None,
+                        decoder: &IdentityDecoder,
+                        settings: &PathSettings::default(),
+                    },
                 )
                 .expect("runs");
                 let Outcome::Reached(p) = out else {
