@@ -89,9 +89,9 @@ fn a_malformed_dataset_is_listed_and_the_session_keeps_the_old_one() {
     lines[5] = short.join(",");
     std::fs::write(&bad, lines.join("\n") + "\n").expect("write");
     let script = format!(
-        "o\nC-u\ntype {}\nEnter\ndump after-bad\nassert could not be loaded\n\
+        "o\nC-u\ntype {}\nEnter\nwait\ndump after-bad\nassert could not be loaded\n\
          assert grasps N 536\nx\nassert-not could not be loaded\n\
-         o\nC-u\ntype {}\nEnter\nassert grasps N 40\nb\nassert Shadow\n",
+         o\nC-u\ntype {}\nEnter\nwait\nassert grasps N 40\nb\nwait\nassert Shadow\n",
         bad.display(),
         fixture("icub.csv").display()
     );

@@ -390,6 +390,12 @@ impl App {
                 self.train.on_finished();
                 self.info(text);
             }
+            Ok(Output::Dataset { path, loaded }) => {
+                match self.dataset.on_loaded(&mut self.wb, &path, *loaded) {
+                    Ok(text) => self.info(text),
+                    Err(e) => self.error(e),
+                }
+            }
             Ok(out @ (Output::Simulated { .. } | Output::Rendered { .. })) => {
                 let text = self.regrasp.on_output(out);
                 self.info(text);

@@ -31,6 +31,13 @@ pub enum Message {
 
 /// What a finished job hands back.
 pub enum Output {
+    /// A dataset read from a file, or its problems.
+    Dataset {
+        /// The file.
+        path: PathBuf,
+        /// The grasps, or every problem found.
+        loaded: Box<Result<Dataset, crate::dataset::DatasetError>>,
+    },
     /// A trained and evaluated model.
     Run(Box<Run>),
     /// A replayed regrasp.
@@ -54,6 +61,8 @@ pub enum Output {
 /// Which kind of job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
+    /// Reading a dataset.
+    Load,
     /// Training (and evaluating) a model.
     Train,
     /// Replaying a regrasp.
@@ -170,6 +179,15 @@ impl Job {
     pub fn elapsed(&self) -> Duration {
         self.started.elapsed()
     }
+}
+
+/// Read a dataset: a large file can take a while, and the screen keeps drawing meanwhile.
+pub fn load_dataset(path: PathBuf) -> Result<Output, String> {
+    let loaded = crate::dataset::load(&path, &crate::dataset::LoadOptions::default());
+    Ok(Output::Dataset {
+        path,
+        loaded: Box::new(loaded),
+    })
 }
 
 /// Everything a training job needs, owned so that it can move to the job's thread.

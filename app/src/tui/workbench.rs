@@ -232,9 +232,14 @@ impl Workbench {
         })
     }
 
-    /// Load another dataset; on problems keep the current one and record them.
-    pub fn open_dataset(&mut self, path: &Path) -> Result<(), String> {
-        match dataset::load(path, &LoadOptions::default()) {
+    /// Take a dataset read from `path` (on a job thread: see `jobs::load_dataset`); on
+    /// problems keep the current one and record them.
+    pub fn adopt_dataset(
+        &mut self,
+        path: &Path,
+        loaded: Result<Dataset, dataset::DatasetError>,
+    ) -> Result<(), String> {
+        match loaded {
             Ok(ds) => {
                 self.data = LoadedData::new(path.to_path_buf(), ds);
                 self.load_problems = None;

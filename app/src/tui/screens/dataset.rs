@@ -10,6 +10,7 @@ use ratatui::Frame;
 use synergy_hands::HandKind;
 
 use crate::tui::app::{Action, KeyHelp};
+use crate::tui::jobs::{self, Kind};
 use crate::tui::widgets::{bar, range_track, short_path};
 use crate::tui::workbench::Workbench;
 
@@ -52,7 +53,7 @@ impl DatasetScreen {
                     HandKind::ICub => HandKind::Shadow,
                     HandKind::Shadow => HandKind::ICub,
                 };
-                self.open(wb, &crate::dataset::bundled(other))
+                self.open(&crate::dataset::bundled(other))
             }
             KeyCode::Char('j') | KeyCode::Down => {
                 self.scroll += 1;
@@ -70,26 +71,37 @@ impl DatasetScreen {
         }
     }
 
-    fn open(&mut self, wb: &mut Workbench, path: &std::path::Path) -> Action {
-        match wb.open_dataset(path) {
-            Ok(()) => {
-                self.scroll = 0;
-                Action::Info(format!(
-                    "loaded {}: {} grasps of the {} hand",
-                    short_path(path),
-                    wb.data.summary.n,
-                    wb.data.dataset.spec().name
-                ))
-            }
-            Err(e) => Action::Error(e),
+    fn open(&mut self, path: &std::path::Path) -> Action {
+        let path = path.to_path_buf();
+        Action::Start {
+            kind: Kind::Load,
+            label: format!("loading {}", short_path(&path)),
+            work: Box::new(move |_, _| jobs::load_dataset(path)),
         }
     }
 
+    /// The loaded dataset arrived: take it (or list its problems); the status line's text.
+    pub fn on_loaded(
+        &mut self,
+        wb: &mut Workbench,
+        path: &std::path::Path,
+        loaded: Result<crate::dataset::Dataset, crate::dataset::DatasetError>,
+    ) -> Result<String, String> {
+        wb.adopt_dataset(path, loaded)?;
+        self.scroll = 0;
+        Ok(format!(
+            "loaded {}: {} grasps of the {} hand",
+            short_path(path),
+            wb.data.summary.n,
+            wb.data.dataset.spec().name
+        ))
+    }
+
     /// A prompt's answer.
-    pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+    pub fn on_prompt(&mut self, id: u8, value: &str, _wb: &mut Workbench) -> Action {
         match id {
             OPEN if value.trim().is_empty() => Action::Info("no file given".into()),
-            OPEN => self.open(wb, std::path::Path::new(value.trim())),
+            OPEN => self.open(std::path::Path::new(value.trim())),
             _ => Action::None,
         }
     }

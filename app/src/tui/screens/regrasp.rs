@@ -157,7 +157,7 @@ impl RegraspScreen {
                 self.rendered = Some((key, outcome, frames, files));
                 text
             }
-            Output::Run(_) => String::new(),
+            Output::Run(_) | Output::Dataset { .. } => String::new(),
         }
     }
 
