@@ -17,7 +17,7 @@ Key scripts (--replay FILE), one step per line:
                      End PageUp PageDown Backspace Delete Space F1..F12, C-x (Control),
                      Char(x), or one character
   type TEXT          type TEXT literally, spaces included
-  wait [SECONDS]     wait until no job runs (default timeout 600 s)
+  wait [SECONDS]     wait until no job runs and no G is being computed (timeout 600 s)
   wait-for TEXT      wait until the screen shows TEXT (timeout 600 s)
   assert TEXT        the screen must contain TEXT
   assert-not TEXT    the screen must not contain TEXT

@@ -183,6 +183,11 @@ impl App {
         self.job.is_some()
     }
 
+    /// Whether anything is still being worked on: the job, or G for the Metrics screen.
+    pub fn busy(&mut self) -> bool {
+        self.job.is_some() || self.metrics.computing()
+    }
+
     /// The screen shown.
     pub fn tab(&self) -> Tab {
         self.tab

@@ -52,8 +52,8 @@ fn event_loop(app: &mut App, terminal: &mut ratatui::DefaultTerminal) -> std::io
     let mut dirty = true;
     loop {
         app.tick();
-        // Redraw on input, while a job runs (live progress), and now and then otherwise.
-        if dirty || app.job_running() || last_draw.elapsed() > Duration::from_millis(500) {
+        // Redraw on input, while work runs (live progress), and now and then otherwise.
+        if dirty || app.busy() || last_draw.elapsed() > Duration::from_millis(500) {
             terminal.draw(|f| app.draw(f))?;
             last_draw = Instant::now();
             dirty = false;

@@ -5,7 +5,8 @@
 //! [`super::keys::parse`]). Directives:
 //!
 //! - `type TEXT`: type the text literally (spaces included);
-//! - `wait [SECONDS]`: wait until no job runs (default timeout 600 s);
+//! - `wait [SECONDS]`: wait until no job runs and no G is being computed (default timeout
+//!   600 s);
 //! - `wait-for TEXT`: wait until the screen shows TEXT (timeout 600 s);
 //! - `assert TEXT` / `assert-not TEXT`: the screen must (not) contain TEXT;
 //! - `dump NAME`: write the screen to DIR/NAME.txt (DIR from `--dump`, else `.`);
@@ -216,7 +217,7 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
             }
             Step::Wait(limit) => {
                 let start = Instant::now();
-                while app.job_running() {
+                while app.busy() {
                     if start.elapsed() > *limit {
                         return Err(fail(
                             &t,

@@ -137,6 +137,46 @@ fn problem_lines(e: &dataset::DatasetError) -> Vec<String> {
     lines
 }
 
+/// A metric, a dataset and a latent size: everything G needs.
+pub struct PreviewRequest {
+    dataset: Arc<Dataset>,
+    prepared: Arc<Prepared>,
+    metric: Result<Box<dyn Metric>, String>,
+    dz: usize,
+}
+
+impl PreviewRequest {
+    /// Call the metric for G and check it.
+    pub fn compute(self) -> MetricPreview {
+        let dz = self.dz;
+        let g = self.metric.and_then(|m| {
+            m.tensor(
+                &MetricInput {
+                    dataset: &self.dataset,
+                    prepared: &self.prepared,
+                },
+                dz,
+            )
+        });
+        let (eigenvalues, spd) = match &g {
+            Ok(g) if g.shape() == (dz, dz) && g.iter().all(|v| v.is_finite()) => {
+                let sym = (g + g.transpose()) * 0.5;
+                let mut e: Vec<f64> = sym.symmetric_eigenvalues().iter().copied().collect();
+                e.sort_by(f64::total_cmp);
+                (e, check_tensor(g, dz))
+            }
+            Ok(g) => (Vec::new(), check_tensor(g, dz)),
+            Err(e) => (Vec::new(), Err(e.clone())),
+        };
+        MetricPreview {
+            dz,
+            g,
+            eigenvalues,
+            spd,
+        }
+    }
+}
+
 /// The shared state.
 pub struct Workbench {
     /// The dataset in use.
@@ -288,38 +328,19 @@ impl Workbench {
         Ok(())
     }
 
-    /// G of the chosen metric for the current dataset and d_z, with its checks.
-    pub fn metric_preview(&mut self) -> MetricPreview {
+    /// What computing the chosen metric's G for the current dataset and d_z needs, owned so
+    /// that it can run off the UI thread (a user's plugin may be slow).
+    pub fn preview_request(&mut self) -> PreviewRequest {
         let prepared = self
             .data
             .prepared
             .get_or_insert_with(|| Arc::new(Prepared::new(&self.data.dataset)))
             .clone();
-        let dz = self.dz;
-        let g = self.metric_object().and_then(|m| {
-            m.tensor(
-                &MetricInput {
-                    dataset: &self.data.dataset,
-                    prepared: &prepared,
-                },
-                dz,
-            )
-        });
-        let (eigenvalues, spd) = match &g {
-            Ok(g) if g.shape() == (dz, dz) && g.iter().all(|v| v.is_finite()) => {
-                let sym = (g + g.transpose()) * 0.5;
-                let mut e: Vec<f64> = sym.symmetric_eigenvalues().iter().copied().collect();
-                e.sort_by(f64::total_cmp);
-                (e, check_tensor(g, dz))
-            }
-            Ok(g) => (Vec::new(), check_tensor(g, dz)),
-            Err(e) => (Vec::new(), Err(e.clone())),
-        };
-        MetricPreview {
-            dz,
-            g,
-            eigenvalues,
-            spd,
+        PreviewRequest {
+            dataset: self.data.dataset.clone(),
+            prepared,
+            metric: self.metric_object(),
+            dz: self.dz,
         }
     }
 

@@ -23,6 +23,9 @@ type PreviewKey = (usize, usize, Vec<(String, f64)>, std::path::PathBuf, usize);
 pub struct MetricsScreen {
     param: usize,
     preview: Option<MetricPreview>,
+    /// G being computed on its own thread; a newer request replaces it (the old answer is
+    /// dropped), so a slow or stuck plugin never holds the screen.
+    pending: Option<std::sync::mpsc::Receiver<MetricPreview>>,
     preview_of: Option<PreviewKey>,
 }
 
@@ -134,9 +137,37 @@ impl MetricsScreen {
             wb.data.summary.n,
         );
         if self.preview_of.as_ref() != Some(&key) {
-            self.preview = Some(wb.metric_preview());
+            let request = wb.preview_request();
+            let (tx, rx) = std::sync::mpsc::channel();
+            let spawned = std::thread::Builder::new()
+                .name("metric-preview".into())
+                .spawn(move || {
+                    let _ = tx.send(request.compute());
+                });
+            self.pending = spawned.is_ok().then_some(rx);
             self.preview_of = Some(key);
         }
+        self.take_preview();
+    }
+
+    /// Take the computed G if it has arrived.
+    fn take_preview(&mut self) {
+        if let Some(rx) = &self.pending {
+            match rx.try_recv() {
+                Ok(p) => {
+                    self.preview = Some(p);
+                    self.pending = None;
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => self.pending = None,
+            }
+        }
+    }
+
+    /// Whether G is still being computed.
+    pub fn computing(&mut self) -> bool {
+        self.take_preview();
+        self.pending.is_some()
     }
 
     /// Draw (recomputing G when the metric, its parameters, d_z or the dataset changed).
@@ -266,7 +297,10 @@ impl MetricsScreen {
             ptable,
         );
         let mut lines = Vec::new();
-        if let Some(p) = &self.preview {
+        if self.pending.is_some() {
+            lines.push(Line::from("computing G…".yellow()));
+        }
+        if let Some(p) = self.preview.as_ref().filter(|_| self.pending.is_none()) {
             match &p.g {
                 Ok(g) => {
                     for r in 0..g.nrows() {
@@ -303,8 +337,7 @@ impl MetricsScreen {
                 .wrap(Wrap { trim: false })
                 .block(Block::bordered().title(format!(
                     " G for {} grasps, d_z = {} (+/- change) ",
-                    wb.data.summary.n,
-                    self.preview.as_ref().map_or(wb.dz, |p| p.dz)
+                    wb.data.summary.n, wb.dz
                 ))),
             gview,
         );
