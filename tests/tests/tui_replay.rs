@@ -122,14 +122,17 @@ fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
     // The test folder comes first: euclidean, test-faulty, then the shipped plugins.
     // Down to metric1, set alpha = 2 (then an out-of-range value, refused), grow d_z; then
     // the faulty test plugin: a panic and a non-SPD G are reported, and the session goes on.
-    // G is computed off the UI thread: `wait` lets it arrive before an assertion reads it.
+    // G is computed off the UI thread: `wait` lets it arrive before an assertion reads it,
+    // and a plugin that takes 3 s (fault 7) leaves the keys working meanwhile.
     let script = "2\nassert Libraries that failed to load\nassert not_a_library\n\
          j j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\nassert alpha        2\n\
          wait\ndump metric1\nEnter\nC-u\ntype -5\nEnter\nassert is outside 0..=1000000\n\
          + +\nassert d_z = 5\nwait\nassert SPD: yes\n\
          k\nassert test-faulty\nEnter\nC-u\ntype 1\nEnter\n\
          wait\nassert the metric failed\nEnter\nC-u\ntype 5\nEnter\nwait\nassert SPD: no\n\
-         Enter\nC-u\ntype 0\nEnter\nwait\nassert SPD: yes\n";
+         Enter\nC-u\ntype 0\nEnter\nwait\nassert SPD: yes\n\
+         Enter\nC-u\ntype 7\nEnter\nassert computing G\nassert misbehaves on request\nj\nassert-not misbehaves on request\n\
+         k\nwait\nassert SPD: yes\n";
     let o = replay(dir.path(), script, "120x40", &["--plugins", s(&broken.dir)]);
     assert_ok(&o);
     let m = screen(dir.path(), "metric1");

@@ -1,6 +1,7 @@
 //! A plugin whose `fault` parameter picks how it misbehaves, for the host's fault tests:
 //! 0 a valid G (the identity), 1 panic, 2 NaN, 3 one number short, 4 asymmetric,
-//! 5 symmetric but not positive definite, 6 an error value.
+//! 5 symmetric but not positive definite, 6 an error value, 7 a valid G after 3 s (a slow
+//! plugin).
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -12,7 +13,7 @@ impl MetricPlugin for Faulty {
     const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
 
     fn params() -> Vec<ParamSpec> {
-        vec![ParamSpec::integer("fault", 0, 0, 6, "which fault to show")]
+        vec![ParamSpec::integer("fault", 0, 0, 7, "which fault to show")]
     }
 
     fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
@@ -27,6 +28,7 @@ impl MetricPlugin for Faulty {
             }
             4 => g[1] = 0.5,
             5 => g = (0..dz * dz).map(|k| if k % (dz + 1) == 0 { 1.0 } else { 2.0 }).collect(),
+            7 => std::thread::sleep(std::time::Duration::from_secs(3)),
             _ => return Err("deliberate error".into()),
         }
         Ok(g)
