@@ -101,6 +101,13 @@ fn the_same_seed_gives_bit_identical_weights() {
         |n: &str| std::fs::read(dir.path().join(n).join("weights.safetensors")).expect("weights");
     assert_eq!(w("a"), w("b"), "same seed, different weights");
     assert_ne!(w("a"), w("c"), "another seed, same weights");
+    // Every epoch's loss terms are kept beside the model, the same for the same seed.
+    let loss =
+        |n: &str| std::fs::read_to_string(dir.path().join(n).join("loss.csv")).expect("loss.csv");
+    assert_eq!(loss("a").lines().count(), 61, "{}", loss("a"));
+    assert!(loss("a").starts_with("epoch,mse,kl,dz,cz,total\n1,"));
+    assert_eq!(loss("a"), loss("b"));
+    assert!(dir.path().join("a/loss.png").exists());
 }
 
 #[test]

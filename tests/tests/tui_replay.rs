@@ -176,6 +176,9 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
         .collect();
     assert_eq!(runs.len(), 1, "{runs:?}");
     assert!(runs[0].join("eval/smoothness.csv").exists());
+    let loss = std::fs::read_to_string(runs[0].join("loss.csv")).expect("loss.csv");
+    assert_eq!(loss.lines().count(), 151, "header and 150 epochs");
+    assert!(runs[0].join("loss.png").exists());
     let exported = std::fs::read_to_string(&csv).expect("exported CSV");
     assert!(
         exported.starts_with("source,hand,model,dz,kl"),

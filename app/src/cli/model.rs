@@ -170,12 +170,15 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
     let result = std::thread::scope(|scope| {
         // The worker owns the sender: when it returns, the channel closes and the loop ends.
         let worker = scope.spawn(move || {
+            let mut history = crate::model::history::LossHistory::default();
             let mut send = |e: &TrainEvent| {
+                history.record(e);
                 let _ = tx.send(e.clone());
             };
             fit::fit(
                 ds_ref, file, kind, config_ref, metric_ref, strict, &mut send, stop_ref,
             )
+            .map(|m| (m, history))
         });
         let mut progress = Progress::new(!args.quiet && kind == ModelKind::Cvae);
         while let Ok(event) = rx.recv() {
@@ -184,7 +187,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         progress.finish();
         worker.join()
     });
-    let mut trained = match result {
+    let (mut trained, history) = match result {
         Ok(r) => r?,
         Err(_) => bail!("the training thread panicked"),
     };
@@ -192,6 +195,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         .save(&args.out)
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("saving the model to {}", args.out.display()))?;
+    history.write(&args.out).map_err(anyhow::Error::msg)?;
     let variance = data_variance_deg2(&ds);
     let m = &trained.manifest;
     if args.json {

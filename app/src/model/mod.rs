@@ -9,6 +9,7 @@ pub(crate) mod adam;
 pub mod checkpoint;
 pub mod cvae;
 pub mod fit;
+pub mod history;
 pub mod metric;
 pub(crate) mod network;
 pub mod pca;

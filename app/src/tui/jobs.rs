@@ -211,7 +211,9 @@ pub struct TrainRequest {
 /// Train, save, evaluate and encode: the same steps as `synergy train` then `synergy eval`.
 pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Result<Output, String> {
     let started = Instant::now();
+    let mut history = crate::model::history::LossHistory::default();
     let mut send = |e: &TrainEvent| {
+        history.record(e);
         let _ = tx.send(Message::Train(e.clone()));
     };
     let mut trained = fit(
@@ -227,6 +229,7 @@ pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Resu
     .map_err(|e| e.to_string())?;
     let _ = tx.send(Message::Phase("saving".into()));
     trained.save(&req.dir)?;
+    history.write(&req.dir)?;
     let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
     let evaluation = evaluate(&trained, &req.data, &EvalSettings::default())?;
     crate::eval::write_files(&req.dir.join("eval"), &evaluation, &req.data)?;

@@ -1,0 +1,122 @@
+//! The loss terms of every epoch of a training, kept beside the model as `loss.csv` and
+//! `loss.png` so that a run's curves can be read and redrawn later.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::network::LossTerms;
+use super::train::TrainEvent;
+use crate::plot::{line_plot, Series};
+
+/// Loss terms per epoch, in order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LossHistory {
+    /// (1-based epoch, its terms).
+    pub epochs: Vec<(usize, LossTerms)>,
+}
+
+impl LossHistory {
+    /// Take in a training event (epochs are kept, warnings ignored).
+    pub fn record(&mut self, e: &TrainEvent) {
+        if let TrainEvent::Epoch(r) = e {
+            self.epochs.push((r.epoch, r.terms));
+        }
+    }
+
+    /// `epoch,mse,kl,dz,cz,total`, one row per epoch; terms that were off are empty.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("epoch,mse,kl,dz,cz,total\n");
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        for (epoch, t) in &self.epochs {
+            let _ = writeln!(
+                s,
+                "{epoch},{},{},{},{},{}",
+                t.mse,
+                t.kl,
+                opt(t.dz),
+                opt(t.cz),
+                t.total
+            );
+        }
+        s
+    }
+
+    /// Write `loss.csv` and `loss.png` (log10 of each term against the epoch: blue MSE,
+    /// orange KL, green D_z, red C_z, purple total) into `dir`; nothing for an empty history.
+    pub fn write(&self, dir: &Path) -> Result<(), String> {
+        if self.epochs.is_empty() {
+            return Ok(());
+        }
+        let csv = dir.join("loss.csv");
+        crate::dataset::write_atomically(&csv, self.to_csv().as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+        let term = |name: &str, f: &dyn Fn(&LossTerms) -> Option<f64>| Series {
+            name: format!("log10 {name}"),
+            points: self
+                .epochs
+                .iter()
+                .map(|(e, t)| (*e as f64, f(t).filter(|v| *v > 0.0).map(f64::log10)))
+                .collect(),
+        };
+        let series: Vec<Series> = [
+            term("MSE", &|t| Some(t.mse)),
+            term("KL", &|t| Some(t.kl)),
+            term("D_z", &|t| t.dz),
+            term("C_z", &|t| t.cz),
+            term("total", &|t| Some(t.total)),
+        ]
+        // All five always, so that each term keeps its colour; a term that was off has no
+        // points and draws nothing.
+        .into_iter()
+        .collect();
+        line_plot(&dir.join("loss.png"), &series, 800, 450)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::train::EpochReport;
+    use std::time::Duration;
+
+    fn epoch(k: usize, mse: f64, dz: Option<f64>) -> TrainEvent {
+        TrainEvent::Epoch(EpochReport {
+            epoch: k,
+            epochs: 3,
+            terms: LossTerms {
+                mse,
+                kl: 0.5,
+                dz,
+                cz: None,
+                total: mse + 0.5,
+            },
+            elapsed: Duration::from_millis(k as u64),
+        })
+    }
+
+    #[test]
+    fn history_keeps_epochs_and_writes_csv_and_png() {
+        let mut h = LossHistory::default();
+        h.record(&epoch(1, 0.25, Some(2.0)));
+        h.record(&TrainEvent::Warning("ignored".into()));
+        h.record(&epoch(2, 0.125, Some(1.0)));
+        assert_eq!(h.epochs.len(), 2);
+        assert_eq!(
+            h.to_csv(),
+            "epoch,mse,kl,dz,cz,total\n1,0.25,0.5,2,,0.75\n2,0.125,0.5,1,,0.625\n"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        h.write(dir.path()).unwrap();
+        let png = image::open(dir.path().join("loss.png")).unwrap().to_rgb8();
+        assert_eq!((png.width(), png.height()), (800, 450));
+        // The blue MSE line is drawn.
+        assert!(png.pixels().any(|p| p.0 == [31, 119, 180]));
+        assert!(std::fs::read_to_string(dir.path().join("loss.csv"))
+            .unwrap()
+            .starts_with("epoch,"));
+        // Nothing is written for a PCA fit, which has no epochs.
+        let empty = tempfile::tempdir().unwrap();
+        LossHistory::default().write(empty.path()).unwrap();
+        assert!(!empty.path().join("loss.csv").exists());
+    }
+}
