@@ -132,7 +132,10 @@ fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
          wait\nassert the metric failed\nEnter\nC-u\ntype 5\nEnter\nwait\nassert SPD: no\n\
          Enter\nC-u\ntype 0\nEnter\nwait\nassert SPD: yes\n\
          Enter\nC-u\ntype 7\nEnter\nassert computing G\nassert misbehaves on request\nj\nassert-not misbehaves on request\n\
-         k\nwait\nassert SPD: yes\n";
+         k\nwait\nassert SPD: yes\n\
+         Enter\nC-u\ntype 2\nEnter\nwait\nassert training refuses\n\
+         3\nassert test-faulty\ns\nwait\nassert failed: metric 'test-faulty'\n\
+         assert G has a non-finite entry\n2\nassert test-faulty\n";
     let o = replay(dir.path(), script, "120x40", &["--plugins", s(&broken.dir)]);
     assert_ok(&o);
     let m = screen(dir.path(), "metric1");
