@@ -263,22 +263,32 @@ impl Drop for Renderer {
     }
 }
 
+/// Whether a rendered pixel shows the hand: close to the hand material's colour (0.25, 0.42,
+/// 0.78) under the scenes' lighting, blue clearly above red and green. Tests use it to check
+/// that a frame shows the hand.
+pub fn is_hand_colour([r, g, b]: [u8; 3]) -> bool {
+    let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
+    b > 60 && b > r + 40 && b > g + 15
+}
+
+impl Frame {
+    /// How many pixels show the hand ([`is_hand_colour`]).
+    pub fn hand_pixels(&self) -> usize {
+        self.rgb
+            .chunks_exact(3)
+            .filter(|p| is_hand_colour([p[0], p[1], p[2]]))
+            .count()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mjcf::Quality;
     use crate::spec::HandKind;
 
-    /// Pixels close to the hand material's colour (0.25, 0.42, 0.78) under lighting: blue
-    /// clearly above red and green.
     fn hand_pixels(f: &Frame) -> usize {
-        f.rgb
-            .chunks_exact(3)
-            .filter(|p| {
-                let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
-                b > 60 && b > r + 40 && b > g + 15
-            })
-            .count()
+        f.hand_pixels()
     }
 
     #[test]

@@ -167,6 +167,19 @@ pub fn test_plugins() -> &'static TestPlugins {
     })
 }
 
+/// Pixels of a PNG that show the hand ([`synergy_hands::render::is_hand_colour`]), and its
+/// size.
+pub fn hand_pixels(png: &Path) -> (usize, u32, u32) {
+    let img = image::open(png)
+        .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", png.display()))
+        .to_rgb8();
+    let n = img
+        .pixels()
+        .filter(|p| synergy_hands::render::is_hand_colour(p.0))
+        .count();
+    (n, img.width(), img.height())
+}
+
 /// A shipped plugin library in the workspace's build folder, by crate stem
 /// (`metric1_object_spread`).
 pub fn shipped_plugin(stem: &str) -> PathBuf {

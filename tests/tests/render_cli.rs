@@ -2,23 +2,10 @@
 
 use std::path::Path;
 
-use synergy_tests::{fixture, stderr, stdout, synergy};
+use synergy_tests::{fixture, hand_pixels, stderr, stdout, synergy};
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
-}
-
-/// Hand-coloured (blue material) pixels of a PNG and its size.
-fn hand_pixels(png: &Path) -> (usize, u32, u32) {
-    let img = image::open(png).expect("a PNG").to_rgb8();
-    let n = img
-        .pixels()
-        .filter(|p| {
-            let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
-            b > 60 && b > r + 40 && b > g + 15
-        })
-        .count();
-    (n, img.width(), img.height())
 }
 
 #[test]

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use synergy_tests::{fixture, repo_root, stderr, stdout, synergy, test_plugins};
+use synergy_tests::{fixture, hand_pixels, repo_root, stderr, stdout, synergy, test_plugins};
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
@@ -45,17 +45,6 @@ fn assert_ok(o: &Output) {
         stdout(o),
         stderr(o)
     );
-}
-
-/// Hand-coloured (blue material) pixels of a PNG.
-fn hand_pixels(png: &Path) -> usize {
-    let img = image::open(png).expect("a PNG").to_rgb8();
-    img.pixels()
-        .filter(|p| {
-            let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
-            b > 60 && b > r + 40 && b > g + 15
-        })
-        .count()
 }
 
 #[test]
@@ -215,7 +204,7 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
     assert!(frames.len() >= 2, "{frames:?}");
     for f in &frames {
         assert!(
-            hand_pixels(f) > 320 * 240 / 100,
+            hand_pixels(f).0 > 320 * 240 / 100,
             "{} shows no hand",
             f.display()
         );

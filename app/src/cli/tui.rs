@@ -27,6 +27,9 @@ Key scripts (--replay FILE), one step per line:
 A failed assertion or timeout exits 1 with FILE:LINE, the step and the screen.
 Example: tests/replay/tour.keys.";
 
+/// Where runs and renders go unless `--out` says otherwise.
+const DEFAULT_OUT: &str = "synergy-runs";
+
 /// `synergy tui` arguments.
 #[derive(Debug, Args)]
 pub(super) struct TuiArgs {
@@ -38,7 +41,7 @@ pub(super) struct TuiArgs {
     #[arg(long = "plugins", value_name = "DIR")]
     plugin_dirs: Vec<PathBuf>,
     /// Where runs and renders are written.
-    #[arg(long, default_value = "synergy-runs")]
+    #[arg(long, default_value = DEFAULT_OUT)]
     out: PathBuf,
     /// Run this key script on a headless terminal instead of the real one (see README).
     #[arg(long, value_name = "FILE")]
@@ -57,7 +60,7 @@ impl TuiArgs {
         Self {
             data: None,
             plugin_dirs: Vec::new(),
-            out: PathBuf::from("synergy-runs"),
+            out: PathBuf::from(DEFAULT_OUT),
             replay: None,
             size: None,
             dump: None,

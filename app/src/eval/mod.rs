@@ -227,12 +227,12 @@ pub fn pair_paths(
     }
     let decoder = ModelDecoder { model, object };
     let decoded = decoder.decode(z)?;
-    let same: Vec<usize> = dataset.grasps_by_object()[&object].clone();
+    let by_object = dataset.grasps_by_object();
     let graph = paths::knn_graph(z, settings.k);
     let inputs = PathInputs {
         z,
         decoded: &decoded,
-        same_object: &same,
+        same_object: &by_object[&object],
         graph: Some(&graph),
         decoder: &decoder,
         settings,
@@ -362,16 +362,7 @@ pub fn simulate_paths(
             },
         )? {
             Outcome::Reached(p) => {
-                let targets: Vec<Vec<f64>> = p
-                    .grasps
-                    .row_iter()
-                    .map(|r| {
-                        r.iter()
-                            .zip(dataset.spec().joints)
-                            .map(|(v, j)| v.clamp(j.min_deg, j.max_deg))
-                            .collect()
-                    })
-                    .collect();
+                let targets = crate::regrasp::targets_within_limits(dataset, &p.grasps);
                 let scene = match scenes.entry(object) {
                     std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
                     std::collections::btree_map::Entry::Vacant(e) => {

@@ -33,10 +33,13 @@ pub enum Step {
     Wait(Duration),
     /// Wait for a text on the screen, at most this long.
     WaitFor(String, Duration),
-    /// The screen must contain the text.
-    Assert(String),
-    /// The screen must not contain the text.
-    AssertNot(String),
+    /// The screen must contain the text (`present`), or must not.
+    Assert {
+        /// The text.
+        text: String,
+        /// Whether it must be there.
+        present: bool,
+    },
     /// Write the screen to NAME.txt.
     Dump(String),
     /// Pause.
@@ -98,8 +101,14 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
                 _ => return Err(at(format!("`wait` takes seconds, got '{}'", rest.trim()))),
             },
             "wait-for" => Step::WaitFor(need("a text")?, DEFAULT_TIMEOUT),
-            "assert" => Step::Assert(need("a text")?),
-            "assert-not" => Step::AssertNot(need("a text")?),
+            "assert" => Step::Assert {
+                text: need("a text")?,
+                present: true,
+            },
+            "assert-not" => Step::Assert {
+                text: need("a text")?,
+                present: false,
+            },
             "dump" => {
                 let name = need("a file name")?;
                 if name.contains('/') || name.contains("..") {
@@ -250,23 +259,18 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
                     std::thread::sleep(Duration::from_millis(20));
                 }
             }
-            Step::Assert(text) => {
+            Step::Assert { text, present } => {
                 draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
-                if !screen_text(&t).contains(text.as_str()) {
+                if screen_text(&t).contains(text.as_str()) != *present {
+                    let what = if *present {
+                        "does not contain"
+                    } else {
+                        "contains"
+                    };
                     return Err(fail(
                         &t,
                         line,
-                        format!("assertion failed: the screen does not contain \"{text}\""),
-                    ));
-                }
-            }
-            Step::AssertNot(text) => {
-                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
-                if screen_text(&t).contains(text.as_str()) {
-                    return Err(fail(
-                        &t,
-                        line,
-                        format!("assertion failed: the screen contains \"{text}\""),
+                        format!("assertion failed: the screen {what} \"{text}\""),
                     ));
                 }
             }
@@ -318,8 +322,20 @@ mod tests {
         assert_eq!(kinds[1], &Step::Type("a b".into()));
         assert_eq!(kinds[2], &Step::Wait(DEFAULT_TIMEOUT));
         assert_eq!(kinds[3], &Step::Wait(Duration::from_millis(2500)));
-        assert_eq!(kinds[4], &Step::Assert("iCub hand".into()));
-        assert_eq!(kinds[5], &Step::AssertNot("x".into()));
+        assert_eq!(
+            kinds[4],
+            &Step::Assert {
+                text: "iCub hand".into(),
+                present: true
+            }
+        );
+        assert_eq!(
+            kinds[5],
+            &Step::Assert {
+                text: "x".into(),
+                present: false
+            }
+        );
         assert_eq!(kinds[6], &Step::Dump("one".into()));
         assert_eq!(kinds[7], &Step::Sleep(Duration::from_millis(5)));
         assert_eq!(kinds[8], &Step::Resize(80, 24));

@@ -6,7 +6,7 @@ use std::path::Path;
 use ratatui::buffer::Buffer;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Style};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::widgets::Widget;
 use synergy_hands::render::Frame as Image;
 
@@ -23,6 +23,15 @@ pub const PALETTE: [Color; 10] = [
     Color::LightYellow,
     Color::LightCyan,
 ];
+
+/// The style of a list row or table cell: reversed when it is the chosen one.
+pub fn highlight(chosen: bool) -> Style {
+    if chosen {
+        Style::new().add_modifier(Modifier::REVERSED)
+    } else {
+        Style::new()
+    }
+}
 
 /// The colour of series `i`.
 pub fn colour(i: usize) -> Color {

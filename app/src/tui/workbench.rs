@@ -128,6 +128,20 @@ pub struct MetricPreview {
     pub spd: Result<(), String>,
 }
 
+/// Every plugin's parameters at their defaults.
+fn default_params(discovery: &Discovery) -> Vec<Vec<(String, f64)>> {
+    discovery
+        .plugins
+        .iter()
+        .map(|p| {
+            p.params
+                .iter()
+                .map(|s| (s.name.to_string(), s.default))
+                .collect()
+        })
+        .collect()
+}
+
 /// One line per problem, and a count of those the reader left out.
 fn problem_lines(e: &dataset::DatasetError) -> Vec<String> {
     let mut lines: Vec<String> = e.problems.iter().map(|p| p.to_string()).collect();
@@ -243,16 +257,7 @@ impl Workbench {
             }
         };
         let discovery = plugins::discover(&plugin_dirs);
-        let params = discovery
-            .plugins
-            .iter()
-            .map(|p| {
-                p.params
-                    .iter()
-                    .map(|s| (s.name.to_string(), s.default))
-                    .collect()
-            })
-            .collect();
+        let params = default_params(&discovery);
         Ok(Self {
             data: LoadedData::new(path, ds),
             load_problems,
@@ -294,6 +299,27 @@ impl Workbench {
                 ))
             }
         }
+    }
+
+    /// Look for plugins again (parameters back to their defaults); the chosen metric stays
+    /// chosen when it is still there.
+    pub fn reload_plugins(&mut self) {
+        let chosen = self.metric_names().get(self.metric).cloned();
+        self.discovery = plugins::discover(&self.plugin_dirs);
+        self.params = default_params(&self.discovery);
+        self.metric = chosen
+            .and_then(|c| self.metric_names().iter().position(|n| *n == c))
+            .unwrap_or(0);
+    }
+
+    /// Make the next algorithm the one whose path Regrasp uses; it is returned.
+    pub fn next_algorithm(&mut self) -> Algorithm {
+        let k = Algorithm::ALL
+            .iter()
+            .position(|a| *a == self.algorithm)
+            .unwrap_or(0);
+        self.algorithm = Algorithm::ALL[(k + 1) % Algorithm::ALL.len()];
+        self.algorithm
     }
 
     /// The metric names in menu order: `euclidean`, then the plugins.

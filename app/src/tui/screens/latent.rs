@@ -4,7 +4,7 @@
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::{Color, Modifier, Style, Stylize};
+use ratatui::style::{Color, Style, Stylize};
 use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::canvas::{Canvas, Line as CLine, Points};
@@ -16,7 +16,7 @@ use nalgebra::DMatrix;
 use crate::eval::paths::{Algorithm, Outcome};
 use crate::model::Pca;
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::colour;
+use crate::tui::widgets::{colour, highlight};
 use crate::tui::workbench::Workbench;
 
 /// Latent screen state.
@@ -126,12 +126,8 @@ impl LatentScreen {
                 return pick(wb, a, b);
             }
             KeyCode::Char('a') => {
-                let k = Algorithm::ALL
-                    .iter()
-                    .position(|a| *a == wb.algorithm)
-                    .unwrap_or(0);
-                wb.algorithm = Algorithm::ALL[(k + 1) % Algorithm::ALL.len()];
-                return Action::Info(format!("Regrasp uses the {} path", wb.algorithm.id()));
+                let alg = wb.next_algorithm();
+                return Action::Info(format!("Regrasp uses the {} path", alg.id()));
             }
             KeyCode::Char('n') => {
                 let n = wb.runs.len();
@@ -318,12 +314,8 @@ impl LatentScreen {
                 } else {
                     ""
                 };
-                let r = Row::new(vec![mark.to_string(), i.to_string(), gt.to_string()]);
-                if k == self.cursor {
-                    r.style(Style::default().add_modifier(Modifier::REVERSED))
-                } else {
-                    r
-                }
+                Row::new(vec![mark.to_string(), i.to_string(), gt.to_string()])
+                    .style(highlight(k == self.cursor))
             })
             .collect();
         f.render_widget(

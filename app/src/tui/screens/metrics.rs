@@ -4,13 +4,13 @@
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::{Modifier, Style, Stylize};
+use ratatui::style::Stylize;
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
 use ratatui::Frame;
 
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::short_path;
+use crate::tui::widgets::{highlight, short_path};
 use crate::tui::workbench::{MetricPreview, Workbench};
 
 const EDIT: u8 = 0;
@@ -84,22 +84,7 @@ impl MetricsScreen {
                 };
             }
             KeyCode::Char('r') => {
-                let chosen = wb.metric_names().get(wb.metric).cloned();
-                wb.discovery = crate::plugins::discover(&wb.plugin_dirs);
-                wb.params = wb
-                    .discovery
-                    .plugins
-                    .iter()
-                    .map(|p| {
-                        p.params
-                            .iter()
-                            .map(|s| (s.name.to_string(), s.default))
-                            .collect()
-                    })
-                    .collect();
-                wb.metric = chosen
-                    .and_then(|c| wb.metric_names().iter().position(|n| *n == c))
-                    .unwrap_or(0);
+                wb.reload_plugins();
                 self.preview_of = None;
                 return Action::Info(format!(
                     "{} plugin(s) loaded, {} failed",
@@ -212,13 +197,7 @@ impl MetricsScreen {
         let rows: Vec<Row> = rows
             .into_iter()
             .enumerate()
-            .map(|(i, r)| {
-                if i == wb.metric {
-                    r.style(Style::default().add_modifier(Modifier::REVERSED))
-                } else {
-                    r
-                }
-            })
+            .map(|(i, r)| r.style(highlight(i == wb.metric)))
             .collect();
         f.render_widget(
             Table::new(
@@ -272,11 +251,7 @@ impl MetricsScreen {
                         format!("{v}"),
                         format!("{}..={} · {}", spec.min, spec.max, spec.help),
                     ]);
-                    if k == self.param {
-                        r.style(Style::default().add_modifier(Modifier::REVERSED))
-                    } else {
-                        r
-                    }
+                    r.style(highlight(k == self.param))
                 })
                 .collect(),
         };

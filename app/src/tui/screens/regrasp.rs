@@ -115,12 +115,7 @@ impl RegraspScreen {
                 Action::None
             }
             KeyCode::Char('a') => {
-                let k = Algorithm::ALL
-                    .iter()
-                    .position(|a| *a == wb.algorithm)
-                    .unwrap_or(0);
-                wb.algorithm = Algorithm::ALL[(k + 1) % Algorithm::ALL.len()];
-                Action::Info(format!("using the {} path", wb.algorithm.id()))
+                Action::Info(format!("using the {} path", wb.next_algorithm().id()))
             }
             _ => Action::None,
         }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::{Modifier, Style, Stylize};
+use ratatui::style::{Style, Stylize};
 use ratatui::symbols::Marker;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Row, Table, TableState};
 use ratatui::Frame;
@@ -14,7 +14,7 @@ use ratatui::Frame;
 use crate::eval::paths::Algorithm;
 use crate::sweep::CellResult;
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::{colour, short_path};
+use crate::tui::widgets::{colour, highlight, short_path};
 use crate::tui::workbench::Workbench;
 
 const EXPORT: u8 = 0;
@@ -242,12 +242,7 @@ impl ResultsScreen {
                 Some(s) if s == i => "▲",
                 _ => "",
             };
-            let cell = ratatui::widgets::Cell::from(format!("{c}{mark}"));
-            if i == self.column {
-                cell.style(Style::default().add_modifier(Modifier::REVERSED))
-            } else {
-                cell
-            }
+            ratatui::widgets::Cell::from(format!("{c}{mark}")).style(highlight(i == self.column))
         }))
         .bold();
         let body: Vec<Row> = rows
@@ -282,7 +277,7 @@ impl ResultsScreen {
         f.render_stateful_widget(
             Table::new(body, widths)
                 .header(header)
-                .row_highlight_style(Style::default().add_modifier(Modifier::REVERSED))
+                .row_highlight_style(highlight(true))
                 .block(Block::bordered().title(title)),
             top,
             &mut self.table,

@@ -3,7 +3,7 @@
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::{Modifier, Style, Stylize};
+use ratatui::style::{Style, Stylize};
 use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Row, Table};
@@ -14,7 +14,7 @@ use crate::model::train::{TrainConfig, TrainEvent};
 use crate::model::LossWeights;
 use crate::tui::app::{Action, KeyHelp};
 use crate::tui::jobs::{self, Job, Kind, TrainRequest};
-use crate::tui::widgets::{colour, short_path};
+use crate::tui::widgets::{colour, highlight, short_path};
 use crate::tui::workbench::Workbench;
 
 const FIELDS: [&str; 9] = [
@@ -254,12 +254,8 @@ impl TrainScreen {
             .iter()
             .enumerate()
             .map(|(k, name)| {
-                let r = Row::new(vec![name.to_string(), self.value(k, wb)]);
-                if k == self.field {
-                    r.style(Style::default().add_modifier(Modifier::REVERSED))
-                } else {
-                    r
-                }
+                Row::new(vec![name.to_string(), self.value(k, wb)])
+                    .style(highlight(k == self.field))
             })
             .collect();
         rows.push(
