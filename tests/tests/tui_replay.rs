@@ -262,10 +262,84 @@ fn a_failed_assertion_exits_nonzero_with_the_line_and_the_screen() {
         "{err}"
     );
     // A script that does not parse is refused before anything runs, naming the line.
+    let o = replay(dir.path(), "assert-not 1 Dataset\n", "100x30", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("script.keys:1: `assert-not 1 Dataset`: assertion failed: the screen contains \"1 Dataset\""),
+        "{}",
+        stderr(&o)
+    );
     let o = replay(dir.path(), "2\nTab Entr\n", "100x30", &[]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("script.keys:2: unknown key 'Entr'"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn mistakes_are_reported_in_the_status_line_and_the_session_goes_on() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A short run first (for the latent view), then one wrong move per screen, then a long
+    // training that a second job may not interrupt; the last line's `wait` times out.
+    let script = "3\nj j Enter\nC-u\ntype 30\nEnter\ns\nwait\n\
+         5\nEnter Enter\nassert the goal must differ from the start\nEsc\nassert start cleared\n\
+         2\nEnter\nassert the euclidean metric (G = I) has no parameters\n\
+         1\no\nC-u\nEnter\nassert no file given\n\
+         4\no\nC-u\ntype /no/such/sweep\nEnter\nassert cannot read the sweep results\n\
+         3\nk\nEnter\nC-u\ntype 0\nEnter\nassert d_z: '0' is not a latent size in 1..=64\n\
+         j Enter\nC-u\ntype 0\nEnter\nassert epochs: '0' is not a positive number of epochs\n\
+         j Enter\nC-u\ntype -1\nEnter\nassert w_KL: '-1' is not a finite weight >= 0\n\
+         j j j j Enter\nC-u\ntype 0\nEnter\nassert lr: '0' is not a positive learning rate\n\
+         j Enter\nC-u\ntype x\nEnter\nassert seed: 'x' is not a whole number >= 0\n\
+         k k k k k k Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
+         1\nb\nassert a job is running (training run 2\nassert grasps N 40\n\
+         wait 0.2\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "120x40",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    // Every step before the last passed: the failure is the last line's.
+    let last = script.lines().count();
+    assert!(
+        err.contains(&format!(
+            "script.keys:{last}: `wait 0.2`: the job still runs after 0.2 s"
+        )),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_screens_before_a_run_say_what_to_do_first() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script =
+        "4\nx\nC-u\ntype out.csv\nEnter\nassert nothing to export: train a run or open a sweep\n\
+         5\nj\nassert no run yet: train one on the Train screen\n\
+         6\ns\nassert no path: pick a pair on the Latent screen\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
+    assert_ok(&o);
+    assert!(!dir.path().join("out.csv").exists());
+}
+
+#[test]
+fn without_a_terminal_the_workbench_says_what_to_run_instead() {
+    // The test harness gives no terminal (stdin is null, stdout a pipe).
+    let o = synergy(Vec::<&str>::new());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("the workbench needs a terminal (stdin and stdout are not one): run a subcommand (synergy --help), or replay a key script with synergy tui --replay FILE"),
+        "{}",
+        stderr(&o)
+    );
+    let o = synergy(["tui", "--replay", "/no/such/script.keys"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot read the key script /no/such/script.keys"),
         "{}",
         stderr(&o)
     );

@@ -426,6 +426,19 @@ mod tests {
             ..PathSettings::default()
         };
         let graph = knn_graph(&z, settings.k);
+        // The latent view's pair_paths: one outcome per algorithm for a same-object pair, and
+        // a refusal naming both grasps for a pair of two objects.
+        let (a0, b0) = draw_pairs(ds.labels(), 1, 3)[0];
+        let all = pair_paths(&model, &ds, &z, (a0, b0), &settings).expect("paths");
+        assert_eq!(all.len(), Algorithm::ALL.len());
+        let other = (0..ds.len())
+            .find(|&i| ds.labels()[i].object != ds.labels()[a0].object)
+            .expect("another object");
+        let e = pair_paths(&model, &ds, &z, (a0, other), &settings).unwrap_err();
+        assert_eq!(
+            e,
+            format!("grasps {a0} and {other} hold different objects: a regrasp keeps its object")
+        );
         for &(a, b) in &draw_pairs(ds.labels(), 20, 3) {
             let object = ds.labels()[a].object;
             let decoder = ModelDecoder {

@@ -231,7 +231,7 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
                         return Err(fail(
                             &t,
                             line,
-                            format!("the job still runs after {:.0} s", limit.as_secs_f64()),
+                            format!("the job still runs after {:.1} s", limit.as_secs_f64()),
                         ));
                     }
                     std::thread::sleep(Duration::from_millis(10));
