@@ -38,7 +38,7 @@ fn press(app: &mut App, keys: &str) {
 }
 
 fn wait(app: &mut App) {
-    while app.job_running() {
+    while app.busy() {
         std::thread::sleep(Duration::from_millis(5));
         app.tick();
     }

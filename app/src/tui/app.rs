@@ -99,8 +99,6 @@ pub enum Action {
     },
     /// Cancel the running job.
     Cancel,
-    /// Switch screen.
-    Goto(Tab),
 }
 
 /// Key help: (keys, what they do).
@@ -178,19 +176,9 @@ impl App {
         self.quit
     }
 
-    /// Whether a background job is running.
-    pub fn job_running(&self) -> bool {
-        self.job.is_some()
-    }
-
     /// Whether anything is still being worked on: the job, or G for the Metrics screen.
     pub fn busy(&mut self) -> bool {
         self.job.is_some() || self.metrics.computing()
-    }
-
-    /// The screen shown.
-    pub fn tab(&self) -> Tab {
-        self.tab
     }
 
     /// Cancel the job, if any, and wait a moment for it to notice.
@@ -336,7 +324,6 @@ impl App {
                 }
                 None => self.info("no job is running"),
             },
-            Action::Goto(tab) => self.tab = tab,
         }
     }
 
