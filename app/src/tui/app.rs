@@ -181,7 +181,7 @@ impl App {
         self.job.is_some() || self.metrics.computing()
     }
 
-    /// Cancel the job, if any, and wait a moment for it to notice.
+    /// Ask the job, if any, to stop (the process may exit before it notices).
     pub fn shutdown(&mut self) {
         if let Some(job) = &self.job {
             job.cancel();
