@@ -93,8 +93,67 @@ pub struct CellResult {
     /// (percent), when the sweep simulates.
     #[serde(default)]
     pub simulation_success_pct: Option<f64>,
+    /// Pairs evaluated.
+    #[serde(default)]
+    pub pairs: usize,
+    /// Per algorithm: pairs it could not reach (left out of its means).
+    #[serde(default)]
+    pub unreachable: BTreeMap<String, usize>,
+    /// Per algorithm: reached pairs whose decoded ends miss the recorded grasps by more than
+    /// the goal tolerance.
+    #[serde(default)]
+    pub off_target: BTreeMap<String, usize>,
+    /// Per algorithm: mean accumulated smoothness over on-target pairs only (what rankings
+    /// use).
+    #[serde(default)]
+    pub smoothness_on_target_mean: BTreeMap<String, f64>,
+    /// Per algorithm: mean end-to-end smoothness (recorded start → path → recorded goal).
+    #[serde(default)]
+    pub end_to_end_mean: BTreeMap<String, f64>,
+    /// Share of the within-object variance decode(μ, c) keeps (CVAE cells).
+    #[serde(default)]
+    pub variance_kept: Option<f64>,
+    /// Whether the model is flagged as collapsed (CVAE cells).
+    #[serde(default)]
+    pub collapsed: Option<bool>,
+    /// Simulated regrasps: successes and failures by reason, when the sweep simulates.
+    #[serde(default)]
+    pub simulation: Option<SimulationTally>,
     /// Seconds the cell took.
     pub seconds: f64,
+}
+
+impl CellResult {
+    /// A result with no numbers yet (for failures and runs outside sweeps).
+    pub fn empty(cell: Cell) -> Self {
+        Self {
+            cell,
+            error: None,
+            reconstruction_mse_deg2: None,
+            smoothness_mean: BTreeMap::new(),
+            simulation_success_pct: None,
+            pairs: 0,
+            unreachable: BTreeMap::new(),
+            off_target: BTreeMap::new(),
+            smoothness_on_target_mean: BTreeMap::new(),
+            end_to_end_mean: BTreeMap::new(),
+            variance_kept: None,
+            collapsed: None,
+            simulation: None,
+            seconds: 0.0,
+        }
+    }
+}
+
+/// A cell's simulated regrasps.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimulationTally {
+    /// Pairs replayed (unreachable ones included, as failures).
+    pub pairs: usize,
+    /// Successful regrasps.
+    pub successes: usize,
+    /// Failures by reason (`goal-missed`, `contact-lost`, …).
+    pub failures: BTreeMap<String, usize>,
 }
 
 /// The whole sweep's settings.
@@ -216,22 +275,46 @@ fn run_cell(
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
     crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
         .map_err(|e| e.to_string())?;
-    let simulation_success_pct = if plan.simulate {
+    let simulation = if plan.simulate {
+        let pairs =
+            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed);
         let runs = crate::eval::simulate_paths(
             &model,
             ds,
             Algorithm::Interpolation,
             &plan.eval.paths,
-            plan.eval.pairs,
-            plan.eval.seed,
+            &pairs,
+            plan.eval.tolerance_deg,
         )?;
-        let ok = runs
-            .iter()
-            .filter(|r| r.outcome == synergy_hands::grasp::ReplayOutcome::Success)
-            .count();
-        Some(100.0 * ok as f64 / runs.len().max(1) as f64)
+        let mut tally = SimulationTally {
+            pairs: runs.len(),
+            ..Default::default()
+        };
+        for r in &runs {
+            if r.success() {
+                tally.successes += 1;
+            } else {
+                *tally.failures.entry(r.reason().to_string()).or_default() += 1;
+            }
+        }
+        Some(tally)
     } else {
         None
+    };
+    let simulation_success_pct = simulation
+        .as_ref()
+        .map(|t| 100.0 * t.successes as f64 / t.pairs.max(1) as f64);
+    let per_alg = |f: &dyn Fn(&crate::eval::AlgorithmSummary) -> Option<f64>| {
+        ev.summary
+            .iter()
+            .filter_map(|(a, s)| f(s).map(|v| (a.id().to_string(), v)))
+            .collect::<BTreeMap<String, f64>>()
+    };
+    let count = |f: &dyn Fn(&crate::eval::AlgorithmSummary) -> usize| {
+        ev.summary
+            .iter()
+            .map(|(a, s)| (a.id().to_string(), f(s)))
+            .collect::<BTreeMap<String, usize>>()
     };
     let smoothness_mean = ev
         .smoothness
@@ -244,6 +327,14 @@ fn run_cell(
         reconstruction_mse_deg2: Some(ev.reconstruction.mse_deg2),
         smoothness_mean,
         simulation_success_pct,
+        pairs: plan.eval.pairs,
+        unreachable: count(&|s| s.unreachable),
+        off_target: count(&|s| s.off_target),
+        smoothness_on_target_mean: per_alg(&|s| s.smoothness_on_target.map(|s| s.mean)),
+        end_to_end_mean: per_alg(&|s| s.end_to_end.map(|s| s.mean)),
+        variance_kept: ev.collapse.as_ref().map(|c| c.variance_kept),
+        collapsed: ev.collapse.as_ref().map(|c| c.collapsed),
+        simulation,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -277,9 +368,8 @@ pub fn run(
                                 cell: cell.clone(),
                                 error: Some(e),
                                 reconstruction_mse_deg2: None,
-                                smoothness_mean: BTreeMap::new(),
-                                simulation_success_pct: None,
                                 seconds: 0.0,
+                                ..CellResult::empty(cell.clone())
                             });
                         let _ = std::fs::create_dir_all(&dir);
                         if let Ok(text) = serde_json::to_string_pretty(&r) {
@@ -307,35 +397,70 @@ pub fn run(
 
 /// The results table: one row per cell.
 pub fn results_csv(results: &[CellResult]) -> String {
-    let mut s = String::from("hand,model,dz,kl,status,reconstruction_mse_deg2");
-    for a in Algorithm::ALL {
-        s.push_str(&format!(",smoothness_{}", a.id()));
+    let mut s = String::from(
+        "hand,model,dz,kl,status,reconstruction_mse_deg2,variance_kept,collapsed,pairs",
+    );
+    for prefix in [
+        "smoothness",
+        "smoothness_on_target",
+        "end_to_end",
+        "unreachable",
+        "off_target",
+    ] {
+        for a in Algorithm::ALL {
+            s.push_str(&format!(",{prefix}_{}", a.id()));
+        }
     }
-    s.push_str(",simulation_success_pct,seconds,error\n");
+    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,seconds,error\n");
+    let opt = |v: Option<String>| v.unwrap_or_default();
     for r in results {
         let c = &r.cell;
         let status = if r.error.is_some() { "failed" } else { "done" };
-        let rec = r
-            .reconstruction_mse_deg2
-            .map_or(String::new(), |v| v.to_string());
         s.push_str(&format!(
-            "{},{},{},{},{status},{rec}",
+            "{},{},{},{},{status},{},{},{},{}",
             c.hand,
             c.model.id(),
             c.dz,
-            c.kl
+            c.kl,
+            opt(r.reconstruction_mse_deg2.map(|v| v.to_string())),
+            opt(r.variance_kept.map(|v| v.to_string())),
+            opt(r.collapsed.map(|v| v.to_string())),
+            r.pairs
         ));
-        for a in Algorithm::ALL {
-            s.push(',');
-            if let Some(v) = r.smoothness_mean.get(a.id()) {
-                s.push_str(&v.to_string());
+        for map in [
+            &r.smoothness_mean,
+            &r.smoothness_on_target_mean,
+            &r.end_to_end_mean,
+        ] {
+            for a in Algorithm::ALL {
+                s.push(',');
+                if let Some(v) = map.get(a.id()) {
+                    s.push_str(&v.to_string());
+                }
+            }
+        }
+        for map in [&r.unreachable, &r.off_target] {
+            for a in Algorithm::ALL {
+                s.push(',');
+                if let Some(v) = map.get(a.id()) {
+                    s.push_str(&v.to_string());
+                }
             }
         }
         let err = r.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
-        let sim = r
-            .simulation_success_pct
-            .map_or(String::new(), |v| v.to_string());
-        s.push_str(&format!(",{sim},{:.3},{err}\n", r.seconds));
+        let sim = opt(r.simulation_success_pct.map(|v| v.to_string()));
+        let (ok, failures) = match &r.simulation {
+            Some(t) => (
+                t.successes.to_string(),
+                t.failures
+                    .iter()
+                    .map(|(k, v)| format!("{v} {k}"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ),
+            None => (String::new(), String::new()),
+        };
+        s.push_str(&format!(",{sim},{ok},{failures},{:.3},{err}\n", r.seconds));
     }
     s
 }
@@ -415,12 +540,40 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     Box::new(|r: &CellResult| r.simulation_success_pct),
                 ));
             }
+            if results.iter().any(|r| r.variance_kept.is_some()) {
+                charts.push((
+                    "variance_kept".into(),
+                    format!(
+                        "within-object variance kept by decode(μ, c) (%; below {:.0} % is collapsed)",
+                        100.0 * crate::model::collapse::COLLAPSE_THRESHOLD
+                    ),
+                    Box::new(|r: &CellResult| r.variance_kept.map(|v| 100.0 * v)),
+                ));
+            }
             for a in Algorithm::ALL {
                 let id = a.id().to_string();
+                let on = id.clone();
+                let left = id.clone();
                 charts.push((
                     format!("smoothness_{id}"),
-                    format!("accumulated smoothness, {id} (deg)"),
+                    format!("accumulated smoothness, {id}, every reached pair (deg)"),
                     Box::new(move |r: &CellResult| r.smoothness_mean.get(&id).copied()),
+                ));
+                charts.push((
+                    format!("smoothness_on_target_{on}"),
+                    format!("accumulated smoothness, {on}, on-target pairs only (deg)"),
+                    Box::new(move |r: &CellResult| r.smoothness_on_target_mean.get(&on).copied()),
+                ));
+                charts.push((
+                    format!("left_out_{left}"),
+                    format!(
+                        "pairs left out of the on-target mean, {left} (unreachable + off target)"
+                    ),
+                    Box::new(move |r: &CellResult| {
+                        let u = r.unreachable.get(&left)?;
+                        let o = r.off_target.get(&left)?;
+                        Some((u + o) as f64)
+                    }),
                 ));
             }
             for (stem, what, value) in &charts {
@@ -506,6 +659,8 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
             }
         }
     }
+    md.push_str(&collapse_section(results));
+    md.push_str(&simulation_section(results));
     if !failed.is_empty() {
         md.push_str("## Failed cells\n\n");
         for r in failed {
@@ -519,6 +674,79 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     crate::dataset::write_atomically(&out.join("report.md"), md.as_bytes())
         .map_err(|e| format!("cannot write report.md: {e}"))?;
     Ok(md)
+}
+
+/// The cells flagged as collapsed, in words.
+fn collapse_section(results: &[CellResult]) -> String {
+    let flagged: Vec<&CellResult> = results
+        .iter()
+        .filter(|r| r.collapsed == Some(true))
+        .collect();
+    let diagnosed = results.iter().filter(|r| r.collapsed.is_some()).count();
+    let mut md = format!(
+        "## Collapse diagnostics\n\n{} of {diagnosed} CVAE cells are collapsed: decode(μ, c) keeps less than {:.0} % of the data's within-object variance, so their paths barely move and their smoothness is not comparable.\n\n",
+        flagged.len(),
+        100.0 * crate::model::collapse::COLLAPSE_THRESHOLD
+    );
+    for r in flagged {
+        md.push_str(&format!(
+            "- `{}`: keeps {:.1} %\n",
+            r.cell.id(),
+            100.0 * r.variance_kept.unwrap_or(0.0)
+        ));
+    }
+    md.push('\n');
+    md
+}
+
+/// Table 5.1: simulated regrasp successes per cell with Wilson 95 % intervals and Fisher's
+/// exact test against the Original model of the same hand, d_z and KL weight.
+fn simulation_section(results: &[CellResult]) -> String {
+    use crate::eval::stats::{fisher_exact_two_sided, wilson_interval};
+    let simulated: Vec<&CellResult> = results.iter().filter(|r| r.simulation.is_some()).collect();
+    if simulated.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "## Table 5.1: regrasp success in simulation (decoded interpolation paths)\n\nSuccess = at least two fingers on the object at every step, held at the end, and the executed final posture within the goal tolerance of the goal grasp. p: Fisher's exact test (two-sided) against the Original model of the same hand, d_z and KL weight.\n\n| hand | model | d_z | KL | success | 95 % CI | p vs original | failures |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &simulated {
+        let Some(t) = &r.simulation else { continue };
+        let (lo, hi) = wilson_interval(t.successes, t.pairs);
+        let original = simulated.iter().find(|o| {
+            o.cell.model == ModelSpec::Original
+                && o.cell.hand == r.cell.hand
+                && o.cell.dz == r.cell.dz
+                && o.cell.kl == r.cell.kl
+        });
+        let p = match (original.and_then(|o| o.simulation.as_ref()), &r.cell.model) {
+            (_, ModelSpec::Original) | (None, _) => "—".to_string(),
+            (Some(o), _) => format!(
+                "{:.3}",
+                fisher_exact_two_sided(
+                    t.successes,
+                    t.pairs - t.successes,
+                    o.successes,
+                    o.pairs - o.successes
+                )
+            ),
+        };
+        let failures: Vec<String> = t.failures.iter().map(|(k, v)| format!("{v} {k}")).collect();
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {}/{} | {:.0}–{:.0} % | {p} | {} |\n",
+            r.cell.hand,
+            r.cell.model.id(),
+            r.cell.dz,
+            r.cell.kl,
+            t.successes,
+            t.pairs,
+            100.0 * lo,
+            100.0 * hi,
+            failures.join(", ")
+        ));
+    }
+    md.push('\n');
+    md
 }
 
 /// The results a sweep folder holds (its `results.json`).

@@ -195,6 +195,7 @@ pub fn squeeze_targets(hand: HandKind, degrees: &[f64]) -> Vec<f64> {
 /// A compiled hand + object scene with the ids the tests need.
 pub struct GraspScene {
     hand: HandKind,
+    object_id: u8,
     model: Arc<MjModel>,
     data: MjData<Arc<MjModel>>,
     object_body: usize,
@@ -285,6 +286,7 @@ impl GraspScene {
         let (centre, palm) = placement(hand);
         Ok(Self {
             hand,
+            object_id: object.id,
             model,
             data,
             object_body,
@@ -297,6 +299,11 @@ impl GraspScene {
             actuators,
             finger_bodies,
         })
+    }
+
+    /// The catalogue id of the scene's object.
+    pub fn object_id(&self) -> u8 {
+        self.object_id
     }
 
     fn object_pos(&self) -> [f64; 3] {
@@ -667,28 +674,6 @@ pub fn generate(
     Ok((kept, tally))
 }
 
-/// How a replayed regrasp ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ReplayOutcome {
-    /// The object touched the hand at every control step and is held at the end.
-    Success,
-    /// No part of the hand touched the object during control step `step` (0-based).
-    ContactLost {
-        /// The control step.
-        step: usize,
-    },
-    /// The object moved more than [`DROP_M`] from where it started.
-    Dropped {
-        /// The control step.
-        step: usize,
-    },
-    /// At the end fewer than two fingers hold the object.
-    NotHeld {
-        /// Fingers touching it at the end.
-        fingers: usize,
-    },
-}
-
 /// Object displacement that counts as dropped (metres).
 pub const DROP_M: f64 = 0.05;
 
@@ -704,18 +689,30 @@ pub struct ReplayStep {
     pub fingers: usize,
     /// Object displacement from the start at the end of the step (metres).
     pub drift: f64,
+    /// Deepest interpenetration of the object with the hand seen during the step (metres).
+    pub penetration: f64,
+}
+
+/// Everything a replay observed; [`crate::judge::judge`] decides whether it succeeded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    /// One record per control step (target).
+    pub steps: Vec<ReplayStep>,
+    /// The object's recorded pose the replay started from (palm frame).
+    pub start_pose: [f64; 7],
+    /// The hand's executed posture after the last step (dataset joints, degrees).
+    pub end_posture: Vec<f64>,
+    /// The object's pose after the last step, before the final hold test (palm frame).
+    pub end_pose: [f64; 7],
+    /// The hold test run from the final state, squeezing the last target.
+    pub hold: Hold,
 }
 
 impl GraspScene {
     /// Replay a regrasp: start from a recorded grasp (posture and object pose), then drive the
     /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
     /// with the object's weight pulling it down (-z) throughout.
-    pub fn replay(
-        &mut self,
-        start: &[f64],
-        pose: &[f64; 7],
-        targets: &[Vec<f64>],
-    ) -> (ReplayOutcome, Vec<ReplayStep>) {
+    pub fn replay(&mut self, start: &[f64], pose: &[f64; 7], targets: &[Vec<f64>]) -> Replay {
         self.replay_observed(start, pose, targets, &mut |_| {})
     }
 
@@ -726,10 +723,7 @@ impl GraspScene {
         pose: &[f64; 7],
         targets: &[Vec<f64>],
         renderer: &mut crate::render::Renderer,
-    ) -> Result<
-        (ReplayOutcome, Vec<ReplayStep>, Vec<crate::render::Frame>),
-        crate::render::RenderError,
-    > {
+    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
         self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| {})
     }
 
@@ -742,14 +736,11 @@ impl GraspScene {
         targets: &[Vec<f64>],
         renderer: &mut crate::render::Renderer,
         on_frame: &mut dyn FnMut(usize, usize),
-    ) -> Result<
-        (ReplayOutcome, Vec<ReplayStep>, Vec<crate::render::Frame>),
-        crate::render::RenderError,
-    > {
+    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
         let mut frames = Vec::new();
         let mut failure = None;
         let total = targets.len() + 1;
-        let (o, s) = self.replay_observed(start, pose, targets, &mut |data| {
+        let replay = self.replay_observed(start, pose, targets, &mut |data| {
             match renderer.render_data(data) {
                 Ok(f) => frames.push(f),
                 Err(e) => failure = Some(e),
@@ -758,8 +749,35 @@ impl GraspScene {
         });
         match failure {
             Some(e) => Err(e),
-            None => Ok((o, s, frames)),
+            None => Ok((replay, frames)),
         }
+    }
+
+    /// The posture the hand settles in when it holds the recorded grasp (`degrees`, object at
+    /// `pose`) as a replay holds its targets: squeezing ([`squeeze_targets`]) under the
+    /// object's weight for one control step. Joints the object does not block close past the
+    /// recorded angle, so this, not the recorded grasp, is what a replay that reached the grasp
+    /// ends in.
+    pub fn held_posture(&mut self, degrees: &[f64], pose: &[f64; 7]) -> Vec<f64> {
+        self.set_state(degrees, pose);
+        self.set_targets(&squeeze_targets(self.hand, degrees));
+        self.step(50);
+        self.hold_test();
+        self.posture()
+    }
+
+    /// Deepest interpenetration of the object with anything (metres, 0 when none).
+    fn object_penetration(&self) -> f64 {
+        let bodyid = self.model.geom_bodyid();
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| {
+                bodyid[c.geom[0] as usize] as usize == self.object_body
+                    || bodyid[c.geom[1] as usize] as usize == self.object_body
+            })
+            .map(|c| -c.dist)
+            .fold(0.0, f64::max)
     }
 
     fn replay_observed(
@@ -768,7 +786,7 @@ impl GraspScene {
         pose: &[f64; 7],
         targets: &[Vec<f64>],
         observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>),
-    ) -> (ReplayOutcome, Vec<ReplayStep>) {
+    ) -> Replay {
         self.set_state(start, pose);
         self.set_targets(&squeeze_targets(self.hand, start));
         self.step(50);
@@ -777,13 +795,14 @@ impl GraspScene {
         self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
         observe(&mut self.data);
         let mut steps = Vec::with_capacity(targets.len());
-        let mut outcome = None;
-        for (k, t) in targets.iter().enumerate() {
+        for t in targets {
             self.set_targets(&squeeze_targets(self.hand, t));
             let mut min_fingers = usize::MAX;
+            let mut penetration: f64 = 0.0;
             for _ in 0..SETTLE_STEPS / 10 {
                 self.step(10);
                 min_fingers = min_fingers.min(self.finger_contacts());
+                penetration = penetration.max(self.object_penetration());
             }
             let p = self.object_pos();
             let drift = ((p[0] - origin[0]).powi(2)
@@ -794,25 +813,20 @@ impl GraspScene {
                 min_fingers,
                 fingers: self.finger_contacts(),
                 drift,
+                penetration,
             });
             observe(&mut self.data);
-            if outcome.is_none() {
-                if drift > DROP_M {
-                    outcome = Some(ReplayOutcome::Dropped { step: k });
-                } else if min_fingers == 0 {
-                    outcome = Some(ReplayOutcome::ContactLost { step: k });
-                }
-            }
         }
         self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
-        let outcome = outcome.unwrap_or_else(|| {
-            let fingers = steps.last().map_or(0, |s| s.fingers);
-            if fingers >= 2 {
-                ReplayOutcome::Success
-            } else {
-                ReplayOutcome::NotHeld { fingers }
-            }
-        });
-        (outcome, steps)
+        let end_pose = self.object_pose();
+        let hold = self.hold_test();
+        let end_posture = self.posture();
+        Replay {
+            steps,
+            start_pose: *pose,
+            end_posture,
+            end_pose,
+            hold,
+        }
     }
 }

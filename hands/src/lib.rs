@@ -5,7 +5,9 @@
 //! - [`catalogue`]: the 20 objects and 8 grasp types that label every grasp (thesis Appendix A);
 //! - [`mjcf`]: MJCF scenes of both hands built from primitives;
 //! - [`sim`]: a MuJoCo simulation behind a small API of our own;
-//! - [`render`]: off-screen frames through OSMesa, written as PNG.
+//! - [`render`]: off-screen frames through OSMesa, written as PNG;
+//! - [`grasp`]: grasps generated, held and replayed in MuJoCo, and [`judge`]: whether a
+//!   replayed regrasp succeeded.
 //!
 //! This crate knows nothing of datasets, training or the interface: it must not depend on the
 //! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside [`sim`].
@@ -13,6 +15,7 @@
 pub mod catalogue;
 pub mod grasp;
 pub mod icub;
+pub mod judge;
 pub mod mjcf;
 pub mod render;
 pub mod shadow;

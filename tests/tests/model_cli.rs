@@ -360,9 +360,22 @@ fn eval_writes_tables_for_every_algorithm() {
     let eval_dir = model.join("eval");
     let csv = std::fs::read_to_string(eval_dir.join("smoothness.csv")).expect("smoothness.csv");
     assert!(
-        csv.starts_with("algorithm,count,mean,median,std,min,max,unreachable\n"),
+        csv.starts_with("algorithm,pairs,count,mean,median,std,min,max,unreachable,off_target,mean_on_target,end_to_end_mean,ratio_mean,"),
         "{csv}"
     );
+    // Every reached pair's end-to-end smoothness is at least the direct distance (triangle
+    // inequality), and the interpolation of a linear decoder is exactly on its line.
+    for alg in ["a-star", "interpolation"] {
+        let s = &v["summary"][alg];
+        assert_eq!(s["pairs"], 12, "{s}");
+        assert!(
+            s["ratio"]["min"].as_f64().expect("ratio") >= 1.0 - 1e-9,
+            "{s}"
+        );
+        let off = s["off_target"].as_u64().expect("count");
+        let on = s["smoothness_on_target"]["count"].as_u64().unwrap_or(0);
+        assert_eq!(on + off + s["unreachable"].as_u64().expect("u"), 12, "{s}");
+    }
     assert_eq!(
         std::fs::read_to_string(eval_dir.join("pairs.csv"))
             .expect("pairs")
@@ -392,4 +405,55 @@ fn eval_writes_tables_for_every_algorithm() {
         "{}",
         stderr(&o)
     );
+}
+
+/// A KL weight of 5 on the per-element MSE drives μ to the prior: decode(μ, c) keeps nothing
+/// of the within-object variance, and train, model info and eval all say COLLAPSED; the same
+/// training with the default weight is not flagged (the control).
+#[test]
+fn a_collapsing_model_is_flagged_everywhere_and_a_healthy_one_is_not() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = synergy_tests::repo_root().join("data/icub.csv");
+    for (name, kl, collapsed) in [("collapsed", "5", true), ("healthy", "0.001", false)] {
+        let out = dir.path().join(name);
+        let o = synergy([
+            "train",
+            "--data",
+            s(&icub),
+            "--out",
+            s(&out),
+            "--dz",
+            "3",
+            "--epochs",
+            "300",
+            "--w-kl",
+            kl,
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(
+            stdout(&o).contains("COLLAPSED"),
+            collapsed,
+            "{}",
+            stdout(&o)
+        );
+        let info = stdout(&synergy(["model", "info", s(&out)]));
+        assert_eq!(info.contains("COLLAPSED"), collapsed, "{info}");
+        let o = synergy([
+            "eval",
+            "--model",
+            s(&out),
+            "--pairs",
+            "4",
+            "--algorithms",
+            "interpolation",
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+        assert_eq!(v["collapse"]["collapsed"].as_bool(), Some(collapsed), "{v}");
+        let kept = v["collapse"]["variance_kept"].as_f64().expect("share");
+        assert!(
+            if collapsed { kept < 0.05 } else { kept > 0.5 },
+            "{name}: {kept}"
+        );
+    }
 }

@@ -43,7 +43,8 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
     assert_eq!(v["steps"].as_array().map(Vec::len), Some(9));
     assert!(v["steps"][0]["fingers"].as_u64() >= Some(2), "{v}");
 
-    // Opening the hand completely loses the object: a failure with its step and reason.
+    // Opening the hand completely loses the object: a failure with its step and reason. A
+    // sequence is judged against a goal grasp, so --goal is required.
     let dir = tempfile::tempdir().expect("tempdir");
     let seq = dir.path().join("open.csv");
     std::fs::write(&seq, "hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0\n").expect("write");
@@ -56,12 +57,30 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         "--start",
         &a.to_string(),
     ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--goal is required: {}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("--goal"), "{}", stderr(&o));
+    let o = synergy([
+        "simulate",
+        "--data",
+        s(&icub),
+        "--sequence",
+        s(&seq),
+        "--start",
+        &a.to_string(),
+        "--goal",
+        &b.to_string(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
     let text = stdout(&o);
     assert!(
-        text.contains("failure: contact lost at step")
-            || text.contains("failure: object dropped at step")
-            || text.contains("failure: only"),
+        text.contains("failure: start jump")
+            || text.contains("failure: contact lost at step")
+            || text.contains("failure: dropped at step"),
         "{text}"
     );
 
@@ -95,6 +114,8 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         s(&json),
         "--start",
         &a.to_string(),
+        "--goal",
+        &b.to_string(),
         "--json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
@@ -108,6 +129,8 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         s(&json),
         "--start",
         "0",
+        "--goal",
+        "1",
     ]);
     assert!(
         stderr(&o).contains("open.json: target 0 has 2 angles, the iCub hand has 9"),
@@ -126,6 +149,8 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         s(&seq),
         "--start",
         "0",
+        "--goal",
+        "1",
     ]);
     assert!(
         stderr(&o).contains("joint limit: step 0 sets pinky = 300, outside 0..270 degrees"),
@@ -141,6 +166,8 @@ fn regrasps_are_judged_by_contact_with_the_reason_for_failures() {
         s(&seq),
         "--start",
         "0",
+        "--goal",
+        "1",
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
@@ -265,7 +292,7 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("% held in simulation"),
+        stderr(&o).contains("regrasps succeeded in simulation"),
         "{}",
         stderr(&o)
     );
@@ -278,7 +305,106 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
         .expect("column");
     let pct: f64 = row[col].parse().expect("a percentage");
     assert!((0.0..=100.0).contains(&pct));
-    assert!(std::fs::read_to_string(out.join("report.md"))
-        .expect("report")
-        .contains("regrasp success in simulation"));
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(report.contains("regrasp success in simulation"), "{report}");
+    assert!(report.contains("Table 5.1"), "{report}");
+    assert!(out.join("pairs_icub.csv").exists());
+}
+
+/// The success test must reject paths that do not perform the regrasp: staying at the start,
+/// opening the hand, going to a random posture or to another object's grasp all fail for
+/// nearly every pair, each with its reason; the joint-space interpolation between the recorded
+/// grasps succeeds for most.
+#[test]
+fn negative_controls_fail_and_interpolation_succeeds() {
+    let run = |hand: &str, control: &str| -> serde_json::Value {
+        let o = synergy([
+            "simulate",
+            "--hand",
+            hand,
+            "--pairs",
+            "30",
+            "--control",
+            control,
+            "--json",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).expect("JSON")
+    };
+    let reasons = |v: &serde_json::Value| -> Vec<String> {
+        v["pairs"]
+            .as_array()
+            .expect("pairs")
+            .iter()
+            .map(|p| p["outcome"]["reason"].as_str().expect("reason").to_string())
+            .collect()
+    };
+    for hand in ["icub", "shadow"] {
+        let interp = run(hand, "interpolation");
+        let ok = interp["successful"].as_u64().expect("count");
+        // Measured: 18 / 21 of 30 (iCub / Shadow).
+        assert!(ok >= 16, "{hand}: interpolation succeeded for only {ok}/30");
+        for (control, expected) in [
+            ("stay", &["goal-missed", "not-held"][..]),
+            (
+                "open",
+                &["contact-lost", "dropped", "not-held", "goal-missed"][..],
+            ),
+            (
+                "random",
+                &["goal-missed", "contact-lost", "dropped", "not-held"][..],
+            ),
+            (
+                "other-object",
+                &["goal-missed", "contact-lost", "dropped", "not-held"][..],
+            ),
+        ] {
+            let v = run(hand, control);
+            let ok = v["successful"].as_u64().expect("count");
+            // Measured: stay 6 / 3, open 0 / 0, random 0 / 0, other-object 2 / 3 of 30 (iCub /
+            // Shadow); the stay pairs that pass have grasps within the tolerance of each other.
+            assert!(ok <= 6, "{hand} {control}: {ok}/30 succeeded");
+            for r in reasons(&v).iter().filter(|r| *r != "success") {
+                assert!(
+                    expected.contains(&r.as_str()),
+                    "{hand} {control}: reason {r}"
+                );
+            }
+            assert!(ok < interp["successful"].as_u64().expect("count"));
+            if control == "stay" {
+                let missed = reasons(&v).iter().filter(|r| *r == "goal-missed").count();
+                assert!(missed >= 20, "{hand} stay: only {missed} goal misses");
+            }
+        }
+    }
+    // Staying still is a goal miss with the distance named.
+    let o = synergy([
+        "simulate",
+        "--hand",
+        "icub",
+        "--pairs",
+        "3",
+        "--control",
+        "stay",
+    ]);
+    assert!(
+        stdout(&o).contains("failure: goal missed by"),
+        "{}",
+        stdout(&o)
+    );
+    // A looser tolerance lets a standing hand "succeed": the tolerance is what decides.
+    let v: serde_json::Value = serde_json::from_str(&stdout(&synergy([
+        "simulate",
+        "--hand",
+        "icub",
+        "--pairs",
+        "30",
+        "--control",
+        "stay",
+        "--goal-tolerance",
+        "90",
+        "--json",
+    ])))
+    .expect("JSON");
+    assert!(v["successful"].as_u64() >= Some(25), "{v}");
 }

@@ -46,6 +46,10 @@ pub(super) struct EvalArgs {
     /// Seed of the pair draw.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// A path is on target when both its decoded ends are within this many degrees RMS of
+    /// the recorded start and goal grasps; the on-target mean leaves the others out.
+    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG)]
+    goal_tolerance: f64,
     /// Where to write evaluation.json, smoothness.csv, pairs.csv and reconstruction.csv
     /// (default: MODEL/eval).
     #[arg(long)]
@@ -80,6 +84,7 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
             },
             steps: args.steps,
         },
+        tolerance_deg: args.goal_tolerance,
     };
     let ev = evaluate(&model, &ds, &settings).map_err(anyhow::Error::msg)?;
     let dir = args.out.clone().unwrap_or_else(|| args.model.join("eval"));
@@ -95,7 +100,7 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
     Ok(Status::Done)
 }
 
-/// The human table: reconstruction, then algorithm × statistic.
+/// The human table: reconstruction and collapse, then one row per algorithm.
 pub(super) fn table(ev: &Evaluation, n: usize) -> String {
     let mut s = String::new();
     let r = &ev.reconstruction;
@@ -105,6 +110,9 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
         r.mse_deg2,
         r.mse_deg2.sqrt()
     );
+    if let Some(c) = &ev.collapse {
+        let _ = writeln!(s, "{}", c.text());
+    }
     let pairs = ev
         .pairs
         .iter()
@@ -113,38 +121,43 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
         .len();
     let _ = writeln!(
         s,
-        "accumulated smoothness over {pairs} same-object pairs (degrees)"
+        "paths over {pairs} same-object pairs (degrees; on target = both decoded ends within {}° RMS of the recorded grasps)",
+        ev.settings.tolerance_deg
     );
     let mut t = Table::new(&[
         "algorithm",
-        ">mean",
+        ">smooth. mean",
         ">median",
         ">std",
-        ">min",
-        ">max",
+        ">on-target mean",
+        ">end-to-end",
+        ">÷ direct",
+        ">start err °RMS",
+        ">goal err °RMS",
         ">reached",
         ">unreachable",
+        ">off target",
     ]);
-    for (alg, stats) in &ev.smoothness {
-        let unreachable = ev.unreachable.get(alg).copied().unwrap_or(0);
-        let cells = match stats {
-            Some(st) => vec![
-                format!("{:.2}", st.mean),
-                format!("{:.2}", st.median),
-                format!("{:.2}", st.std),
-                format!("{:.2}", st.min),
-                format!("{:.2}", st.max),
-                st.count.to_string(),
-            ],
-            None => vec!["—".into(); 5]
-                .into_iter()
-                .chain(["0".to_string()])
-                .collect(),
-        };
-        let mut row = vec![alg.id().to_string()];
-        row.extend(cells);
-        row.push(unreachable.to_string());
-        t.row(row);
+    let f = |st: &Option<crate::eval::Stats>, g: &dyn Fn(&crate::eval::Stats) -> f64| {
+        st.as_ref()
+            .map_or("—".to_string(), |s| format!("{:.2}", g(s)))
+    };
+    for (alg, sum) in &ev.summary {
+        let reached = sum.pairs - sum.unreachable;
+        t.row(vec![
+            alg.id().to_string(),
+            f(&sum.smoothness, &|s| s.mean),
+            f(&sum.smoothness, &|s| s.median),
+            f(&sum.smoothness, &|s| s.std),
+            f(&sum.smoothness_on_target, &|s| s.mean),
+            f(&sum.end_to_end, &|s| s.mean),
+            f(&sum.ratio, &|s| s.mean),
+            f(&sum.start_error_deg_rms, &|s| s.mean),
+            f(&sum.goal_error_deg_rms, &|s| s.mean),
+            format!("{reached}/{}", sum.pairs),
+            sum.unreachable.to_string(),
+            sum.off_target.to_string(),
+        ]);
     }
     s.push_str(&t.to_string());
     s

@@ -203,6 +203,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             "out": args.out.display().to_string(), "kind": m.kind, "dz": m.sizes.dz,
             "reconstruction_mse_deg2": m.reconstruction_mse_deg2,
             "data_variance_deg2": variance,
+            "collapse": m.collapse,
             "outcome": m.outcome, "seconds": started.elapsed().as_secs_f64(),
         });
         writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
@@ -228,6 +229,9 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             100.0 * m.reconstruction_mse_deg2 / variance,
             variance
         )?;
+        if let Some(c) = &m.collapse {
+            writeln!(out, "{}", c.text())?;
+        }
         writeln!(
             out,
             "wrote {} ({} model, d_z = {})",
@@ -569,6 +573,9 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
         "  reconstruction  {:.4} deg² MSE on the training data",
         m.reconstruction_mse_deg2
     )?;
+    if let Some(c) = &m.collapse {
+        writeln!(out, "  collapse        {}", c.text())?;
+    }
     writeln!(out, "  written by      synergy {}", m.code_version)?;
     Ok(Status::Done)
 }

@@ -104,11 +104,25 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
             synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
         let mut renderer = scene.renderer(args.width, args.height)?;
         renderer.set_camera(&args.camera)?;
-        let (outcome, _, frames) =
+        let (replay, frames) =
             scene.replay_frames(ds.grasp(a), &poses[a], &postures, &mut renderer)?;
+        let task = crate::regrasp::Task {
+            start: a,
+            goal: pair[1],
+            tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
+        };
+        let held =
+            crate::regrasp::held_goal(&ds, &mut scene, task.goal).map_err(anyhow::Error::msg)?;
+        let outcome = crate::regrasp::verdict(&ds, task, &postures, &replay, &held).outcome;
         // The first frame is the start grasp before any control step.
         write_frames(&args.out, &frames)?;
-        writeln!(out, "wrote {} frames and sheet.png of the {} hand regrasping its object to {} ({outcome:?})", frames.len(), hand.spec().name, args.out.display())?;
+        writeln!(
+            out,
+            "wrote {} frames and sheet.png of the {} hand regrasping its object to {}; {outcome}",
+            frames.len(),
+            hand.spec().name,
+            args.out.display()
+        )?;
         return Ok(Status::Done);
     }
     if let Some(mut scene) = held {

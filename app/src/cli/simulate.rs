@@ -6,11 +6,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context as _};
 use clap::Args;
 use serde_json::json;
-use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
+use synergy_hands::grasp::ReplayStep;
+use synergy_hands::judge::{Verdict, DEFAULT_GOAL_TOLERANCE_DEG};
 
 use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::dataset::{prepare::draw_pairs, Dataset};
+use crate::eval::SimulatedPair;
+use crate::regrasp::{baseline_targets, ramp, Baseline, Task};
 
 /// `synergy simulate` arguments.
 #[derive(Debug, Args)]
@@ -23,12 +26,28 @@ pub(super) struct SimulateArgs {
     /// Replay the joint-space interpolation from grasp I to grasp J (0-based rows).
     #[arg(long, value_name = "I,J", value_delimiter = ',', conflicts_with_all = ["sequence", "pairs"])]
     from_pair: Option<Vec<usize>>,
-    /// Replay joint targets from a CSV file (header: the hand's joint names; degrees).
-    #[arg(long, requires = "start", conflicts_with = "pairs")]
+    /// Replay joint targets from a CSV or JSON file (the hand's joint names; degrees).
+    #[arg(long, requires_all = ["start", "goal"], conflicts_with = "pairs")]
     sequence: Option<PathBuf>,
     /// The grasp a --sequence starts from (its posture and object pose).
     #[arg(long)]
     start: Option<usize>,
+    /// The grasp a --sequence must end in (judged with --goal-tolerance).
+    #[arg(long)]
+    goal: Option<usize>,
+    /// How close (degrees RMS over the hand's joints) the executed final posture must be to
+    /// the recorded goal grasp, and a path's first target to the recorded start.
+    #[arg(long, value_name = "DEGREES", default_value_t = DEFAULT_GOAL_TOLERANCE_DEG)]
+    goal_tolerance: f64,
+    /// With --pairs and no --model: the joint-space path replayed, the interpolation between
+    /// the recorded grasps or a negative control (stay, open, random, other-object).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "interpolation",
+        conflicts_with = "model"
+    )]
+    control: Baseline,
     /// Replay the interpolations of this many seeded same-object pairs and report the rate.
     #[arg(long)]
     pairs: Option<usize>,
@@ -43,7 +62,7 @@ pub(super) struct SimulateArgs {
     /// Points of an interpolation (both ends included).
     #[arg(long, default_value_t = 9)]
     steps: usize,
-    /// Seed of the pair draw.
+    /// Seed of the pair draw (and of the random control's postures).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// With --pairs: also write each pair's replay as frames and a contact sheet into
@@ -53,20 +72,6 @@ pub(super) struct SimulateArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
-}
-
-fn interpolation(ds: &Dataset, a: usize, b: usize, n: usize) -> Vec<Vec<f64>> {
-    let n = n.max(2);
-    (0..n)
-        .map(|k| {
-            let t = k as f64 / (n - 1) as f64;
-            ds.grasp(a)
-                .iter()
-                .zip(ds.grasp(b))
-                .map(|(x, y)| (1.0 - t) * x + t * y)
-                .collect()
-        })
-        .collect()
 }
 
 /// Refuse targets beyond a joint's range (0.5° tolerance), naming the step and the joint.
@@ -86,39 +91,51 @@ fn check_limits(ds: &Dataset, targets: &[Vec<f64>]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn outcome_json(o: &ReplayOutcome) -> serde_json::Value {
-    match o {
-        ReplayOutcome::Success => json!({"success": true}),
-        ReplayOutcome::ContactLost { step } => {
-            json!({"success": false, "reason": "contact-lost", "step": step})
-        }
-        ReplayOutcome::Dropped { step } => {
-            json!({"success": false, "reason": "dropped", "step": step})
-        }
-        ReplayOutcome::NotHeld { fingers } => {
-            json!({"success": false, "reason": "not-held", "fingers": fingers})
-        }
+/// A verdict as JSON: success, reason, the failing step, and every measurement.
+pub(crate) fn verdict_json(v: Option<&Verdict>) -> serde_json::Value {
+    match v {
+        Some(v) => json!({
+            "success": v.outcome.success(),
+            "reason": v.outcome.reason(),
+            "step": v.outcome.step(),
+            "text": v.outcome.to_string(),
+            "measures": v.measures,
+        }),
+        None => json!({"success": false, "reason": "unreachable", "step": null,
+            "text": "failure: unreachable (the algorithm found no path)", "measures": null}),
     }
 }
 
-fn replay(
-    ds: &Dataset,
-    start: usize,
-    targets: &[Vec<f64>],
-) -> anyhow::Result<(ReplayOutcome, Vec<ReplayStep>)> {
-    crate::regrasp::replay(ds, start, targets).map_err(anyhow::Error::msg)
+fn pair_json(ds: &Dataset, p: &SimulatedPair) -> serde_json::Value {
+    json!({"a": p.a, "b": p.b, "object": ds.labels()[p.a].object,
+        "outcome": verdict_json(p.verdict.as_ref())})
+}
+
+/// Failures counted by reason, e.g. "12 goal-missed, 3 contact-lost".
+pub(crate) fn reasons_text(pairs: &[SimulatedPair]) -> String {
+    let mut by: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    for p in pairs.iter().filter(|p| !p.success()) {
+        *by.entry(p.reason()).or_default() += 1;
+    }
+    let mut list: Vec<(&str, usize)> = by.into_iter().collect();
+    list.sort_by(|x, y| y.1.cmp(&x.1).then(x.0.cmp(y.0)));
+    list.iter()
+        .map(|(r, n)| format!("{n} {r}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Each replayed pair's frames and contact sheet, in DIR/pair_A_B/.
-fn render_pairs(
-    ds: &Dataset,
-    pairs: &[crate::eval::SimulatedPair],
-    dir: &Path,
-) -> anyhow::Result<()> {
+fn render_pairs(ds: &Dataset, pairs: &[SimulatedPair], dir: &Path, tol: f64) -> anyhow::Result<()> {
     ds.poses().context("the dataset has no object poses")?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
-        crate::regrasp::render_replay(ds, p.a, &p.targets, &out, (640, 480), &mut |_, _| {})
+        let task = Task {
+            start: p.a,
+            goal: p.b,
+            tolerance_deg: tol,
+        };
+        crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
     }
     eprintln!(
@@ -129,133 +146,223 @@ fn render_pairs(
     Ok(())
 }
 
+fn measure_cells(v: Option<&Verdict>) -> Vec<String> {
+    match v {
+        Some(v) => {
+            let m = &v.measures;
+            vec![
+                format!("{:.1}", m.start_jump_deg_rms),
+                format!("{:.1}", m.goal_error_deg_rms),
+                m.min_fingers.to_string(),
+                format!("{:.1}", m.displacement_mm),
+                format!("{:.1}", m.rotation_deg),
+                format!("{:.1}", m.max_penetration_mm),
+            ]
+        }
+        None => vec!["-".into(); 6],
+    }
+}
+
+const MEASURE_HEADERS: [&str; 6] = [
+    ">start °RMS",
+    ">goal °RMS",
+    ">min fingers",
+    ">moved mm",
+    ">turned °",
+    ">pen. mm",
+];
+
+fn run_pairs(
+    args: &SimulateArgs,
+    ds: &Dataset,
+    n: usize,
+    out: &mut dyn Write,
+) -> anyhow::Result<Status> {
+    let tol = args.goal_tolerance;
+    let pairs = draw_pairs(ds.labels(), n, args.seed);
+    let simulated = match &args.model {
+        Some(dir) => {
+            let m =
+                crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?;
+            let settings = crate::eval::paths::PathSettings {
+                steps: args.steps,
+                ..Default::default()
+            };
+            crate::eval::simulate_paths(&m, ds, args.algorithm, &settings, &pairs, tol)
+                .map_err(anyhow::Error::msg)?
+        }
+        None => {
+            let mut scenes = std::collections::BTreeMap::new();
+            pairs
+                .iter()
+                .map(|&(a, b)| {
+                    let targets = baseline_targets(ds, args.control, (a, b), args.steps, args.seed);
+                    let task = Task {
+                        start: a,
+                        goal: b,
+                        tolerance_deg: tol,
+                    };
+                    crate::eval::simulate_targets(ds, &mut scenes, task, targets)
+                        .map_err(anyhow::Error::msg)
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?
+        }
+    };
+    if let Some(dir) = &args.render {
+        render_pairs(ds, &simulated, dir, tol)?;
+    }
+    let ok = simulated.iter().filter(|p| p.success()).count();
+    let what = match &args.model {
+        Some(dir) => format!("{} paths decoded by {}", args.algorithm.id(), dir.display()),
+        None if args.control == Baseline::Interpolation => "joint-space interpolations".to_string(),
+        None => format!("negative control '{}'", args.control.id()),
+    };
+    if args.json {
+        let list: Vec<_> = simulated.iter().map(|p| pair_json(ds, p)).collect();
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "paths": what,
+                "goal_tolerance_deg_rms": tol,
+                "pairs": list,
+                "successful": ok,
+                "failed": simulated.len() - ok,
+                "unreachable": simulated.iter().filter(|p| p.verdict.is_none()).count(),
+            }))?
+        )?;
+    } else {
+        let mut headers = vec![">a", ">b", ">object"];
+        headers.extend(MEASURE_HEADERS);
+        headers.push("outcome");
+        let mut t = Table::new(&headers);
+        for p in &simulated {
+            let mut row = vec![
+                p.a.to_string(),
+                p.b.to_string(),
+                ds.labels()[p.a].object.to_string(),
+            ];
+            row.extend(measure_cells(p.verdict.as_ref()));
+            row.push(p.outcome_text());
+            t.row(row);
+        }
+        write!(out, "{t}")?;
+        let failures = reasons_text(&simulated);
+        writeln!(
+            out,
+            "{ok} of {} regrasps ({what}) succeeded ({:.0}%, goal tolerance {tol}° RMS){}",
+            simulated.len(),
+            100.0 * ok as f64 / simulated.len().max(1) as f64,
+            if failures.is_empty() {
+                String::new()
+            } else {
+                format!("; failures: {failures}")
+            }
+        )?;
+    }
+    Ok(Status::Done)
+}
+
 pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    if !(args.goal_tolerance.is_finite() && args.goal_tolerance >= 0.0) {
+        bail!(
+            "--goal-tolerance must be a non-negative number of degrees, got {}",
+            args.goal_tolerance
+        );
+    }
     let Some((path, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
     };
     let index = |i: usize| super::grasp_index(&ds, &path, i);
     if let Some(n) = args.pairs {
-        let model = match &args.model {
-            Some(dir) => Some(
-                crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?,
-            ),
-            None => None,
-        };
-        let settings = crate::eval::paths::PathSettings {
-            steps: args.steps,
-            ..Default::default()
-        };
-        let simulated = match &model {
-            Some(m) => crate::eval::simulate_paths(m, &ds, args.algorithm, &settings, n, args.seed)
-                .map_err(anyhow::Error::msg)?,
-            None => draw_pairs(ds.labels(), n, args.seed)
-                .into_iter()
-                .map(|(a, b)| {
-                    let targets = interpolation(&ds, a, b, args.steps);
-                    let outcome = replay(&ds, a, &targets)?.0;
-                    Ok(crate::eval::SimulatedPair {
-                        a,
-                        b,
-                        outcome,
-                        targets,
-                    })
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?,
-        };
-        if let Some(dir) = &args.render {
-            render_pairs(&ds, &simulated, dir)?;
-        }
-        let results: Vec<(usize, usize, ReplayOutcome)> = simulated
-            .into_iter()
-            .map(|p| (p.a, p.b, p.outcome))
-            .collect();
-        let ok = results
-            .iter()
-            .filter(|r| r.2 == ReplayOutcome::Success)
-            .count();
-        if args.json {
-            let list: Vec<_> = results
-                .iter()
-                .map(|(a, b, o)| json!({"a": a, "b": b, "outcome": outcome_json(o)}))
-                .collect();
-            writeln!(
-                out,
-                "{}",
-                serde_json::to_string_pretty(
-                    &json!({"pairs": list, "successful": ok, "failed": results.len() - ok})
-                )?
-            )?;
-        } else {
-            let mut t = Table::new(&[">a", ">b", ">object", "outcome"]);
-            for (a, b, o) in &results {
-                t.row(vec![
-                    a.to_string(),
-                    b.to_string(),
-                    ds.labels()[*a].object.to_string(),
-                    crate::regrasp::outcome_text(o),
-                ]);
-            }
-            write!(out, "{t}")?;
-            let what = match &args.model {
-                Some(dir) => format!("{} paths decoded by {}", args.algorithm.id(), dir.display()),
-                None => "joint-space interpolations".to_string(),
-            };
-            writeln!(
-                out,
-                "{ok} of {} regrasps ({what}) succeeded ({:.0}%)",
-                results.len(),
-                100.0 * ok as f64 / results.len().max(1) as f64
-            )?;
-        }
-        return Ok(Status::Done);
+        return run_pairs(&args, &ds, n, out);
     }
-    let (start, targets) = match (&args.from_pair, &args.sequence) {
+    let (task, targets) = match (&args.from_pair, &args.sequence) {
         (Some(p), _) if p.len() == 2 => {
             let (a, b) = (index(p[0])?, index(p[1])?);
             if ds.labels()[a].object != ds.labels()[b].object {
                 eprintln!("note: grasps {a} and {b} hold different objects; the replay keeps grasp {a}'s object");
             }
-            (a, interpolation(&ds, a, b, args.steps))
+            ((a, b), ramp(ds.grasp(a), ds.grasp(b), args.steps))
         }
         (Some(_), _) => bail!("--from-pair takes two grasp indices, I,J"),
         (None, Some(file)) => (
-            index(args.start.unwrap_or(0))?,
+            (
+                index(args.start.unwrap_or(0))?,
+                index(args.goal.unwrap_or(0))?,
+            ),
             crate::sequence::read(file, ds.spec())?,
         ),
-        (None, None) => bail!("give --from-pair I,J, --sequence FILE --start I, or --pairs N"),
+        (None, None) => {
+            bail!("give --from-pair I,J, --sequence FILE --start I --goal J, or --pairs N")
+        }
     };
     check_limits(&ds, &targets)?;
-    let (outcome, steps) = replay(&ds, start, &targets)?;
+    let task = Task {
+        start: task.0,
+        goal: task.1,
+        tolerance_deg: args.goal_tolerance,
+    };
+    let (verdict, replay) =
+        crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
     if args.json {
-        let list: Vec<_> = steps
-            .iter()
-            .map(
-                |s| json!({"min_fingers": s.min_fingers, "fingers": s.fingers, "drift_m": s.drift}),
-            )
-            .collect();
+        let list: Vec<_> = replay.steps.iter().map(step_json).collect();
         writeln!(
             out,
             "{}",
-            serde_json::to_string_pretty(
-                &json!({"start": start, "outcome": outcome_json(&outcome), "steps": list})
-            )?
+            serde_json::to_string_pretty(&json!({
+                "start": task.start,
+                "goal": task.goal,
+                "goal_tolerance_deg_rms": task.tolerance_deg,
+                "outcome": verdict_json(Some(&verdict)),
+                "steps": list,
+                "end_posture_deg": replay.end_posture,
+            }))?
         )?;
     } else {
-        let mut t = Table::new(&[">step", ">fewest fingers", ">fingers at end", ">drift mm"]);
-        for (k, s) in steps.iter().enumerate() {
+        let mut t = Table::new(&[
+            ">step",
+            ">fewest fingers",
+            ">fingers at end",
+            ">drift mm",
+            ">pen. mm",
+        ]);
+        for (k, s) in replay.steps.iter().enumerate() {
             t.row(vec![
                 k.to_string(),
                 s.min_fingers.to_string(),
                 s.fingers.to_string(),
                 format!("{:.1}", s.drift * 1000.0),
+                format!("{:.1}", s.penetration * 1000.0),
             ]);
         }
         write!(out, "{t}")?;
-        writeln!(out, "{}", crate::regrasp::outcome_text(&outcome))?;
+        let m = &verdict.measures;
+        writeln!(
+            out,
+            "start jump {:.1}° RMS, path end {:.1}° RMS and executed end {:.1}° RMS from goal grasp {}, fewest fingers {} (step {}), object moved {:.1} mm and turned {:.1}°, deepest penetration {:.1} mm, final hold {} finger(s) / {:.1} mm",
+            m.start_jump_deg_rms,
+            m.target_goal_error_deg_rms,
+            m.goal_error_deg_rms,
+            task.goal,
+            m.min_fingers,
+            m.min_fingers_step,
+            m.displacement_mm,
+            m.rotation_deg,
+            m.max_penetration_mm,
+            m.hold_fingers,
+            m.hold_drift_mm
+        )?;
+        writeln!(out, "{}", verdict.outcome)?;
     }
-    Ok(if outcome == ReplayOutcome::Success {
+    Ok(if verdict.outcome.success() {
         Status::Done
     } else {
         Status::Failed
     })
+}
+
+fn step_json(s: &ReplayStep) -> serde_json::Value {
+    json!({"min_fingers": s.min_fingers, "fingers": s.fingers, "drift_m": s.drift,
+        "penetration_m": s.penetration})
 }

@@ -54,9 +54,13 @@ pub(super) struct SweepArgs {
     /// Hidden widths.
     #[arg(long, default_value = "64,64", value_delimiter = ',')]
     hidden: Vec<usize>,
-    /// Seed of training and pair draws.
+    /// Seed of training.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Seed of the test-pair draw: the same pairs for every model of the sweep, written once
+    /// as pairs_<hand>.csv.
+    #[arg(long, default_value_t = 0)]
+    pair_seed: u64,
     /// Same-object pairs per evaluation.
     #[arg(long, default_value_t = 30)]
     pairs: usize,
@@ -78,6 +82,10 @@ pub(super) struct SweepArgs {
     /// Also replay every cell's interpolation paths in MuJoCo and record the success rate.
     #[arg(long)]
     simulate: bool,
+    /// Goal tolerance (degrees RMS): decoded path ends beyond it are off target, and a
+    /// simulated regrasp must end within it of the goal grasp.
+    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG)]
+    goal_tolerance: f64,
 }
 
 fn parse_dz(s: &str) -> anyhow::Result<Vec<usize>> {
@@ -141,13 +149,14 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         metric_weights: (args.w_dz, args.w_cz),
         eval: EvalSettings {
             pairs: args.pairs,
-            seed: args.seed,
+            seed: args.pair_seed,
             algorithms: Algorithm::ALL.to_vec(),
             paths: PathSettings {
                 k: args.k,
                 cost: EdgeCost::Distance,
                 steps: args.steps,
             },
+            tolerance_deg: args.goal_tolerance,
         },
         metrics,
         jobs,
@@ -165,14 +174,21 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
             (_, true) => "already done".to_string(),
             (Some(e), _) => format!("FAILED: {e}"),
             (None, _) => format!(
-                "MSE {:.2} deg², interpolation AS {:.2} deg{} ({:.1} s)",
+                "MSE {:.2} deg², interpolation AS {:.2} deg{}{} ({:.1} s)",
                 r.reconstruction_mse_deg2.unwrap_or(f64::NAN),
                 r.smoothness_mean
                     .get("interpolation")
                     .copied()
                     .unwrap_or(f64::NAN),
-                r.simulation_success_pct
-                    .map_or(String::new(), |p| format!(", {p:.0}% held in simulation")),
+                if r.collapsed == Some(true) {
+                    ", COLLAPSED"
+                } else {
+                    ""
+                },
+                r.simulation.as_ref().map_or(String::new(), |t| format!(
+                    ", {}/{} regrasps succeeded in simulation",
+                    t.successes, t.pairs
+                )),
                 r.seconds
             ),
         };
@@ -307,8 +323,17 @@ fn write_tables(
         "results.json".into(),
         serde_json::to_string_pretty(results)?,
     )?;
-    for (_, ds) in &plan.datasets {
+    for (file, ds) in &plan.datasets {
         let hand = ds.hand().id();
+        let mut pairs = format!(
+            "# test pairs of {} (seed {}), 0-based grasp indices\na,b,object\n",
+            file.display(),
+            plan.eval.seed
+        );
+        for (a, b) in dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed) {
+            pairs.push_str(&format!("{a},{b},{}\n", ds.labels()[a].object));
+        }
+        put(format!("pairs_{hand}.csv"), pairs)?;
         for &kl in &plan.kls {
             put(
                 format!("reconstruction_{hand}_kl{kl}.csv"),

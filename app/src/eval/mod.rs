@@ -2,6 +2,7 @@
 //! regrasp paths between same-object grasp pairs (thesis chapter 5).
 
 pub mod paths;
+pub mod stats;
 
 use std::collections::BTreeMap;
 
@@ -12,7 +13,10 @@ use crate::dataset::prepare::draw_pairs;
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
 use crate::model::fit::{reconstruction_error, ReconstructionError};
+use crate::regrasp::Task;
 use paths::{find_path, Algorithm, Decoder, Outcome, PathInputs, PathSettings};
+use synergy_hands::grasp::GraspScene;
+use synergy_hands::judge::Verdict;
 
 /// A trained model's decoder under one object's condition, in degrees.
 pub struct ModelDecoder<'a> {
@@ -91,6 +95,123 @@ pub struct PairResult {
     pub smoothness: Option<f64>,
     /// Points on the path.
     pub length: Option<usize>,
+    /// How far the path's ends are from the recorded grasps, `None` when b was unreachable.
+    pub ends: Option<PathEnds>,
+}
+
+/// A decoded path's ends against the recorded start and goal grasps, and its smoothness
+/// counted from the recorded start to the recorded goal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PathEnds {
+    /// ‖decode(z_a) − x_a‖ (degrees).
+    pub start_error_deg: f64,
+    /// The same, RMS over the joints (degrees).
+    pub start_error_deg_rms: f64,
+    /// ‖decode(z_b) − x_b‖ (degrees).
+    pub goal_error_deg: f64,
+    /// The same, RMS over the joints (degrees).
+    pub goal_error_deg_rms: f64,
+    /// ‖x_a − p_0‖ + accumulated smoothness + ‖p_last − x_b‖ (degrees): what a hand that
+    /// starts and ends in the recorded grasps travels.
+    pub end_to_end: f64,
+    /// ‖x_a − x_b‖ (degrees), the direct distance between the recorded grasps.
+    pub direct: f64,
+    /// `end_to_end / direct` (1 for the straight line; `None` when the grasps coincide).
+    pub ratio: Option<f64>,
+    /// Both ends within the tolerance (degrees RMS) of the recorded grasps.
+    pub on_target: bool,
+}
+
+impl PathEnds {
+    /// The ends of a decoded path `grasps` (rows, degrees) between recorded `start` and `goal`.
+    pub fn of(
+        grasps: &DMatrix<f64>,
+        smoothness: f64,
+        start: &[f64],
+        goal: &[f64],
+        tolerance_deg: f64,
+    ) -> Self {
+        use synergy_hands::judge::{distance_deg, rms_deg};
+        let first: Vec<f64> = grasps.row(0).iter().copied().collect();
+        let last: Vec<f64> = grasps.row(grasps.nrows() - 1).iter().copied().collect();
+        let start_error_deg = distance_deg(&first, start);
+        let goal_error_deg = distance_deg(&last, goal);
+        let end_to_end = start_error_deg + smoothness + goal_error_deg;
+        let direct = distance_deg(start, goal);
+        let start_error_deg_rms = rms_deg(&first, start);
+        let goal_error_deg_rms = rms_deg(&last, goal);
+        Self {
+            start_error_deg,
+            start_error_deg_rms,
+            goal_error_deg,
+            goal_error_deg_rms,
+            end_to_end,
+            direct,
+            ratio: (direct > 1e-9).then(|| end_to_end / direct),
+            on_target: start_error_deg_rms <= tolerance_deg && goal_error_deg_rms <= tolerance_deg,
+        }
+    }
+}
+
+/// One algorithm's summary over the pairs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AlgorithmSummary {
+    /// Pairs asked.
+    pub pairs: usize,
+    /// Pairs whose goal the algorithm could not reach (left out of every statistic below).
+    pub unreachable: usize,
+    /// Reached pairs with an end over the tolerance from its recorded grasp.
+    pub off_target: usize,
+    /// Accumulated smoothness (eq. 3.2, decoded points only) over every reached pair.
+    pub smoothness: Option<Stats>,
+    /// The same over on-target pairs only: the figure rankings use.
+    pub smoothness_on_target: Option<Stats>,
+    /// End-to-end smoothness (recorded start → path → recorded goal) over reached pairs.
+    pub end_to_end: Option<Stats>,
+    /// End-to-end smoothness over the direct distance, over reached pairs.
+    pub ratio: Option<Stats>,
+    /// Decoded start error (degrees RMS) over reached pairs.
+    pub start_error_deg_rms: Option<Stats>,
+    /// Decoded goal error (degrees RMS) over reached pairs.
+    pub goal_error_deg_rms: Option<Stats>,
+}
+
+impl AlgorithmSummary {
+    /// The summary of `alg`'s pair results.
+    pub fn of(results: &[PairResult], alg: Algorithm) -> Self {
+        let mine: Vec<&PairResult> = results.iter().filter(|r| r.algorithm == alg).collect();
+        let ends: Vec<(f64, PathEnds)> = mine
+            .iter()
+            .filter_map(|r| Some((r.smoothness?, r.ends?)))
+            .collect();
+        let stats = |f: &dyn Fn(&(f64, PathEnds)) -> Option<f64>| {
+            Stats::of(&ends.iter().filter_map(f).collect::<Vec<_>>())
+        };
+        Self {
+            pairs: mine.len(),
+            unreachable: mine.iter().filter(|r| r.smoothness.is_none()).count(),
+            off_target: ends.iter().filter(|(_, e)| !e.on_target).count(),
+            smoothness: stats(&|(s, _)| Some(*s)),
+            smoothness_on_target: stats(&|(s, e)| e.on_target.then_some(*s)),
+            end_to_end: stats(&|(_, e)| Some(e.end_to_end)),
+            ratio: stats(&|(_, e)| e.ratio),
+            start_error_deg_rms: stats(&|(_, e)| Some(e.start_error_deg_rms)),
+            goal_error_deg_rms: stats(&|(_, e)| Some(e.goal_error_deg_rms)),
+        }
+    }
+
+    /// "mean over n of N pairs (u unreachable, o off target)" style note, empty when every
+    /// pair counted.
+    pub fn excluded_note(&self) -> String {
+        let mut parts = Vec::new();
+        if self.unreachable > 0 {
+            parts.push(format!("{} unreachable", self.unreachable));
+        }
+        if self.off_target > 0 {
+            parts.push(format!("{} off target", self.off_target));
+        }
+        parts.join(", ")
+    }
 }
 
 /// How to evaluate.
@@ -104,16 +225,20 @@ pub struct EvalSettings {
     pub algorithms: Vec<Algorithm>,
     /// Path settings.
     pub paths: PathSettings,
+    /// How far (degrees RMS) a decoded path's ends may be from the recorded grasps for the
+    /// path to count as on target.
+    pub tolerance_deg: f64,
 }
 
 impl Default for EvalSettings {
-    /// 30 pairs, seed 0, every algorithm, default path settings.
+    /// 30 pairs, seed 0, every algorithm, default path settings, the default goal tolerance.
     fn default() -> Self {
         Self {
             pairs: 30,
             seed: 0,
             algorithms: Algorithm::ALL.to_vec(),
             paths: PathSettings::default(),
+            tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
         }
     }
 }
@@ -129,6 +254,11 @@ pub struct Evaluation {
     pub smoothness: BTreeMap<Algorithm, Option<Stats>>,
     /// Pairs whose goal an algorithm could not reach.
     pub unreachable: BTreeMap<Algorithm, usize>,
+    /// Per algorithm: unreachable and off-target counts, end-to-end smoothness, endpoint
+    /// errors.
+    pub summary: BTreeMap<Algorithm, AlgorithmSummary>,
+    /// Whether decode(μ, c) collapsed (see [`crate::model::collapse`]).
+    pub collapse: Option<crate::model::collapse::Collapse>,
     /// Every pair's result.
     pub pairs: Vec<PairResult>,
 }
@@ -172,9 +302,19 @@ pub fn evaluate(
                     settings: &settings.paths,
                 },
             )?;
-            let (smoothness, length) = match &outcome {
-                Outcome::Reached(p) => (Some(p.smoothness), Some(p.latent.nrows())),
-                Outcome::Unreachable { .. } => (None, None),
+            let (smoothness, length, ends) = match &outcome {
+                Outcome::Reached(p) => (
+                    Some(p.smoothness),
+                    Some(p.latent.nrows()),
+                    Some(PathEnds::of(
+                        &p.grasps,
+                        p.smoothness,
+                        dataset.grasp(a),
+                        dataset.grasp(b),
+                        settings.tolerance_deg,
+                    )),
+                ),
+                Outcome::Unreachable { .. } => (None, None, None),
             };
             results.push(PairResult {
                 a,
@@ -183,29 +323,27 @@ pub fn evaluate(
                 algorithm: alg,
                 smoothness,
                 length,
+                ends,
             });
         }
     }
     let mut smoothness = BTreeMap::new();
     let mut unreachable = BTreeMap::new();
+    let mut summary = BTreeMap::new();
     for &alg in &settings.algorithms {
-        let values: Vec<f64> = results
-            .iter()
-            .filter(|r| r.algorithm == alg)
-            .filter_map(|r| r.smoothness)
-            .collect();
-        let missing = results
-            .iter()
-            .filter(|r| r.algorithm == alg && r.smoothness.is_none())
-            .count();
-        smoothness.insert(alg, Stats::of(&values));
-        unreachable.insert(alg, missing);
+        let s = AlgorithmSummary::of(&results, alg);
+        smoothness.insert(alg, s.smoothness);
+        unreachable.insert(alg, s.unreachable);
+        summary.insert(alg, s);
     }
+    let collapse = crate::model::collapse::diagnose(model, dataset)?;
     Ok(Evaluation {
         settings: settings.clone(),
         reconstruction,
         smoothness,
         unreachable,
+        summary,
+        collapse,
         pairs: results,
     })
 }
@@ -255,36 +393,60 @@ pub fn write_files(dir: &std::path::Path, ev: &Evaluation, ds: &Dataset) -> Resu
     };
     let json = serde_json::to_string_pretty(ev).map_err(|e| e.to_string())?;
     put("evaluation.json", &json)?;
-    let mut csv = String::from("algorithm,count,mean,median,std,min,max,unreachable\n");
-    for (alg, st) in &ev.smoothness {
-        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
-        match st {
-            Some(s) => {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{},{},{u}",
-                    alg.id(),
-                    s.count,
-                    s.mean,
-                    s.median,
-                    s.std,
-                    s.min,
-                    s.max
-                );
-            }
-            None => {
-                let _ = writeln!(csv, "{},0,,,,,,{u}", alg.id());
-            }
-        }
+    let mut csv = String::from(
+        "algorithm,pairs,count,mean,median,std,min,max,unreachable,off_target,mean_on_target,end_to_end_mean,ratio_mean,start_error_deg_rms_mean,goal_error_deg_rms_mean\n",
+    );
+    let mean = |s: &Option<Stats>| s.map_or(String::new(), |s| s.mean.to_string());
+    for (alg, sum) in &ev.summary {
+        let head = match &sum.smoothness {
+            Some(s) => format!(
+                "{},{},{},{},{},{},{}",
+                s.count, s.mean, s.median, s.std, s.min, s.max, sum.unreachable
+            ),
+            None => format!("0,,,,,,{}", sum.unreachable),
+        };
+        let _ = writeln!(
+            csv,
+            "{},{},{head},{},{},{},{},{},{}",
+            alg.id(),
+            sum.pairs,
+            sum.off_target,
+            mean(&sum.smoothness_on_target),
+            mean(&sum.end_to_end),
+            mean(&sum.ratio),
+            mean(&sum.start_error_deg_rms),
+            mean(&sum.goal_error_deg_rms),
+        );
     }
     put("smoothness.csv", &csv)?;
-    let mut pairs = String::from("a,b,object,algorithm,smoothness,points\n");
+    let mut pairs = String::from("a,b,object,algorithm,status,smoothness,points,start_error_deg,start_error_deg_rms,goal_error_deg,goal_error_deg_rms,end_to_end,direct,ratio,on_target\n");
     for p in &ev.pairs {
         let sm = p.smoothness.map_or(String::new(), |v| v.to_string());
         let len = p.length.map_or(String::new(), |v| v.to_string());
+        let (status, ends) = match &p.ends {
+            Some(e) => (
+                if e.on_target {
+                    "on-target"
+                } else {
+                    "off-target"
+                },
+                format!(
+                    "{},{},{},{},{},{},{},{}",
+                    e.start_error_deg,
+                    e.start_error_deg_rms,
+                    e.goal_error_deg,
+                    e.goal_error_deg_rms,
+                    e.end_to_end,
+                    e.direct,
+                    e.ratio.map_or(String::new(), |r| r.to_string()),
+                    e.on_target
+                ),
+            ),
+            None => ("unreachable", ",,,,,,,".to_string()),
+        };
         let _ = writeln!(
             pairs,
-            "{},{},{},{},{sm},{len}",
+            "{},{},{},{},{status},{sm},{len},{ends}",
             p.a,
             p.b,
             p.object,
@@ -313,26 +475,78 @@ pub struct SimulatedPair {
     pub a: usize,
     /// Goal grasp.
     pub b: usize,
-    /// How the replay ended.
-    pub outcome: synergy_hands::grasp::ReplayOutcome,
-    /// The joint targets replayed (degrees; empty when the path was unreachable).
+    /// How the replay ended and what it measured; `None` when the algorithm found no path.
+    pub verdict: Option<Verdict>,
+    /// The joint targets replayed (degrees; empty when there was no path).
     pub targets: Vec<Vec<f64>>,
 }
 
-/// Replay in MuJoCo the paths `algorithm` finds for `pairs` seeded same-object pairs: each
-/// decoded path (degrees, clamped to the joint ranges) drives the hand from the start grasp's
-/// recorded posture and object pose. Unreachable pairs count as failures (contact lost at
-/// step 0 is not claimed; they are reported as not held with 0 fingers).
+impl SimulatedPair {
+    /// Whether the regrasp succeeded.
+    pub fn success(&self) -> bool {
+        self.verdict.as_ref().is_some_and(|v| v.outcome.success())
+    }
+
+    /// One line saying how it ended.
+    pub fn outcome_text(&self) -> String {
+        match &self.verdict {
+            Some(v) => v.outcome.to_string(),
+            None => "failure: unreachable (the algorithm found no path)".into(),
+        }
+    }
+
+    /// The machine-readable reason (`unreachable` when there was no path).
+    pub fn reason(&self) -> &'static str {
+        self.verdict
+            .as_ref()
+            .map_or("unreachable", |v| v.outcome.reason())
+    }
+}
+
+/// Replay one pair's joint targets from grasp `a` toward grasp `b`, reusing one scene per
+/// object.
+pub fn simulate_targets(
+    dataset: &Dataset,
+    scenes: &mut BTreeMap<u8, GraspScene>,
+    task: Task,
+    targets: Vec<Vec<f64>>,
+) -> Result<SimulatedPair, String> {
+    let poses = dataset
+        .poses()
+        .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
+    let object = dataset.labels()[task.start].object;
+    let scene = match scenes.entry(object) {
+        std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::btree_map::Entry::Vacant(e) => {
+            let o = synergy_hands::object(object).ok_or("unknown object")?;
+            e.insert(GraspScene::new(dataset.hand(), o)?)
+        }
+    };
+    let replay = scene.replay(dataset.grasp(task.start), &poses[task.start], &targets);
+    let held = crate::regrasp::held_goal(dataset, scene, task.goal)?;
+    Ok(SimulatedPair {
+        a: task.start,
+        b: task.goal,
+        verdict: Some(crate::regrasp::verdict(
+            dataset, task, &targets, &replay, &held,
+        )),
+        targets,
+    })
+}
+
+/// Replay in MuJoCo the paths `algorithm` finds for `pairs`: each decoded path (degrees,
+/// clamped to the joint ranges) drives the hand from the start grasp's recorded posture and
+/// object pose, and is judged against the recorded goal grasp with `tolerance_deg`.
+/// Unreachable pairs are failures with no verdict.
 pub fn simulate_paths(
     model: &TrainedModel,
     dataset: &Dataset,
     algorithm: Algorithm,
     settings: &PathSettings,
-    pairs: usize,
-    seed: u64,
+    pairs: &[(usize, usize)],
+    tolerance_deg: f64,
 ) -> Result<Vec<SimulatedPair>, String> {
-    use synergy_hands::grasp::{GraspScene, ReplayOutcome};
-    let poses = dataset
+    dataset
         .poses()
         .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
     let z = model.encode_dataset(dataset)?.mu;
@@ -341,15 +555,14 @@ pub fn simulate_paths(
     let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
     let mut decoded_by_object: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
     let mut out = Vec::new();
-    for (a, b) in draw_pairs(dataset.labels(), pairs, seed) {
+    for &(a, b) in pairs {
         let object = dataset.labels()[a].object;
         let decoder = ModelDecoder { model, object };
         let decoded = match decoded_by_object.entry(object) {
             std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::btree_map::Entry::Vacant(e) => e.insert(decoder.decode(&z)?),
         };
-        let mut targets_used = Vec::new();
-        let outcome = match find_path(
+        let found = find_path(
             algorithm,
             (a, b),
             &PathInputs {
@@ -360,27 +573,23 @@ pub fn simulate_paths(
                 decoder: &decoder,
                 settings,
             },
-        )? {
+        )?;
+        out.push(match found {
             Outcome::Reached(p) => {
                 let targets = crate::regrasp::targets_within_limits(dataset, &p.grasps);
-                let scene = match scenes.entry(object) {
-                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        let o = synergy_hands::object(object).ok_or("unknown object")?;
-                        e.insert(GraspScene::new(dataset.hand(), o)?)
-                    }
+                let task = Task {
+                    start: a,
+                    goal: b,
+                    tolerance_deg,
                 };
-                let outcome = scene.replay(dataset.grasp(a), &poses[a], &targets).0;
-                targets_used = targets;
-                outcome
+                simulate_targets(dataset, &mut scenes, task, targets)?
             }
-            Outcome::Unreachable { .. } => ReplayOutcome::NotHeld { fingers: 0 },
-        };
-        out.push(SimulatedPair {
-            a,
-            b,
-            outcome,
-            targets: targets_used,
+            Outcome::Unreachable { .. } => SimulatedPair {
+                a,
+                b,
+                verdict: None,
+                targets: Vec::new(),
+            },
         });
     }
     Ok(out)

@@ -94,6 +94,9 @@ pub struct Manifest {
     pub dataset: DatasetRecord,
     /// Reconstruction MSE on the training data, degrees².
     pub reconstruction_mse_deg2: f64,
+    /// Collapse diagnostics on the training data (CVAE only; absent in older manifests).
+    #[serde(default)]
+    pub collapse: Option<crate::model::collapse::Collapse>,
     /// SHA-256 (hex) of `weights.safetensors`.
     pub weights_sha256: String,
     /// The workbench version that wrote it.

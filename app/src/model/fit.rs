@@ -166,6 +166,7 @@ pub fn fit(
             n: dataset.len(),
         },
         reconstruction_mse_deg2: f64::NAN,
+        collapse: None,
         weights_sha256: String::new(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
@@ -173,6 +174,8 @@ pub fn fit(
     trained.manifest.reconstruction_mse_deg2 = reconstruction_error(&trained, dataset)
         .map_err(FitError::Model)?
         .mse_deg2;
+    trained.manifest.collapse =
+        crate::model::collapse::diagnose(&trained, dataset).map_err(FitError::Model)?;
     Ok(trained)
 }
 

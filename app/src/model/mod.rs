@@ -7,6 +7,7 @@
 
 pub(crate) mod adam;
 pub mod checkpoint;
+pub mod collapse;
 pub mod cvae;
 pub mod fit;
 pub mod history;

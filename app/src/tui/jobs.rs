@@ -7,7 +7,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::DMatrix;
-use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
+use synergy_hands::grasp::ReplayStep;
+use synergy_hands::judge::Verdict;
 use synergy_hands::render::Frame;
 
 use super::workbench::Run;
@@ -42,15 +43,15 @@ pub enum Output {
     Run(Box<Run>),
     /// A replayed regrasp.
     Simulated {
-        /// How it ended.
-        outcome: ReplayOutcome,
+        /// How it ended, with its measurements.
+        verdict: Verdict,
         /// Per control step.
         steps: Vec<ReplayStep>,
     },
     /// A rendered regrasp.
     Rendered {
-        /// How the replay ended.
-        outcome: ReplayOutcome,
+        /// How the replay ended, with its measurements.
+        verdict: Verdict,
         /// The frames, for the preview.
         frames: Vec<Frame>,
         /// The PNG files written.
@@ -248,20 +249,24 @@ pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Resu
     })))
 }
 
-/// A regrasp to replay: grasp `start` of `data`, then `targets` (degrees).
+/// A regrasp to replay: from grasp `task.start` of `data` through `targets` (degrees), judged
+/// against grasp `task.goal`.
 pub struct RegraspRequest {
     /// The dataset (with object poses).
     pub data: Arc<Dataset>,
-    /// Start grasp.
-    pub start: usize,
+    /// Start and goal grasps, and the tolerance.
+    pub task: crate::regrasp::Task,
     /// Joint targets.
     pub targets: Vec<Vec<f64>>,
 }
 
 /// Replay a regrasp in MuJoCo.
 pub fn simulate(req: RegraspRequest) -> Result<Output, String> {
-    let (outcome, steps) = crate::regrasp::replay(&req.data, req.start, &req.targets)?;
-    Ok(Output::Simulated { outcome, steps })
+    let (verdict, replay) = crate::regrasp::replay(&req.data, req.task, &req.targets)?;
+    Ok(Output::Simulated {
+        verdict,
+        steps: replay.steps,
+    })
 }
 
 /// Replay and render a regrasp to `dir`, reporting each frame.
@@ -273,7 +278,7 @@ pub fn render(
 ) -> Result<Output, String> {
     let rendered = crate::regrasp::render_replay(
         &req.data,
-        req.start,
+        req.task,
         &req.targets,
         &dir,
         size,
@@ -282,7 +287,7 @@ pub fn render(
         },
     )?;
     Ok(Output::Rendered {
-        outcome: rendered.outcome,
+        verdict: rendered.verdict,
         frames: rendered.frames,
         files: rendered.files,
     })

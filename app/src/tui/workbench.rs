@@ -83,24 +83,32 @@ impl Run {
 
     /// The run as a row of the results table (the shape a sweep cell has).
     pub fn as_cell(&self) -> CellResult {
-        CellResult {
-            cell: crate::sweep::Cell {
-                hand: self.data.hand().id().to_string(),
-                model: crate::sweep::ModelSpec::parse(&self.model_label()),
-                dz: self.config.dz,
-                kl: self.config.weights.kl,
-            },
-            error: None,
-            reconstruction_mse_deg2: Some(self.evaluation.reconstruction.mse_deg2),
-            smoothness_mean: self
-                .evaluation
-                .smoothness
-                .iter()
-                .filter_map(|(a, s)| s.map(|s| (a.id().to_string(), s.mean)))
-                .collect(),
-            simulation_success_pct: None,
-            seconds: self.seconds,
+        let ev = &self.evaluation;
+        let mut cell = CellResult::empty(crate::sweep::Cell {
+            hand: self.data.hand().id().to_string(),
+            model: crate::sweep::ModelSpec::parse(&self.model_label()),
+            dz: self.config.dz,
+            kl: self.config.weights.kl,
+        });
+        cell.reconstruction_mse_deg2 = Some(ev.reconstruction.mse_deg2);
+        cell.smoothness_mean = ev
+            .smoothness
+            .iter()
+            .filter_map(|(a, s)| s.map(|s| (a.id().to_string(), s.mean)))
+            .collect();
+        cell.pairs = ev.settings.pairs;
+        for (a, s) in &ev.summary {
+            cell.unreachable.insert(a.id().into(), s.unreachable);
+            cell.off_target.insert(a.id().into(), s.off_target);
+            if let Some(st) = s.smoothness_on_target {
+                cell.smoothness_on_target_mean
+                    .insert(a.id().into(), st.mean);
+            }
         }
+        cell.variance_kept = ev.collapse.as_ref().map(|c| c.variance_kept);
+        cell.collapsed = ev.collapse.as_ref().map(|c| c.collapsed);
+        cell.seconds = self.seconds;
+        cell
     }
 }
 

@@ -10,7 +10,8 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Wrap};
 use ratatui::Frame;
-use synergy_hands::grasp::{ReplayOutcome, ReplayStep};
+use synergy_hands::grasp::ReplayStep;
+use synergy_hands::judge::{Verdict, DEFAULT_GOAL_TOLERANCE_DEG};
 use synergy_hands::render::Frame as Image;
 
 use crate::eval::paths::Algorithm;
@@ -30,8 +31,8 @@ type PathKey = (usize, usize, usize, Algorithm);
 pub struct RegraspScreen {
     /// The path of the job running or last run.
     job_key: Option<PathKey>,
-    simulated: Option<(PathKey, ReplayOutcome, Vec<ReplayStep>)>,
-    rendered: Option<(PathKey, ReplayOutcome, Vec<Image>, Vec<PathBuf>)>,
+    simulated: Option<(PathKey, Verdict, Vec<ReplayStep>)>,
+    rendered: Option<(PathKey, Verdict, Vec<Image>, Vec<PathBuf>)>,
     frame: usize,
 }
 
@@ -61,7 +62,11 @@ impl RegraspScreen {
         Ok((
             RegraspRequest {
                 data: run.data.clone(),
-                start: pair.a,
+                task: crate::regrasp::Task {
+                    start: pair.a,
+                    goal: pair.b,
+                    tolerance_deg: DEFAULT_GOAL_TOLERANCE_DEG,
+                },
                 targets,
             },
             (pair.run, pair.a, pair.b, wb.algorithm),
@@ -132,13 +137,13 @@ impl RegraspScreen {
             return String::new();
         };
         match out {
-            Output::Simulated { outcome, steps } => {
-                let text = format!("simulated: {}", crate::regrasp::outcome_text(&outcome));
-                self.simulated = Some((key, outcome, steps));
+            Output::Simulated { verdict, steps } => {
+                let text = format!("simulated: {}", verdict.outcome);
+                self.simulated = Some((key, verdict, steps));
                 text
             }
             Output::Rendered {
-                outcome,
+                verdict,
                 frames,
                 files,
             } => {
@@ -149,7 +154,7 @@ impl RegraspScreen {
                     .unwrap_or_default();
                 let text = format!("rendered {} frames to {dir}", files.len());
                 self.frame = 0;
-                self.rendered = Some((key, outcome, frames, files));
+                self.rendered = Some((key, verdict, frames, files));
                 text
             }
             Output::Run(_) | Output::Dataset { .. } => String::new(),
@@ -207,11 +212,7 @@ impl RegraspScreen {
         // Where the replay failed, if it did: a red line at that control step (step k drives
         // the hand to path point k).
         let failed_at = match &self.simulated {
-            Some((k, ReplayOutcome::ContactLost { step } | ReplayOutcome::Dropped { step }, _))
-                if Some(*k) == key =>
-            {
-                Some(*step as f64)
-            }
+            Some((k, v, _)) if Some(*k) == key => v.outcome.step().map(|s| s as f64),
             _ => None,
         };
         let marker: Vec<(f64, f64)> = failed_at.map_or(Vec::new(), |x| vec![(x, lo), (x, hi)]);
@@ -267,9 +268,9 @@ impl RegraspScreen {
         .areas(info);
         let mut lines = Vec::new();
         match &self.simulated {
-            Some((k, outcome, steps)) if Some(*k) == key => {
-                let text = crate::regrasp::outcome_text(outcome);
-                lines.push(if *outcome == ReplayOutcome::Success {
+            Some((k, verdict, steps)) if Some(*k) == key => {
+                let text = verdict.outcome.to_string();
+                lines.push(if verdict.outcome.success() {
                     Line::from(text.green().bold())
                 } else {
                     Line::from(text.light_red().bold())
@@ -280,12 +281,15 @@ impl RegraspScreen {
                     "fingers in contact per step: {}",
                     fingers.join(" ")
                 )));
-                if let Some(s) = steps.last() {
-                    lines.push(Line::from(format!(
-                        "object drift at the end: {:.1} mm",
-                        s.drift * 1e3
-                    )));
-                }
+                let m = &verdict.measures;
+                lines.push(Line::from(format!(
+                    "goal {:.1}° RMS away at the end (tolerance {DEFAULT_GOAL_TOLERANCE_DEG}°), start jump {:.1}°",
+                    m.goal_error_deg_rms, m.start_jump_deg_rms
+                )));
+                lines.push(Line::from(format!(
+                    "object moved {:.1} mm, turned {:.1}°; final hold {} finger(s)",
+                    m.displacement_mm, m.rotation_deg, m.hold_fingers
+                )));
             }
             _ => lines.push(Line::from("s simulates this path in MuJoCo".dark_gray())),
         }
@@ -316,7 +320,7 @@ impl RegraspScreen {
         );
         let current = self.rendered.as_ref().filter(|r| Some(r.0) == key);
         let where_to = match current {
-            Some((_, outcome, _, files)) => vec![
+            Some((_, verdict, _, files)) => vec![
                 Line::from(format!("{} PNGs + sheet.png in", files.len())),
                 Line::from(
                     files
@@ -326,7 +330,7 @@ impl RegraspScreen {
                         .unwrap_or_default()
                         .bold(),
                 ),
-                Line::from(crate::regrasp::outcome_text(outcome).dark_gray()),
+                Line::from(verdict.outcome.to_string().dark_gray()),
             ],
             None => vec![Line::from(format!(
                 "frames go under {}",

@@ -1,0 +1,413 @@
+//! Whether a replayed regrasp did what it was asked (thesis §5.4): the object never leaves
+//! the grasp, it is still held at the end, *and* the hand ends in the goal grasp.
+//!
+//! A replay ([`crate::grasp::Replay`]) only records what happened; [`judge`] compares it
+//! with the recorded start and goal grasps. Success needs all of:
+//!
+//! 1. the path's first target is within the tolerance of the recorded start (a path that
+//!    begins elsewhere makes the hand jump away from the grasp it holds);
+//! 2. at least [`MIN_FINGERS`] fingers touch the object throughout every control step, and the
+//!    object never moves more than [`DROP_M`] from where it started;
+//! 3. the final hold test passes (two fingers, drift under [`crate::grasp::MAX_DRIFT_M`]);
+//! 4. the executed final posture is within the tolerance of the recorded goal grasp.
+//!
+//! Distances between postures are RMS over the hand's dataset joints, in degrees. The first
+//! condition that fails, in this order, is the outcome; every measurement is kept either way.
+
+use serde::Serialize;
+
+use crate::grasp::{Replay, DROP_M};
+
+/// Fingers that must touch the object at every moment of a regrasp.
+pub const MIN_FINGERS: usize = 2;
+
+/// Default tolerance (degrees RMS over the hand's joints) between the executed final posture
+/// and the goal as the hand holds it, and between a path's first target and the recorded start.
+///
+/// Chosen from 30 seeded same-object pairs per bundled hand (`synergy simulate --pairs 30
+/// --control C --goal-tolerance T`). Successes out of 30 (iCub / Shadow):
+///
+/// | T (° RMS) | interpolation | stay | open | random | other-object |
+/// |---|---|---|---|---|---|
+/// | 5 | 5 / 11 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
+/// | 8 | 14 / 16 | 4 / 2 | 0 / 0 | 0 / 0 | 0 / 2 |
+/// | 10 | 18 / 21 | 6 / 3 | 0 / 0 | 0 / 0 | 2 / 3 |
+/// | 12 | 19 / 24 | 8 / 8 | 0 / 0 | 0 / 0 | 4 / 3 |
+///
+/// Even the straight joint-space line between two recorded grasps often stalls short of the
+/// goal: fingers meet the object, which sits where the *start* grasp held it, before they reach
+/// the goal's angles (median 8° RMS short). 10° lets most interpolations count while the
+/// negative controls fail for 80–100 % of pairs; the controls that pass are pairs whose two
+/// grasps are themselves within 10° RMS of each other.
+pub const DEFAULT_GOAL_TOLERANCE_DEG: f64 = 10.0;
+
+/// The grasp a regrasp must end in.
+#[derive(Debug, Clone, Copy)]
+pub struct Goal<'a> {
+    /// The recorded goal grasp (dataset joints, degrees).
+    pub recorded: &'a [f64],
+    /// The posture the simulated hand settles in when it holds the recorded goal grasp from
+    /// its recorded state ([`crate::grasp::GraspScene::held_posture`]). The replay's squeeze
+    /// closes unblocked joints past their recorded angle, so even a hand that holds the goal
+    /// grasp exactly ends 4° (iCub) to 10° (Shadow) RMS from the recorded angles; against this
+    /// posture it ends within about a degree.
+    pub held: &'a [f64],
+}
+
+/// Root mean square of the difference of two postures (degrees).
+pub fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let n = a.len().max(1) as f64;
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// Euclidean distance of two postures (degrees).
+pub fn distance_deg(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The rotation angle between two unit quaternions w x y z (degrees).
+pub fn rotation_deg(q0: &[f64], q1: &[f64]) -> f64 {
+    let dot: f64 = q0.iter().zip(q1).map(|(a, b)| a * b).sum();
+    2.0 * dot.abs().min(1.0).acos().to_degrees()
+}
+
+/// How a regrasp ended: success, or the first criterion it failed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum ReplayOutcome {
+    /// Every criterion held.
+    Success,
+    /// The path's first target is `deg_rms` from the recorded start grasp.
+    StartJump {
+        /// Distance, degrees RMS.
+        deg_rms: f64,
+    },
+    /// Fewer than [`MIN_FINGERS`] fingers touched the object during control step `step`.
+    ContactLost {
+        /// The control step (0-based).
+        step: usize,
+        /// The fewest fingers seen during it.
+        fingers: usize,
+    },
+    /// The object moved more than [`DROP_M`] from where it started, at control step `step`.
+    Dropped {
+        /// The control step (0-based).
+        step: usize,
+    },
+    /// The final hold test failed.
+    NotHeld {
+        /// Fingers touching the object after the test.
+        fingers: usize,
+        /// The object's largest drift during the test (millimetres).
+        drift_mm: f64,
+    },
+    /// The executed final posture is `deg_rms` from the recorded goal grasp.
+    GoalMissed {
+        /// Distance, degrees RMS.
+        deg_rms: f64,
+    },
+}
+
+impl ReplayOutcome {
+    /// Whether the regrasp succeeded.
+    pub fn success(&self) -> bool {
+        *self == ReplayOutcome::Success
+    }
+
+    /// A short machine-readable reason (`success`, `start-jump`, `contact-lost`, `dropped`,
+    /// `not-held`, `goal-missed`).
+    pub fn reason(&self) -> &'static str {
+        match self {
+            ReplayOutcome::Success => "success",
+            ReplayOutcome::StartJump { .. } => "start-jump",
+            ReplayOutcome::ContactLost { .. } => "contact-lost",
+            ReplayOutcome::Dropped { .. } => "dropped",
+            ReplayOutcome::NotHeld { .. } => "not-held",
+            ReplayOutcome::GoalMissed { .. } => "goal-missed",
+        }
+    }
+
+    /// The control step a failure happened at, for those that have one.
+    pub fn step(&self) -> Option<usize> {
+        match self {
+            ReplayOutcome::ContactLost { step, .. } | ReplayOutcome::Dropped { step } => {
+                Some(*step)
+            }
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for ReplayOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReplayOutcome::Success => write!(
+                f,
+                "success: held by {MIN_FINGERS}+ fingers at every step and at the end, goal reached"
+            ),
+            ReplayOutcome::StartJump { deg_rms } => write!(
+                f,
+                "failure: start jump {deg_rms:.1}° RMS from the recorded start"
+            ),
+            ReplayOutcome::ContactLost { step, fingers } => write!(
+                f,
+                "failure: contact lost at step {step} ({fingers} finger(s) touching)"
+            ),
+            ReplayOutcome::Dropped { step } => write!(f, "failure: dropped at step {step}"),
+            ReplayOutcome::NotHeld { fingers, drift_mm } => write!(
+                f,
+                "failure: not held at the end ({fingers} finger(s), drifted {drift_mm:.1} mm in the hold test)"
+            ),
+            ReplayOutcome::GoalMissed { deg_rms } => {
+                write!(f, "failure: goal missed by {deg_rms:.1}° RMS")
+            }
+        }
+    }
+}
+
+/// What a regrasp measured, whatever its outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Measures {
+    /// The path's first target against the recorded start (degrees RMS).
+    pub start_jump_deg_rms: f64,
+    /// The path's last target against the recorded goal (degrees RMS): how far the path
+    /// itself (e.g. a decoded one) misses the goal, before any physics.
+    pub target_goal_error_deg_rms: f64,
+    /// The executed final posture against the goal as the hand holds it ([`Goal::held`];
+    /// degrees RMS): the success criterion.
+    pub goal_error_deg_rms: f64,
+    /// The executed final posture against the recorded goal angles (degrees RMS).
+    pub recorded_goal_error_deg_rms: f64,
+    /// Fewest fingers touching the object during any control step.
+    pub min_fingers: usize,
+    /// The control step where that minimum was first seen.
+    pub min_fingers_step: usize,
+    /// The object's displacement in the palm from its recorded start pose to the end (mm).
+    pub displacement_mm: f64,
+    /// The object's rotation in the palm from its recorded start pose to the end (degrees).
+    pub rotation_deg: f64,
+    /// Deepest interpenetration of the object with the hand during the replay (mm).
+    pub max_penetration_mm: f64,
+    /// Fingers holding the object after the final hold test.
+    pub hold_fingers: usize,
+    /// The object's largest drift during the final hold test (mm).
+    pub hold_drift_mm: f64,
+}
+
+/// A judged regrasp.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// Success or the first failed criterion.
+    pub outcome: ReplayOutcome,
+    /// The measurements.
+    pub measures: Measures,
+}
+
+/// Judge `replay`, which drove the hand through `targets` from the grasp `start`, against
+/// `goal`, with `tolerance_deg` (degrees RMS) for both ends.
+pub fn judge(
+    replay: &Replay,
+    targets: &[Vec<f64>],
+    start: &[f64],
+    goal: &Goal<'_>,
+    tolerance_deg: f64,
+) -> Verdict {
+    let start_jump_deg_rms = targets.first().map_or(0.0, |t| rms_deg(t, start));
+    let target_goal_error_deg_rms = targets.last().map_or(0.0, |t| rms_deg(t, goal.recorded));
+    let goal_error_deg_rms = rms_deg(&replay.end_posture, goal.held);
+    let recorded_goal_error_deg_rms = rms_deg(&replay.end_posture, goal.recorded);
+    let (min_fingers_step, min_fingers) = replay
+        .steps
+        .iter()
+        .map(|s| s.min_fingers)
+        .enumerate()
+        .min_by_key(|(_, f)| *f)
+        .unwrap_or((0, replay.hold.fingers));
+    let dp: f64 = (0..3)
+        .map(|i| (replay.end_pose[i] - replay.start_pose[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let measures = Measures {
+        start_jump_deg_rms,
+        target_goal_error_deg_rms,
+        goal_error_deg_rms,
+        recorded_goal_error_deg_rms,
+        min_fingers,
+        min_fingers_step,
+        displacement_mm: dp * 1000.0,
+        rotation_deg: rotation_deg(&replay.start_pose[3..], &replay.end_pose[3..]),
+        max_penetration_mm: replay
+            .steps
+            .iter()
+            .map(|s| s.penetration)
+            .fold(0.0, f64::max)
+            * 1000.0,
+        hold_fingers: replay.hold.fingers,
+        hold_drift_mm: replay.hold.drift * 1000.0,
+    };
+    let during = replay.steps.iter().enumerate().find_map(|(k, s)| {
+        if s.drift > DROP_M {
+            Some(ReplayOutcome::Dropped { step: k })
+        } else if s.min_fingers < MIN_FINGERS {
+            Some(ReplayOutcome::ContactLost {
+                step: k,
+                fingers: s.min_fingers,
+            })
+        } else {
+            None
+        }
+    });
+    let outcome = if start_jump_deg_rms > tolerance_deg {
+        ReplayOutcome::StartJump {
+            deg_rms: start_jump_deg_rms,
+        }
+    } else if let Some(o) = during {
+        o
+    } else if !replay.hold.held() {
+        ReplayOutcome::NotHeld {
+            fingers: replay.hold.fingers,
+            drift_mm: replay.hold.drift * 1000.0,
+        }
+    } else if goal_error_deg_rms > tolerance_deg {
+        ReplayOutcome::GoalMissed {
+            deg_rms: goal_error_deg_rms,
+        }
+    } else {
+        ReplayOutcome::Success
+    };
+    Verdict { outcome, measures }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::{Hold, ReplayStep};
+
+    fn step(min_fingers: usize, drift: f64) -> ReplayStep {
+        ReplayStep {
+            min_fingers,
+            fingers: min_fingers,
+            drift,
+            penetration: 0.001,
+        }
+    }
+
+    fn replay(steps: Vec<ReplayStep>, end: Vec<f64>, hold: Hold) -> Replay {
+        Replay {
+            steps,
+            start_pose: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            // 3 cm along x, and a quarter turn about z.
+            end_pose: [
+                0.03,
+                0.0,
+                0.0,
+                (std::f64::consts::FRAC_PI_4).cos(),
+                0.0,
+                0.0,
+                (std::f64::consts::FRAC_PI_4).sin(),
+            ],
+            end_posture: end,
+            hold,
+        }
+    }
+
+    fn both(goal: &[f64]) -> Goal<'_> {
+        Goal {
+            recorded: goal,
+            held: goal,
+        }
+    }
+
+    const HELD: Hold = Hold {
+        fingers: 3,
+        drift: 0.002,
+    };
+
+    #[test]
+    fn known_distances() {
+        // (3, 4) apart on two joints: distance 5, RMS 5/√2.
+        assert!((distance_deg(&[0.0, 0.0], &[3.0, 4.0]) - 5.0).abs() < 1e-12);
+        assert!((rms_deg(&[0.0, 0.0], &[3.0, 4.0]) - 5.0 / 2f64.sqrt()).abs() < 1e-12);
+        // q and −q are the same rotation.
+        assert!(rotation_deg(&[1.0, 0.0, 0.0, 0.0], &[-1.0, 0.0, 0.0, 0.0]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn each_criterion_fails_with_its_reason_in_order() {
+        let start = vec![0.0; 4];
+        let goal = vec![20.0; 4];
+        let path = vec![start.clone(), vec![10.0; 4], goal.clone()];
+        let good = replay(vec![step(3, 0.0); 3], vec![21.0; 4], HELD);
+        let v = judge(&good, &path, &start, &both(&goal), 5.0);
+        assert_eq!(v.outcome, ReplayOutcome::Success);
+        assert!((v.measures.goal_error_deg_rms - 1.0).abs() < 1e-12);
+        assert!((v.measures.displacement_mm - 30.0).abs() < 1e-9);
+        assert!((v.measures.rotation_deg - 90.0).abs() < 1e-9);
+        assert!((v.measures.max_penetration_mm - 1.0).abs() < 1e-9);
+
+        // The hand never moves: held throughout, but 20° RMS from the goal.
+        let still = replay(vec![step(3, 0.0); 3], start.clone(), HELD);
+        let v = judge(&still, &vec![start.clone(); 3], &start, &both(&goal), 5.0);
+        assert_eq!(v.outcome, ReplayOutcome::GoalMissed { deg_rms: 20.0 });
+        assert_eq!(v.outcome.to_string(), "failure: goal missed by 20.0° RMS");
+
+        // One finger during step 1 is a lost grasp, even if the end is right.
+        let slip = replay(
+            vec![step(3, 0.0), step(1, 0.0), step(2, 0.0)],
+            goal.clone(),
+            HELD,
+        );
+        let v = judge(&slip, &path, &start, &both(&goal), 5.0);
+        assert_eq!(
+            v.outcome,
+            ReplayOutcome::ContactLost {
+                step: 1,
+                fingers: 1
+            }
+        );
+        assert_eq!(
+            (v.measures.min_fingers, v.measures.min_fingers_step),
+            (1, 1)
+        );
+
+        // Drift beyond DROP_M is a drop, reported before a later contact loss.
+        let drop = replay(
+            vec![step(2, DROP_M + 0.01), step(0, 0.1)],
+            goal.clone(),
+            HELD,
+        );
+        assert_eq!(
+            judge(&drop, &path, &start, &both(&goal), 5.0).outcome,
+            ReplayOutcome::Dropped { step: 0 }
+        );
+
+        // A failed final hold test.
+        let loose = Hold {
+            fingers: 1,
+            drift: 0.02,
+        };
+        let v = judge(
+            &replay(vec![step(2, 0.0)], goal.clone(), loose),
+            &path,
+            &start,
+            &both(&goal),
+            5.0,
+        );
+        assert_eq!(v.outcome.reason(), "not-held");
+
+        // A path that starts 10° RMS away jumps, whatever follows.
+        let away = vec![vec![10.0; 4], goal.clone()];
+        let v = judge(&good, &away, &start, &both(&goal), 5.0);
+        assert_eq!(v.outcome, ReplayOutcome::StartJump { deg_rms: 10.0 });
+        // ... and is accepted under a looser tolerance.
+        assert_eq!(
+            judge(&good, &away, &start, &both(&goal), 10.5).outcome,
+            ReplayOutcome::Success
+        );
+    }
+}
