@@ -52,8 +52,16 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let results = std::fs::read_to_string(out.join("results.csv")).expect("results.csv");
     let lines: Vec<&str> = results.lines().collect();
     assert_eq!(lines.len(), 13, "{results}");
-    assert!(lines[0]
-        .starts_with("hand,model,dz,kl,status,reconstruction_mse_deg2,smoothness_real-neighbours"));
+    assert!(lines[0].starts_with(
+        "hand,model,dz,kl,status,reconstruction_mse_deg2,variance_kept,collapsed,pairs,smoothness_real-neighbours"
+    ));
+    for col in [
+        "unreachable_a-star",
+        "off_target_a-star",
+        "smoothness_on_target_interpolation",
+    ] {
+        assert!(lines[0].split(',').any(|h| h == col), "{col}: {}", lines[0]);
+    }
     assert_eq!(lines.iter().filter(|l| l.contains(",failed,")).count(), 1);
     let rec = std::fs::read_to_string(out.join("reconstruction_shadow_kl0.001.csv"))
         .expect("figure table");
@@ -76,9 +84,10 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(
         report.matches("## Figure ").count(),
-        16,
-        "2 hands × (reconstruction + 4 algorithms + 3 models' smoothness)"
+        34,
+        "2 hands × (reconstruction + variance kept + 4 algorithms × (all, on target, left out) + 3 models' smoothness)"
     );
+    assert!(report.contains("## Collapse diagnostics"), "{report}");
     assert!(out.join("model_original_shadow_kl0.001.png").exists());
     assert!(
         report.contains("- `icub-pca-dz10-kl0.001`: PCA: PCA latent size must be 1..=9"),
