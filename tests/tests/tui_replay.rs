@@ -182,10 +182,11 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
     );
     let sim = screen(dir.path(), "simulated");
     assert!(
-        sim.contains("success: the object") || sim.contains("failure:"),
+        sim.contains("success: held by") || sim.contains("failure:"),
         "{sim}"
     );
-    if sim.contains("failure:") {
+    assert!(sim.contains("goal ") && sim.contains("° RMS away"), "{sim}");
+    if sim.contains("failure: contact lost") || sim.contains("failure: dropped") {
         // The failing step is marked on the joint chart.
         assert!(sim.contains("replay failed"), "{sim}");
     }

@@ -17,9 +17,9 @@ use crate::model::checkpoint::TrainedModel;
 /// A model whose reconstructions keep less than this share of the within-object variance is
 /// flagged as collapsed.
 ///
-/// Measured on the bundled data (d_z = 2 and 4, 1500 epochs): the plain CVAE keeps 78–80 % on
-/// both hands and metric 1 on iCub 66 %, while metric 1 on Shadow (G ≈ 11·I) keeps 0.3 % and
-/// w_KL = 1 models keep 0.0 %. 25 % sits in the gap. PCA is not diagnosed: it has no posterior
+/// Measured on the shipped sweep (`docs/results/sweep`, 64 CVAE cells, 1500 epochs): 40 cells
+/// keep 60–81 %, the other 24 (metrics 1 and 2, whose default G is ≈ 6·I on iCub and 11·I on
+/// Shadow) keep 0.2–8.1 %; w_KL = 1 models keep 0.0 %. 25 % sits in the gap. PCA is not diagnosed: it has no posterior
 /// to collapse, and at d_z = 2 it keeps only 31 % (Shadow) to 45 % (iCub) by being low-rank.
 pub const COLLAPSE_THRESHOLD: f64 = 0.25;
 
