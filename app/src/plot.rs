@@ -1,5 +1,5 @@
 //! Line plots as PNG, drawn pixel by pixel: axes, grid, numeric tick labels (a built-in 3×5
-//! digit font, scaled) and one coloured line with markers per series. Titles, axis names and
+//! digit font, scaled) and one coloured line with markers (and optional error bars) per series. Titles, axis names and
 //! the legend belong to the page that shows the plot (the sweep report), which has real text.
 
 use std::path::Path;
@@ -27,12 +27,26 @@ pub fn legend(series: &[Series]) -> String {
 }
 
 /// One line: points (x, y); a missing y breaks the line.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Series {
     /// Legend name.
     pub name: String,
     /// Points.
     pub points: Vec<(f64, Option<f64>)>,
+    /// Error bar half-heights, one per point (empty: no error bars), e.g. the standard
+    /// deviation over training seeds.
+    pub spread: Vec<Option<f64>>,
+}
+
+impl Series {
+    /// Each point's (y − spread, y + spread), where both exist.
+    fn bars(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        self.points
+            .iter()
+            .zip(&self.spread)
+            .filter_map(|(&(x, y), s)| Some((x, y? - (*s)?, y? + (*s)?)))
+            .filter(|(_, lo, hi)| lo.is_finite() && hi.is_finite())
+    }
 }
 
 /// 3×5 glyphs for tick labels, rows top to bottom, 3 bits each (MSB left).
@@ -148,10 +162,15 @@ pub fn line_plot(path: &Path, series: &[Series], width: u32, height: u32) -> Res
     let (left, right, top, bottom) = (70.0, w as f64 - 30.0, 20.0, h as f64 - 45.0);
     let pts = || series.iter().flat_map(|s| s.points.iter());
     let xs: Vec<f64> = pts().map(|p| p.0).collect();
-    let ys: Vec<f64> = pts()
+    let mut ys: Vec<f64> = pts()
         .filter_map(|p| p.1)
         .filter(|v| v.is_finite())
         .collect();
+    ys.extend(
+        series
+            .iter()
+            .flat_map(|s| s.bars().flat_map(|(_, a, b)| [a, b])),
+    );
     if xs.is_empty() || ys.is_empty() {
         return Err("nothing to plot".into());
     }
@@ -208,6 +227,11 @@ pub fn line_plot(path: &Path, series: &[Series], width: u32, height: u32) -> Res
     c.line((left, top), (left, bottom), ink, 2);
     for (k, s) in series.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()].0;
+        for (x, lo, hi) in s.bars() {
+            c.line((px(x), py(lo)), (px(x), py(hi)), colour, 1);
+            c.line((px(x) - 6.0, py(lo)), (px(x) + 6.0, py(lo)), colour, 1);
+            c.line((px(x) - 6.0, py(hi)), (px(x) + 6.0, py(hi)), colour, 1);
+        }
         let mut prev: Option<(f64, f64)> = None;
         for &(x, y) in &s.points {
             match y.filter(|v| v.is_finite()) {
@@ -264,6 +288,7 @@ mod tests {
         let s = |name: &str, k: f64| Series {
             name: name.into(),
             points: (2..=9).map(|x| (x as f64, Some(k * x as f64))).collect(),
+            spread: Vec::new(),
         };
         line_plot(&path, &[s("a", 1.0), s("b", 2.0)], 400, 300).expect("plots");
         let img = image::open(&path).expect("png").to_rgb8();
@@ -272,5 +297,35 @@ mod tests {
             assert!(n > 100, "{colour:?}: {n} pixels");
         }
         assert!(line_plot(&path, &[], 400, 300).is_err());
+    }
+
+    #[test]
+    fn error_bars_widen_the_range_and_are_drawn() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let (bare, barred) = (dir.path().join("a.png"), dir.path().join("b.png"));
+        let flat = Series {
+            name: "a".into(),
+            points: vec![(1.0, Some(5.0)), (2.0, Some(5.0))],
+            spread: Vec::new(),
+        };
+        let with = Series {
+            spread: vec![Some(2.0), Some(2.0)],
+            ..flat.clone()
+        };
+        line_plot(&bare, &[flat], 300, 200).expect("plots");
+        line_plot(&barred, &[with], 300, 200).expect("plots");
+        let blue = |p: &Path| {
+            let img = image::open(p).expect("png").to_rgb8();
+            // Rows holding a series pixel: a flat line covers a few, bars many more.
+            (0..img.height())
+                .filter(|&y| (0..img.width()).any(|x| img.get_pixel(x, y).0 == PALETTE[0].0))
+                .count()
+        };
+        assert!(
+            blue(&barred) > blue(&bare) + 20,
+            "{} vs {}",
+            blue(&barred),
+            blue(&bare)
+        );
     }
 }

@@ -63,19 +63,83 @@ pub struct Cell {
     pub dz: usize,
     /// KL weight.
     pub kl: f64,
+    /// Training seed.
+    #[serde(default)]
+    pub seed: u64,
 }
 
 impl Cell {
     /// The cell's folder name.
     pub fn id(&self) -> String {
         format!(
-            "{}-{}-dz{}-kl{}",
+            "{}-{}-dz{}-kl{}-s{}",
             self.hand,
             self.model.id(),
             self.dz,
-            self.kl
+            self.kl,
+            self.seed
         )
     }
+
+    /// Whether `other` is the same cell but for the training seed (PCA ignores the KL weight).
+    pub fn same_but_seed(&self, hand: &str, model: &ModelSpec, dz: usize, kl: f64) -> bool {
+        self.hand == hand
+            && &self.model == model
+            && self.dz == dz
+            && (self.kl == kl || self.model == ModelSpec::Pca)
+    }
+}
+
+/// A value over a cell's training seeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OverSeeds {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one seed).
+    pub std: f64,
+    /// Seeds with a value.
+    pub n: usize,
+}
+
+impl OverSeeds {
+    /// The statistics of `values`; `None` when empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        crate::eval::Stats::of(values).map(|s| Self {
+            mean: s.mean,
+            std: s.std,
+            n: s.count,
+        })
+    }
+
+    /// "12.34" for one seed, "12.34 ± 0.56" for several.
+    pub fn text(&self) -> String {
+        let num = |x: f64| {
+            if x.fract() == 0.0 && x.abs() < 100.0 {
+                format!("{x}")
+            } else {
+                format!("{x:.2}")
+            }
+        };
+        if self.n > 1 {
+            format!("{} ± {}", num(self.mean), num(self.std))
+        } else {
+            num(self.mean)
+        }
+    }
+}
+
+/// `value` over the seeds of the cell (hand, model, dz, kl).
+pub fn over_seeds(
+    results: &[CellResult],
+    (hand, model, dz, kl): (&str, &ModelSpec, usize, f64),
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> Option<OverSeeds> {
+    let values: Vec<f64> = results
+        .iter()
+        .filter(|r| r.cell.same_but_seed(hand, model, dz, kl))
+        .filter_map(value)
+        .collect();
+    OverSeeds::of(&values)
 }
 
 /// What a finished (or failed) cell recorded.
@@ -166,6 +230,9 @@ pub struct SweepPlan<'a> {
     pub dzs: Vec<usize>,
     /// KL weights.
     pub kls: Vec<f64>,
+    /// Training seeds: every CVAE cell is trained once per seed (PCA, which has no
+    /// randomness, once).
+    pub seeds: Vec<u64>,
     /// Training settings (d_z and the KL weight are set per cell).
     pub train: TrainConfig,
     /// D_z and C_z weights of metric models.
@@ -192,16 +259,24 @@ pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
                 } else {
                     &plan.kls
                 };
+                let seeds: &[u64] = if *m == ModelSpec::Pca {
+                    &plan.seeds[..1]
+                } else {
+                    &plan.seeds
+                };
                 for &kl in kls {
-                    out.push((
-                        k,
-                        Cell {
-                            hand: ds.hand().id().into(),
-                            model: m.clone(),
-                            dz,
-                            kl,
-                        },
-                    ));
+                    for &seed in seeds {
+                        out.push((
+                            k,
+                            Cell {
+                                hand: ds.hand().id().into(),
+                                model: m.clone(),
+                                dz,
+                                kl,
+                                seed,
+                            },
+                        ));
+                    }
                 }
             }
         }
@@ -230,6 +305,7 @@ fn run_cell(
     let started = Instant::now();
     let mut config = plan.train.clone();
     config.dz = cell.dz;
+    config.seed = cell.seed;
     let (kind, metric, weights): (ModelKind, &dyn Metric, LossWeights) = match &cell.model {
         ModelSpec::Pca => (ModelKind::Pca, &Euclidean, config.weights),
         ModelSpec::Original => (
@@ -468,6 +544,45 @@ pub fn results_csv(results: &[CellResult]) -> String {
 /// Reads one number of a cell's result (a figure's y value).
 type CellValue = Box<dyn Fn(&CellResult) -> Option<f64>>;
 
+/// The model columns and latent sizes of one hand's cells, in first-seen and ascending order.
+pub fn grid_of<'r>(results: &'r [CellResult], hand: &str) -> (Vec<&'r ModelSpec>, Vec<usize>) {
+    let mut models: Vec<&ModelSpec> = Vec::new();
+    let mut dzs: Vec<usize> = Vec::new();
+    for r in results.iter().filter(|r| r.cell.hand == hand) {
+        if !models.contains(&&r.cell.model) {
+            models.push(&r.cell.model);
+        }
+        if !dzs.contains(&r.cell.dz) {
+            dzs.push(r.cell.dz);
+        }
+    }
+    dzs.sort_unstable();
+    (models, dzs)
+}
+
+/// `value` of `model` against d_z as a plotted line: the mean over seeds, with the standard
+/// deviation as error bars.
+fn series_over_seeds(
+    results: &[CellResult],
+    (hand, model, kl): (&str, &ModelSpec, f64),
+    dzs: &[usize],
+    name: String,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> crate::plot::Series {
+    let stats: Vec<(f64, Option<OverSeeds>)> = dzs
+        .iter()
+        .map(|&dz| (dz as f64, over_seeds(results, (hand, model, dz, kl), value)))
+        .collect();
+    crate::plot::Series {
+        name,
+        points: stats.iter().map(|(x, s)| (*x, s.map(|s| s.mean))).collect(),
+        spread: stats
+            .iter()
+            .map(|(_, s)| s.filter(|s| s.n > 1).map(|s| s.std))
+            .collect(),
+    }
+}
+
 /// One line per model (value against d_z) for one hand and KL weight.
 pub fn figure_series(
     results: &[CellResult],
@@ -475,31 +590,76 @@ pub fn figure_series(
     kl: f64,
     value: &dyn Fn(&CellResult) -> Option<f64>,
 ) -> Vec<crate::plot::Series> {
-    let mut models: Vec<&ModelSpec> = Vec::new();
-    for r in results.iter().filter(|r| r.cell.hand == hand) {
-        if !models.contains(&&r.cell.model) {
-            models.push(&r.cell.model);
-        }
-    }
+    let (models, dzs) = grid_of(results, hand);
     models
         .into_iter()
-        .map(|m| {
-            let mut points: Vec<(f64, Option<f64>)> = results
-                .iter()
-                .filter(|r| {
-                    r.cell.hand == hand
-                        && &r.cell.model == m
-                        && (r.cell.kl == kl || *m == ModelSpec::Pca)
-                })
-                .map(|r| (r.cell.dz as f64, value(r)))
-                .collect();
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            crate::plot::Series {
-                name: m.id().to_string(),
-                points,
-            }
-        })
+        .map(|m| series_over_seeds(results, (hand, m, kl), &dzs, m.id().to_string(), value))
         .collect()
+}
+
+/// A figure as text cells: the header (`dz`, then the models) and one row per d_z, each
+/// cell "mean ± std" over seeds (just the value for one seed, "—" for none).
+pub fn figure_cells(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> (Vec<String>, Vec<Vec<String>>) {
+    let (models, dzs) = grid_of(results, hand);
+    let header = std::iter::once("dz".to_string())
+        .chain(models.iter().map(|m| m.id().to_string()))
+        .collect();
+    let rows = dzs
+        .iter()
+        .map(|&dz| {
+            std::iter::once(dz.to_string())
+                .chain(models.iter().map(|m| {
+                    over_seeds(results, (hand, m, dz, kl), value).map_or("—".into(), |v| v.text())
+                }))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// A figure as a Markdown table.
+fn figure_markdown(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> String {
+    let (header, rows) = figure_cells(results, hand, kl, value);
+    let mut md = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    );
+    for r in rows {
+        md.push_str(&format!("| {} |\n", r.join(" | ")));
+    }
+    md
+}
+
+/// Unreachable and off-target pairs of `alg` summed over one model's cells of a hand and KL
+/// weight, for legends: "12 unreachable, 30 off target of 240 pairs".
+fn left_out_note(
+    results: &[CellResult],
+    hand: &str,
+    model: &ModelSpec,
+    kl: f64,
+    alg: &str,
+) -> String {
+    let mine: Vec<&CellResult> = results
+        .iter()
+        .filter(|r| r.cell.hand == hand && &r.cell.model == model)
+        .filter(|r| r.cell.kl == kl || *model == ModelSpec::Pca)
+        .collect();
+    let sum = |f: &dyn Fn(&CellResult) -> usize| mine.iter().map(|r| f(r)).sum::<usize>();
+    let u = sum(&|r| r.unreachable.get(alg).copied().unwrap_or(0));
+    let o = sum(&|r| r.off_target.get(alg).copied().unwrap_or(0));
+    let n = sum(&|r| r.pairs);
+    format!("{u} unreachable, {o} off target of {n} pairs")
 }
 
 /// Write `report.md` (tables and plots of every figure) and the plots into `out`; returns
@@ -578,7 +738,16 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
             }
             for (stem, what, value) in &charts {
                 figure += 1;
-                let series = figure_series(results, hand, kl, value.as_ref());
+                let mut series = figure_series(results, hand, kl, value.as_ref());
+                // Smoothness means leave pairs out: say how many beside each model.
+                if let Some(alg) = stem.strip_prefix("smoothness_") {
+                    let alg = alg.strip_prefix("on_target_").unwrap_or(alg);
+                    let (models, _) = grid_of(results, hand);
+                    for (s, m) in series.iter_mut().zip(models) {
+                        s.name =
+                            format!("{} ({})", s.name, left_out_note(results, hand, m, kl, alg));
+                    }
+                }
                 let png = format!("{stem}_{hand}_kl{kl}.png");
                 let plotted = crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok();
                 md.push_str(&format!(
@@ -589,29 +758,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     let legend = crate::plot::legend(&series);
                     md.push_str(&format!("Legend: {}.\n\n", legend));
                 }
-                let csv = figure_csv(results, hand, kl, value.as_ref());
-                let mut lines = csv.lines();
-                let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-                md.push_str(&format!(
-                    "| {} |\n|{}\n",
-                    header.join(" | "),
-                    "---|".repeat(header.len())
-                ));
-                for l in lines {
-                    let cells: Vec<String> = l
-                        .split(',')
-                        .map(|v| {
-                            v.parse::<f64>().map_or("—".into(), |x| {
-                                if x.fract() == 0.0 && x < 100.0 {
-                                    format!("{x}")
-                                } else {
-                                    format!("{x:.2}")
-                                }
-                            })
-                        })
-                        .collect();
-                    md.push_str(&format!("| {} |\n", cells.join(" | ")));
-                }
+                md.push_str(&figure_markdown(results, hand, kl, value.as_ref()));
                 md.push('\n');
             }
         }
@@ -619,31 +766,21 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     // Accumulated smoothness in each model: one line per algorithm (thesis §5.2.1).
     for hand in &hands {
         for &kl in &kls {
-            let mut models: Vec<&ModelSpec> = Vec::new();
-            for r in results.iter().filter(|r| r.cell.hand == *hand) {
-                if !models.contains(&&r.cell.model) {
-                    models.push(&r.cell.model);
-                }
-            }
+            let (models, _) = grid_of(results, hand);
             for m in models {
                 figure += 1;
+                let (_, dzs) = grid_of(results, hand);
                 let series: Vec<crate::plot::Series> = Algorithm::ALL
                     .iter()
                     .map(|a| {
-                        let mut points: Vec<(f64, Option<f64>)> = results
-                            .iter()
-                            .filter(|r| {
-                                r.cell.hand == *hand
-                                    && &r.cell.model == m
-                                    && (r.cell.kl == kl || *m == ModelSpec::Pca)
-                            })
-                            .map(|r| (r.cell.dz as f64, r.smoothness_mean.get(a.id()).copied()))
-                            .collect();
-                        points.sort_by(|x, y| x.0.total_cmp(&y.0));
-                        crate::plot::Series {
-                            name: a.id().to_string(),
-                            points,
-                        }
+                        let id = a.id();
+                        series_over_seeds(
+                            results,
+                            (hand, m, kl),
+                            &dzs,
+                            format!("{id} ({})", left_out_note(results, hand, m, kl, id)),
+                            &|r| r.smoothness_mean.get(id).copied(),
+                        )
                     })
                     .collect();
                 let png = format!("model_{}_{hand}_kl{kl}.png", m.id());
@@ -758,42 +895,47 @@ pub fn read_results(out: &Path) -> Result<Vec<CellResult>, String> {
         .map_err(|e| format!("{}: not a sweep results file: {e}", path.display()))
 }
 
-/// A figure-style table for one hand and KL weight: rows d_z, columns models, cells `value`.
+/// A figure-style table for one hand and KL weight: rows d_z, columns models, cells the mean
+/// of `value` over training seeds; with several seeds each model also has a `<model>_std`
+/// column (sample standard deviation).
 pub fn figure_csv(
     results: &[CellResult],
     hand: &str,
     kl: f64,
     value: &dyn Fn(&CellResult) -> Option<f64>,
 ) -> String {
-    let mut models: Vec<&ModelSpec> = Vec::new();
-    let mut dzs: Vec<usize> = Vec::new();
-    for r in results.iter().filter(|r| r.cell.hand == hand) {
-        if !models.contains(&&r.cell.model) {
-            models.push(&r.cell.model);
-        }
-        if !dzs.contains(&r.cell.dz) {
-            dzs.push(r.cell.dz);
-        }
-    }
-    dzs.sort_unstable();
+    let (models, dzs) = grid_of(results, hand);
+    let grid: Vec<Vec<Option<OverSeeds>>> = dzs
+        .iter()
+        .map(|&dz| {
+            models
+                .iter()
+                .map(|m| over_seeds(results, (hand, m, dz, kl), value))
+                .collect()
+        })
+        .collect();
+    let seeded = grid.iter().flatten().flatten().any(|v| v.n > 1);
     let mut s = String::from("dz");
     for m in &models {
         s.push(',');
         s.push_str(m.id());
+        if seeded {
+            s.push_str(&format!(",{}_std", m.id()));
+        }
     }
     s.push('\n');
-    for dz in dzs {
+    for (dz, row) in dzs.iter().zip(&grid) {
         s.push_str(&dz.to_string());
-        for m in &models {
+        for v in row {
             s.push(',');
-            let cell = results.iter().find(|r| {
-                r.cell.hand == hand
-                    && &&r.cell.model == m
-                    && r.cell.dz == dz
-                    && (r.cell.kl == kl || r.cell.model == ModelSpec::Pca)
-            });
-            if let Some(v) = cell.and_then(value) {
-                s.push_str(&format!("{v}"));
+            if let Some(v) = v {
+                s.push_str(&format!("{}", v.mean));
+            }
+            if seeded {
+                s.push(',');
+                if let Some(v) = v {
+                    s.push_str(&format!("{}", v.std));
+                }
             }
         }
         s.push('\n');

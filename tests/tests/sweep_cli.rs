@@ -44,7 +44,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let err = stderr(&o);
     assert!(err.contains("sweep: 12 cells on 2 workers"), "{err}");
     assert!(
-        err.contains("icub pca d_z=10 kl=0.001: FAILED: PCA: PCA latent size must be 1..=9"),
+        err.contains("icub pca d_z=10 kl=0.001 seed 0: FAILED: PCA: PCA latent size must be 1..=9"),
         "{err}"
     );
     assert!(stdout(&o).contains("12 cells (1 failed)"), "{}", stdout(&o));
@@ -71,7 +71,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(rec.lines().count(), 3);
     assert!(out.join("smoothness_icub_a-star_kl0.001.csv").exists());
-    let cell = out.join("cells").join("shadow-original-dz2-kl0.001");
+    let cell = out.join("cells").join("shadow-original-dz2-kl0.001-s0");
     assert!(
         cell.join("model").join("manifest.json").exists() && cell.join("evaluation.json").exists()
     );
@@ -90,7 +90,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     assert!(report.contains("## Collapse diagnostics"), "{report}");
     assert!(out.join("model_original_shadow_kl0.001.png").exists());
     assert!(
-        report.contains("- `icub-pca-dz10-kl0.001`: PCA: PCA latent size must be 1..=9"),
+        report.contains("- `icub-pca-dz10-kl0.001-s0`: PCA: PCA latent size must be 1..=9"),
         "{report}"
     );
     let png = out.join("smoothness_a-star_shadow_kl0.001.png");
@@ -117,13 +117,19 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
         .and_then(|m| m.modified())
         .expect("mtime");
     // An interrupted cell (no cell.json) is run again too.
-    let half = out.join("cells").join("icub-original-dz2-kl0.001");
+    let half = out.join("cells").join("icub-original-dz2-kl0.001-s0");
     std::fs::remove_file(half.join("cell.json")).expect("remove");
     let o = synergy(args);
     let err = stderr(&o);
     assert_eq!(err.matches("already done").count(), 10, "{err}");
-    assert!(err.contains("icub original d_z=2 kl=0.001: MSE"), "{err}");
-    assert!(err.contains("icub pca d_z=10 kl=0.001: FAILED"), "{err}");
+    assert!(
+        err.contains("icub original d_z=2 kl=0.001 seed 0: MSE"),
+        "{err}"
+    );
+    assert!(
+        err.contains("icub pca d_z=10 kl=0.001 seed 0: FAILED"),
+        "{err}"
+    );
     let after = std::fs::metadata(cell.join("cell.json"))
         .and_then(|m| m.modified())
         .expect("mtime");
@@ -145,4 +151,71 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
         without_time(&results),
         "resumed results differ"
     );
+}
+
+/// `--seeds` trains every CVAE cell once per seed (PCA once); the tables show mean ± std over
+/// the seeds and the figure CSVs a `_std` column. The pairs are the same for every seed. With
+/// one seed (the control) there is no ± and no `_std` column.
+#[test]
+fn seeds_train_each_cell_per_seed_and_tables_show_their_spread() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = fixture("icub.csv");
+    let run = |out: &Path, seeds: &str| {
+        let o = synergy([
+            "sweep",
+            "--data",
+            s(&icub),
+            "--models",
+            "pca,original",
+            "--dz",
+            "2",
+            "--epochs",
+            "40",
+            "--pairs",
+            "4",
+            "--jobs",
+            "2",
+            "--seeds",
+            seeds,
+            "--out",
+            s(out),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        o
+    };
+    let three = dir.path().join("three");
+    let o = run(&three, "0,1,2");
+    assert!(stderr(&o).contains("sweep: 4 cells"), "{}", stderr(&o));
+    let results = std::fs::read_to_string(three.join("results.csv")).expect("results");
+    assert_eq!(results.lines().count(), 1 + 4, "{results}");
+    let rec = std::fs::read_to_string(three.join("reconstruction_icub_kl0.001.csv")).expect("csv");
+    assert_eq!(
+        rec.lines().next(),
+        Some("dz,pca,pca_std,original,original_std")
+    );
+    let row: Vec<f64> = rec
+        .lines()
+        .nth(1)
+        .expect("row")
+        .split(',')
+        .map(|v| v.parse().expect("number"))
+        .collect();
+    // PCA is deterministic and trained once: no spread; three CVAE seeds differ.
+    assert_eq!(row[2], 0.0);
+    assert!(row[4] > 0.0, "{rec}");
+    assert!(stdout(&o).contains(" ± "), "{}", stdout(&o));
+    let report = std::fs::read_to_string(three.join("report.md")).expect("report");
+    assert!(report.contains(" ± "), "{report}");
+    assert!(three
+        .join("cells/icub-original-dz2-kl0.001-s2")
+        .join("model")
+        .exists());
+    let pairs = std::fs::read_to_string(three.join("pairs_icub.csv")).expect("pairs");
+    assert_eq!(pairs.lines().filter(|l| !l.starts_with('#')).count(), 1 + 4);
+
+    let one = dir.path().join("one");
+    let o = run(&one, "0");
+    let rec = std::fs::read_to_string(one.join("reconstruction_icub_kl0.001.csv")).expect("csv");
+    assert_eq!(rec.lines().next(), Some("dz,pca,original"));
+    assert!(!stdout(&o).contains(" ± "), "{}", stdout(&o));
 }

@@ -62,16 +62,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         (None, Some(pair)) if pair.len() != 2 => bail!("--from-pair takes two grasp indices, I,J"),
         (None, Some(pair)) => {
             let (a, b) = (ds.grasp(check(pair[0])?), ds.grasp(check(pair[1])?));
-            let n = args.steps.max(2);
-            (0..n)
-                .map(|k| {
-                    let t = k as f64 / (n - 1) as f64;
-                    a.iter()
-                        .zip(b)
-                        .map(|(x, y)| (1.0 - t) * x + t * y)
-                        .collect()
-                })
-                .collect()
+            crate::regrasp::ramp(a, b, args.steps)
         }
         _ => bail!("give --grasp I, --from-pair I,J or --sequence FILE"),
     };

@@ -54,9 +54,13 @@ pub(super) struct SweepArgs {
     /// Hidden widths.
     #[arg(long, default_value = "64,64", value_delimiter = ',')]
     hidden: Vec<usize>,
-    /// Seed of training.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of training (one seed; see --seeds).
+    #[arg(long, default_value_t = 0, conflicts_with = "seeds")]
     seed: u64,
+    /// Training seeds, comma-separated: every CVAE cell is trained once per seed and the
+    /// tables show mean ± std over them, the plots error bars (PCA is trained once).
+    #[arg(long, value_delimiter = ',')]
+    seeds: Vec<u64>,
     /// Seed of the test-pair draw: the same pairs for every model of the sweep, written once
     /// as pairs_<hand>.csv.
     #[arg(long, default_value_t = 0)]
@@ -145,6 +149,11 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         models,
         dzs,
         kls: args.kl.clone(),
+        seeds: if args.seeds.is_empty() {
+            vec![args.seed]
+        } else {
+            args.seeds.clone()
+        },
         train,
         metric_weights: (args.w_dz, args.w_cz),
         eval: EvalSettings {
@@ -193,11 +202,12 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
             ),
         };
         eprintln!(
-            "[{n}/{total}] {} {} d_z={} kl={}: {what}",
+            "[{n}/{total}] {} {} d_z={} kl={} seed {}: {what}",
             c.hand,
             c.model.id(),
             c.dz,
-            c.kl
+            c.kl,
+            c.seed
         );
     })
     .map_err(anyhow::Error::msg)?;
@@ -281,30 +291,12 @@ fn figure_table(
     kl: f64,
     value: &dyn Fn(&CellResult) -> Option<f64>,
 ) -> String {
-    let csv = sweep::figure_csv(results, hand, kl, value);
-    let mut lines = csv.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(|h| format!(">{h}"))
-        .collect();
+    let (header, rows) = sweep::figure_cells(results, hand, kl, value);
+    let header: Vec<String> = header.iter().map(|h| format!(">{h}")).collect();
     let refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut t = Table::new(&refs);
-    for l in lines {
-        t.row(
-            l.split(',')
-                .map(|v| {
-                    v.parse::<f64>().map_or(v.to_string(), |x| {
-                        if x.fract() == 0.0 && x < 100.0 {
-                            format!("{x}")
-                        } else {
-                            format!("{x:.2}")
-                        }
-                    })
-                })
-                .collect(),
-        );
+    for r in rows {
+        t.row(r);
     }
     t.to_string()
 }

@@ -57,6 +57,7 @@ impl LossHistory {
                 .iter()
                 .map(|(e, t)| (*e as f64, f(t).filter(|v| *v > 0.0).map(f64::log10)))
                 .collect(),
+            spread: Vec::new(),
         };
         let series: Vec<Series> = [
             term("MSE", &|t| Some(t.mse)),

@@ -89,6 +89,7 @@ impl Run {
             model: crate::sweep::ModelSpec::parse(&self.model_label()),
             dz: self.config.dz,
             kl: self.config.weights.kl,
+            seed: self.config.seed,
         });
         cell.reconstruction_mse_deg2 = Some(ev.reconstruction.mse_deg2);
         cell.smoothness_mean = ev
