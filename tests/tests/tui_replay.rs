@@ -345,3 +345,15 @@ fn without_a_terminal_the_workbench_says_what_to_run_instead() {
         stderr(&o)
     );
 }
+
+/// A run trained with w_KL = 5 collapses: the status line and the Results screen say so in
+/// words; the default weight (the control) is not flagged.
+#[test]
+fn a_collapsed_run_is_flagged_in_the_status_line_and_the_results() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 200\nEnter\nj Enter\nC-u\ntype 5\nEnter\ns\nwait\n\
+         assert COLLAPSED: decode(μ) keeps\n4\nassert  collapsed\n\
+         3\nEnter\nC-u\ntype 0.001\nEnter\ns\nwait\nassert-not COLLAPSED: decode\ndump healthy\n";
+    let o = replay(dir.path(), script, "200x50", &[]);
+    assert_ok(&o);
+}

@@ -368,8 +368,15 @@ impl App {
                 self.error(format!("{label} failed: {e}"));
             }
             Ok(Output::Run(run)) => {
+                let collapse = match &run.evaluation.collapse {
+                    Some(c) if c.collapsed => format!(
+                        " — COLLAPSED: decode(μ) keeps {:.1} % of the within-object variance",
+                        100.0 * c.variance_kept
+                    ),
+                    _ => String::new(),
+                };
                 let text = format!(
-                    "run {} finished in {:.1} s: reconstruction MSE {:.2} deg², saved to {}",
+                    "run {} finished in {:.1} s: reconstruction MSE {:.2} deg², saved to {}{collapse}",
                     run.id,
                     elapsed.as_secs_f64(),
                     run.evaluation.reconstruction.mse_deg2,

@@ -21,7 +21,7 @@ const EXPORT: u8 = 0;
 const OPEN_SWEEP: u8 = 1;
 
 /// Column headers; from index 3 on, the columns are numbers that can be charted.
-const COLUMNS: [&str; 11] = [
+const COLUMNS: [&str; 12] = [
     "source",
     "hand",
     "model",
@@ -33,6 +33,7 @@ const COLUMNS: [&str; 11] = [
     "A*",
     "interp",
     "sim %",
+    "kept %",
 ];
 const FIRST_VALUE: usize = 5;
 
@@ -63,6 +64,7 @@ fn value(r: &CellResult, column: usize) -> Option<f64> {
             .get(Algorithm::ALL[column - 6].id())
             .copied(),
         10 => r.simulation_success_pct,
+        11 => r.variance_kept.map(|v| 100.0 * v),
         _ => None,
     }
 }
@@ -74,6 +76,12 @@ fn text(r: &ResultRow<'_>, column: usize) -> String {
         2 => r.cell.cell.model.id().to_string(),
         3 => r.cell.cell.dz.to_string(),
         4 => r.cell.cell.kl.to_string(),
+        // The within-object variance decode(μ) keeps, and the collapse flag in words.
+        11 => match (value(r.cell, column), r.cell.collapsed) {
+            (Some(v), Some(true)) => format!("{v:.1} collapsed"),
+            (Some(v), _) => format!("{v:.1}"),
+            (None, _) => "—".into(),
+        },
         _ => value(r.cell, column).map_or("—".into(), |v| format!("{v:.2}")),
     }
 }
@@ -273,6 +281,7 @@ impl ResultsScreen {
             Constraint::Length(7),
             Constraint::Length(7),
             Constraint::Length(6),
+            Constraint::Length(14),
         ];
         f.render_stateful_widget(
             Table::new(body, widths)
