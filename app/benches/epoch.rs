@@ -46,6 +46,7 @@ fn ours(d: usize, dz: usize, metric: bool) -> f64 {
         },
         seed: 0,
         early_stop: None,
+        ..TrainConfig::default()
     };
     let mut start = None;
     let mut on_event = |e: &TrainEvent| {

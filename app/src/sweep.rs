@@ -183,6 +183,13 @@ pub struct CellResult {
     /// Simulated regrasps: successes and failures by reason, when the sweep simulates.
     #[serde(default)]
     pub simulation: Option<SimulationTally>,
+    /// Epochs the CVAE trained (CVAE cells).
+    #[serde(default)]
+    pub epochs_run: Option<usize>,
+    /// Whether its training converged, i.e. stopped on a loss plateau before the epoch cap
+    /// (CVAE cells).
+    #[serde(default)]
+    pub converged: Option<bool>,
     /// Seconds the cell took.
     pub seconds: f64,
 }
@@ -204,6 +211,8 @@ impl CellResult {
             variance_kept: None,
             collapsed: None,
             simulation: None,
+            epochs_run: None,
+            converged: None,
             seconds: 0.0,
         }
     }
@@ -411,6 +420,8 @@ fn run_cell(
         variance_kept: ev.collapse.as_ref().map(|c| c.variance_kept),
         collapsed: ev.collapse.as_ref().map(|c| c.collapsed),
         simulation,
+        epochs_run: model.manifest.outcome.as_ref().map(|o| o.epochs_run),
+        converged: model.manifest.outcome.as_ref().map(|o| o.stopped_early),
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -493,11 +504,14 @@ pub fn results_csv(results: &[CellResult]) -> String {
         let c = &r.cell;
         let status = if r.error.is_some() { "failed" } else { "done" };
         s.push_str(&format!(
-            "{},{},{},{},{status},{},{},{},{}",
+            "{},{},{},{},{},{status},{},{},{},{},{},{}",
             c.hand,
             c.model.id(),
             c.dz,
             c.kl,
+            c.seed,
+            opt(r.epochs_run.map(|v| v.to_string())),
+            opt(r.converged.map(|v| v.to_string())),
             opt(r.reconstruction_mse_deg2.map(|v| v.to_string())),
             opt(r.variance_kept.map(|v| v.to_string())),
             opt(r.collapsed.map(|v| v.to_string())),

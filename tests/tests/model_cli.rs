@@ -457,3 +457,51 @@ fn a_collapsing_model_is_flagged_everywhere_and_a_healthy_one_is_not() {
         );
     }
 }
+
+/// `--early-stop` stops on a plateau of the total loss, not at the patience: a run with
+/// patience 30 goes well past epoch 30 and says it converged; with a cap too short for a
+/// plateau (the control) it runs every epoch and says so.
+#[test]
+fn early_stop_ends_on_a_plateau_and_says_whether_it_converged() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = fixture("icub.csv");
+    let run = |name: &str, epochs: &str| {
+        let out = dir.path().join(name);
+        let o = synergy([
+            "train",
+            "--data",
+            s(&icub),
+            "--out",
+            s(&out),
+            "--dz",
+            "2",
+            "--epochs",
+            epochs,
+            "--early-stop",
+            "30",
+            "--lr",
+            "1e-2",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+        )
+        .expect("JSON");
+        (stdout(&o), m["outcome"].clone())
+    };
+    let (text, outcome) = run("plateau", "20000");
+    let epochs = outcome["epochs_run"].as_u64().expect("epochs");
+    assert!(epochs > 60 && epochs < 20000, "{outcome}");
+    assert_eq!(outcome["stopped_early"], true);
+    assert!(
+        text.contains("converged: the total loss reached a plateau"),
+        "{text}"
+    );
+    let (text, outcome) = run("capped", "25");
+    assert_eq!(outcome["epochs_run"], 25);
+    assert_eq!(outcome["stopped_early"], false);
+    assert!(
+        text.contains("not converged: the epoch cap came first"),
+        "{text}"
+    );
+}

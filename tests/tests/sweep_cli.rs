@@ -53,7 +53,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let lines: Vec<&str> = results.lines().collect();
     assert_eq!(lines.len(), 13, "{results}");
     assert!(lines[0].starts_with(
-        "hand,model,dz,kl,status,reconstruction_mse_deg2,variance_kept,collapsed,pairs,smoothness_real-neighbours"
+        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,pairs,smoothness_real-neighbours"
     ));
     for col in [
         "unreachable_a-star",

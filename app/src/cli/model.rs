@@ -76,9 +76,13 @@ pub(super) struct TrainArgs {
     /// Seed for initialisation, noise and batch order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Stop when the total loss has not improved for this many epochs.
+    /// Stop on a plateau: when the total loss has not improved on its best by --min-gain
+    /// (relative) for this many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
+    /// With --early-stop: the relative improvement that counts (default 0.001 = 0.1 %).
+    #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
+    min_gain: f64,
     /// Print no progress.
     #[arg(long)]
     quiet: bool,
@@ -152,6 +156,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         },
         seed: args.seed,
         early_stop: args.early_stop,
+        min_gain: args.min_gain,
     };
     config.check().map_err(anyhow::Error::msg)?;
 
@@ -214,7 +219,13 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
                 "trained {} epochs in {:.1} s{}",
                 o.epochs_run,
                 o.seconds,
-                if o.stopped_early { " (early stop)" } else { "" }
+                if o.stopped_early {
+                    " (converged: the total loss reached a plateau)"
+                } else if args.early_stop.is_some() {
+                    " (not converged: the epoch cap came first)"
+                } else {
+                    ""
+                }
             )?;
             let mut t = Table::new(&["term", ">first epoch", ">last epoch"]);
             for (name, a, b) in term_rows(&o.first_terms, &o.final_terms) {

@@ -44,10 +44,18 @@ pub(super) struct SweepArgs {
     /// C_z weight of metric models.
     #[arg(long, default_value_t = 1.0)]
     w_cz: f64,
-    /// Training epochs per cell (1500 reaches within about 10% of the 3000-epoch
-    /// reconstruction error on the bundled iCub data).
-    #[arg(long, default_value_t = 1500)]
+    /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). On the
+    /// bundled data the plain CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and
+    /// ~3800 (Shadow); docs/results/convergence.md has the study.
+    #[arg(long, default_value_t = 4000)]
     epochs: usize,
+    /// Stop a cell's training when its total loss has not improved by --min-gain for this
+    /// many epochs (0: always run --epochs).
+    #[arg(long, value_name = "EPOCHS", default_value_t = 200)]
+    early_stop: usize,
+    /// The relative improvement on the best total loss that counts for --early-stop.
+    #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
+    min_gain: f64,
     /// Adam learning rate.
     #[arg(long, default_value_t = 3e-3)]
     lr: f64,
@@ -138,7 +146,8 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
             cz: 0.0,
         },
         seed: args.seed,
-        early_stop: None,
+        early_stop: (args.early_stop > 0).then_some(args.early_stop),
+        min_gain: args.min_gain,
     };
     train.check().map_err(anyhow::Error::msg)?;
     let jobs = args

@@ -38,8 +38,56 @@ pub struct TrainConfig {
     pub weights: LossWeights,
     /// Seed of every random choice.
     pub seed: u64,
-    /// Stop when the total loss has not improved (by 1e-6 relative) for this many epochs.
+    /// Stop when the total loss has not improved by `min_gain` (relative) on its best for
+    /// this many epochs (a plateau); `None` runs every epoch.
     pub early_stop: Option<usize>,
+    /// The relative improvement on the best total loss that resets the early-stop patience.
+    #[serde(default = "default_min_gain")]
+    pub min_gain: f64,
+}
+
+/// Default of [`TrainConfig::min_gain`]: 0.1 % of the best total loss.
+pub const DEFAULT_MIN_GAIN: f64 = 1e-3;
+
+fn default_min_gain() -> f64 {
+    DEFAULT_MIN_GAIN
+}
+
+/// Early stopping on a plateau: `patience` epochs in a row without a total loss below
+/// `best − min_gain·|best|`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plateau {
+    patience: usize,
+    min_gain: f64,
+    best: Option<f64>,
+    since_best: usize,
+}
+
+impl Plateau {
+    /// A detector with this patience and minimum relative gain.
+    pub fn new(patience: usize, min_gain: f64) -> Self {
+        Self {
+            patience,
+            min_gain,
+            best: None,
+            since_best: 0,
+        }
+    }
+
+    /// Record an epoch's loss; true when the plateau has lasted `patience` epochs.
+    pub fn observe(&mut self, loss: f64) -> bool {
+        let improved = match self.best {
+            None => true,
+            Some(b) => loss < b - self.min_gain * b.abs(),
+        };
+        if improved {
+            self.best = Some(loss);
+            self.since_best = 0;
+        } else {
+            self.since_best += 1;
+        }
+        self.since_best >= self.patience
+    }
 }
 
 impl Default for TrainConfig {
@@ -59,6 +107,7 @@ impl Default for TrainConfig {
             },
             seed: 0,
             early_stop: None,
+            min_gain: DEFAULT_MIN_GAIN,
         }
     }
 }
@@ -92,6 +141,12 @@ impl TrainConfig {
         }
         if self.early_stop == Some(0) {
             return Err("early-stop patience must be at least 1 epoch".into());
+        }
+        if !(0.0..1.0).contains(&self.min_gain) {
+            return Err(format!(
+                "min-gain must be a relative gain in 0..1, got {}",
+                self.min_gain
+            ));
         }
         Ok(())
     }
@@ -173,7 +228,8 @@ pub enum TrainError {
 pub struct TrainOutcome {
     /// Epochs actually run.
     pub epochs_run: usize,
-    /// Whether early stopping ended it.
+    /// Whether early stopping ended it: the total loss reached a plateau, i.e. training
+    /// converged (false when it ran out of epochs first, or had no early stopping).
     pub stopped_early: bool,
     /// Loss terms of the first epoch.
     pub first_terms: LossTerms,
@@ -304,8 +360,9 @@ fn train_in_pool(
     let batch_size = config.batch.unwrap_or(n).min(n);
     let mut first_terms = None;
     let mut last_terms = None;
-    let mut best = f64::INFINITY;
-    let mut since_best = 0;
+    let mut plateau = config
+        .early_stop
+        .map(|patience| Plateau::new(patience, config.min_gain));
     let mut stopped_early = false;
     let mut epochs_run = 0;
 
@@ -360,17 +417,9 @@ fn train_in_pool(
             terms: sum,
             elapsed: started.elapsed(),
         }));
-        if let Some(patience) = config.early_stop {
-            if sum.total < best - 1e-6 * best.abs() {
-                best = sum.total;
-                since_best = 0;
-            } else {
-                since_best += 1;
-                if since_best >= patience {
-                    stopped_early = true;
-                    break;
-                }
-            }
+        if plateau.as_mut().is_some_and(|p| p.observe(sum.total)) {
+            stopped_early = true;
+            break;
         }
     }
     let outcome = TrainOutcome {
@@ -501,9 +550,39 @@ mod tests {
         };
         let (_, outcome) =
             run(DMatrix::identity(2, 2), &config, &StopHandle::default()).expect("trains");
+        // It stops on a plateau, not at the patience: the loss improves for many epochs first
+        // (the old test passed while every run stopped at exactly epoch 20).
         assert!(
-            outcome.stopped_early && outcome.epochs_run < 5000,
+            outcome.stopped_early && outcome.epochs_run > 2 * 20 && outcome.epochs_run < 5000,
             "{outcome:?}"
         );
+        assert!(outcome.final_terms.total < outcome.first_terms.total / 5.0);
+    }
+
+    #[test]
+    fn plateau_waits_for_patience_epochs_without_a_real_gain() {
+        // A loss that halves for 10 epochs, then creeps down by 0.01 % per epoch: with a
+        // minimum gain of 0.1 % and patience 5 it stops 5 epochs into the creep.
+        let mut p = Plateau::new(5, 1e-3);
+        let mut loss = 1.0;
+        let mut stopped_at = None;
+        for epoch in 1..=100 {
+            loss *= if epoch <= 10 { 0.5 } else { 0.9999 };
+            if p.observe(loss) {
+                stopped_at = Some(epoch);
+                break;
+            }
+        }
+        assert_eq!(stopped_at, Some(15));
+        // A loss that keeps improving by 1 % never stops.
+        let mut p = Plateau::new(5, 1e-3);
+        assert!(!(1..=1000).any(|k| p.observe(0.99f64.powi(k))));
+        // Noise below the gain does not reset the patience: 0.05 % up and down.
+        let mut p = Plateau::new(3, 1e-3);
+        let seen: Vec<bool> = [1.0, 0.9995, 1.0004, 0.9996]
+            .iter()
+            .map(|&l| p.observe(l))
+            .collect();
+        assert_eq!(seen, vec![false, false, false, true]);
     }
 }
