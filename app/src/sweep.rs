@@ -485,7 +485,7 @@ pub fn run(
 /// The results table: one row per cell.
 pub fn results_csv(results: &[CellResult]) -> String {
     let mut s = String::from(
-        "hand,model,dz,kl,status,reconstruction_mse_deg2,variance_kept,collapsed,pairs",
+        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,pairs",
     );
     for prefix in [
         "smoothness",

@@ -55,6 +55,14 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     assert!(lines[0].starts_with(
         "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,pairs,smoothness_real-neighbours"
     ));
+    let width = lines[0].split(',').count();
+    for l in &lines {
+        assert_eq!(
+            l.split(',').count(),
+            width,
+            "a row without the header's columns: {l}"
+        );
+    }
     for col in [
         "unreachable_a-star",
         "off_target_a-star",
