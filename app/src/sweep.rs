@@ -183,6 +183,12 @@ pub struct CellResult {
     /// Simulated regrasps: successes and failures by reason, when the sweep simulates.
     #[serde(default)]
     pub simulation: Option<SimulationTally>,
+    /// Silhouette of μ by object.
+    #[serde(default)]
+    pub silhouette_object: Option<f64>,
+    /// Silhouette of μ by grasp type.
+    #[serde(default)]
+    pub silhouette_grasp_type: Option<f64>,
     /// Epochs the CVAE trained (CVAE cells).
     #[serde(default)]
     pub epochs_run: Option<usize>,
@@ -211,6 +217,8 @@ impl CellResult {
             variance_kept: None,
             collapsed: None,
             simulation: None,
+            silhouette_object: None,
+            silhouette_grasp_type: None,
             epochs_run: None,
             converged: None,
             seconds: 0.0,
@@ -420,6 +428,8 @@ fn run_cell(
         variance_kept: ev.collapse.as_ref().map(|c| c.variance_kept),
         collapsed: ev.collapse.as_ref().map(|c| c.collapsed),
         simulation,
+        silhouette_object: ev.clustering.by_object,
+        silhouette_grasp_type: ev.clustering.by_grasp_type,
         epochs_run: model.manifest.outcome.as_ref().map(|o| o.epochs_run),
         converged: model.manifest.outcome.as_ref().map(|o| o.stopped_early),
         seconds: started.elapsed().as_secs_f64(),
@@ -485,7 +495,7 @@ pub fn run(
 /// The results table: one row per cell.
 pub fn results_csv(results: &[CellResult]) -> String {
     let mut s = String::from(
-        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,pairs",
+        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs",
     );
     for prefix in [
         "smoothness",
@@ -504,7 +514,7 @@ pub fn results_csv(results: &[CellResult]) -> String {
         let c = &r.cell;
         let status = if r.error.is_some() { "failed" } else { "done" };
         s.push_str(&format!(
-            "{},{},{},{},{},{status},{},{},{},{},{},{}",
+            "{},{},{},{},{},{status},{},{},{},{},{},{},{},{}",
             c.hand,
             c.model.id(),
             c.dz,
@@ -515,6 +525,8 @@ pub fn results_csv(results: &[CellResult]) -> String {
             opt(r.reconstruction_mse_deg2.map(|v| v.to_string())),
             opt(r.variance_kept.map(|v| v.to_string())),
             opt(r.collapsed.map(|v| v.to_string())),
+            opt(r.silhouette_object.map(|v| v.to_string())),
+            opt(r.silhouette_grasp_type.map(|v| v.to_string())),
             r.pairs
         ));
         for map in [
@@ -724,6 +736,16 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     Box::new(|r: &CellResult| r.variance_kept.map(|v| 100.0 * v)),
                 ));
             }
+            charts.push((
+                "silhouette_object".into(),
+                "silhouette of μ by object (1 = tight separate groups, 0 = none)".into(),
+                Box::new(|r: &CellResult| r.silhouette_object),
+            ));
+            charts.push((
+                "silhouette_grasp_type".into(),
+                "silhouette of μ by grasp type".into(),
+                Box::new(|r: &CellResult| r.silhouette_grasp_type),
+            ));
             for a in Algorithm::ALL {
                 let id = a.id().to_string();
                 let on = id.clone();

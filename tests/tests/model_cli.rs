@@ -438,6 +438,7 @@ fn a_collapsing_model_is_flagged_everywhere_and_a_healthy_one_is_not() {
         );
         let info = stdout(&synergy(["model", "info", s(&out)]));
         assert_eq!(info.contains("COLLAPSED"), collapsed, "{info}");
+        assert!(info.contains("silhouette of μ"), "{info}");
         let o = synergy([
             "eval",
             "--model",
@@ -451,6 +452,8 @@ fn a_collapsing_model_is_flagged_everywhere_and_a_healthy_one_is_not() {
         let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
         assert_eq!(v["collapse"]["collapsed"].as_bool(), Some(collapsed), "{v}");
         let kept = v["collapse"]["variance_kept"].as_f64().expect("share");
+        let by_object = v["clustering"]["by_object"].as_f64().expect("silhouette");
+        assert!((-1.0..=1.0).contains(&by_object), "{by_object}");
         assert!(
             if collapsed { kept < 0.05 } else { kept > 0.5 },
             "{name}: {kept}"

@@ -53,7 +53,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let lines: Vec<&str> = results.lines().collect();
     assert_eq!(lines.len(), 13, "{results}");
     assert!(lines[0].starts_with(
-        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,pairs,smoothness_real-neighbours"
+        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs,smoothness_real-neighbours"
     ));
     let width = lines[0].split(',').count();
     for l in &lines {
@@ -92,8 +92,8 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(
         report.matches("## Figure ").count(),
-        34,
-        "2 hands × (reconstruction + variance kept + 4 algorithms × (all, on target, left out) + 3 models' smoothness)"
+        38,
+        "2 hands × (reconstruction + variance kept + 2 silhouettes + 4 algorithms × (all, on target, left out) + 3 models' smoothness)"
     );
     assert!(report.contains("## Collapse diagnostics"), "{report}");
     assert!(out.join("model_original_shadow_kl0.001.png").exists());

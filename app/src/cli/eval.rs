@@ -113,6 +113,7 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
     if let Some(c) = &ev.collapse {
         let _ = writeln!(s, "{}", c.text());
     }
+    let _ = writeln!(s, "{}", ev.clustering.text());
     let pairs = ev
         .pairs
         .iter()

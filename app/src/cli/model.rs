@@ -209,6 +209,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             "reconstruction_mse_deg2": m.reconstruction_mse_deg2,
             "data_variance_deg2": variance,
             "collapse": m.collapse,
+            "clustering": m.clustering,
             "outcome": m.outcome, "seconds": started.elapsed().as_secs_f64(),
         });
         writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
@@ -241,6 +242,9 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             variance
         )?;
         if let Some(c) = &m.collapse {
+            writeln!(out, "{}", c.text())?;
+        }
+        if let Some(c) = &m.clustering {
             writeln!(out, "{}", c.text())?;
         }
         writeln!(
@@ -586,6 +590,9 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
     )?;
     if let Some(c) = &m.collapse {
         writeln!(out, "  collapse        {}", c.text())?;
+    }
+    if let Some(c) = &m.clustering {
+        writeln!(out, "  clustering      {}", c.text())?;
     }
     writeln!(out, "  written by      synergy {}", m.code_version)?;
     Ok(Status::Done)

@@ -1,6 +1,7 @@
 //! Evaluation of a synergy model: reconstruction error and the accumulated smoothness of
 //! regrasp paths between same-object grasp pairs (thesis chapter 5).
 
+pub mod cluster;
 pub mod paths;
 pub mod stats;
 
@@ -259,6 +260,8 @@ pub struct Evaluation {
     pub summary: BTreeMap<Algorithm, AlgorithmSummary>,
     /// Whether decode(μ, c) collapsed (see [`crate::model::collapse`]).
     pub collapse: Option<crate::model::collapse::Collapse>,
+    /// How μ clusters by object and by grasp type (silhouette scores).
+    pub clustering: cluster::Clustering,
     /// Every pair's result.
     pub pairs: Vec<PairResult>,
 }
@@ -337,7 +340,9 @@ pub fn evaluate(
         summary.insert(alg, s);
     }
     let collapse = crate::model::collapse::diagnose(model, dataset)?;
+    let clustering = cluster::Clustering::of(&z, dataset.labels());
     Ok(Evaluation {
+        clustering,
         settings: settings.clone(),
         reconstruction,
         smoothness,

@@ -97,6 +97,9 @@ pub struct Manifest {
     /// Collapse diagnostics on the training data (CVAE only; absent in older manifests).
     #[serde(default)]
     pub collapse: Option<crate::model::collapse::Collapse>,
+    /// Silhouette scores of μ on the training data (absent in older manifests).
+    #[serde(default)]
+    pub clustering: Option<crate::eval::cluster::Clustering>,
     /// SHA-256 (hex) of `weights.safetensors`.
     pub weights_sha256: String,
     /// The workbench version that wrote it.

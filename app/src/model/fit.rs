@@ -167,6 +167,7 @@ pub fn fit(
         },
         reconstruction_mse_deg2: f64::NAN,
         collapse: None,
+        clustering: None,
         weights_sha256: String::new(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
@@ -176,6 +177,8 @@ pub fn fit(
         .mse_deg2;
     trained.manifest.collapse =
         crate::model::collapse::diagnose(&trained, dataset).map_err(FitError::Model)?;
+    let mu = trained.encode_dataset(dataset).map_err(FitError::Model)?.mu;
+    trained.manifest.clustering = Some(crate::eval::cluster::Clustering::of(&mu, dataset.labels()));
     Ok(trained)
 }
 

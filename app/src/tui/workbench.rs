@@ -108,6 +108,8 @@ impl Run {
         }
         cell.variance_kept = ev.collapse.as_ref().map(|c| c.variance_kept);
         cell.collapsed = ev.collapse.as_ref().map(|c| c.collapsed);
+        cell.silhouette_object = ev.clustering.by_object;
+        cell.silhouette_grasp_type = ev.clustering.by_grasp_type;
         cell.seconds = self.seconds;
         cell
     }
