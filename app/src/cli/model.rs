@@ -80,6 +80,14 @@ pub(super) struct TrainArgs {
     /// (relative) for this many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
+    /// The reconstruction term: `mean` over grasps and joints, or the thesis' `sum` over joints
+    /// (mean over grasps), under which w_KL = 1 is the ordinary ELBO.
+    #[arg(long, value_enum, default_value = "mean")]
+    reconstruction: crate::model::train::Reconstruction,
+    /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
+    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given.
+    #[arg(long, value_enum, default_value = "none")]
+    metric_scale: crate::model::train::MetricScale,
     /// With --early-stop: the relative improvement that counts (default 0.001 = 0.1 %).
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
     min_gain: f64,
@@ -157,6 +165,8 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         seed: args.seed,
         early_stop: args.early_stop,
         min_gain: args.min_gain,
+        metric_scale: args.metric_scale,
+        reconstruction: args.reconstruction,
     };
     config.check().map_err(anyhow::Error::msg)?;
 
@@ -551,8 +561,16 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
     if let Some(me) = &m.metric {
         writeln!(
             out,
-            "  metric          {} {} {:?} (codes: {})",
-            me.name, me.version, me.params, me.codes
+            "  metric          {} {} {:?} (codes: {}; G scale: {})",
+            me.name,
+            me.version,
+            me.params,
+            me.codes,
+            match me.scale {
+                crate::model::train::MetricScale::None => "as given".to_string(),
+                crate::model::train::MetricScale::Unit =>
+                    format!("unit, the metric's G divided by {:.4}", me.scale_divisor),
+            }
         )?;
         for row in &me.g {
             let cells: Vec<String> = row.iter().map(|v| format!("{v:9.4}")).collect();

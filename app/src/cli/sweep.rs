@@ -53,6 +53,14 @@ pub(super) struct SweepArgs {
     /// many epochs (0: always run --epochs).
     #[arg(long, value_name = "EPOCHS", default_value_t = 200)]
     early_stop: usize,
+    /// The reconstruction term: `mean` over grasps and joints, or the thesis' `sum` over joints
+    /// (mean over grasps), under which w_KL = 1 is the ordinary ELBO.
+    #[arg(long, value_enum, default_value = "mean")]
+    reconstruction: crate::model::train::Reconstruction,
+    /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
+    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given.
+    #[arg(long, value_enum, default_value = "none")]
+    metric_scale: crate::model::train::MetricScale,
     /// The relative improvement on the best total loss that counts for --early-stop.
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
     min_gain: f64,
@@ -148,6 +156,8 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         seed: args.seed,
         early_stop: (args.early_stop > 0).then_some(args.early_stop),
         min_gain: args.min_gain,
+        metric_scale: args.metric_scale,
+        reconstruction: args.reconstruction,
     };
     train.check().map_err(anyhow::Error::msg)?;
     let jobs = args

@@ -48,6 +48,17 @@ pub struct MetricRecord {
     pub source: Option<String>,
     /// Set when the metric's G was not positive definite and was projected: what was done.
     pub projection: Option<String>,
+    /// How the host rescaled the metric's G (`none`, or `unit`: divided by its mean
+    /// eigenvalue); absent in older manifests.
+    #[serde(default)]
+    pub scale: crate::model::train::MetricScale,
+    /// What G was divided by (1 when not rescaled).
+    #[serde(default = "one")]
+    pub scale_divisor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The dataset a model was trained on.

@@ -112,6 +112,7 @@ pub fn fit(
             };
             let g = metric.tensor(&input, config.dz).map_err(metric_error)?;
             let (g, projection) = check_or_project(g, config.dz, strict).map_err(metric_error)?;
+            let (g, scale_divisor) = config.metric_scale.apply(&g);
             if let Some(w) = &projection {
                 on_event(&TrainEvent::Warning(format!(
                     "metric '{}': {w}",
@@ -133,6 +134,8 @@ pub fn fit(
                 codes: "mu".into(),
                 source: metric.source(),
                 projection,
+                scale: config.metric_scale,
+                scale_divisor,
             };
             let sizes = cvae.sizes().clone();
             let conditions = cvae.conditions().to_vec();

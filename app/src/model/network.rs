@@ -299,12 +299,15 @@ pub struct LossTerms {
 /// contributes at most 1e-10 and no gradient).
 const SQRT_EPS: f32 = 1e-10;
 
-/// The full loss on a batch, with the tape for backward, and each term's value.
+/// The full loss on a batch, with the tape for backward, and each term's value. The
+/// reconstruction term enters the total as `recon_factor` × the per-element MSE: 1 for the
+/// mean over grasps and joints, D for the thesis' sum over joints (mean over grasps).
 pub(crate) fn loss(
     net: &Network,
     batch: &Batch,
     g: &MetricTensors,
     w: &LossWeights,
+    recon_factor: f64,
 ) -> (Scalar<Taped>, LossTerms) {
     let x_t = batch.x.clone().leaky_traced();
     let c_enc = batch.c.clone().leaky_traced();
@@ -325,7 +328,7 @@ pub(crate) fn loss(
         cz: None,
         total: 0.0,
     };
-    let mut total = mse;
+    let mut total = mse * (recon_factor as f32);
     if w.dz != 0.0 {
         let dz = pairwise_term(&mu, g, batch);
         terms.dz = Some(f64::from(dz.array()));
@@ -457,7 +460,7 @@ mod tests {
     #[test]
     fn gradients_match_finite_differences() {
         let (mut net, batch, g) = problem();
-        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS);
+        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS, 1.0);
         assert!(terms.dz.is_some() && terms.cz.is_some());
         let mut grads = loss.backward();
         let analytic: Vec<Vec<f32>> = net
@@ -479,7 +482,7 @@ mod tests {
                     let mut v = base.clone();
                     v[e] += delta;
                     set(&mut net.params()[k].1, &v);
-                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS);
+                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS, 1.0);
                     f64::from(l.array())
                 };
                 let fd = (eval(h) - eval(-h)) / (2.0 * f64::from(h));
@@ -510,6 +513,7 @@ mod tests {
                 dz: 1.0,
                 cz: 1.0,
             },
+            1.0,
         );
         let (mu, logvar) = net.encode(batch.x.clone(), batch.c.clone());
         let (mu, lv, d) = (mu.as_vec(), logvar.as_vec(), batch.dist.as_vec());
@@ -538,5 +542,34 @@ mod tests {
             / n as f64;
         assert!((terms.kl - kl).abs() < 1e-5, "{} vs {kl}", terms.kl);
         assert!(terms.mse > 0.0 && terms.total > terms.mse);
+        // The summed reconstruction term, by hand: Σ over grasps and joints of (x̂ − x)² / n,
+        // with x̂ decoded from z = μ + σ ε; with only it weighted, the total is that sum.
+        let (_, summed) = loss(
+            &net,
+            &batch,
+            &g,
+            &LossWeights {
+                kl: 0.0,
+                dz: 0.0,
+                cz: 0.0,
+            },
+            batch.x.shape().1 as f64,
+        );
+        let (mu_t, logvar_t) = net.encode(batch.x.clone(), batch.c.clone());
+        let z = mu_t + (logvar_t * 0.5).exp() * batch.eps.clone();
+        let x_hat = net.decode(z, batch.c.clone()).as_vec();
+        let x = batch.x.as_vec();
+        let by_hand: f64 = x_hat
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| f64::from(a - b).powi(2))
+            .sum::<f64>()
+            / n as f64;
+        assert!(
+            (summed.total - by_hand).abs() < 1e-5 * by_hand.max(1.0),
+            "{} vs {by_hand}",
+            summed.total
+        );
+        assert!((summed.mse * x.len() as f64 / n as f64 - by_hand).abs() < 1e-5);
     }
 }

@@ -44,6 +44,79 @@ pub struct TrainConfig {
     /// The relative improvement on the best total loss that resets the early-stop patience.
     #[serde(default = "default_min_gain")]
     pub min_gain: f64,
+    /// How the host rescales the metric's G before training.
+    #[serde(default)]
+    pub metric_scale: MetricScale,
+    /// How the reconstruction term is reduced (absent in older manifests: `mean`).
+    #[serde(default)]
+    pub reconstruction: Reconstruction,
+}
+
+/// The reconstruction term of the loss, on the [0, 1]-scaled grasps.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reconstruction {
+    /// The mean over grasps and joints of (x̂ − x)².
+    #[default]
+    Mean,
+    /// The thesis' −E[log p(x | z, c)] up to a constant: Σ over joints of (x̂ − x)², mean over
+    /// grasps (a Gaussian decoder with variance ½), so w_KL = 1 is the ordinary ELBO.
+    Sum,
+}
+
+impl Reconstruction {
+    /// The factor on the per-element MSE for `d` joints.
+    pub fn factor(self, d: usize) -> f64 {
+        match self {
+            Reconstruction::Mean => 1.0,
+            Reconstruction::Sum => d as f64,
+        }
+    }
+}
+
+/// How the host rescales a metric's G before training.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum MetricScale {
+    /// Use G as the metric gives it.
+    #[default]
+    None,
+    /// Divide G by its mean eigenvalue (trace / d_z): the metric sets the shape, w_Dz and
+    /// w_Cz the strength.
+    Unit,
+}
+
+impl MetricScale {
+    /// Apply to `g`; returns the rescaled G and the divisor used (1 for `None`).
+    pub fn apply(self, g: &nalgebra::DMatrix<f64>) -> (nalgebra::DMatrix<f64>, f64) {
+        match self {
+            MetricScale::None => (g.clone(), 1.0),
+            MetricScale::Unit => {
+                let mean_eigenvalue = g.trace() / g.nrows().max(1) as f64;
+                (g / mean_eigenvalue, mean_eigenvalue)
+            }
+        }
+    }
 }
 
 /// Default of [`TrainConfig::min_gain`]: 0.1 % of the best total loss.
@@ -108,6 +181,8 @@ impl Default for TrainConfig {
             seed: 0,
             early_stop: None,
             min_gain: DEFAULT_MIN_GAIN,
+            metric_scale: MetricScale::None,
+            reconstruction: Reconstruction::Mean,
         }
     }
 }
@@ -397,7 +472,13 @@ fn train_in_pool(
                     &fresh
                 }
             };
-            let (loss, terms) = network::loss(&model.net, batch, &metric, &config.weights);
+            let (loss, terms) = network::loss(
+                &model.net,
+                batch,
+                &metric,
+                &config.weights,
+                config.reconstruction.factor(d),
+            );
             check_finite(epoch, &terms)?;
             let mut grads = loss.backward();
             adam.step(model.net.params(), &mut grads);
@@ -557,6 +638,21 @@ mod tests {
             "{outcome:?}"
         );
         assert!(outcome.final_terms.total < outcome.first_terms.total / 5.0);
+    }
+
+    #[test]
+    fn unit_scale_divides_g_by_its_mean_eigenvalue() {
+        // Eigenvalues of [[5, 1], [1, 3]]: 4 ± √2, mean 4 = trace / 2.
+        let g = DMatrix::from_row_slice(2, 2, &[5.0, 1.0, 1.0, 3.0]);
+        let (u, d) = MetricScale::Unit.apply(&g);
+        assert_eq!(d, 4.0);
+        assert_eq!(u, DMatrix::from_row_slice(2, 2, &[1.25, 0.25, 0.25, 0.75]));
+        let eig = u.clone().symmetric_eigen().eigenvalues;
+        assert!((eig.sum() / 2.0 - 1.0).abs() < 1e-12);
+        // The shape is kept: the same eigenvectors, eigenvalue ratios unchanged.
+        let e0 = g.clone().symmetric_eigen().eigenvalues;
+        assert!(((e0[0] / e0[1]) - (eig[0] / eig[1])).abs() < 1e-12);
+        assert_eq!(MetricScale::None.apply(&g), (g, 1.0));
     }
 
     #[test]
