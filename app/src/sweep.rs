@@ -149,6 +149,12 @@ pub struct CellResult {
     pub cell: Cell,
     /// `None` when it succeeded, else the error.
     pub error: Option<String>,
+    /// The cell's key ([`cell_key`]).
+    #[serde(default)]
+    pub key: String,
+    /// The dataset file it was trained and evaluated on.
+    #[serde(default)]
+    pub dataset: String,
     /// Reconstruction MSE, degrees².
     pub reconstruction_mse_deg2: Option<f64>,
     /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
@@ -206,6 +212,8 @@ impl CellResult {
         Self {
             cell,
             error: None,
+            key: String::new(),
+            dataset: String::new(),
             reconstruction_mse_deg2: None,
             smoothness_mean: BTreeMap::new(),
             simulation_success_pct: None,
@@ -301,15 +309,54 @@ pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
     out
 }
 
+/// The key of a cell in a plan: the SHA-256 (hex) of everything that determines its result
+/// (the cell, the dataset's content, every training and evaluation setting, the metric's
+/// name, version and parameters, whether it simulates, the code version). A cell's folder
+/// carries the key's first 12 digits, so a changed setting or dataset never reuses a result.
+pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
+    use sha2::Digest as _;
+    let mut train = plan.train.clone();
+    train.dz = cell.dz;
+    train.seed = cell.seed;
+    let metric = match &cell.model {
+        ModelSpec::Metric(name) => plan
+            .metrics
+            .get(name)
+            .map(|m| serde_json::json!([m.name(), m.version(), m.params()])),
+        _ => None,
+    };
+    // PCA depends on no training setting.
+    let train = (cell.model != ModelSpec::Pca).then_some(train);
+    let what = serde_json::json!({
+        "cell": cell,
+        "dataset": ds.content_hash(),
+        "train": train,
+        "metric_weights": (cell.model != ModelSpec::Pca).then_some(plan.metric_weights),
+        "eval": plan.eval,
+        "simulate": plan.simulate,
+        "metric": metric,
+        "code": env!("CARGO_PKG_VERSION"),
+    });
+    sha2::Sha256::digest(what.to_string().as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// A cell's folder name: its id and the start of its key.
+pub fn cell_folder(cell: &Cell, key: &str) -> String {
+    format!("{}-{}", cell.id(), &key[..12.min(key.len())])
+}
+
 /// The file that marks a cell finished.
 pub const CELL_FILE: &str = "cell.json";
 
-/// A finished cell's result, if its folder has one that succeeded.
-pub fn finished(dir: &Path) -> Option<CellResult> {
+/// A finished cell's result, if its folder has one that succeeded under `key`.
+pub fn finished(dir: &Path, key: &str) -> Option<CellResult> {
     let text = std::fs::read_to_string(dir.join(CELL_FILE)).ok()?;
     serde_json::from_str::<CellResult>(&text)
         .ok()
-        .filter(|r| r.error.is_none())
+        .filter(|r| r.error.is_none() && r.key == key)
 }
 
 fn run_cell(
@@ -417,6 +464,8 @@ fn run_cell(
     Ok(CellResult {
         cell: cell.clone(),
         error: None,
+        key: String::new(),
+        dataset: String::new(),
         reconstruction_mse_deg2: Some(ev.reconstruction.mse_deg2),
         smoothness_mean,
         simulation_success_pct,
@@ -455,12 +504,13 @@ pub fn run(
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some((k, cell)) = cells.get(i) else { break };
-                let dir = out.join("cells").join(cell.id());
-                let (result, skipped) = match finished(&dir) {
+                let (file, ds) = &plan.datasets[*k];
+                let key = cell_key(plan, ds, cell);
+                let dir = out.join("cells").join(cell_folder(cell, &key));
+                let (result, skipped) = match finished(&dir, &key) {
                     Some(r) => (r, true),
                     None => {
-                        let (file, ds) = &plan.datasets[*k];
-                        let r =
+                        let mut r =
                             run_cell(plan, file, ds, cell, &dir).unwrap_or_else(|e| CellResult {
                                 cell: cell.clone(),
                                 error: Some(e),
@@ -468,6 +518,8 @@ pub fn run(
                                 seconds: 0.0,
                                 ..CellResult::empty(cell.clone())
                             });
+                        r.key = key;
+                        r.dataset = file.display().to_string();
                         let _ = std::fs::create_dir_all(&dir);
                         if let Ok(text) = serde_json::to_string_pretty(&r) {
                             let _ = crate::dataset::write_atomically(
@@ -495,7 +547,7 @@ pub fn run(
 /// The results table: one row per cell.
 pub fn results_csv(results: &[CellResult]) -> String {
     let mut s = String::from(
-        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs",
+        "hand,dataset,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs",
     );
     for prefix in [
         "smoothness",
@@ -514,8 +566,9 @@ pub fn results_csv(results: &[CellResult]) -> String {
         let c = &r.cell;
         let status = if r.error.is_some() { "failed" } else { "done" };
         s.push_str(&format!(
-            "{},{},{},{},{},{status},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{status},{},{},{},{},{},{},{},{}",
             c.hand,
+            r.dataset.replace([',', '\n'], ";"),
             c.model.id(),
             c.dz,
             c.kl,
@@ -839,7 +892,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
         for r in failed {
             md.push_str(&format!(
                 "- `{}`: {}\n",
-                r.cell.id(),
+                cell_folder(&r.cell, &r.key),
                 r.error.as_deref().unwrap_or("")
             ));
         }
@@ -864,7 +917,7 @@ fn collapse_section(results: &[CellResult]) -> String {
     for r in flagged {
         md.push_str(&format!(
             "- `{}`: keeps {:.1} %\n",
-            r.cell.id(),
+            cell_folder(&r.cell, &r.key),
             100.0 * r.variance_kept.unwrap_or(0.0)
         ));
     }

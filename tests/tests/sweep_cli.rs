@@ -9,6 +9,22 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
 
+/// The folder of the cell whose id is `id` (the folder adds the start of the cell's key).
+fn cell_dir(out: &Path, id: &str) -> std::path::PathBuf {
+    let found: Vec<_> = std::fs::read_dir(out.join("cells"))
+        .expect("cells")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&format!("{id}-")))
+        })
+        .collect();
+    assert_eq!(found.len(), 1, "{id}: {found:?}");
+    found[0].clone()
+}
+
 #[test]
 fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -53,7 +69,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     let lines: Vec<&str> = results.lines().collect();
     assert_eq!(lines.len(), 13, "{results}");
     assert!(lines[0].starts_with(
-        "hand,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs,smoothness_real-neighbours"
+        "hand,dataset,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs,smoothness_real-neighbours"
     ));
     let width = lines[0].split(',').count();
     for l in &lines {
@@ -79,7 +95,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(rec.lines().count(), 3);
     assert!(out.join("smoothness_icub_a-star_kl0.001.csv").exists());
-    let cell = out.join("cells").join("shadow-original-dz2-kl0.001-s0");
+    let cell = cell_dir(&out, "shadow-original-dz2-kl0.001-s0");
     assert!(
         cell.join("model").join("manifest.json").exists() && cell.join("evaluation.json").exists()
     );
@@ -98,7 +114,8 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     assert!(report.contains("## Collapse diagnostics"), "{report}");
     assert!(out.join("model_original_shadow_kl0.001.png").exists());
     assert!(
-        report.contains("- `icub-pca-dz10-kl0.001-s0`: PCA: PCA latent size must be 1..=9"),
+        report.contains("- `icub-pca-dz10-kl0.001-s0-")
+            && report.contains("`: PCA: PCA latent size must be 1..=9"),
         "{report}"
     );
     let png = out.join("smoothness_a-star_shadow_kl0.001.png");
@@ -125,7 +142,7 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
         .and_then(|m| m.modified())
         .expect("mtime");
     // An interrupted cell (no cell.json) is run again too.
-    let half = out.join("cells").join("icub-original-dz2-kl0.001-s0");
+    let half = cell_dir(&out, "icub-original-dz2-kl0.001-s0");
     std::fs::remove_file(half.join("cell.json")).expect("remove");
     let o = synergy(args);
     let err = stderr(&o);
@@ -214,8 +231,7 @@ fn seeds_train_each_cell_per_seed_and_tables_show_their_spread() {
     assert!(stdout(&o).contains(" ± "), "{}", stdout(&o));
     let report = std::fs::read_to_string(three.join("report.md")).expect("report");
     assert!(report.contains(" ± "), "{report}");
-    assert!(three
-        .join("cells/icub-original-dz2-kl0.001-s2")
+    assert!(cell_dir(&three, "icub-original-dz2-kl0.001-s2")
         .join("model")
         .exists());
     let pairs = std::fs::read_to_string(three.join("pairs_icub.csv")).expect("pairs");
@@ -226,4 +242,84 @@ fn seeds_train_each_cell_per_seed_and_tables_show_their_spread() {
     let rec = std::fs::read_to_string(one.join("reconstruction_icub_kl0.001.csv")).expect("csv");
     assert_eq!(rec.lines().next(), Some("dz,pca,original"));
     assert!(!stdout(&o).contains(" ± "), "{}", stdout(&o));
+}
+
+/// A cell is reused only when everything that determines it is the same: rerunning a folder
+/// with other epochs retrains every CVAE cell (PCA, which has no epochs, is reused), and two
+/// datasets of one hand get their own cells and rows.
+#[test]
+fn resume_never_reuses_a_cell_whose_settings_or_data_changed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("sweep");
+    let icub = fixture("icub.csv");
+    let run = |data: &[&Path], epochs: &str| {
+        let mut args = vec!["sweep".to_string()];
+        for d in data {
+            args.extend(["--data".to_string(), s(d).to_string()]);
+        }
+        args.extend(
+            [
+                "--models",
+                "pca,original",
+                "--dz",
+                "2",
+                "--epochs",
+                epochs,
+                "--pairs",
+                "4",
+                "--jobs",
+                "2",
+                "--out",
+                s(&out),
+            ]
+            .map(String::from),
+        );
+        let o = synergy(args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        stderr(&o)
+    };
+    run(&[&icub], "20");
+    let err = run(&[&icub], "20");
+    assert_eq!(err.matches("already done").count(), 2, "{err}");
+    let err = run(&[&icub], "30");
+    assert_eq!(
+        err.matches("already done").count(),
+        1,
+        "only PCA is reused: {err}"
+    );
+    assert!(
+        err.contains("icub original d_z=2 kl=0.001 seed 0: MSE"),
+        "{err}"
+    );
+
+    // Another dataset of the same hand: a third of the rows left out.
+    let text = std::fs::read_to_string(&icub).expect("fixture");
+    let other = dir.path().join("other.csv");
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(k, _)| *k == 0 || k % 3 != 0)
+        .map(|(_, l)| l)
+        .collect();
+    std::fs::write(&other, kept.join("\n") + "\n").expect("write");
+    let err = run(&[&icub, &other], "30");
+    assert_eq!(err.matches("already done").count(), 2, "{err}");
+    let results = std::fs::read_to_string(out.join("results.csv")).expect("results");
+    let rows: Vec<&str> = results.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{results}");
+    assert_eq!(
+        rows.iter().filter(|r| r.contains("other.csv")).count(),
+        2,
+        "{results}"
+    );
+    let pca_folders = std::fs::read_dir(out.join("cells"))
+        .expect("cells")
+        .flatten()
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with("icub-pca-dz2-kl0.001-s0-")
+        })
+        .count();
+    assert_eq!(pca_folders, 2);
 }
