@@ -85,8 +85,10 @@ pub(super) struct TrainArgs {
     #[arg(long, value_enum, default_value = "mean")]
     reconstruction: crate::model::train::Reconstruction,
     /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
-    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given.
-    #[arg(long, value_enum, default_value = "none")]
+    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
+    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
+    /// latent sizes (docs/results/metric-scale.md).
+    #[arg(long, value_enum, default_value = "unit")]
     metric_scale: crate::model::train::MetricScale,
     /// With --early-stop: the relative improvement that counts (default 0.001 = 0.1 %).
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]

@@ -58,8 +58,10 @@ pub(super) struct SweepArgs {
     #[arg(long, value_enum, default_value = "mean")]
     reconstruction: crate::model::train::Reconstruction,
     /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
-    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given.
-    #[arg(long, value_enum, default_value = "none")]
+    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
+    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
+    /// latent sizes (docs/results/metric-scale.md).
+    #[arg(long, value_enum, default_value = "unit")]
     metric_scale: crate::model::train::MetricScale,
     /// The relative improvement on the best total loss that counts for --early-stop.
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]

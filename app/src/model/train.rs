@@ -84,7 +84,8 @@ impl Reconstruction {
     }
 }
 
-/// How the host rescales a metric's G before training.
+/// How the host rescales a metric's G before training. Training defaults to `Unit`
+/// ([`TrainConfig::default`], the CLI); `None` is what a manifest without the field means.
 #[derive(
     Debug,
     Clone,
@@ -165,7 +166,7 @@ impl Plateau {
 
 impl Default for TrainConfig {
     /// d_z = 3, hidden 64×2, 1000 epochs, lr 3e-3, full batch, w_KL = 1e-3, no metric terms,
-    /// seed 0, no early stop.
+    /// seed 0, no early stop, G rescaled to unit mean eigenvalue, mean reconstruction term.
     fn default() -> Self {
         Self {
             dz: 3,
@@ -181,7 +182,7 @@ impl Default for TrainConfig {
             seed: 0,
             early_stop: None,
             min_gain: DEFAULT_MIN_GAIN,
-            metric_scale: MetricScale::None,
+            metric_scale: MetricScale::Unit,
             reconstruction: Reconstruction::Mean,
         }
     }
