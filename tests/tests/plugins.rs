@@ -340,13 +340,47 @@ fn training_with_each_metric_records_the_plugin_and_g() {
         let g = m["metric"]["g"].as_array().expect("g");
         assert_eq!(g.len(), 2);
         assert_eq!(g[0][1], g[1][0]);
-        assert_ne!(
-            g[0][0],
-            serde_json::json!(1.0),
-            "{name}: G should not be the identity"
-        );
         assert!(m["metric"]["params"]["alpha"].is_number());
         assert!(m["metric"]["projection"].is_null());
+        // The default unit scale: the recorded G has mean eigenvalue (trace / d_z) 1, and the
+        // divisor is the plugin's own mean eigenvalue.
+        assert_eq!(m["metric"]["scale"], "unit");
+        let trace = g[0][0].as_f64().expect("g") + g[1][1].as_f64().expect("g");
+        assert!((trace / 2.0 - 1.0).abs() < 1e-9, "{name}: {g:?}");
+        let divisor = m["metric"]["scale_divisor"].as_f64().expect("divisor");
+        assert!(divisor > 0.0 && divisor != 1.0, "{name}: {divisor}");
+
+        // With --metric-scale none, G is the plugin's as given: not the identity, not unit.
+        let raw = dir.path().join(format!("{name}-raw"));
+        let o = synergy([
+            "train",
+            "--data",
+            s(&data),
+            "--metric",
+            name,
+            "--w-dz",
+            "1",
+            "--w-cz",
+            "1",
+            "--epochs",
+            "5",
+            "--dz",
+            "2",
+            "--metric-scale",
+            "none",
+            "--out",
+            s(&raw),
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(raw.join("manifest.json")).expect("manifest"),
+        )
+        .expect("JSON");
+        let g_raw = m["metric"]["g"][0][0].as_f64().expect("g");
+        assert!((g_raw - divisor * g[0][0].as_f64().expect("g")).abs() < 1e-9 * g_raw.abs());
+        assert_ne!(g_raw, 1.0, "{name}: G should not be the identity");
+        assert_eq!(m["metric"]["scale"], "none");
     }
     // Parameters reach the plugin, and bad ones are refused.
     let out = dir.path().join("p");
@@ -364,6 +398,8 @@ fn training_with_each_metric_records_the_plugin_and_g() {
         "5",
         "--dz",
         "2",
+        "--metric-scale",
+        "none",
         "--out",
         s(&out),
         "--quiet",
