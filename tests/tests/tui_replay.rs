@@ -173,11 +173,11 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
     assert!(runs[0].join("loss.png").exists());
     let exported = std::fs::read_to_string(&csv).expect("exported CSV");
     assert!(
-        exported.starts_with("source,hand,model,dz,kl"),
+        exported.starts_with("source,hand,dataset,model,dz,kl,seed,status,epochs_run"),
         "{exported}"
     );
     assert!(
-        exported.contains("run 1,icub,euclidean,3,0.001,done,"),
+        exported.contains("icub.csv,euclidean,3,0.001,0,done,150,false,"),
         "{exported}"
     );
     let sim = screen(dir.path(), "simulated");

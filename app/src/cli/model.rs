@@ -80,9 +80,10 @@ pub(super) struct TrainArgs {
     /// (relative) for this many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
-    /// The reconstruction term: `mean` over grasps and joints, or the thesis' `sum` over joints
-    /// (mean over grasps), under which w_KL = 1 is the ordinary ELBO.
-    #[arg(long, value_enum, default_value = "mean")]
+    /// The reconstruction term: the thesis' `sum` over joints (mean over grasps; a Gaussian
+    /// decoder, so w_KL = 1 is the ordinary ELBO), or the `mean` over grasps and joints. Sum is
+    /// the default: it reconstructs about 4× better at w_KL = 1e-3 (docs/results/kl-weight.md).
+    #[arg(long, value_enum, default_value = "sum")]
     reconstruction: crate::model::train::Reconstruction,
     /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
     /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the

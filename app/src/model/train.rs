@@ -52,7 +52,8 @@ pub struct TrainConfig {
     pub reconstruction: Reconstruction,
 }
 
-/// The reconstruction term of the loss, on the [0, 1]-scaled grasps.
+/// The reconstruction term of the loss, on the [0, 1]-scaled grasps. Training defaults to
+/// `Sum` ([`TrainConfig::default`], the CLI); `Mean` is what a manifest without the field means.
 #[derive(
     Debug,
     Clone,
@@ -166,7 +167,8 @@ impl Plateau {
 
 impl Default for TrainConfig {
     /// d_z = 3, hidden 64×2, 1000 epochs, lr 3e-3, full batch, w_KL = 1e-3, no metric terms,
-    /// seed 0, no early stop, G rescaled to unit mean eigenvalue, mean reconstruction term.
+    /// seed 0, no early stop, G rescaled to unit mean eigenvalue, the summed reconstruction
+    /// term (docs/results/kl-weight.md).
     fn default() -> Self {
         Self {
             dz: 3,
@@ -183,7 +185,7 @@ impl Default for TrainConfig {
             early_stop: None,
             min_gain: DEFAULT_MIN_GAIN,
             metric_scale: MetricScale::Unit,
-            reconstruction: Reconstruction::Mean,
+            reconstruction: Reconstruction::Sum,
         }
     }
 }

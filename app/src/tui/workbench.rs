@@ -91,6 +91,14 @@ impl Run {
             kl: self.config.weights.kl,
             seed: self.config.seed,
         });
+        cell.dataset = self.model.manifest.dataset.file.clone();
+        cell.epochs_run = self.model.manifest.outcome.as_ref().map(|o| o.epochs_run);
+        cell.converged = self
+            .model
+            .manifest
+            .outcome
+            .as_ref()
+            .map(|o| o.stopped_early);
         cell.reconstruction_mse_deg2 = Some(ev.reconstruction.mse_deg2);
         cell.smoothness_mean = ev
             .smoothness
