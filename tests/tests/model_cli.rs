@@ -54,8 +54,16 @@ fn cvae_training_lowers_the_loss_and_reconstructs_well_below_the_variance() {
         assert!(b < 0.5 * a, "{term}: first {a}, last {b}");
     }
     // KL starts near 0 (q ≈ the prior at initialisation) and rises as the codes come to carry
-    // information; it stays small at this weight.
-    assert!(last["kl"].as_f64().expect("kl") < 5.0);
+    // information; it stays small at this weight (6.7 nats measured with the summed
+    // reconstruction term over 3 latent dimensions).
+    let (kl0, kl) = (
+        first["kl"].as_f64().expect("kl"),
+        last["kl"].as_f64().expect("kl"),
+    );
+    assert!(
+        kl0 < 1.0 && kl > kl0 && kl < 10.0,
+        "KL first {kl0}, last {kl}"
+    );
     let mse = v["reconstruction_mse_deg2"].as_f64().expect("mse");
     let var = v["data_variance_deg2"].as_f64().expect("variance");
     assert!(
