@@ -1,7 +1,7 @@
 //! The iCub right hand: 9 actuated axes (the dataset joints) coupled to 20 physical joints.
 //!
 //! Axis ranges are those of the iCub motor control boards; the coupling law is the one of
-//! `couplingICubHandMk2` (see `shared/hands-facts.md` §2.4): every physical joint is driven by
+//! `couplingICubHandMk2` in the iCub software: every physical joint is driven by
 //! at most one axis, as `joint = gain · axis + offset`, all in degrees.
 
 use crate::spec::{Finger, HandKind, HandSpec, Joint};

@@ -1,5 +1,6 @@
 //! MJCF scenes of our own for both hands, built from primitives (capsules, boxes, spheres)
-//! with the kinematics of `shared/hands-facts.md`: link offsets, joint axes and ranges.
+//! with the hands' published kinematics (the iCub hand's link offsets and axes, and the MuJoCo
+//! Menagerie Shadow hand's): link offsets, joint axes and ranges.
 //!
 //! Each scene has a floor, lights and two cameras that frame the hand: `front` (facing the
 //! palm) and `side`. Joints carry

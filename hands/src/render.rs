@@ -2,7 +2,7 @@
 //! render with no display and no GPU, over SSH. Frames are RGB, top row first, and can be
 //! written as PNG.
 //!
-//! The recipe (`shared/design.md` §6): `OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, NULL)` and
+//! The recipe: `OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, NULL)` and
 //! `OSMesaMakeCurrent` on a CPU buffer, then MuJoCo's context in offscreen mode; rows come back
 //! bottom-up and are flipped; the MuJoCo context is dropped while the GL context is current.
 

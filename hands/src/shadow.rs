@@ -1,7 +1,7 @@
 //! The Shadow Dexterous Hand (right), as used by the thesis: 21 joints, without the two wrist
 //! joints and the little-finger metacarpal LFJ5.
 //!
-//! Order and ranges follow the MuJoCo Menagerie model (`shared/hands-facts.md` §1.3): the four
+//! Order and ranges follow the MuJoCo Menagerie model of the Shadow hand: the four
 //! fingers first (J4 abduction, J3, J2, J1 flexion), then the thumb THJ5..THJ1. On the real hand
 //! J1 and J2 of each finger are driven together by one tendon (J0 = J1 + J2); the dataset keeps
 //! both angles.

@@ -1,5 +1,5 @@
 //! Regrasp paths between two grasps of one object, and their accumulated smoothness
-//! (thesis §3.3–3.4, Alg. 3.1–3.3; `shared/design.md` §5).
+//! (thesis §3.3–3.4, Alg. 3.1–3.3).
 //!
 //! Every algorithm works on the latent codes `z` (one row per dataset grasp) and a
 //! [`Decoder`] that maps codes to grasps in degrees under the pair's object condition. A path
