@@ -28,5 +28,6 @@ pub mod plot;
 pub mod plugins;
 pub mod regrasp;
 pub mod sequence;
+pub mod study;
 pub mod sweep;
 pub mod tui;

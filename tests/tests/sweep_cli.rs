@@ -323,3 +323,52 @@ fn resume_never_reuses_a_cell_whose_settings_or_data_changed() {
         .count();
     assert_eq!(pca_folders, 2);
 }
+
+/// `synergy study` runs the grid and the KL study as two sweeps and writes a report whose
+/// findings table holds each thesis finding with a computed verdict and our numbers.
+#[test]
+fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("study");
+    let icub = synergy_tests::repo_root().join("data/icub.csv");
+    let o = synergy([
+        "study",
+        "--data",
+        s(&icub),
+        "--out",
+        s(&out),
+        "--seeds",
+        "0",
+        "--dz",
+        "2",
+        "--kl",
+        "10,15",
+        "--epochs",
+        "20",
+        "--pairs",
+        "4",
+        "--jobs",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.join("grid/results.csv").exists() && out.join("kl/results.csv").exists());
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(
+        report.contains("| thesis finding | reproduced? | our numbers |"),
+        "{report}"
+    );
+    let rows: Vec<&str> = report
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains("| **"))
+        .collect();
+    assert_eq!(rows.len(), 5, "{report}");
+    for r in &rows {
+        assert!(
+            r.contains("| **yes** |") || r.contains("| **no** |") || r.contains("| **partly** |"),
+            "{r}"
+        );
+    }
+    assert!(report.contains("icub w_KL 15"), "{report}");
+    let kl = std::fs::read_to_string(out.join("kl/results.csv")).expect("kl results");
+    assert_eq!(kl.lines().count(), 1 + 2, "{kl}");
+}

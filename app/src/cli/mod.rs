@@ -11,6 +11,7 @@ mod model;
 mod plugins;
 mod render;
 mod simulate;
+mod study;
 mod sweep;
 pub mod table;
 mod tui;
@@ -65,6 +66,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Train and evaluate a grid of models × latent sizes × KL weights (resumable, parallel).
     Sweep(sweep::SweepArgs),
+    /// Run the thesis' chapter 5 (the grid, the KL study, Table 5.1) and hold its findings
+    /// against our numbers.
+    Study(study::StudyArgs),
     /// Render grasps or joint-space interpolations to PNG frames off-screen (OSMesa).
     Render(render::RenderArgs),
     /// Replay regrasps in MuJoCo from recorded grasps and judge them by contact.
@@ -303,6 +307,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Plugins(cmd) => plugins::run(cmd, out),
         Command::Eval(args) => eval::run(args, out),
         Command::Sweep(args) => sweep::run(args, out),
+        Command::Study(args) => study::run(args, out),
         Command::Render(args) => render::run(args, out),
         Command::Report { dir } => sweep::report(&dir, out),
         Command::Simulate(args) => simulate::run(args, out),
