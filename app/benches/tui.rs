@@ -95,7 +95,7 @@ fn main() {
     wait(&mut app);
     press(&mut app, "r");
     wait(&mut app);
-    // The shipped sweep in the results table too (80 cells), as a heavy Results screen.
+    // The shipped study grid in the results table too (208 cells), as a heavy Results screen.
     press(&mut app, "4 o Enter");
     assert!(
         app.wb.runs.len() == 1 && app.wb.pair.is_some(),

@@ -44,9 +44,10 @@ pub(super) struct SweepArgs {
     /// C_z weight of metric models.
     #[arg(long, default_value_t = 1.0)]
     w_cz: f64,
-    /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). On the
-    /// bundled data the plain CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and
-    /// ~3800 (Shadow); docs/results/convergence.md has the study.
+    /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). The plain
+    /// CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and ~3800 (Shadow) under the
+    /// mean reconstruction, but only at ~4500 and ~6300 under the default sum, so many cells hit
+    /// this cap; each result row records it (docs/results/convergence.md).
     #[arg(long, default_value_t = 4000)]
     epochs: usize,
     /// Stop a cell's training when its total loss has not improved by --min-gain for this

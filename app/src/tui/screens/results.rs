@@ -183,7 +183,7 @@ impl ResultsScreen {
                 let default = crate::dataset::bundled(synergy_hands::HandKind::ICub)
                     .parent()
                     .and_then(Path::parent)
-                    .map(|root| root.join("docs/results/sweep"))
+                    .map(|root| root.join("docs/results/study/grid"))
                     .filter(|p| p.exists())
                     .map(|p| short_path(&p))
                     .unwrap_or_default();
