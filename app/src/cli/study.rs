@@ -128,7 +128,7 @@ pub(super) fn run(args: StudyArgs, out: &mut dyn Write) -> anyhow::Result<Status
     let table = crate::study::findings_markdown(&findings);
     let mut md = String::from("# Study: thesis chapter 5 on the bundled hands\n\n");
     md.push_str(&format!(
-        "Made by `synergy study --out {}` (seeds {:?}, d_z {}, {} pairs per cell). The main grid — PCA, Original and metrics 1–3, simulated for Table 5.1 — is in [`grid/report.md`](grid/report.md) ({} cells); the KL study — metric 3 × w_KL {:?} — in [`kl/report.md`](kl/report.md) ({} cells). Wall time on this machine: {}.\n\n",
+        "Made by `synergy study --out {}` (seeds {:?}, d_z {}, {} pairs per cell). The main grid — PCA, Original and metrics 1–3, simulated for Table 5.1 — is in [`grid/report.md`](grid/report.md) ({} cells); the KL study — metric 3 × w_KL {:?} — in [`kl/report.md`](kl/report.md) ({} cells). Compute time, summed over cells (one core each): grid {:.1} min, KL study {:.1} min; this invocation took {} (cells already done are reused).\n\n",
         args.out.display(),
         args.seeds,
         args.dz,
@@ -136,6 +136,8 @@ pub(super) fn run(args: StudyArgs, out: &mut dyn Write) -> anyhow::Result<Status
         grid_results.len(),
         args.kl,
         kl_results.len(),
+        grid_results.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
+        kl_results.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
         times
             .iter()
             .map(|(n, s)| format!("{n} {:.1} min", s / 60.0))

@@ -17,10 +17,10 @@ use crate::model::checkpoint::TrainedModel;
 /// A model whose reconstructions keep less than this share of the within-object variance is
 /// flagged as collapsed.
 ///
-/// Measured on the shipped sweep (`docs/results/sweep`, 64 CVAE cells, 1500 epochs): 40 cells
-/// keep 60–81 %, the other 24 (metrics 1 and 2, whose default G is ≈ 6·I on iCub and 11·I on
-/// Shadow) keep 0.2–8.1 %; w_KL = 1 models keep 0.0 %. 25 % sits in the gap. PCA is not diagnosed: it has no posterior
-/// to collapse, and at d_z = 2 it keeps only 31 % (Shadow) to 45 % (iCub) by being low-rank.
+/// Measured on the bundled data: the 192 CVAE cells of the shipped study
+/// (`docs/results/study/grid`) keep 85–96 %, and healthy cells of the G-scale study 60–88 %.
+/// Models that collapse (metrics 1 and 2 with `--metric-scale none`, w_KL ≥ 0.1) keep
+/// 0.0–12 %. 25 % sits in the gap.
 pub const COLLAPSE_THRESHOLD: f64 = 0.25;
 
 /// One latent dimension's spread of μ against σ.
