@@ -80,18 +80,9 @@ pub(super) struct TrainArgs {
     /// (relative) for this many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
-    /// The reconstruction term: the thesis' `sum` over joints (mean over grasps; a Gaussian
-    /// decoder, so w_KL = 1 is the ordinary ELBO), or the `mean` over grasps and joints. Sum is
-    /// the default: it reconstructs about 4× better at w_KL = 1e-3 (docs/results/kl-weight.md).
-    #[arg(long, value_enum, default_value = "sum")]
-    reconstruction: crate::model::train::Reconstruction,
-    /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
-    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
-    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
-    /// latent sizes (docs/results/metric-scale.md).
-    #[arg(long, value_enum, default_value = "unit")]
-    metric_scale: crate::model::train::MetricScale,
-    /// With --early-stop: the relative improvement that counts (default 0.001 = 0.1 %).
+    #[command(flatten)]
+    loss: LossArgs,
+    /// With --early-stop: the relative improvement on the best total loss that counts.
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
     min_gain: f64,
     /// Print no progress.
@@ -100,6 +91,22 @@ pub(super) struct TrainArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// How the loss is built, shared by `train` and `sweep`.
+#[derive(Debug, Args)]
+pub(super) struct LossArgs {
+    /// The reconstruction term: the thesis' `sum` over joints (mean over grasps; a Gaussian
+    /// decoder, so w_KL = 1 is the ordinary ELBO), or the `mean` over grasps and joints. Sum is
+    /// the default: it reconstructs about 4× better at w_KL = 1e-3 (docs/results/kl-weight.md).
+    #[arg(long, value_enum, default_value = "sum")]
+    pub(super) reconstruction: crate::model::train::Reconstruction,
+    /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
+    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
+    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
+    /// latent sizes (docs/results/metric-scale.md).
+    #[arg(long, value_enum, default_value = "unit")]
+    pub(super) metric_scale: crate::model::train::MetricScale,
 }
 
 /// The built-in metric or a plugin by name. Plugins that fail to load are reported one line
@@ -168,8 +175,8 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         seed: args.seed,
         early_stop: args.early_stop,
         min_gain: args.min_gain,
-        metric_scale: args.metric_scale,
-        reconstruction: args.reconstruction,
+        metric_scale: args.loss.metric_scale,
+        reconstruction: args.loss.reconstruction,
     };
     config.check().map_err(anyhow::Error::msg)?;
 

@@ -54,17 +54,8 @@ pub(super) struct SweepArgs {
     /// many epochs (0: always run --epochs).
     #[arg(long, value_name = "EPOCHS", default_value_t = 200)]
     early_stop: usize,
-    /// The reconstruction term: the thesis' `sum` over joints (mean over grasps; a Gaussian
-    /// decoder, so w_KL = 1 is the ordinary ELBO), or the `mean` over grasps and joints. Sum is
-    /// the default: it reconstructs about 4× better at w_KL = 1e-3 (docs/results/kl-weight.md).
-    #[arg(long, value_enum, default_value = "sum")]
-    reconstruction: crate::model::train::Reconstruction,
-    /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
-    /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
-    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
-    /// latent sizes (docs/results/metric-scale.md).
-    #[arg(long, value_enum, default_value = "unit")]
-    metric_scale: crate::model::train::MetricScale,
+    #[command(flatten)]
+    loss: super::model::LossArgs,
     /// The relative improvement on the best total loss that counts for --early-stop.
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
     min_gain: f64,
@@ -160,8 +151,8 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         seed: args.seed,
         early_stop: (args.early_stop > 0).then_some(args.early_stop),
         min_gain: args.min_gain,
-        metric_scale: args.metric_scale,
-        reconstruction: args.reconstruction,
+        metric_scale: args.loss.metric_scale,
+        reconstruction: args.loss.reconstruction,
     };
     train.check().map_err(anyhow::Error::msg)?;
     let jobs = args
