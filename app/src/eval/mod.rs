@@ -200,19 +200,6 @@ impl AlgorithmSummary {
             goal_error_deg_rms: stats(&|(_, e)| Some(e.goal_error_deg_rms)),
         }
     }
-
-    /// "mean over n of N pairs (u unreachable, o off target)" style note, empty when every
-    /// pair counted.
-    pub fn excluded_note(&self) -> String {
-        let mut parts = Vec::new();
-        if self.unreachable > 0 {
-            parts.push(format!("{} unreachable", self.unreachable));
-        }
-        if self.off_target > 0 {
-            parts.push(format!("{} off target", self.off_target));
-        }
-        parts.join(", ")
-    }
 }
 
 /// How to evaluate.
@@ -273,14 +260,15 @@ pub fn evaluate(
     settings: &EvalSettings,
 ) -> Result<Evaluation, String> {
     let reconstruction = reconstruction_error(model, dataset)?;
-    let z = model.encode_dataset(dataset)?.mu;
+    let encoding = model.encode_dataset(dataset)?;
+    let z = &encoding.mu;
     let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
     let by_object = dataset.grasps_by_object();
     // A*'s graph depends only on the codes: one for every pair.
     let graph = settings
         .algorithms
         .contains(&Algorithm::AStar)
-        .then(|| paths::knn_graph(&z, settings.paths.k));
+        .then(|| paths::knn_graph(z, settings.paths.k));
     // All codes decoded under each object's condition, once per object.
     let mut decoded: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
     let mut results = Vec::new();
@@ -289,7 +277,7 @@ pub fn evaluate(
         let decoder = ModelDecoder { model, object };
         let dec = match decoded.entry(object) {
             std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::btree_map::Entry::Vacant(e) => e.insert(decoder.decode(&z)?),
+            std::collections::btree_map::Entry::Vacant(e) => e.insert(decoder.decode(z)?),
         };
         let dec = &*dec;
         for &alg in &settings.algorithms {
@@ -297,7 +285,7 @@ pub fn evaluate(
                 alg,
                 (a, b),
                 &PathInputs {
-                    z: &z,
+                    z,
                     decoded: dec,
                     same_object: &by_object[&object],
                     graph: graph.as_deref(),
@@ -339,8 +327,8 @@ pub fn evaluate(
         unreachable.insert(alg, s.unreachable);
         summary.insert(alg, s);
     }
-    let collapse = crate::model::collapse::diagnose(model, dataset)?;
-    let clustering = cluster::Clustering::of(&z, dataset.labels());
+    let collapse = crate::model::collapse::diagnose(model, dataset, &encoding)?;
+    let clustering = cluster::Clustering::of(z, dataset.labels());
     Ok(Evaluation {
         clustering,
         settings: settings.clone(),

@@ -97,12 +97,16 @@ pub fn variance_kept(
     within_object_scatter(recon, groups) / base
 }
 
-/// Diagnose `model` on `dataset`; `None` for a PCA model.
-pub fn diagnose(model: &TrainedModel, dataset: &Dataset) -> Result<Option<Collapse>, String> {
+/// Diagnose `model` on `dataset`, whose codes are `enc` (`model.encode_dataset(dataset)`);
+/// `None` for a PCA model.
+pub fn diagnose(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    enc: &crate::model::Encoding,
+) -> Result<Option<Collapse>, String> {
     if model.manifest.kind != "cvae" {
         return Ok(None);
     }
-    let enc = model.encode_dataset(dataset)?;
     let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
     let recon = model.decode_degrees(&enc.mu, &objects)?;
     let groups: Vec<Vec<usize>> = dataset.grasps_by_object().into_values().collect();

@@ -178,10 +178,13 @@ pub fn fit(
     trained.manifest.reconstruction_mse_deg2 = reconstruction_error(&trained, dataset)
         .map_err(FitError::Model)?
         .mse_deg2;
+    let encoding = trained.encode_dataset(dataset).map_err(FitError::Model)?;
     trained.manifest.collapse =
-        crate::model::collapse::diagnose(&trained, dataset).map_err(FitError::Model)?;
-    let mu = trained.encode_dataset(dataset).map_err(FitError::Model)?.mu;
-    trained.manifest.clustering = Some(crate::eval::cluster::Clustering::of(&mu, dataset.labels()));
+        crate::model::collapse::diagnose(&trained, dataset, &encoding).map_err(FitError::Model)?;
+    trained.manifest.clustering = Some(crate::eval::cluster::Clustering::of(
+        &encoding.mu,
+        dataset.labels(),
+    ));
     Ok(trained)
 }
 
