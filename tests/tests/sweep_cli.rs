@@ -322,6 +322,8 @@ fn resume_never_reuses_a_cell_whose_settings_or_data_changed() {
         })
         .count();
     assert_eq!(pca_folders, 2);
+    // Each dataset's test pairs in a file of its own.
+    assert!(out.join("pairs_icub.csv").exists() && out.join("pairs_other.csv").exists());
 }
 
 /// `synergy study` runs the grid and the KL study as two sweeps and writes a report whose

@@ -73,7 +73,7 @@ pub(super) struct SweepArgs {
     #[arg(long, value_delimiter = ',')]
     seeds: Vec<u64>,
     /// Seed of the test-pair draw: the same pairs for every model of the sweep, written once
-    /// as pairs_<hand>.csv.
+    /// as pairs_<dataset file stem>.csv.
     #[arg(long, default_value_t = 0)]
     pair_seed: u64,
     /// Same-object pairs per evaluation.
@@ -339,7 +339,11 @@ fn write_tables(
         for (a, b) in dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed) {
             pairs.push_str(&format!("{a},{b},{}\n", ds.labels()[a].object));
         }
-        put(format!("pairs_{hand}.csv"), pairs)?;
+        // Named by the dataset, not the hand: two datasets of one hand have their own pairs.
+        let stem = file
+            .file_stem()
+            .map_or_else(|| hand.into(), |s| s.to_string_lossy());
+        put(format!("pairs_{stem}.csv"), pairs)?;
         for &kl in &plan.kls {
             put(
                 format!("reconstruction_{hand}_kl{kl}.csv"),
