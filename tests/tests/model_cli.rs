@@ -308,7 +308,7 @@ fn bad_training_settings_are_refused_with_the_setting_named() {
     let data = fixture("icub.csv");
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("m");
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["--dz", "0"], "latent size must be 1..=64, got 0"),
         (&["--lr", "0"], "learning rate must be positive, got 0"),
         (&["--batch", "1"], "batch size must be at least 2"),
@@ -318,6 +318,10 @@ fn bad_training_settings_are_refused_with_the_setting_named() {
         ),
         (&["--w-dz=-1"], "w-dz must be a finite weight >= 0, got -1"),
         (&["--metric", "riemann"], "unknown metric 'riemann'"),
+        (
+            &["--early-stop", "10", "--min-gain", "1.5"],
+            "min-gain must be a relative gain in 0..1, got 1.5",
+        ),
     ];
     for (extra, expected) in cases {
         let mut args = vec!["train", "--data", s(&data), "--out", s(&out)];

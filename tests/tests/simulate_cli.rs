@@ -377,6 +377,25 @@ fn negative_controls_fail_and_interpolation_succeeds() {
             }
         }
     }
+    // A tolerance that is not a non-negative number of degrees is refused by every command
+    // that takes one, before any work.
+    for cmd in [
+        &["simulate", "--pairs", "2"][..],
+        &["eval", "--model", "/no/such/model"][..],
+        &["sweep", "--data", "x.csv", "--out", "y"][..],
+    ] {
+        let mut args = cmd.to_vec();
+        args.push("--goal-tolerance=-1");
+        let o = synergy(&args);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        assert!(
+            stderr(&o).contains(
+                "expected a non-negative number of degrees (RMS over the hand's joints), got '-1'"
+            ),
+            "{cmd:?}: {}",
+            stderr(&o)
+        );
+    }
     // Staying still is a goal miss with the distance named.
     let o = synergy([
         "simulate",

@@ -48,7 +48,7 @@ pub(super) struct EvalArgs {
     seed: u64,
     /// A path is on target when both its decoded ends are within this many degrees RMS of
     /// the recorded start and goal grasps; the on-target mean leaves the others out.
-    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG)]
+    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG, value_parser = super::goal_tolerance)]
     goal_tolerance: f64,
     /// Where to write evaluation.json, smoothness.csv, pairs.csv and reconstruction.csv
     /// (default: MODEL/eval).

@@ -194,6 +194,16 @@ fn load_or_bundled(
     Ok(load.load(&path)?.map(|ds| (path, ds)))
 }
 
+/// `--goal-tolerance`: a finite, non-negative number of degrees (RMS over the joints).
+fn goal_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "expected a non-negative number of degrees (RMS over the hand's joints), got '{s}'"
+        )),
+    }
+}
+
 /// A 0-based grasp index of a dataset, or an error naming the valid range.
 fn grasp_index(
     ds: &crate::dataset::Dataset,

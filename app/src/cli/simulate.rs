@@ -37,7 +37,7 @@ pub(super) struct SimulateArgs {
     goal: Option<usize>,
     /// How close (degrees RMS over the hand's joints) the executed final posture must be to
     /// the recorded goal grasp, and a path's first target to the recorded start.
-    #[arg(long, value_name = "DEGREES", default_value_t = DEFAULT_GOAL_TOLERANCE_DEG)]
+    #[arg(long, value_name = "DEGREES", default_value_t = DEFAULT_GOAL_TOLERANCE_DEG, value_parser = super::goal_tolerance)]
     goal_tolerance: f64,
     /// With --pairs and no --model: the joint-space path replayed, the interpolation between
     /// the recorded grasps or a negative control (stay, open, random, other-object).
@@ -264,12 +264,6 @@ fn run_pairs(
 }
 
 pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    if !(args.goal_tolerance.is_finite() && args.goal_tolerance >= 0.0) {
-        bail!(
-            "--goal-tolerance must be a non-negative number of degrees, got {}",
-            args.goal_tolerance
-        );
-    }
     let Some((path, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
     };

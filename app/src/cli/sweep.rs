@@ -99,7 +99,7 @@ pub(super) struct SweepArgs {
     simulate: bool,
     /// Goal tolerance (degrees RMS): decoded path ends beyond it are off target, and a
     /// simulated regrasp must end within it of the goal grasp.
-    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG)]
+    #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG, value_parser = super::goal_tolerance)]
     goal_tolerance: f64,
 }
 
