@@ -700,7 +700,8 @@ pub struct Replay {
     pub steps: Vec<ReplayStep>,
     /// The object's recorded pose the replay started from (palm frame).
     pub start_pose: [f64; 7],
-    /// The hand's executed posture after the last step (dataset joints, degrees).
+    /// The hand's executed posture at the end, after the final hold test (dataset joints,
+    /// degrees).
     pub end_posture: Vec<f64>,
     /// The object's pose after the last step, before the final hold test (palm frame).
     pub end_pose: [f64; 7],
@@ -754,15 +755,11 @@ impl GraspScene {
     }
 
     /// The posture the hand settles in when it holds the recorded grasp (`degrees`, object at
-    /// `pose`) as a replay holds its targets: squeezing ([`squeeze_targets`]) under the
-    /// object's weight for one control step. Joints the object does not block close past the
-    /// recorded angle, so this, not the recorded grasp, is what a replay that reached the grasp
-    /// ends in.
+    /// `pose`) as a replay ends: re-simulated with the squeeze rule, then through the hold test
+    /// ([`GraspScene::resimulate`]). Joints the object does not block close past the recorded
+    /// angle, so this, not the recorded grasp, is what a replay that reached the grasp ends in.
     pub fn held_posture(&mut self, degrees: &[f64], pose: &[f64; 7]) -> Vec<f64> {
-        self.set_state(degrees, pose);
-        self.set_targets(&squeeze_targets(self.hand, degrees));
-        self.step(50);
-        self.hold_test();
+        self.resimulate(degrees, pose);
         self.posture()
     }
 

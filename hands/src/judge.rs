@@ -49,8 +49,7 @@ pub struct Goal<'a> {
     /// The posture the simulated hand settles in when it holds the recorded goal grasp from
     /// its recorded state ([`crate::grasp::GraspScene::held_posture`]). The replay's squeeze
     /// closes unblocked joints past their recorded angle, so even a hand that holds the goal
-    /// grasp exactly ends 4° (iCub) to 10° (Shadow) RMS from the recorded angles; against this
-    /// posture it ends within about a degree.
+    /// grasp exactly ends 4° (iCub) to 10° (Shadow) RMS from the recorded angles.
     pub held: &'a [f64],
 }
 
