@@ -12,7 +12,7 @@ use std::time::Instant;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use synergy::dataset::prepare::{centre, distance_matrix};
+use synergy::dataset::prepare::centre;
 use synergy::model::train::{
     train_cvae, StopHandle, TrainConfig, TrainData, TrainEvent, TRAIN_THREADS,
 };
@@ -25,12 +25,10 @@ const EPOCHS: usize = 50;
 fn ours(d: usize, dz: usize, metric: bool) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let rows = DMatrix::from_fn(N, d, |_, _| rng.gen_range(0.0..1.0));
-    let distances = distance_matrix(&rows);
     let c = centre(&rows);
     let data = TrainData {
         rows: &rows,
         objects: (0..N).map(|i| (i % 20 + 1) as u8).collect(),
-        distances: &distances,
         centre: &c,
     };
     let config = TrainConfig {

@@ -1,9 +1,13 @@
-//! Line plots as PNG, drawn pixel by pixel: axes, grid, numeric tick labels (a built-in 3×5
-//! digit font, scaled) and one coloured line with markers (and optional error bars) per series. Titles, axis names and
-//! the legend belong to the page that shows the plot (the sweep report), which has real text.
+//! Line plots as PNG that a reader understands on their own: a title, axis names with units,
+//! a legend inside the plot and error bars where a series has a spread (seeds). Drawn with
+//! `plotters` into an RGB buffer that `image` encodes; text uses a TrueType font found at run
+//! time ([`font_file`]), DejaVu Sans from Debian's `fonts-dejavu-core` by default.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
+use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
+use plotters::prelude::*;
 /// Series colours, in order (and their names for legends).
 pub const PALETTE: [([u8; 3], &str); 8] = [
     ([31, 119, 180], "blue"),
@@ -49,83 +53,48 @@ impl Series {
     }
 }
 
-/// 3×5 glyphs for tick labels, rows top to bottom, 3 bits each (MSB left).
-fn glyph(c: char) -> Option<[u8; 5]> {
-    Some(match c {
-        '0' => [7, 5, 5, 5, 7],
-        '1' => [2, 6, 2, 2, 7],
-        '2' => [7, 1, 7, 4, 7],
-        '3' => [7, 1, 7, 1, 7],
-        '4' => [5, 5, 7, 1, 1],
-        '5' => [7, 4, 7, 1, 7],
-        '6' => [7, 4, 7, 5, 7],
-        '7' => [7, 1, 1, 1, 1],
-        '8' => [7, 5, 7, 5, 7],
-        '9' => [7, 5, 7, 1, 7],
-        '.' => [0, 0, 0, 0, 2],
-        '-' => [0, 0, 7, 0, 0],
-        'e' => [0, 7, 7, 4, 7],
-        _ => return None,
+/// What a plot shows: its title, its axes' names (with units) and its lines.
+#[derive(Debug, Clone, Copy)]
+pub struct Chart<'a> {
+    /// The title, above the plot.
+    pub title: &'a str,
+    /// The x axis' name, with its unit.
+    pub x_label: &'a str,
+    /// The y axis' name, with its unit.
+    pub y_label: &'a str,
+    /// The lines.
+    pub series: &'a [Series],
+    /// Draw y on a log scale (used only when every value is positive).
+    pub log_y: bool,
+}
+
+/// Where the plot font is looked up: `$SYNERGY_PLOT_FONT`, then Debian's DejaVu Sans.
+pub fn font_file() -> PathBuf {
+    std::env::var_os("SYNERGY_PLOT_FONT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"))
+}
+
+/// Register the font with plotters once per process (its bytes live as long as the process).
+fn font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let file = font_file();
+        let bytes = std::fs::read(&file).map_err(|e| {
+            format!(
+                "plots need a TrueType font and {} cannot be read ({e}): install Debian's \
+                 fonts-dejavu-core (scripts/setup does) or point SYNERGY_PLOT_FONT at a .ttf",
+                file.display()
+            )
+        })?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| format!("{} is not a TrueType font", file.display()))
     })
+    .clone()
 }
 
-struct Canvas {
-    w: usize,
-    h: usize,
-    px: Vec<u8>,
-}
-
-impl Canvas {
-    fn new(w: usize, h: usize) -> Self {
-        Self {
-            w,
-            h,
-            px: vec![255; w * h * 3],
-        }
-    }
-
-    fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
-        if x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h {
-            let i = (y as usize * self.w + x as usize) * 3;
-            self.px[i..i + 3].copy_from_slice(&c);
-        }
-    }
-
-    fn line(&mut self, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: [u8; 3], thick: i64) {
-        let steps = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
-        for k in 0..=steps {
-            let t = k as f64 / steps as f64;
-            let (x, y) = (
-                (x0 + t * (x1 - x0)).round() as i64,
-                (y0 + t * (y1 - y0)).round() as i64,
-            );
-            for dx in -(thick / 2)..=(thick / 2) {
-                for dy in -(thick / 2)..=(thick / 2) {
-                    self.set(x + dx, y + dy, c);
-                }
-            }
-        }
-    }
-
-    fn text(&mut self, s: &str, x: i64, y: i64, scale: i64, c: [u8; 3]) {
-        for (k, ch) in s.chars().enumerate() {
-            let Some(rows) = glyph(ch) else { continue };
-            let ox = x + k as i64 * 4 * scale;
-            for (r, bits) in rows.iter().enumerate() {
-                for b in 0..3 {
-                    if bits & (4 >> b) != 0 {
-                        for sx in 0..scale {
-                            for sy in 0..scale {
-                                self.set(ox + b * scale + sx, y + r as i64 * scale + sy, c);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
+/// Tick label text: short, with an exponent for tiny or huge values.
 fn label(v: f64) -> String {
     if v == 0.0 {
         "0".into()
@@ -138,30 +107,10 @@ fn label(v: f64) -> String {
     }
 }
 
-/// "Nice" tick positions covering [lo, hi].
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let span = (hi - lo).max(1e-12);
-    let raw = span / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(mag * 10.0);
-    let start = (lo / step).ceil() * step;
-    (0..50)
-        .map(|k| start + k as f64 * step)
-        .take_while(|t| *t <= hi + 1e-9 * span)
-        .collect()
-}
-
-/// Draw the series into a `width × height` PNG at `path`.
-pub fn line_plot(path: &Path, series: &[Series], width: u32, height: u32) -> Result<(), String> {
-    let (w, h) = (width as usize, height as usize);
-    let mut c = Canvas::new(w, h);
-    let (left, right, top, bottom) = (70.0, w as f64 - 30.0, 20.0, h as f64 - 45.0);
+/// The ranges a chart covers: x over every point, y over every finite value and error bar.
+fn extent(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
     let pts = || series.iter().flat_map(|s| s.points.iter());
-    let xs: Vec<f64> = pts().map(|p| p.0).collect();
+    let xs: Vec<f64> = pts().map(|p| p.0).filter(|v| v.is_finite()).collect();
     let mut ys: Vec<f64> = pts()
         .filter_map(|p| p.1)
         .filter(|v| v.is_finite())
@@ -172,89 +121,51 @@ pub fn line_plot(path: &Path, series: &[Series], width: u32, height: u32) -> Res
             .flat_map(|s| s.bars().flat_map(|(_, a, b)| [a, b])),
     );
     if xs.is_empty() || ys.is_empty() {
+        return None;
+    }
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(((min(&xs), max(&xs)), (min(&ys), max(&ys))))
+}
+
+/// Draw the chart into a `width × height` PNG at `path` (written through a temporary
+/// sibling).
+pub fn line_plot(path: &Path, chart: &Chart<'_>, width: u32, height: u32) -> Result<(), String> {
+    let Some(((x0, mut x1), (mut y0, mut y1))) = extent(chart.series) else {
         return Err("nothing to plot".into());
+    };
+    font()?;
+    if (x1 - x0).abs() < 1e-12 {
+        x1 = x0 + 1.0;
     }
-    let (x0, x1) = (
-        xs.iter().copied().fold(f64::INFINITY, f64::min),
-        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let (mut y0, mut y1) = (
-        ys.iter().copied().fold(f64::INFINITY, f64::min),
-        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    if y0 > 0.0 && y0 < 0.5 * y1 {
-        y0 = 0.0;
-    }
-    if (y1 - y0).abs() < 1e-12 {
-        y1 = y0 + 1.0;
-    }
-    let pad = 0.05 * (y1 - y0);
-    let (y0, y1) = (y0 - pad, y1 + pad);
-    let x_span = (x1 - x0).max(1e-12);
-    let px = |x: f64| left + (x - x0) / x_span * (right - left);
-    let py = |y: f64| bottom - (y - y0) / (y1 - y0) * (bottom - top);
-    let grid = [225, 225, 225];
-    let ink = [40, 40, 40];
-    for t in ticks(y0, y1) {
-        c.line((left, py(t)), (right, py(t)), grid, 1);
-        let l = label(t);
-        c.text(
-            &l,
-            left as i64 - 8 - l.len() as i64 * 8,
-            py(t) as i64 - 5,
-            2,
-            ink,
-        );
-    }
-    let mut xt: Vec<f64> = xs.clone();
-    xt.sort_by(f64::total_cmp);
-    xt.dedup();
-    if xt.len() > 12 {
-        xt = ticks(x0, x1);
-    }
-    for t in xt {
-        c.line((px(t), top), (px(t), bottom), grid, 1);
-        let l = label(t);
-        c.text(
-            &l,
-            px(t) as i64 - l.len() as i64 * 4,
-            bottom as i64 + 10,
-            2,
-            ink,
-        );
-    }
-    c.line((left, bottom), (right, bottom), ink, 2);
-    c.line((left, top), (left, bottom), ink, 2);
-    for (k, s) in series.iter().enumerate() {
-        let colour = PALETTE[k % PALETTE.len()].0;
-        for (x, lo, hi) in s.bars() {
-            c.line((px(x), py(lo)), (px(x), py(hi)), colour, 1);
-            c.line((px(x) - 6.0, py(lo)), (px(x) + 6.0, py(lo)), colour, 1);
-            c.line((px(x) - 6.0, py(hi)), (px(x) + 6.0, py(hi)), colour, 1);
+    // A little room either side, so end points, markers and error bars are not cut.
+    let x_pad = 0.03 * (x1 - x0);
+    let (x0, x1) = (x0 - x_pad, x1 + x_pad);
+    let mut px = vec![255u8; width as usize * height as usize * 3];
+    let log = chart.log_y && y0 > 0.0;
+    let drawn = if log {
+        draw(
+            &mut px,
+            (width, height),
+            chart,
+            x0..x1,
+            (y0 / 1.3..y1 * 1.3).log_scale(),
+        )
+    } else {
+        if y0 > 0.0 && y0 < 0.5 * y1 {
+            y0 = 0.0;
         }
-        let mut prev: Option<(f64, f64)> = None;
-        for &(x, y) in &s.points {
-            match y.filter(|v| v.is_finite()) {
-                Some(y) => {
-                    let p = (px(x), py(y));
-                    if let Some(q) = prev {
-                        c.line(q, p, colour, 3);
-                    }
-                    for dx in -4..=4 {
-                        for dy in -4..=4 {
-                            c.set(p.0 as i64 + dx, p.1 as i64 + dy, colour);
-                        }
-                    }
-                    prev = Some(p);
-                }
-                None => prev = None,
-            }
+        if (y1 - y0).abs() < 1e-12 {
+            y1 = y0 + 1.0;
         }
-    }
+        let pad = 0.05 * (y1 - y0);
+        draw(&mut px, (width, height), chart, x0..x1, y0 - pad..y1 + pad)
+    };
+    drawn.map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
     let tmp = path.with_extension("png.tmp");
     image::save_buffer_with_format(
         &tmp,
-        &c.px,
+        &px,
         width,
         height,
         image::ExtendedColorType::Rgb8,
@@ -264,39 +175,172 @@ pub fn line_plot(path: &Path, series: &[Series], width: u32, height: u32) -> Res
     std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+fn draw<Y>(
+    px: &mut [u8],
+    size: (u32, u32),
+    chart: &Chart<'_>,
+    x: std::ops::Range<f64>,
+    y: Y,
+) -> Result<(), Box<dyn std::error::Error + 'static>>
+where
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let root = BitMapBackend::with_buffer(px, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut c = ChartBuilder::on(&root)
+        .caption(chart.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    // Integer x values (latent sizes) get a tick each; plotters' own choice otherwise.
+    let xs: Vec<f64> = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .collect();
+    let integral = xs.iter().all(|v| v.fract() == 0.0);
+    let (lo, hi) = (
+        xs.iter().copied().fold(f64::INFINITY, f64::min),
+        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let x_ticks = if integral && hi - lo <= 20.0 {
+        (hi - lo) as usize + 1
+    } else {
+        10
+    };
+    c.configure_mesh()
+        .x_desc(chart.x_label)
+        .y_desc(chart.y_label)
+        .x_labels(x_ticks)
+        .y_labels(8)
+        .x_label_formatter(&|v| label(*v))
+        .y_label_formatter(&|v| label(*v))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, s) in chart.series.iter().enumerate() {
+        let [r, g, b] = PALETTE[k % PALETTE.len()].0;
+        let colour = RGBColor(r, g, b);
+        // A missing or non-finite y breaks the line into runs.
+        let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &(x, y) in &s.points {
+            match y.filter(|v| v.is_finite()) {
+                Some(y) => runs.last_mut().map_or((), |run| run.push((x, y))),
+                None => runs.push(Vec::new()),
+            }
+        }
+        let mut labelled = false;
+        for run in runs.into_iter().filter(|r| !r.is_empty()) {
+            let line = c
+                .draw_series(LineSeries::new(run.clone(), colour.stroke_width(3)))
+                .map_err(|e| e.to_string())?;
+            if !labelled {
+                line.label(s.name.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+                });
+                labelled = true;
+            }
+            if run.len() <= 40 {
+                c.draw_series(run.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        for (x, lo, hi) in s.bars() {
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(x, lo), (x, hi)],
+                colour.stroke_width(1),
+            )))
+            .map_err(|e| e.to_string())?;
+            for end in [lo, hi] {
+                let cap = c.backend_coord(&(x, end));
+                root.draw(&PathElement::new(
+                    vec![(cap.0 - 6, cap.1), (cap.0 + 6, cap.1)],
+                    colour.stroke_width(1),
+                ))?;
+            }
+        }
+    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn ticks_are_round_and_cover_the_range() {
-        assert_eq!(ticks(0.0, 10.0), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
-        let t = ticks(0.13, 0.61);
-        assert_eq!(t.len(), 5);
-        for (a, b) in t.iter().zip([0.2, 0.3, 0.4, 0.5, 0.6]) {
-            assert!((a - b).abs() < 1e-12, "{t:?}");
+    fn chart<'a>(title: &'a str, series: &'a [Series]) -> Chart<'a> {
+        Chart {
+            title,
+            x_label: "latent size d_z",
+            y_label: "MSE (deg²)",
+            series,
+            log_y: false,
         }
-        assert_eq!(label(2.5), "2.5");
-        assert_eq!(label(300.0), "300");
-        assert_eq!(label(0.0001), "1.0e-4");
     }
 
-    #[test]
-    fn a_plot_has_each_series_colour() {
-        let dir = tempfile::tempdir().expect("tempdir");
-        let path = dir.path().join("p.png");
-        let s = |name: &str, k: f64| Series {
+    fn line(name: &str, k: f64) -> Series {
+        Series {
             name: name.into(),
             points: (2..=9).map(|x| (x as f64, Some(k * x as f64))).collect(),
             spread: Vec::new(),
-        };
-        line_plot(&path, &[s("a", 1.0), s("b", 2.0)], 400, 300).expect("plots");
-        let img = image::open(&path).expect("png").to_rgb8();
+        }
+    }
+
+    /// Pixels darker than mid-grey in rows `rows` (text is drawn in black).
+    fn ink(img: &image::RgbImage, rows: std::ops::Range<u32>) -> usize {
+        rows.flat_map(|y| (0..img.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|&v| v < 100))
+            .count()
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(label(2.5), "2.5");
+        assert_eq!(label(300.0), "300");
+        assert_eq!(label(0.0001), "1.0e-4");
+        assert_eq!(label(0.0), "0");
+    }
+
+    #[test]
+    fn a_plot_has_each_series_colour_a_title_and_axis_names() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let (titled, bare) = (dir.path().join("t.png"), dir.path().join("b.png"));
+        let series = [line("a", 1.0), line("b", 2.0)];
+        line_plot(&titled, &chart("Reconstruction error", &series), 500, 350).expect("plots");
+        let img = image::open(&titled).expect("png").to_rgb8();
         for (colour, _) in &PALETTE[..2] {
             let n = img.pixels().filter(|p| p.0 == *colour).count();
             assert!(n > 100, "{colour:?}: {n} pixels");
         }
-        assert!(line_plot(&path, &[], 400, 300).is_err());
+        // The title's text is ink in the top band; without a title (the control) it is white.
+        let untitled = Chart {
+            title: "",
+            ..chart("", &series)
+        };
+        line_plot(&bare, &untitled, 500, 350).expect("plots");
+        let plain = image::open(&bare).expect("png").to_rgb8();
+        assert!(ink(&img, 0..30) > 50, "title ink {}", ink(&img, 0..30));
+        assert!(ink(&plain, 0..30) < ink(&img, 0..30) / 4);
+        // The x axis' name sits in the bottom band, below the tick labels.
+        assert!(
+            ink(&img, 330..350) > 30,
+            "x name ink {}",
+            ink(&img, 330..350)
+        );
+        assert!(line_plot(&titled, &chart("empty", &[]), 400, 300).is_err());
     }
 
     #[test]
@@ -312,8 +356,8 @@ mod tests {
             spread: vec![Some(2.0), Some(2.0)],
             ..flat.clone()
         };
-        line_plot(&bare, &[flat], 300, 200).expect("plots");
-        line_plot(&barred, &[with], 300, 200).expect("plots");
+        line_plot(&bare, &chart("t", &[flat]), 300, 200).expect("plots");
+        line_plot(&barred, &chart("t", &[with]), 300, 200).expect("plots");
         let blue = |p: &Path| {
             let img = image::open(p).expect("png").to_rgb8();
             // Rows holding a series pixel: a flat line covers a few, bars many more.

@@ -741,6 +741,25 @@ fn left_out_note(
     format!("{u} unreachable, {o} off target of {n} pairs")
 }
 
+/// Width and height of the report's plots, in pixels.
+const PLOT_SIZE: (u32, u32) = (960, 540);
+
+/// A figure's image and its legend in words, or why there is no image.
+fn figure_image(
+    png: &str,
+    what: &str,
+    series: &[crate::plot::Series],
+    plotted: Result<(), String>,
+) -> String {
+    match plotted {
+        Ok(()) => format!(
+            "![{what}]({png})\n\nLegend: {}.\n\n",
+            crate::plot::legend(series)
+        ),
+        Err(e) => format!("(No plot: {e}.)\n\n"),
+    }
+}
+
 /// Write `report.md` (tables and plots of every figure) and the plots into `out`; returns
 /// the Markdown text.
 pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String> {
@@ -767,8 +786,10 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     let mut figure = 0;
     for hand in &hands {
         for &kl in &kls {
-            let mut charts: Vec<(String, String, CellValue)> = vec![(
+            // (file stem, what it shows, y axis name with unit, the value per cell)
+            let mut charts: Vec<(String, String, String, CellValue)> = vec![(
                 "reconstruction".into(),
+                "reconstruction MSE (deg²)".into(),
                 "reconstruction MSE (deg²)".into(),
                 Box::new(|r: &CellResult| r.reconstruction_mse_deg2),
             )];
@@ -776,6 +797,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 charts.push((
                     "simulation".into(),
                     "regrasp success in simulation, interpolation (%)".into(),
+                    "simulated regrasp success (%)".into(),
                     Box::new(|r: &CellResult| r.simulation_success_pct),
                 ));
             }
@@ -786,17 +808,20 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                         "within-object variance kept by decode(μ, c) (%; below {:.0} % is collapsed)",
                         100.0 * crate::model::collapse::COLLAPSE_THRESHOLD
                     ),
+                    "within-object variance kept (%)".into(),
                     Box::new(|r: &CellResult| r.variance_kept.map(|v| 100.0 * v)),
                 ));
             }
             charts.push((
                 "silhouette_object".into(),
                 "silhouette of μ by object (1 = tight separate groups, 0 = none)".into(),
+                "silhouette by object (-1..1)".into(),
                 Box::new(|r: &CellResult| r.silhouette_object),
             ));
             charts.push((
                 "silhouette_grasp_type".into(),
                 "silhouette of μ by grasp type".into(),
+                "silhouette by grasp type (-1..1)".into(),
                 Box::new(|r: &CellResult| r.silhouette_grasp_type),
             ));
             for a in Algorithm::ALL {
@@ -806,11 +831,13 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 charts.push((
                     format!("smoothness_{id}"),
                     format!("accumulated smoothness, {id}, every reached pair (deg)"),
+                    "accumulated smoothness (deg)".into(),
                     Box::new(move |r: &CellResult| r.smoothness_mean.get(&id).copied()),
                 ));
                 charts.push((
                     format!("smoothness_on_target_{on}"),
                     format!("accumulated smoothness, {on}, on-target pairs only (deg)"),
+                    "accumulated smoothness (deg)".into(),
                     Box::new(move |r: &CellResult| r.smoothness_on_target_mean.get(&on).copied()),
                 ));
                 charts.push((
@@ -818,6 +845,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     format!(
                         "pairs left out of the on-target mean, {left} (unreachable + off target)"
                     ),
+                    "pairs left out (count)".into(),
                     Box::new(move |r: &CellResult| {
                         let u = r.unreachable.get(&left)?;
                         let o = r.off_target.get(&left)?;
@@ -825,7 +853,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     }),
                 ));
             }
-            for (stem, what, value) in &charts {
+            for (stem, what, y_label, value) in &charts {
                 figure += 1;
                 let mut series = figure_series(results, hand, kl, value.as_ref());
                 // Smoothness means leave pairs out: say how many beside each model.
@@ -838,15 +866,20 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     }
                 }
                 let png = format!("{stem}_{hand}_kl{kl}.png");
-                let plotted = crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok();
+                let title = format!("{hand}, w_KL {kl}: {what}");
+                let chart = crate::plot::Chart {
+                    title: &title,
+                    x_label: "latent size d_z",
+                    y_label,
+                    series: &series,
+                    log_y: false,
+                };
+                let plotted =
+                    crate::plot::line_plot(&out.join(&png), &chart, PLOT_SIZE.0, PLOT_SIZE.1);
                 md.push_str(&format!(
                     "## Figure {figure}: {hand}, {what} against d_z (KL weight {kl})\n\n"
                 ));
-                if plotted {
-                    md.push_str(&format!("![{what}]({png})\n\n"));
-                    let legend = crate::plot::legend(&series);
-                    md.push_str(&format!("Legend: {}.\n\n", legend));
-                }
+                md.push_str(&figure_image(&png, what, &series, plotted));
                 md.push_str(&figure_markdown(results, hand, kl, value.as_ref()));
                 md.push('\n');
             }
@@ -874,14 +907,18 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     .collect();
                 let png = format!("model_{}_{hand}_kl{kl}.png", m.id());
                 md.push_str(&format!("## Figure {figure}: {hand}, accumulated smoothness in the {} model against d_z (KL weight {kl})\n\n", m.id()));
-                if crate::plot::line_plot(&out.join(&png), &series, 800, 450).is_ok() {
-                    let legend = crate::plot::legend(&series);
-                    md.push_str(&format!(
-                        "![smoothness in {}]({png})\n\nLegend: {}.\n\n",
-                        m.id(),
-                        legend
-                    ));
-                }
+                let what = format!("accumulated smoothness in the {} model", m.id());
+                let title = format!("{hand}, w_KL {kl}: {what}, per path algorithm");
+                let chart = crate::plot::Chart {
+                    title: &title,
+                    x_label: "latent size d_z",
+                    y_label: "accumulated smoothness (deg)",
+                    series: &series,
+                    log_y: false,
+                };
+                let plotted =
+                    crate::plot::line_plot(&out.join(&png), &chart, PLOT_SIZE.0, PLOT_SIZE.1);
+                md.push_str(&figure_image(&png, &what, &series, plotted));
             }
         }
     }

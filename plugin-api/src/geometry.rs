@@ -36,15 +36,28 @@ pub fn centre(data: &DatasetView<'_>, rows: &[usize]) -> Vec<f64> {
     c
 }
 
-/// Sum over objects of the mean distance of the object's grasps to its centre.
-pub fn summed_object_spread(data: &DatasetView<'_>) -> f64 {
+/// Each object's spread: the mean distance of its grasps to its centre, in object order.
+pub fn object_spreads(data: &DatasetView<'_>) -> Vec<f64> {
     object_groups(data)
         .iter()
         .map(|(_, rows)| {
             let c = centre(data, rows);
             rows.iter().map(|&i| distance(data.row(i), &c)).sum::<f64>() / rows.len() as f64
         })
-        .sum()
+        .collect()
+}
+
+/// Sum over objects of the mean distance of the object's grasps to its centre (the thesis'
+/// diagonal for metrics 1 and 2; it grows with the number of objects).
+pub fn summed_object_spread(data: &DatasetView<'_>) -> f64 {
+    object_spreads(data).iter().sum()
+}
+
+/// Mean over objects of the mean distance of the object's grasps to its centre: the summed
+/// spread divided by the number of objects, so it stays comparable to a distance.
+pub fn mean_object_spread(data: &DatasetView<'_>) -> f64 {
+    let spreads = object_spreads(data);
+    spreads.iter().sum::<f64>() / spreads.len().max(1) as f64
 }
 
 /// G with `diagonal` on the diagonal and `off` everywhere else, d_z × d_z row-major. Its

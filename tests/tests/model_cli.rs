@@ -520,3 +520,97 @@ fn early_stop_ends_on_a_plateau_and_says_whether_it_converged() {
         "{text}"
     );
 }
+
+/// Run `synergy` with its address space capped at `limit_kb` (bash's `ulimit -v`).
+fn synergy_capped(limit_kb: u64, args: &[&str]) -> std::process::Output {
+    let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+    std::process::Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {limit_kb} && exec '{}' {}",
+            synergy_tests::synergy_bin().display(),
+            quoted.join(" ")
+        ))
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("bash runs")
+}
+
+#[test]
+fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() {
+    // 7 000 rows: an N × N f64 distance matrix alone is 392 MB, over the 400 MB cap, and the
+    // training used to build it even with D_z off. With D_z on, full-batch pair terms would
+    // take ~4.6 GB; steps are bounded mini-batches instead and fit in 1 GB.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(fixture("icub.csv")).expect("fixture");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines.next().expect("header");
+    let rows: Vec<&str> = lines.collect();
+    let mut big = String::from(header);
+    for i in 0..7_000 {
+        big.push('\n');
+        big.push_str(rows[i % rows.len()]);
+    }
+    big.push('\n');
+    let data = dir.path().join("big.csv");
+    std::fs::write(&data, big).expect("write");
+    let plain = dir.path().join("plain");
+    let o = synergy_capped(
+        1_000_000,
+        &[
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&plain),
+            "--epochs",
+            "1",
+            "--quiet",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let paired = dir.path().join("paired");
+    let o = synergy_capped(
+        1_000_000,
+        &[
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&paired),
+            "--epochs",
+            "1",
+            "--w-dz",
+            "1",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("7000 grasps train in mini-batches of 2048"),
+        "{}",
+        stderr(&o)
+    );
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(paired.join("manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    assert_eq!(manifest["training"]["batch"], 2048);
+    // The control: under a 100 MB cap the same training fails, so the cap really bites.
+    let o = synergy_capped(
+        100_000,
+        &[
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&dir.path().join("tiny")),
+            "--epochs",
+            "1",
+        ],
+    );
+    assert_ne!(
+        o.status.code(),
+        Some(0),
+        "a 100 MB cap should not be enough"
+    );
+}

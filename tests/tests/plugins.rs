@@ -82,7 +82,8 @@ fn expected_diagonals(rows: &nalgebra::DMatrix<f64>, objects: &[u8]) -> (f64, f6
             let idx: Vec<usize> = (0..n).filter(|&i| objects[i] == *o).collect();
             idx.iter().map(|&i| (rows.row(i) - c).norm()).sum::<f64>() / idx.len() as f64
         })
-        .sum();
+        .sum::<f64>()
+        / ids.len() as f64; // metrics 1 and 2 take the mean over objects
     let mut centre_sum = 0.0;
     let mut pairs = 0.0;
     for a in 0..centres.len() {

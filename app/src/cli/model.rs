@@ -107,6 +107,10 @@ pub(super) struct LossArgs {
     /// latent sizes (docs/results/metric-scale.md).
     #[arg(long, value_enum, default_value = "unit")]
     pub(super) metric_scale: crate::model::train::MetricScale,
+    /// The codes D_z and C_z measure: the encoder means `mu` (the codes evaluation and paths
+    /// use), or the step's sampled `sample` codes z = μ + σε.
+    #[arg(long, value_enum, default_value = "mu")]
+    pub(super) pair_codes: crate::model::train::PairCodes,
 }
 
 /// The built-in metric or a plugin by name. Plugins that fail to load are reported one line
@@ -145,6 +149,29 @@ pub(super) fn metric_by_name(
     }
 }
 
+/// A metric by name, given only the `NAME=VALUE` parameters it declares (a sweep applies one
+/// list to every metric column); also returns which of `given` it took.
+pub(super) fn metric_taking_declared(
+    name: &str,
+    given: &[String],
+    dirs: &[PathBuf],
+) -> anyhow::Result<(Box<dyn Metric>, Vec<String>)> {
+    let param_name = |arg: &String| arg.split_once('=').map(|(n, _)| n.trim().to_string());
+    if name == "euclidean" {
+        return Ok((Box::new(Euclidean), Vec::new()));
+    }
+    let declared: Vec<String> = plugins::discover(dirs)
+        .find(name)
+        .map(|p| p.params.iter().map(|s| s.name.to_string()).collect())
+        .unwrap_or_default();
+    let taken: Vec<String> = given
+        .iter()
+        .filter(|a| param_name(a).is_some_and(|n| declared.contains(&n)))
+        .cloned()
+        .collect();
+    Ok((metric_by_name(name, &taken, dirs)?, taken))
+}
+
 pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let Some(ds) = args.load.load(&args.data)? else {
         return Ok(Status::Failed);
@@ -177,6 +204,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         min_gain: args.min_gain,
         metric_scale: args.loss.metric_scale,
         reconstruction: args.loss.reconstruction,
+        pair_codes: args.loss.pair_codes,
     };
     config.check().map_err(anyhow::Error::msg)?;
 
@@ -220,7 +248,9 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         .save(&args.out)
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("saving the model to {}", args.out.display()))?;
-    history.write(&args.out).map_err(anyhow::Error::msg)?;
+    if let Some(warning) = history.write(&args.out).map_err(anyhow::Error::msg)? {
+        eprintln!("warning: {warning}");
+    }
     let variance = data_variance_deg2(&ds);
     let m = &trained.manifest;
     if args.json {

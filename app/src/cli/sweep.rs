@@ -9,7 +9,7 @@ use anyhow::{bail, Context as _};
 use clap::Args;
 
 use super::table::Table;
-use super::{model::metric_by_name, LoadArgs, Status};
+use super::{model::metric_taking_declared, LoadArgs, Status};
 use crate::dataset;
 use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
 use crate::eval::EvalSettings;
@@ -91,6 +91,10 @@ pub(super) struct SweepArgs {
     /// Also look for metric plugins here (repeatable).
     #[arg(long = "plugins", value_name = "DIR")]
     plugin_dirs: Vec<PathBuf>,
+    /// A metric parameter, `name=value` (repeatable), given to every metric column that
+    /// declares it (metrics 1 and 2 both take `alpha` and `beta`); it is part of the cells' key.
+    #[arg(long = "metric-param", value_name = "NAME=VALUE")]
+    metric_params: Vec<String>,
     /// The results folder (resumed if it holds an earlier run of the same grid).
     #[arg(long)]
     out: PathBuf,
@@ -131,11 +135,29 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         loaded.push((file.clone(), d));
     }
     let models: Vec<ModelSpec> = args.models.iter().map(|m| ModelSpec::parse(m)).collect();
+    if let Some(bad) = args.metric_params.iter().find(|p| !p.contains('=')) {
+        bail!("--metric-param '{bad}': expected NAME=VALUE");
+    }
     let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
+    let mut taken = Vec::new();
     for m in &models {
         if let ModelSpec::Metric(name) = m {
-            metrics.insert(name.clone(), metric_by_name(name, &[], &args.plugin_dirs)?);
+            let (metric, used) =
+                metric_taking_declared(name, &args.metric_params, &args.plugin_dirs)?;
+            metrics.insert(name.clone(), metric);
+            taken.extend(used);
         }
+    }
+    if let Some(unused) = args.metric_params.iter().find(|p| !taken.contains(p)) {
+        let columns: Vec<&str> = metrics.keys().map(String::as_str).collect();
+        bail!(
+            "--metric-param '{unused}': no metric column takes it (metric columns: {})",
+            if columns.is_empty() {
+                "none".to_string()
+            } else {
+                columns.join(", ")
+            }
+        );
     }
     let train = TrainConfig {
         dz: dzs[0],
@@ -153,6 +175,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         min_gain: args.min_gain,
         metric_scale: args.loss.metric_scale,
         reconstruction: args.loss.reconstruction,
+        pair_codes: args.loss.pair_codes,
     };
     train.check().map_err(anyhow::Error::msg)?;
     let jobs = args

@@ -174,8 +174,6 @@ pub struct Prepared {
     pub centre: DVector<f64>,
     /// Per-object centres (training scale).
     pub object_centres: BTreeMap<u8, DVector<f64>>,
-    /// N × N distances (training scale).
-    pub distances: DMatrix<f64>,
 }
 
 impl Prepared {
@@ -186,7 +184,6 @@ impl Prepared {
         Self {
             centre: centre(&scaled),
             object_centres: object_centres(&scaled, dataset.labels()),
-            distances: distance_matrix(&scaled),
             scaled,
             scaler,
         }

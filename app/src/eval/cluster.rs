@@ -22,7 +22,19 @@ pub fn silhouette(points: &DMatrix<f64>, labels: &[u8]) -> Option<f64> {
     if groups.len() < 2 || n == 0 {
         return None;
     }
-    let dist = |i: usize, j: usize| (points.row(i) - points.row(j)).norm();
+    // Row-major copy: distances without a temporary vector each (N² of them at N = 20k).
+    let dz = points.ncols();
+    let rows: Vec<f64> = (0..n)
+        .flat_map(|i| (0..dz).map(move |k| points[(i, k)]))
+        .collect();
+    let dist = |i: usize, j: usize| {
+        let (a, b) = (&rows[i * dz..(i + 1) * dz], &rows[j * dz..(j + 1) * dz]);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    };
     let mut total = 0.0;
     for i in 0..n {
         let own = &groups[&labels[i]];

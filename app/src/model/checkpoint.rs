@@ -42,7 +42,7 @@ pub struct MetricRecord {
     pub params: BTreeMap<String, f64>,
     /// The d_z × d_z tensor G used, by rows.
     pub g: Vec<Vec<f64>>,
-    /// Which codes the metric terms compare (`mu`: the encoder means).
+    /// Which codes the metric terms compare (`mu`: the encoder means; `sample`: the sampled z).
     pub codes: String,
     /// The plugin file, for a plugin metric.
     pub source: Option<String>,

@@ -73,9 +73,37 @@ pub fn reconstruction_error(
     })
 }
 
+/// The most grasps one step of the pairwise term D_z covers. Its n × n tensors (distances,
+/// squared geodesics, errors and their gradients, f32) cost ~94 bytes per pair: measured
+/// 0.39 GB more peak memory than the same training without D_z at n = 2048 (20 000 iCub rows:
+/// 625 MB against 231 MB). A larger dataset trains on mini-batches of this size.
+pub const PAIR_BATCH_MAX: usize = 2048;
+
+/// `config` with its batch bounded for the pairwise term: a full batch over more than
+/// [`PAIR_BATCH_MAX`] grasps becomes mini-batches of that size, said in a warning (and recorded
+/// in the manifest, which keeps the configuration trained with).
+fn bounded_batch(
+    config: &TrainConfig,
+    n: usize,
+    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
+) -> TrainConfig {
+    let mut config = config.clone();
+    let batch = config.batch.unwrap_or(n);
+    if config.weights.dz != 0.0 && batch > PAIR_BATCH_MAX && n > PAIR_BATCH_MAX {
+        config.batch = Some(PAIR_BATCH_MAX);
+        on_event(&TrainEvent::Warning(format!(
+            "D_z compares every pair of a step's grasps: {n} grasps train in mini-batches of \
+             {PAIR_BATCH_MAX} (about 0.4 GB for the pair terms) instead of {} per step",
+            batch.min(n)
+        )));
+    }
+    config
+}
+
 /// Fit a model of `kind` to `dataset` (read from `file`, recorded in the manifest). A G that
 /// is not positive definite is refused when `strict`, else projected (see
-/// [`check_or_project`]); `on_warning` hears about the projection.
+/// [`check_or_project`]); `on_event` hears about the projection and a bounded batch
+/// ([`PAIR_BATCH_MAX`]).
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
     dataset: &Dataset,
@@ -87,6 +115,7 @@ pub fn fit(
     on_event: &mut (dyn FnMut(&TrainEvent) + Send),
     stop: &StopHandle,
 ) -> Result<TrainedModel, FitError> {
+    let config = &bounded_batch(config, dataset.len(), on_event);
     let prepared = Prepared::new(dataset);
     let spec = dataset.spec();
     let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
@@ -122,7 +151,6 @@ pub fn fit(
             let data = TrainData {
                 rows: &prepared.scaled,
                 objects: objects.clone(),
-                distances: &prepared.distances,
                 centre: &prepared.centre,
             };
             let (cvae, outcome) = train_cvae(&data, &g, config, on_event, stop)?;
@@ -131,7 +159,11 @@ pub fn fit(
                 version: metric.version(),
                 params: metric.params(),
                 g: rows_of(&g),
-                codes: "mu".into(),
+                codes: match config.pair_codes {
+                    crate::model::train::PairCodes::Mu => "mu",
+                    crate::model::train::PairCodes::Sample => "sample",
+                }
+                .into(),
                 source: metric.source(),
                 projection,
                 scale: config.metric_scale,

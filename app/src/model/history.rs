@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::network::LossTerms;
 use super::train::TrainEvent;
-use crate::plot::{line_plot, Series};
+use crate::plot::{line_plot, Chart, Series};
 
 /// Loss terms per epoch, in order.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -41,21 +41,23 @@ impl LossHistory {
         s
     }
 
-    /// Write `loss.csv` and `loss.png` (log10 of each term against the epoch: blue MSE,
+    /// Write `loss.csv` and `loss.png` (each term against the epoch on a log scale: blue MSE,
     /// orange KL, green D_z, red C_z, purple total) into `dir`; nothing for an empty history.
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
+    /// A CSV that cannot be written is an error; a plot that cannot be drawn (no font, say) is
+    /// returned as a warning, since the numbers are safe in the CSV.
+    pub fn write(&self, dir: &Path) -> Result<Option<String>, String> {
         if self.epochs.is_empty() {
-            return Ok(());
+            return Ok(None);
         }
         let csv = dir.join("loss.csv");
         crate::dataset::write_atomically(&csv, self.to_csv().as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
         let term = |name: &str, f: &dyn Fn(&LossTerms) -> Option<f64>| Series {
-            name: format!("log10 {name}"),
+            name: name.to_string(),
             points: self
                 .epochs
                 .iter()
-                .map(|(e, t)| (*e as f64, f(t).filter(|v| *v > 0.0).map(f64::log10)))
+                .map(|(e, t)| (*e as f64, f(t).filter(|v| *v > 0.0)))
                 .collect(),
             spread: Vec::new(),
         };
@@ -70,7 +72,16 @@ impl LossHistory {
         // points and draws nothing.
         .into_iter()
         .collect();
-        line_plot(&dir.join("loss.png"), &series, 800, 450)
+        let chart = Chart {
+            title: "Training loss per epoch (loss terms in the training scale)",
+            x_label: "epoch",
+            y_label: "loss term (log scale)",
+            series: &series,
+            log_y: true,
+        };
+        Ok(line_plot(&dir.join("loss.png"), &chart, 800, 450)
+            .err()
+            .map(|e| format!("loss.png not drawn: {e}")))
     }
 }
 
@@ -107,7 +118,7 @@ mod tests {
             "epoch,mse,kl,dz,cz,total\n1,0.25,0.5,2,,0.75\n2,0.125,0.5,1,,0.625\n"
         );
         let dir = tempfile::tempdir().unwrap();
-        h.write(dir.path()).unwrap();
+        assert_eq!(h.write(dir.path()).unwrap(), None);
         let png = image::open(dir.path().join("loss.png")).unwrap().to_rgb8();
         assert_eq!((png.width(), png.height()), (800, 450));
         // The blue MSE line is drawn.

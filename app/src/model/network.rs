@@ -213,8 +213,9 @@ pub(crate) struct Batch {
     pub c: Mat,
     /// n × d_z standard normal noise for the reparameterisation.
     pub eps: Mat,
-    /// n × n real-space distances between the batch's grasps (training scale).
-    pub dist: Mat,
+    /// n × n real-space distances between the batch's grasps (training scale); only when
+    /// the pairwise term is on.
+    pub dist: Option<Mat>,
     /// n distances of each grasp to the data centre (training scale).
     pub dist_centre: Vect,
     /// n × 1 ones.
@@ -230,7 +231,7 @@ impl Batch {
             x: dev.tensor_from_vec(parts.x, (n, d)),
             c: dev.tensor_from_vec(parts.c, (n, c)),
             eps: dev.tensor_from_vec(parts.eps, (n, dz)),
-            dist: dev.tensor_from_vec(parts.dist, (n, n)),
+            dist: parts.dist.map(|d| dev.tensor_from_vec(d, (n, n))),
             dist_centre: dev.tensor_from_vec(parts.dist_centre, (n,)),
             ones: dev.tensor_from_vec(vec![1.0; n], (n, 1)),
         }
@@ -242,7 +243,7 @@ pub(crate) struct BatchParts {
     pub x: Vec<f32>,
     pub c: Vec<f32>,
     pub eps: Vec<f32>,
-    pub dist: Vec<f32>,
+    pub dist: Option<Vec<f32>>,
     pub dist_centre: Vec<f32>,
 }
 
@@ -308,6 +309,7 @@ pub(crate) fn loss(
     g: &MetricTensors,
     w: &LossWeights,
     recon_factor: f64,
+    pair_codes: super::train::PairCodes,
 ) -> (Scalar<Taped>, LossTerms) {
     let x_t = batch.x.clone().leaky_traced();
     let c_enc = batch.c.clone().leaky_traced();
@@ -317,6 +319,10 @@ pub(crate) fn loss(
     // z = μ + σ ε, σ = exp(log σ² / 2).
     let sigma = logvar.retaped::<Taped>() * 0.5;
     let z = mu.retaped::<Taped>() + sigma.exp() * batch.eps.clone();
+    // The codes the pair terms measure: μ itself (no extra op, so μ-trained models keep their
+    // numbers), or a copy of the sampled z (its tape is shared with μ's).
+    let sampled = (pair_codes == super::train::PairCodes::Sample).then(|| copy(&z));
+    let codes = sampled.as_ref().unwrap_or(&mu);
     let x_hat = net.decode(z, c_dec);
     let mse = (x_hat - batch.x.clone()).square().mean();
 
@@ -329,13 +335,17 @@ pub(crate) fn loss(
         total: 0.0,
     };
     let mut total = mse * (recon_factor as f32);
-    if w.dz != 0.0 {
-        let dz = pairwise_term(&mu, g, batch);
+    debug_assert!(
+        w.dz == 0.0 || batch.dist.is_some(),
+        "D_z needs the batch's distances"
+    );
+    if let (true, Some(dist)) = (w.dz != 0.0, &batch.dist) {
+        let dz = pairwise_term(codes, g, batch, dist);
         terms.dz = Some(f64::from(dz.array()));
         total = total + dz * (w.dz as f32);
     }
     if w.cz != 0.0 {
-        let cz = centre_term(&mu, g, batch);
+        let cz = centre_term(codes, g, batch);
         terms.cz = Some(f64::from(cz.array()));
         total = total + cz * (w.cz as f32);
     }
@@ -356,7 +366,7 @@ pub(crate) fn loss(
 /// `[−2 μG | q | 1] · [μ | 1 | q]ᵀ`, so no n × n broadcast passes are needed; clamped at
 /// [`SQRT_EPS`] before the square root. Summing over the full matrix counts every pair twice
 /// (the diagonal adds at most n · 1e-10).
-fn pairwise_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Taped> {
+fn pairwise_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch, dist: &Mat) -> Scalar<Taped> {
     let n = mu.shape().0;
     let mu_g = mu.retaped::<Taped>().matmul(g.g.clone());
     let q = (mu_g * mu.retaped::<Taped>()).matmul(g.ones.clone());
@@ -365,7 +375,7 @@ fn pairwise_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Ta
     let right = (copy(mu), batch.ones.clone()).concat_along(Axis::<1>);
     let right = (right, q).concat_along(Axis::<1>);
     let g2 = left.matmul(right.permute::<(usize, usize), _>());
-    let err = (g2.clamp(SQRT_EPS, f32::MAX).sqrt() - batch.dist.clone()).square();
+    let err = (g2.clamp(SQRT_EPS, f32::MAX).sqrt() - dist.clone()).square();
     let ordered_pairs = (n * (n - 1)).max(1) as f64;
     err.sum() * (1.0 / ordered_pairs) as f32
 }
@@ -383,6 +393,7 @@ fn centre_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Tape
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::train::PairCodes;
     use rand::SeedableRng;
 
     /// A small random problem: 7 grasps, D = 3, C = 2, d_z = 2, two hidden layers.
@@ -424,7 +435,7 @@ mod tests {
                 x: x.clone(),
                 c,
                 eps,
-                dist,
+                dist: Some(dist),
                 dist_centre,
             },
         );
@@ -460,7 +471,7 @@ mod tests {
     #[test]
     fn gradients_match_finite_differences() {
         let (mut net, batch, g) = problem();
-        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS, 1.0);
+        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS, 1.0, PairCodes::Mu);
         assert!(terms.dz.is_some() && terms.cz.is_some());
         let mut grads = loss.backward();
         let analytic: Vec<Vec<f32>> = net
@@ -482,7 +493,7 @@ mod tests {
                     let mut v = base.clone();
                     v[e] += delta;
                     set(&mut net.params()[k].1, &v);
-                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS, 1.0);
+                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS, 1.0, PairCodes::Mu);
                     f64::from(l.array())
                 };
                 let fd = (eval(h) - eval(-h)) / (2.0 * f64::from(h));
@@ -496,6 +507,39 @@ mod tests {
             }
         }
         assert!(checked > 100, "checked {checked} elements");
+    }
+
+    #[test]
+    fn sampled_pair_codes_measure_z_not_mu() {
+        // With --pair-codes sample, D_z is the mean over pairs of (‖z_i − z_j‖ − d_ij)² for the
+        // step's z = μ + σ ε, recomputed on the host; it differs from the μ value (ε ≠ 0).
+        let (net, batch, _) = problem();
+        let g = MetricTensors::new(&net.dev, 2, &[1.0, 0.0, 0.0, 1.0]);
+        let w = LossWeights {
+            kl: 0.0,
+            dz: 1.0,
+            cz: 0.0,
+        };
+        let (_, on_z) = loss(&net, &batch, &g, &w, 1.0, PairCodes::Sample);
+        let (_, on_mu) = loss(&net, &batch, &g, &w, 1.0, PairCodes::Mu);
+        let (mu_t, logvar_t) = net.encode(batch.x.clone(), batch.c.clone());
+        let z = (mu_t + (logvar_t * 0.5).exp() * batch.eps.clone()).as_vec();
+        let d = batch.dist.as_ref().expect("distances").as_vec();
+        let n = 7;
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let g = (f64::from(z[2 * i] - z[2 * j]).powi(2)
+                    + f64::from(z[2 * i + 1] - z[2 * j + 1]).powi(2))
+                .sqrt();
+                sum += (g - f64::from(d[i * n + j])).powi(2);
+            }
+        }
+        let by_hand = sum / 21.0;
+        let on_z = on_z.dz.expect("computed");
+        assert!((on_z - by_hand).abs() < 1e-5, "{on_z} vs {by_hand}");
+        let on_mu = on_mu.dz.expect("computed");
+        assert!((on_mu - on_z).abs() > 1e-3, "μ {on_mu} vs z {on_z}");
     }
 
     #[test]
@@ -514,9 +558,14 @@ mod tests {
                 cz: 1.0,
             },
             1.0,
+            PairCodes::Mu,
         );
         let (mu, logvar) = net.encode(batch.x.clone(), batch.c.clone());
-        let (mu, lv, d) = (mu.as_vec(), logvar.as_vec(), batch.dist.as_vec());
+        let (mu, lv, d) = (
+            mu.as_vec(),
+            logvar.as_vec(),
+            batch.dist.as_ref().expect("distances").as_vec(),
+        );
         let n = 7;
         let m = |i: usize| [f64::from(mu[2 * i]), f64::from(mu[2 * i + 1])];
         let mut sum = 0.0;
@@ -554,6 +603,7 @@ mod tests {
                 cz: 0.0,
             },
             batch.x.shape().1 as f64,
+            PairCodes::Mu,
         );
         let (mu_t, logvar_t) = net.encode(batch.x.clone(), batch.c.clone());
         let z = mu_t + (logvar_t * 0.5).exp() * batch.eps.clone();

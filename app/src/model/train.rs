@@ -50,6 +50,39 @@ pub struct TrainConfig {
     /// How the reconstruction term is reduced (absent in older manifests: `mean`).
     #[serde(default)]
     pub reconstruction: Reconstruction,
+    /// Which codes D_z and C_z measure. Absent means `mu` (it is not written then, so results
+    /// keyed on a configuration stay the same as before the option existed).
+    #[serde(default, skip_serializing_if = "PairCodes::is_mu")]
+    pub pair_codes: PairCodes,
+}
+
+/// The latent codes the pair terms D_z and C_z compare with real-space distances.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum PairCodes {
+    /// The encoder means μ: the codes that evaluation, paths and the TUI use.
+    #[default]
+    Mu,
+    /// The sampled codes z = μ + σε of the same step: the terms also see the posterior's
+    /// spread, as the decoder does.
+    Sample,
+}
+
+impl PairCodes {
+    /// Whether this is `Mu` (the default, not written to manifests).
+    pub fn is_mu(&self) -> bool {
+        *self == PairCodes::Mu
+    }
 }
 
 /// The reconstruction term of the loss, on the [0, 1]-scaled grasps. Training defaults to
@@ -186,6 +219,7 @@ impl Default for TrainConfig {
             min_gain: DEFAULT_MIN_GAIN,
             metric_scale: MetricScale::Unit,
             reconstruction: Reconstruction::Sum,
+            pair_codes: PairCodes::Mu,
         }
     }
 }
@@ -324,8 +358,6 @@ pub struct TrainData<'a> {
     pub rows: &'a DMatrix<f64>,
     /// Object id per grasp.
     pub objects: Vec<u8>,
-    /// N × N real-space distances (training scale).
-    pub distances: &'a DMatrix<f64>,
     /// The data centre (training scale).
     pub centre: &'a DVector<f64>,
 }
@@ -406,6 +438,7 @@ fn train_in_pool(
     let metric = MetricTensors::new(&dev, config.dz, &g32);
     let c = model.sizes().c;
     let dz = config.dz;
+    let pair_term = config.weights.dz != 0.0;
     let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
         (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
     };
@@ -415,10 +448,16 @@ fn train_in_pool(
                 .flat_map(|&i| src[i * width..(i + 1) * width].iter().copied())
                 .collect()
         };
-        let dist = idx
-            .iter()
-            .flat_map(|&i| idx.iter().map(move |&j| data.distances[(i, j)] as f32))
-            .collect();
+        // The b × b real-space distances only when D_z uses them: memory stays linear in N
+        // without pair terms (computed in f64 as before, then rounded).
+        let dist = pair_term.then(|| {
+            idx.iter()
+                .flat_map(|&i| {
+                    idx.iter()
+                        .map(move |&j| (data.rows.row(i) - data.rows.row(j)).norm() as f32)
+                })
+                .collect()
+        });
         let parts = BatchParts {
             x: take(&x, d),
             c: take(&one_hot, c),
@@ -481,6 +520,7 @@ fn train_in_pool(
                 &metric,
                 &config.weights,
                 config.reconstruction.factor(d),
+                config.pair_codes,
             );
             check_finite(epoch, &terms)?;
             let mut grads = loss.backward();
@@ -564,7 +604,6 @@ mod tests {
         let data = TrainData {
             rows: &p.scaled,
             objects: ds.labels().iter().map(|l| l.object).collect(),
-            distances: &p.distances,
             centre: &p.centre,
         };
         train_cvae(&data, &g, config, &mut |_| {}, stop)

@@ -230,7 +230,9 @@ pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Resu
     .map_err(|e| e.to_string())?;
     let _ = tx.send(Message::Phase("saving".into()));
     trained.save(&req.dir)?;
-    history.write(&req.dir)?;
+    if let Some(warning) = history.write(&req.dir)? {
+        let _ = tx.send(Message::Train(TrainEvent::Warning(warning)));
+    }
     let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
     let evaluation = evaluate(&trained, &req.data, &EvalSettings::default())?;
     crate::eval::write_files(&req.dir.join("eval"), &evaluation, &req.data)?;

@@ -1,11 +1,11 @@
 //! Metric 1 of the thesis (§4.4.1): clusters per object, far apart.
 //!
-//! Diagonal of G: α × the sum over objects of the mean distance of the object's grasps to the
+//! Diagonal of G: α × the mean over objects of the mean distance of the object's grasps to the
 //! object's centre. Off-diagonal: β × the mean distance between object centres (over pairs
 //! of objects). Distances in the training scale.
 
 use synergy_plugin_api::geometry::{
-    centre, distance, object_groups, summed_object_spread, uniform_metric,
+    centre, distance, mean_object_spread, object_groups, uniform_metric,
 };
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -16,7 +16,7 @@ impl MetricPlugin for ObjectSpread {
     const NAME: &'static str = "metric1-object-spread";
     const VERSION: &'static str = env!("CARGO_PKG_VERSION");
     const DESCRIPTION: &'static str =
-        "thesis metric 1: diagonal α·Σ object spread, off-diagonal β·mean distance between object centres";
+        "thesis metric 1: diagonal α·mean object spread, off-diagonal β·mean distance between object centres";
 
     fn params() -> Vec<ParamSpec> {
         vec![
@@ -51,7 +51,7 @@ impl MetricPlugin for ObjectSpread {
                 pairs += 1;
             }
         }
-        let diagonal = p.get("alpha")? * summed_object_spread(data);
+        let diagonal = p.get("alpha")? * mean_object_spread(data);
         Ok(uniform_metric(
             dz,
             diagonal,
@@ -70,7 +70,8 @@ mod tests {
     #[test]
     fn known_values_on_a_tiny_dataset() {
         // Object 1: (0,0), (2,0): centre (1,0), mean distance 1. Object 2: (0,3), (0,5):
-        // centre (0,4), mean distance 1. Centres are sqrt(17) apart.
+        // centre (0,4), mean distance 1. Mean spread 1 (the thesis' sum would be 2); centres are
+        // sqrt(17) apart.
         let data = TestData::new(
             &[&[0.0, 0.0], &[2.0, 0.0], &[0.0, 3.0], &[0.0, 5.0]],
             &[1, 1, 2, 2],
@@ -79,7 +80,7 @@ mod tests {
             ObjectSpread::metric_tensor(&data.view(), 2, &params(&[("alpha", 0.5), ("beta", 2.0)]))
                 .expect("G");
         let off = 2.0 * 17f64.sqrt();
-        let expected = [1.0, off, off, 1.0];
+        let expected = [0.5, off, off, 0.5];
         for (a, b) in g.iter().zip(expected) {
             assert!((a - b).abs() < 1e-12, "{g:?}");
         }

@@ -1,10 +1,10 @@
 //! Metric 2 of the thesis (§4.4.2): clusters per object that meet at their closest grasps.
 //!
-//! Diagonal of G: α × the sum over objects of the mean distance of the object's grasps to the
+//! Diagonal of G: α × the mean over objects of the mean distance of the object's grasps to the
 //! object's centre (as metric 1). Off-diagonal: β × the mean, over pairs of objects, of the
 //! distance between their closest grasps. Distances in the training scale.
 
-use synergy_plugin_api::geometry::{distance, object_groups, summed_object_spread, uniform_metric};
+use synergy_plugin_api::geometry::{distance, mean_object_spread, object_groups, uniform_metric};
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
 /// The plugin.
@@ -14,7 +14,7 @@ impl MetricPlugin for ClosestGrasps {
     const NAME: &'static str = "metric2-closest-grasps";
     const VERSION: &'static str = env!("CARGO_PKG_VERSION");
     const DESCRIPTION: &'static str =
-        "thesis metric 2: diagonal α·Σ object spread, off-diagonal β·mean distance between the closest grasps of two objects";
+        "thesis metric 2: diagonal α·mean object spread, off-diagonal β·mean distance between the closest grasps of two objects";
 
     fn params() -> Vec<ParamSpec> {
         vec![
@@ -53,7 +53,7 @@ impl MetricPlugin for ClosestGrasps {
                 pairs += 1;
             }
         }
-        let diagonal = p.get("alpha")? * summed_object_spread(data);
+        let diagonal = p.get("alpha")? * mean_object_spread(data);
         Ok(uniform_metric(
             dz,
             diagonal,
@@ -71,7 +71,8 @@ mod tests {
 
     #[test]
     fn known_values_on_a_tiny_dataset() {
-        // As metric 1's test; the closest grasps of the two objects are (0,0) and (0,3).
+        // As metric 1's test (mean spread 1); the closest grasps of the two objects are (0,0) and
+        // (0,3), 3 apart.
         let data = TestData::new(
             &[&[0.0, 0.0], &[2.0, 0.0], &[0.0, 3.0], &[0.0, 5.0]],
             &[1, 1, 2, 2],
@@ -84,7 +85,7 @@ mod tests {
         .expect("G");
         assert_eq!(g.len(), 9);
         for (k, v) in g.iter().enumerate() {
-            let expected = if k % 4 == 0 { 2.0 } else { 1.5 };
+            let expected = if k % 4 == 0 { 1.0 } else { 1.5 };
             assert!((v - expected).abs() < 1e-12, "{g:?}");
         }
     }
