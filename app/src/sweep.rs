@@ -202,6 +202,10 @@ pub struct CellResult {
     /// (CVAE cells).
     #[serde(default)]
     pub converged: Option<bool>,
+    /// Why and how the metric's G was projected to a positive definite one, if it was (the
+    /// model then trained with a G the metric did not give).
+    #[serde(default)]
+    pub metric_projection: Option<String>,
     /// Seconds the cell took.
     pub seconds: f64,
 }
@@ -229,6 +233,7 @@ impl CellResult {
             silhouette_grasp_type: None,
             epochs_run: None,
             converged: None,
+            metric_projection: None,
             seconds: 0.0,
         }
     }
@@ -481,6 +486,11 @@ fn run_cell(
         silhouette_grasp_type: ev.clustering.by_grasp_type,
         epochs_run: model.manifest.outcome.as_ref().map(|o| o.epochs_run),
         converged: model.manifest.outcome.as_ref().map(|o| o.stopped_early),
+        metric_projection: model
+            .manifest
+            .metric
+            .as_ref()
+            .and_then(|m| m.projection.clone()),
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -959,6 +969,24 @@ fn collapse_section(results: &[CellResult]) -> String {
         ));
     }
     md.push('\n');
+    let projected: Vec<&CellResult> = results
+        .iter()
+        .filter(|r| r.metric_projection.is_some())
+        .collect();
+    if !projected.is_empty() {
+        md.push_str(&format!(
+            "{} cells trained with a projected G: their metric's G was not positive definite, so the model used the nearest positive definite matrix instead of what the metric gave.\n\n",
+            projected.len()
+        ));
+        for r in projected {
+            md.push_str(&format!(
+                "- `{}`: {}\n",
+                cell_folder(&r.cell, &r.key),
+                r.metric_projection.as_deref().unwrap_or("")
+            ));
+        }
+        md.push('\n');
+    }
     md
 }
 

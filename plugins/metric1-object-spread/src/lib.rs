@@ -27,9 +27,11 @@ impl MetricPlugin for ObjectSpread {
                 1e6,
                 "scale of the diagonal (object spread)",
             ),
+            // β = 0.5 keeps G positive definite with a margin on both bundled hands and
+            // trains as well as β = 0 (docs/results/alpha-beta.md).
             ParamSpec::float(
                 "beta",
-                1.0,
+                0.5,
                 0.0,
                 1e6,
                 "scale of the off-diagonal (centre distance)",

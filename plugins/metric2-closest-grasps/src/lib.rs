@@ -25,9 +25,11 @@ impl MetricPlugin for ClosestGrasps {
                 1e6,
                 "scale of the diagonal (object spread)",
             ),
+            // β = 0.5 keeps G positive definite with a margin on both bundled hands and
+            // trains as well as β = 0 (docs/results/alpha-beta.md).
             ParamSpec::float(
                 "beta",
-                1.0,
+                0.5,
                 0.0,
                 1e6,
                 "scale of the off-diagonal (closest grasps)",
