@@ -22,6 +22,7 @@ pub mod cli;
 pub mod codes;
 pub mod dataset;
 pub mod eval;
+pub mod folder;
 pub mod log;
 pub mod model;
 pub mod plot;

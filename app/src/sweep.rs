@@ -415,7 +415,8 @@ fn run_cell(
         &StopHandle::default(),
     )
     .map_err(|e| e.to_string())?;
-    model.save(&dir.join("model"))?;
+    crate::folder::replace_folder(&dir.join("model"), |stage| model.save(stage))?;
+    crate::folder::fault_point("sweep-cell-model");
     let ev = evaluate(&model, ds, &plan.eval)?;
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
     crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
@@ -502,6 +503,8 @@ pub fn run(
     out: &Path,
     on_cell: &(dyn Fn(usize, usize, &CellResult, bool) + Sync),
 ) -> Result<Vec<CellResult>, String> {
+    // One sweep per folder at a time, for the whole run.
+    let _lock = crate::folder::FolderLock::acquire(out)?;
     let cells = cells(plan);
     let total = cells.len();
     std::fs::create_dir_all(out.join("cells"))

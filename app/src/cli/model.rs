@@ -172,16 +172,45 @@ pub(super) fn metric_taking_declared(
     Ok((metric_by_name(name, &taken, dirs)?, taken))
 }
 
+/// Whether `out` may receive a model: new, empty, or (with `--force`) a model folder. Any
+/// other folder is refused, since saving replaces the folder as a whole.
+fn check_model_out(out: &Path, force: bool) -> anyhow::Result<()> {
+    if !out.exists() {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        bail!("--out {} exists and is not a folder", out.display());
+    }
+    if out.join(MANIFEST_FILE).exists() {
+        if !force {
+            bail!(
+                "{} already holds a model: pass --force to replace it",
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    let empty = std::fs::read_dir(out)
+        .with_context(|| format!("cannot read --out {}", out.display()))?
+        .next()
+        .is_none();
+    if !empty {
+        bail!(
+            "--out {} holds files but no model: saving replaces the whole folder, so choose a new \
+             or empty folder",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let Some(ds) = args.load.load(&args.data)? else {
         return Ok(Status::Failed);
     };
-    if args.out.join(MANIFEST_FILE).exists() && !args.force {
-        bail!(
-            "{} already holds a model: pass --force to replace it",
-            args.out.display()
-        );
-    }
+    // --out is checked, and held against other writers, before any work starts.
+    let _lock = crate::folder::FolderLock::acquire(&args.out).map_err(anyhow::Error::msg)?;
+    check_model_out(&args.out, args.force)?;
     let metric = metric_by_name(&args.metric, &args.metric_params, &args.plugin_dirs)?;
     let kind = if args.model == "pca" {
         ModelKind::Pca
@@ -244,11 +273,17 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         Ok(r) => r?,
         Err(_) => bail!("the training thread panicked"),
     };
-    trained
-        .save(&args.out)
-        .map_err(anyhow::Error::msg)
-        .with_context(|| format!("saving the model to {}", args.out.display()))?;
-    if let Some(warning) = history.write(&args.out).map_err(anyhow::Error::msg)? {
+    // The model folder is replaced as a whole: a kill leaves the old model or the new one.
+    let mut warning = None;
+    crate::folder::replace_folder(&args.out, |stage| {
+        trained.save(stage)?;
+        crate::folder::fault_point("train-saved");
+        warning = history.write(stage)?;
+        Ok(())
+    })
+    .map_err(anyhow::Error::msg)
+    .with_context(|| format!("saving the model to {}", args.out.display()))?;
+    if let Some(warning) = warning {
         eprintln!("warning: {warning}");
     }
     let variance = data_variance_deg2(&ds);

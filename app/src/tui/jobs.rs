@@ -229,8 +229,14 @@ pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Resu
     )
     .map_err(|e| e.to_string())?;
     let _ = tx.send(Message::Phase("saving".into()));
-    trained.save(&req.dir)?;
-    if let Some(warning) = history.write(&req.dir)? {
+    let _lock = crate::folder::FolderLock::acquire(&req.dir)?;
+    let mut warning = None;
+    crate::folder::replace_folder(&req.dir, |stage| {
+        trained.save(stage)?;
+        warning = history.write(stage)?;
+        Ok(())
+    })?;
+    if let Some(warning) = warning {
         let _ = tx.send(Message::Train(TrainEvent::Warning(warning)));
     }
     let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
