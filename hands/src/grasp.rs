@@ -616,6 +616,13 @@ pub fn generate(
             if once.is_empty() {
                 break;
             }
+            // Not written after all: the tally counts them as rejected, so its kept column is
+            // what the file holds.
+            for g in kept.iter().filter(|g| once.contains(&g.object)) {
+                let entry = tally.entry((g.object, g.grasp)).or_default();
+                entry.0 -= 1;
+                entry.1 += 1;
+            }
             kept.retain(|g| !once.contains(&g.object));
         }
         if attempts >= 20 * count.max(1) {
@@ -624,7 +631,9 @@ pub fn generate(
                 kept.len()
             ));
         }
-        let k = attempts % OBJECTS.len();
+        // Fewer grasps than two per object: take turns among count / 2 objects only, so each
+        // object kept can have the two grasps a test pair needs.
+        let k = attempts % OBJECTS.len().min((count / 2).max(1));
         attempts += 1;
         let object = &OBJECTS[k];
         let types = suitable_grasps(object);

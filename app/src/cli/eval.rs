@@ -25,7 +25,7 @@ pub(super) struct EvalArgs {
     #[command(flatten)]
     load: LoadArgs,
     /// Same-object pairs to draw (object-balanced).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
     /// Algorithms, comma-separated: real-neighbours, latent-neighbours, a-star, interpolation.
     #[arg(
@@ -35,7 +35,7 @@ pub(super) struct EvalArgs {
     )]
     algorithms: Vec<Algorithm>,
     /// Points of an interpolation path (both ends included).
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Neighbours per code in A*'s latent k-NN graph.
     #[arg(long, default_value_t = 8)]
@@ -57,6 +57,10 @@ pub(super) struct EvalArgs {
     /// Print the evaluation as JSON.
     #[arg(long)]
     json: bool,
+    /// Evaluate on the model's training file even if it changed since training (its SHA-256
+    /// no longer matches the manifest's).
+    #[arg(long)]
+    allow_changed_data: bool,
 }
 
 pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
@@ -68,6 +72,28 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
     let Some(ds) = args.load.load(&data)? else {
         return Ok(Status::Failed);
     };
+    let recorded = &model.manifest.dataset.sha256;
+    if args.data.is_none() && ds.content_hash() != *recorded && !args.allow_changed_data {
+        anyhow::bail!(
+            "{} has changed since the model was trained (SHA-256 {}… in the manifest, {}… now): \
+             pass --data FILE to evaluate on another dataset, or --allow-changed-data to use \
+             this file as it is",
+            data.display(),
+            &recorded[..12.min(recorded.len())],
+            &ds.content_hash()[..12]
+        );
+    }
+    if let Some(twice) = args
+        .algorithms
+        .iter()
+        .enumerate()
+        .find(|(i, a)| args.algorithms[..*i].contains(a))
+    {
+        anyhow::bail!(
+            "--algorithms names {} twice: list each algorithm once",
+            twice.1.id()
+        );
+    }
     if args.k == 0 || args.steps < 2 || args.pairs == 0 {
         anyhow::bail!("--k and --pairs must be at least 1 and --steps at least 2");
     }

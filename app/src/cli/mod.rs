@@ -52,6 +52,8 @@ enum Command {
     #[command(subcommand)]
     Hands(HandsCommand),
     /// Train a synergy model (CVAE or PCA) on a dataset.
+    // `--lr -1` is a (refused) value, not an unknown flag.
+    #[command(allow_negative_numbers = true)]
     Train(model::TrainArgs),
     /// Encode grasps to latent codes (CSV: object, grasp, z1..zK, s1..sK).
     Encode(model::EncodeArgs),
@@ -63,8 +65,12 @@ enum Command {
     #[command(subcommand)]
     Model(ModelCommand),
     /// Evaluate a model: reconstruction error and regrasp-path smoothness over seeded pairs.
+    // `--lr -1` is a (refused) value, not an unknown flag.
+    #[command(allow_negative_numbers = true)]
     Eval(eval::EvalArgs),
     /// Train and evaluate a grid of models × latent sizes × KL weights (resumable, parallel).
+    // `--lr -1` is a (refused) value, not an unknown flag.
+    #[command(allow_negative_numbers = true)]
     Sweep(sweep::SweepArgs),
     /// Run the thesis' chapter 5 (the grid, the KL study, Table 5.1) and hold its findings
     /// against our numbers.
@@ -202,6 +208,63 @@ fn goal_tolerance(s: &str) -> Result<f64, String> {
             "expected a non-negative number of degrees (RMS over the hand's joints), got '{s}'"
         )),
     }
+}
+
+/// `--plugins DIR`: a folder that exists (a mistyped one would silently find nothing).
+fn plugin_folder(s: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    if p.is_dir() {
+        Ok(p)
+    } else if p.exists() {
+        Err(format!(
+            "'{s}' is not a folder: --plugins takes a folder of plugin libraries"
+        ))
+    } else {
+        Err(format!(
+            "no folder '{s}': --plugins takes a folder of plugin libraries"
+        ))
+    }
+}
+
+/// The most points a path may have (`--steps`).
+const MAX_STEPS: usize = 1000;
+/// The most test pairs a run may draw (`--pairs`, `--count`).
+const MAX_PAIRS: usize = 100_000;
+
+/// `--steps`: points on a path, ends included, 2 to [`MAX_STEPS`].
+fn path_steps(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(v) if (2..=MAX_STEPS).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected the number of points on a path, ends included, from 2 to {MAX_STEPS}; got '{s}'"
+        )),
+    }
+}
+
+/// `--pairs`: how many test pairs, 1 to [`MAX_PAIRS`].
+fn pair_count(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(v) if (1..=MAX_PAIRS).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a number of pairs from 1 to {MAX_PAIRS}; got '{s}'"
+        )),
+    }
+}
+
+/// A regrasp keeps its object: grasps `a` and `b` must hold the same one.
+fn same_object(ds: &crate::dataset::Dataset, a: usize, b: usize) -> anyhow::Result<()> {
+    let (oa, ob) = (ds.labels()[a].object, ds.labels()[b].object);
+    if oa != ob {
+        let name =
+            |o: u8| synergy_hands::object(o).map_or(format!("object {o}"), |x| x.name.to_string());
+        anyhow::bail!(
+            "grasps {a} ({}) and {b} ({}) hold different objects, and a regrasp keeps its \
+             object: pick two grasps of one object (`synergy data pairs` lists some)",
+            name(oa),
+            name(ob)
+        );
+    }
+    Ok(())
 }
 
 /// A 0-based grasp index of a dataset, or an error naming the valid range.

@@ -47,7 +47,7 @@ pub(super) struct TrainArgs {
     metric_params: Vec<String>,
     /// Also look for metric plugins in this folder (repeatable; before $SYNERGY_PLUGIN_PATH
     /// and the executable's folder).
-    #[arg(long = "plugins", value_name = "DIR")]
+    #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
     /// Refuse a plugin's G that is not positive definite instead of projecting it.
     #[arg(long)]
@@ -615,15 +615,27 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
     )?;
     writeln!(out, "  latent size     {}", m.sizes.dz)?;
     if m.kind == "cvae" {
+        let list = |v: &[usize]| {
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let activations = m
+            .activations
+            .as_ref()
+            .map_or(String::new(), |(h, o)| format!(" ({h} hidden, {o} output)"));
         writeln!(
             out,
-            "  hidden          {:?} ({:?})",
-            m.sizes.hidden, m.activations
+            "  hidden          {}{activations}",
+            list(&m.sizes.hidden)
         )?;
+        let conditions: Vec<usize> = m.conditions.iter().map(|&c| usize::from(c)).collect();
         writeln!(
             out,
-            "  conditions      {} objects {:?}",
-            m.sizes.c, m.conditions
+            "  conditions      {} objects: {}",
+            m.sizes.c,
+            list(&conditions)
         )?;
     }
     if let Some(w) = &m.loss_weights {
@@ -636,10 +648,13 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
     if let Some(me) = &m.metric {
         writeln!(
             out,
-            "  metric          {} {} {:?} (codes: {}; G scale: {})",
+            "  metric          {} {}{} (codes: {}; G scale: {})",
             me.name,
             me.version,
-            me.params,
+            me.params
+                .iter()
+                .map(|(k, v)| format!(" {k}={v}"))
+                .collect::<String>(),
             me.codes,
             match me.scale {
                 crate::model::train::MetricScale::None => "as given".to_string(),
@@ -655,12 +670,21 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
     if let (Some(t), Some(o)) = (&m.training, &m.outcome) {
         writeln!(
             out,
-            "  training        {} of {} epochs, lr {}, batch {}, seed {}, {:.1} s",
+            "  training        {} of {} epochs ({}), lr {}, batch {}, seed {}, {} reconstruction, {:.1} s",
             o.epochs_run,
             t.epochs,
+            if o.stopped_early {
+                "converged: stopped on a plateau"
+            } else {
+                "ran to the cap"
+            },
             t.lr,
             t.batch.map_or("full".into(), |b| b.to_string()),
             t.seed,
+            match t.reconstruction {
+                crate::model::train::Reconstruction::Sum => "summed",
+                crate::model::train::Reconstruction::Mean => "mean",
+            },
             o.seconds
         )?;
         writeln!(

@@ -19,7 +19,7 @@ pub(super) enum PluginsCommand {
     /// List the metric plugins found: name, version, file, parameters.
     List {
         /// Also search this folder (repeatable).
-        #[arg(long = "plugins", value_name = "DIR")]
+        #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
         dirs: Vec<PathBuf>,
         /// Print JSON.
         #[arg(long)]
@@ -30,7 +30,7 @@ pub(super) enum PluginsCommand {
         /// The plugin's name.
         name: String,
         /// Also search this folder (repeatable).
-        #[arg(long = "plugins", value_name = "DIR")]
+        #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
         dirs: Vec<PathBuf>,
     },
     /// Load plugin files, call them on a dataset, validate and print G.

@@ -29,7 +29,7 @@ pub(super) struct RenderArgs {
     #[arg(long, value_name = "I,J", value_delimiter = ',')]
     from_pair: Option<Vec<usize>>,
     /// Frames of an interpolation (both ends included).
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Output folder for frame_000.png, frame_001.png, ...
     #[arg(long)]
@@ -61,8 +61,9 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         )?,
         (None, Some(pair)) if pair.len() != 2 => bail!("--from-pair takes two grasp indices, I,J"),
         (None, Some(pair)) => {
-            let (a, b) = (ds.grasp(check(pair[0])?), ds.grasp(check(pair[1])?));
-            crate::regrasp::ramp(a, b, args.steps)
+            let (a, b) = (check(pair[0])?, check(pair[1])?);
+            super::same_object(&ds, a, b)?;
+            crate::regrasp::ramp(ds.grasp(a), ds.grasp(b), args.steps)
         }
         _ => bail!("give --grasp I, --from-pair I,J or --sequence FILE"),
     };
@@ -71,8 +72,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         "high" => Quality::High,
         _ => Quality::Fast,
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    clear_render_out(&args.out)?;
     let hand = ds.hand();
     // With recorded object poses, a single grasp is shown holding its object.
     let held = match (args.grasp, ds.poses()) {
@@ -152,6 +152,40 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         args.out.display()
     )?;
     Ok(Status::Done)
+}
+
+/// Whether a file name is one a render writes.
+fn is_render_file(name: &str) -> bool {
+    name == "sheet.png"
+        || name
+            .strip_prefix("frame_")
+            .and_then(|n| n.strip_suffix(".png"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Make `dir` ready for a render: created if new; an earlier render's frames removed, so a
+/// shorter render leaves no stale extra frames; a folder holding anything else refused.
+fn clear_render_out(dir: &std::path::Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let entries: Vec<std::fs::DirEntry> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read {}", dir.display()))?
+        .collect::<Result<_, _>>()?;
+    if let Some(other) = entries
+        .iter()
+        .find(|e| !is_render_file(&e.file_name().to_string_lossy()))
+    {
+        bail!(
+            "--out {} holds {}, which is not a frame of an earlier render: choose a new or \
+             empty folder",
+            dir.display(),
+            other.file_name().to_string_lossy()
+        );
+    }
+    for e in entries {
+        std::fs::remove_file(e.path())
+            .with_context(|| format!("cannot remove the old {}", e.path().display()))?;
+    }
+    Ok(())
 }
 
 /// Write frame_000.png … and, for more than one frame, sheet.png, one progress line each.

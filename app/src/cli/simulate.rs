@@ -49,7 +49,7 @@ pub(super) struct SimulateArgs {
     )]
     control: Baseline,
     /// Replay the interpolations of this many seeded same-object pairs and report the rate.
-    #[arg(long)]
+    #[arg(long, value_parser = super::pair_count)]
     pairs: Option<usize>,
     /// With --pairs: replay the pairs' paths decoded by this model instead of joint-space
     /// interpolation.
@@ -60,7 +60,7 @@ pub(super) struct SimulateArgs {
     #[arg(long, default_value = "interpolation")]
     algorithm: crate::eval::paths::Algorithm,
     /// Points of an interpolation (both ends included).
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Seed of the pair draw (and of the random control's postures).
     #[arg(long, default_value_t = 0)]
@@ -274,9 +274,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
     let (task, targets) = match (&args.from_pair, &args.sequence) {
         (Some(p), _) if p.len() == 2 => {
             let (a, b) = (index(p[0])?, index(p[1])?);
-            if ds.labels()[a].object != ds.labels()[b].object {
-                eprintln!("note: grasps {a} and {b} hold different objects; the replay keeps grasp {a}'s object");
-            }
+            super::same_object(&ds, a, b)?;
             ((a, b), ramp(ds.grasp(a), ds.grasp(b), args.steps))
         }
         (Some(_), _) => bail!("--from-pair takes two grasp indices, I,J"),

@@ -34,13 +34,13 @@ pub(super) struct StudyArgs {
     #[arg(long)]
     epochs: Option<usize>,
     /// Same-object test pairs per cell (the same pairs for every cell of a hand).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
     /// Cells run at once (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
     /// Also look for metric plugins here (repeatable).
-    #[arg(long = "plugins", value_name = "DIR")]
+    #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
 }
 

@@ -77,10 +77,10 @@ pub(super) struct SweepArgs {
     #[arg(long, default_value_t = 0)]
     pair_seed: u64,
     /// Same-object pairs per evaluation.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
     /// Interpolation points.
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// A* neighbours.
     #[arg(long, default_value_t = 8)]
@@ -89,7 +89,7 @@ pub(super) struct SweepArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Also look for metric plugins here (repeatable).
-    #[arg(long = "plugins", value_name = "DIR")]
+    #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
     /// A metric parameter, `name=value` (repeatable), given to every metric column that
     /// declares it (metrics 1 and 2 both take `alpha` and `beta`); it is part of the cells' key.

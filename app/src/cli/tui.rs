@@ -17,14 +17,17 @@ Key scripts (--replay FILE), one step per line:
                      End PageUp PageDown Backspace Delete Space F1..F12, C-x (Control),
                      Char(x), or one character
   type TEXT          type TEXT literally, spaces included
-  wait [SECONDS]     wait until no job runs and no G is being computed (timeout 600 s)
-  wait-for TEXT      wait until the screen shows TEXT (timeout 600 s)
+  wait [SECONDS]     wait until no job runs and no G is being computed (timeout: SECONDS,
+                     else the current `timeout`)
+  wait-for TEXT      wait until the screen shows TEXT (within the current `timeout`)
+  timeout SECONDS    the timeout of the `wait` and `wait-for` lines after it (default 600)
   assert TEXT        the screen must contain TEXT
   assert-not TEXT    the screen must not contain TEXT
   dump NAME          write the screen to DIR/NAME.txt (DIR from --dump, else .)
   sleep MS           pause
-  resize WxH         change the terminal size
-A failed assertion or timeout exits 1 with FILE:LINE, the step and the screen.
+  resize WxH         change the terminal size (20x5 to 1000x500)
+A failed assertion or timeout exits 1 with FILE:LINE, the step and the screen; so does a line
+after the workbench has quit (it could not run). A UTF-8 byte-order mark is ignored.
 Example: tests/replay/tour.keys.";
 
 /// Where runs and renders go unless `--out` says otherwise.
@@ -38,7 +41,7 @@ pub(super) struct TuiArgs {
     data: Option<PathBuf>,
     /// Also look for metric plugins in this folder (repeatable; before $SYNERGY_PLUGIN_PATH
     /// and the executable's folder).
-    #[arg(long = "plugins", value_name = "DIR")]
+    #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
     /// Where runs and renders are written.
     #[arg(long, default_value = DEFAULT_OUT)]

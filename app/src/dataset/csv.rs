@@ -22,8 +22,7 @@ use super::{Dataset, DatasetError, LoadOptions, POSE_COLUMNS};
 
 /// Read and validate a CSV dataset.
 pub fn read(path: &Path, options: &LoadOptions) -> Result<Dataset, DatasetError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| problem::single(path, Place::File, format!("cannot read the file: {e}")))?;
+    let bytes = super::read_file(path)?;
     parse(path, &bytes, options)
 }
 
@@ -150,6 +149,18 @@ pub fn write(dataset: &Dataset, path: &Path) -> std::io::Result<()> {
     super::write_atomically(path, to_string(dataset).as_bytes())
 }
 
+/// The shortest text that reads back as exactly `v`: plain digits, or with an exponent when
+/// that is shorter (1e308 would otherwise be 309 digits, 1e-300 over 300).
+pub fn number(v: f64) -> String {
+    let plain = format!("{v}");
+    let exp = format!("{v:e}");
+    if exp.len() < plain.len() {
+        exp
+    } else {
+        plain
+    }
+}
+
 /// The CSV text of a dataset.
 pub fn to_string(dataset: &Dataset) -> String {
     let spec = dataset.spec();
@@ -167,12 +178,12 @@ pub fn to_string(dataset: &Dataset) -> String {
     out.push('\n');
     for (i, label) in dataset.labels().iter().enumerate() {
         let _ = write!(out, "{},{}", label.object, label.grasp);
-        for a in dataset.grasp(i) {
-            let _ = write!(out, ",{a}");
+        for &a in dataset.grasp(i) {
+            let _ = write!(out, ",{}", number(a));
         }
         if let Some(poses) = dataset.poses() {
-            for v in &poses[i] {
-                let _ = write!(out, ",{v}");
+            for &v in &poses[i] {
+                let _ = write!(out, ",{}", number(v));
             }
         }
         out.push('\n');
@@ -464,6 +475,27 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_are_short_and_read_back_exactly() {
+        for v in [
+            1e308,
+            1e-300,
+            0.1,
+            12.5,
+            -3.0,
+            5e-324,
+            123456789.125,
+            f64::MAX,
+        ] {
+            let t = number(v);
+            assert_eq!(t.parse::<f64>(), Ok(v), "{t}");
+            assert!(t.len() <= 24, "{t}");
+        }
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(number(12.5), "12.5");
+        assert_eq!(number(-3.0), "-3");
+    }
 
     fn icub_header() -> String {
         format!("object,grasp,{}", joined(HandKind::ICub.spec()))

@@ -234,6 +234,56 @@ pub fn bundled(hand: HandKind) -> std::path::PathBuf {
         .join(format!("{}.csv", hand.id()))
 }
 
+/// The largest dataset file read (1 GiB; 200 000 Shadow grasps as CSV are ~60 MB).
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
+/// The bytes of a dataset file: only a regular file (a named pipe would block forever and a
+/// device like /dev/zero never ends, also behind a symlink), and at most [`MAX_FILE_BYTES`].
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, DatasetError> {
+    use std::io::Read as _;
+    let fail = |msg: String| problem::single(path, Place::File, msg);
+    let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    if !meta.is_file() {
+        let what = {
+            use std::os::unix::fs::FileTypeExt as _;
+            let t = meta.file_type();
+            if t.is_dir() {
+                "a folder"
+            } else if t.is_fifo() {
+                "a named pipe"
+            } else if t.is_char_device() || t.is_block_device() {
+                "a device"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a file"
+            }
+        };
+        return Err(fail(format!(
+            "this is {what}, not a regular file: datasets are read from regular files"
+        )));
+    }
+    let too_big = |size: u64| {
+        fail(format!(
+            "the file is {:.2} GiB, more than the {} GiB a dataset may be",
+            size as f64 / (1u64 << 30) as f64,
+            MAX_FILE_BYTES >> 30
+        ))
+    };
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    // A file that grew while being read.
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
 /// Read a dataset from a CSV file or a NumPy pair, by [`Format::of_path`].
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Dataset, DatasetError> {
     match Format::of_path(path) {

@@ -201,7 +201,7 @@ fn parse_descr(descr: &str) -> Result<(bool, Kind, usize), String> {
     let unsupported = || {
         format!(
             "unsupported dtype '{descr}': expected a float, integer or boolean type \
-             such as '<f8' or '<i8'"
+             such as '<f2', '<f8' or '<i8'"
         )
     };
     let mut chars = descr.chars();
@@ -220,7 +220,7 @@ fn parse_descr(descr: &str) -> Result<(bool, Kind, usize), String> {
     };
     let size: usize = size.parse().map_err(|_| unsupported())?;
     let ok = match kind {
-        Kind::Float => matches!(size, 4 | 8),
+        Kind::Float => matches!(size, 2 | 4 | 8),
         Kind::Int | Kind::Uint => matches!(size, 1 | 2 | 4 | 8),
         Kind::Bool => size == 1,
     };
@@ -228,6 +228,19 @@ fn parse_descr(descr: &str) -> Result<(bool, Kind, usize), String> {
         Ok((little, kind, size))
     } else {
         Err(unsupported())
+    }
+}
+
+/// An IEEE 754 binary16 (NumPy `<f2`) value, exactly: every half is a float64.
+fn half_to_f64(h: u16) -> f64 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let frac = f64::from(h & 0x3ff);
+    match exp {
+        0 => sign * frac * 2f64.powi(-24),
+        31 if frac == 0.0 => sign * f64::INFINITY,
+        31 => f64::NAN,
+        _ => sign * (1.0 + frac / 1024.0) * 2f64.powi(exp - 15),
     }
 }
 
@@ -248,6 +261,7 @@ fn decode(c: &[u8], little: bool, kind: Kind) -> f64 {
     };
     let raw = u64::from_le_bytes(b);
     match (kind, n) {
+        (Kind::Float, 2) => half_to_f64(u16::from_le_bytes([b[0], b[1]])),
         (Kind::Float, 4) => f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
         (Kind::Float, _) => f64::from_le_bytes(b),
         (Kind::Int, _) => sign_extend(raw, 8 * n as u32) as f64,
@@ -317,6 +331,16 @@ mod tests {
             &1.5f32.to_le_bytes(),
         );
         assert_eq!(parse(&f4).expect("parses").data, vec![1.5]);
+        // float16: 1.5 is 0x3e00, -2 is 0xc000, the smallest subnormal 0x0001 = 2^-24.
+        let mut f2 = with_header(
+            "{'descr': '<f2', 'fortran_order': False, 'shape': (3,), }\n",
+            &[],
+        );
+        f2.extend_from_slice(&[0x00, 0x3e, 0x00, 0xc0, 0x01, 0x00]);
+        assert_eq!(
+            parse(&f2).expect("parses").data,
+            vec![1.5, -2.0, 2f64.powi(-24)]
+        );
     }
 
     #[test]

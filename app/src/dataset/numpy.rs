@@ -23,8 +23,7 @@ pub const LABELS_FILE: &str = "labels.npy";
 pub const POSES_FILE: &str = "poses.npy";
 
 fn read_bytes(path: &Path) -> Result<Vec<u8>, DatasetError> {
-    std::fs::read(path)
-        .map_err(|e| problem::single(path, Place::File, format!("cannot read the file: {e}")))
+    super::read_file(path)
 }
 
 fn parse_array(path: &Path, bytes: &[u8]) -> Result<Array, DatasetError> {

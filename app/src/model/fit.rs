@@ -196,7 +196,11 @@ pub fn fit(
         training: is_cvae.then(|| config.clone()),
         outcome,
         dataset: DatasetRecord {
-            file: file.display().to_string(),
+            // Absolute, so that a later run from another folder finds the same file.
+            file: std::fs::canonicalize(file)
+                .unwrap_or_else(|_| file.to_path_buf())
+                .display()
+                .to_string(),
             sha256: dataset.content_hash(),
             n: dataset.len(),
         },

@@ -5,12 +5,15 @@
 //! [`super::keys::parse`]). Directives:
 //!
 //! - `type TEXT`: type the text literally (spaces included);
-//! - `wait [SECONDS]`: wait until no job runs and no G is being computed (default timeout
-//!   600 s);
-//! - `wait-for TEXT`: wait until the screen shows TEXT (timeout 600 s);
+//! - `wait [SECONDS]`: wait until no job runs and no G is being computed (timeout SECONDS, else
+//!   the current `timeout`);
+//! - `wait-for TEXT`: wait until the screen shows TEXT (within the current `timeout`);
+//! - `timeout SECONDS`: the timeout of later `wait` and `wait-for` lines (default 600 s);
 //! - `assert TEXT` / `assert-not TEXT`: the screen must (not) contain TEXT;
 //! - `dump NAME`: write the screen to DIR/NAME.txt (DIR from `--dump`, else `.`);
-//! - `sleep MILLISECONDS`; `resize WxH`.
+//! - `sleep MILLISECONDS`; `resize WxH` (20x5 to [`MAX_SIZE`]).
+//!
+//! A line after the workbench has quit fails the script: it could not have run.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -61,15 +64,21 @@ pub struct ScriptLine {
 
 const DEFAULT_TIMEOUT: Duration = Duration::from_secs(600);
 
-/// Parse `WxH`.
+/// The largest headless terminal, columns × rows (a screen buffer is a few bytes a cell).
+pub const MAX_SIZE: (u16, u16) = (1000, 500);
+
+/// Parse `WxH`, 20x5 to [`MAX_SIZE`].
 pub fn parse_size(s: &str) -> Result<(u16, u16), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("'{s}' is not a size: expected WIDTHxHEIGHT, like 120x40"))?;
     match (w.trim().parse::<u16>(), h.trim().parse::<u16>()) {
-        (Ok(w), Ok(h)) if w >= 20 && h >= 5 => Ok((w, h)),
+        (Ok(w), Ok(h)) if (20..=MAX_SIZE.0).contains(&w) && (5..=MAX_SIZE.1).contains(&h) => {
+            Ok((w, h))
+        }
         _ => Err(format!(
-            "'{s}' is not a size: expected WIDTHxHEIGHT with at least 20x5, like 120x40"
+            "'{s}' is not a size: expected WIDTHxHEIGHT from 20x5 to {}x{}, like 120x40",
+            MAX_SIZE.0, MAX_SIZE.1
         )),
     }
 }
@@ -77,6 +86,8 @@ pub fn parse_size(s: &str) -> Result<(u16, u16), String> {
 /// Parse a whole script; errors name the file and line.
 pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
     let mut out = Vec::new();
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut timeout = DEFAULT_TIMEOUT;
     for (i, raw) in text.lines().enumerate() {
         let number = i + 1;
         let line = raw.trim();
@@ -95,12 +106,29 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
         };
         let step = match word {
             "type" => Step::Type(rest_raw.to_string()),
-            "wait" if rest.trim().is_empty() => Step::Wait(DEFAULT_TIMEOUT),
-            "wait" => match rest.trim().parse::<f64>() {
-                Ok(s) if s > 0.0 && s.is_finite() => Step::Wait(Duration::from_secs_f64(s)),
-                _ => return Err(at(format!("`wait` takes seconds, got '{}'", rest.trim()))),
+            "timeout" => match rest.trim().parse::<f64>() {
+                Ok(s) if s > 0.0 && s <= 86_400.0 => {
+                    timeout = Duration::from_secs_f64(s);
+                    continue;
+                }
+                _ => {
+                    return Err(at(format!(
+                        "`timeout` takes seconds from 0 to 86400, got '{}'",
+                        rest.trim()
+                    )))
+                }
             },
-            "wait-for" => Step::WaitFor(need("a text")?, DEFAULT_TIMEOUT),
+            "wait" if rest.trim().is_empty() => Step::Wait(timeout),
+            "wait" => match rest.trim().parse::<f64>() {
+                Ok(s) if s > 0.0 && s <= 86_400.0 => Step::Wait(Duration::from_secs_f64(s)),
+                _ => {
+                    return Err(at(format!(
+                        "`wait` takes seconds from 0 to 86400, got '{}'",
+                        rest.trim()
+                    )))
+                }
+            },
+            "wait-for" => Step::WaitFor(need("a text")?, timeout),
             "assert" => Step::Assert {
                 text: need("a text")?,
                 present: true,
@@ -117,10 +145,10 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
                 Step::Dump(name)
             }
             "sleep" => match rest.trim().parse::<u64>() {
-                Ok(ms) => Step::Sleep(Duration::from_millis(ms)),
-                Err(_) => {
+                Ok(ms) if ms <= 600_000 => Step::Sleep(Duration::from_millis(ms)),
+                _ => {
                     return Err(at(format!(
-                        "`sleep` takes milliseconds, got '{}'",
+                        "`sleep` takes milliseconds from 0 to 600000, got '{}'",
                         rest.trim()
                     )))
                 }
@@ -209,7 +237,12 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
     })?;
     for line in steps {
         if app.should_quit() {
-            break;
+            return Err(fail(
+                &t,
+                line,
+                "the workbench has already quit (an earlier key was `q`), so this line cannot run"
+                    .into(),
+            ));
         }
         match &line.step {
             Step::Keys(keys) => {
@@ -307,6 +340,21 @@ fn write_screen(dir: &Path, name: &str, text: &str) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bom_is_ignored_timeouts_apply_to_later_waits_and_sizes_are_bounded() {
+        let f = Path::new("s.keys");
+        let steps = parse(f, "\u{feff}wait\ntimeout 3\nwait\nwait-for x\n").unwrap();
+        let kinds: Vec<&Step> = steps.iter().map(|s| &s.step).collect();
+        assert_eq!(kinds[0], &Step::Wait(DEFAULT_TIMEOUT));
+        assert_eq!(kinds[1], &Step::Wait(Duration::from_secs(3)));
+        assert_eq!(kinds[2], &Step::WaitFor("x".into(), Duration::from_secs(3)));
+        assert_eq!(parse_size("1000x500"), Ok((1000, 500)));
+        let e = parse(f, "resize 65535x65535\n").unwrap_err();
+        assert!(e.contains("from 20x5 to 1000x500"), "{e}");
+        assert!(parse(f, "timeout 0\n").is_err());
+        assert!(parse(f, "sleep 100000000\n").is_err());
+    }
 
     #[test]
     fn scripts_parse_keys_and_directives_and_name_bad_lines() {

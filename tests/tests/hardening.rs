@@ -1,0 +1,368 @@
+//! Bad input a careless or hostile user types, refused with the allowed range or the reason
+//! instead of hanging, running away or being quietly bent: one test per defect of the
+//! hardening round, at the CLI or key-script level.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use synergy_tests::{fixture, repo_root, stderr, stdout, synergy, synergy_bin};
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[track_caller]
+fn refused(args: &[&str], says: &str) {
+    let o = synergy(args);
+    assert_ne!(o.status.code(), Some(0), "{args:?} should be refused");
+    assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+}
+
+#[test]
+fn a_named_pipe_or_a_device_is_not_read_as_a_dataset() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let fifo = dir.path().join("g.csv");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let zero = dir.path().join("z.csv");
+    std::os::unix::fs::symlink("/dev/zero", &zero).expect("symlink");
+    for (file, what) in [(&fifo, "a named pipe"), (&zero, "a device")] {
+        let started = Instant::now();
+        // Without the check, the pipe blocks forever and /dev/zero reads until memory runs out.
+        let mut child = Command::new(synergy_bin())
+            .args(["data", "check", s(file)])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        while child.try_wait().expect("wait").is_none() {
+            if started.elapsed() > Duration::from_secs(30) {
+                let _ = child.kill();
+                panic!("data check {} still runs after 30 s", file.display());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let o = child.wait_with_output().expect("output");
+        assert_eq!(o.status.code(), Some(1));
+        let e = stderr(&o) + &stdout(&o);
+        assert!(
+            e.contains(&format!("this is {what}, not a regular file")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn eval_refuses_a_training_file_that_changed_and_finds_it_from_any_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = dir.path().join("train.csv");
+    std::fs::copy(fixture("icub.csv"), &data).expect("copy");
+    let model = dir.path().join("m");
+    // Trained with a relative --data from the data's folder ...
+    let o = Command::new(synergy_bin())
+        .current_dir(dir.path())
+        .args([
+            "train",
+            "--data",
+            "train.csv",
+            "--out",
+            "m",
+            "--epochs",
+            "5",
+            "--quiet",
+        ])
+        .stdin(Stdio::null())
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // ... and evaluated from the repository root, without --data: the manifest's path is
+    // absolute, so the same file is found.
+    let o = synergy(["eval", "--model", s(&model), "--pairs", "3"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The file changes (a row dropped): refused, unless asked for.
+    let text = std::fs::read_to_string(&data).expect("read");
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.pop();
+    std::fs::write(&data, lines.join("\n") + "\n").expect("write");
+    refused(
+        &["eval", "--model", s(&model), "--pairs", "3"],
+        "has changed since the model was trained",
+    );
+    let o = synergy([
+        "eval",
+        "--model",
+        s(&model),
+        "--pairs",
+        "3",
+        "--allow-changed-data",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn key_scripts_fail_after_a_quit_accept_a_bom_and_bound_sizes_and_timeouts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = |name: &str, script: &[u8]| {
+        let file = dir.path().join(name);
+        std::fs::write(&file, script).expect("write");
+        synergy([
+            "tui",
+            "--replay",
+            s(&file),
+            "--out",
+            s(&dir.path().join("runs")),
+        ])
+    };
+    // An assertion after `q` could never have been checked: the script fails there.
+    let o = run("quit.keys", b"q\nassert NOT THERE\n");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("quit.keys:2"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("already quit"), "{}", stderr(&o));
+    // The control: the same assertion before the quit fails as an assertion.
+    let o = run("before.keys", b"assert NOT THERE\nq\n");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("assertion failed"), "{}", stderr(&o));
+    // A byte-order mark (as some editors write) is not a key.
+    let o = run("bom.keys", "\u{feff}assert Dataset\nq\n".as_bytes());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Sizes and times a user can type are bounded, each refused with its range.
+    let o = run("big.keys", b"resize 65535x65535\n");
+    assert_ne!(o.status.code(), Some(0));
+    assert!(
+        stderr(&o).contains("from 20x5 to 1000x500"),
+        "{}",
+        stderr(&o)
+    );
+    // `timeout` bounds a later wait-for.
+    let started = Instant::now();
+    let o = run("timeout.keys", b"timeout 1\nwait-for NEVER SHOWN\n");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("within 1 s"), "{}", stderr(&o));
+    assert!(started.elapsed() < Duration::from_secs(60));
+}
+
+#[test]
+fn counts_and_sizes_are_refused_outside_their_range() {
+    let icub = fixture("icub.csv");
+    let d = s(&icub);
+    refused(
+        &["simulate", "--data", d, "--pairs", "0"],
+        "expected a number of pairs from 1 to 100000",
+    );
+    refused(
+        &[
+            "render",
+            "--data",
+            d,
+            "--from-pair",
+            "0,1",
+            "--steps",
+            "1",
+            "--out",
+            "/tmp/x",
+        ],
+        "from 2 to 1000",
+    );
+    refused(
+        &[
+            "render", "--data", d, "--grasp", "0", "--steps", "100000", "--out", "/tmp/x",
+        ],
+        "from 2 to 1000",
+    );
+    refused(
+        &["eval", "--model", "/nonexistent", "--steps", "0"],
+        "from 2 to 1000",
+    );
+    // A negative number is a value to check, not an unknown flag.
+    let dir = tempfile::tempdir().expect("tempdir");
+    refused(
+        &[
+            "train",
+            "--data",
+            d,
+            "--out",
+            s(&dir.path().join("m")),
+            "--lr",
+            "-1",
+        ],
+        "learning rate must be positive, got -1",
+    );
+    refused(
+        &[
+            "sweep",
+            "--data",
+            d,
+            "--out",
+            s(&dir.path().join("sw")),
+            "--plugins",
+            "/no/such/folder",
+        ],
+        "no folder '/no/such/folder'",
+    );
+}
+
+#[test]
+fn regrasps_keep_their_object_and_algorithms_are_listed_once() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = repo_root().join("data").join("icub.csv");
+    let d = s(&data);
+    // Grasps 0 and 1 of the bundled iCub data hold different objects.
+    refused(
+        &[
+            "render",
+            "--data",
+            d,
+            "--from-pair",
+            "0,1",
+            "--out",
+            s(&dir.path().join("r")),
+        ],
+        "hold different objects",
+    );
+    refused(
+        &["simulate", "--data", d, "--from-pair", "0,1"],
+        "hold different objects",
+    );
+    let model = dir.path().join("m");
+    let o = synergy([
+        "train",
+        "--data",
+        d,
+        "--out",
+        s(&model),
+        "--model",
+        "pca",
+        "--dz",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    refused(
+        &[
+            "eval",
+            "--model",
+            s(&model),
+            "--algorithms",
+            "a-star,a-star",
+        ],
+        "names a-star twice",
+    );
+}
+
+#[test]
+fn a_render_into_a_used_folder_leaves_no_stale_frames_and_spares_other_files() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("frames");
+    let shadow = fixture("shadow.csv");
+    let render = |steps: &str| {
+        synergy([
+            "render",
+            "--data",
+            s(&shadow),
+            "--from-pair",
+            "0,4",
+            "--steps",
+            steps,
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+            s(&out),
+        ])
+    };
+    let o = render("5");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.join("frame_004.png").exists());
+    let o = render("3");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.join("frame_002.png").exists());
+    assert!(
+        !out.join("frame_003.png").exists(),
+        "a stale frame of the first render"
+    );
+    assert!(
+        !out.join("frame_004.png").exists(),
+        "a stale frame of the first render"
+    );
+    // A folder with other files is not a render folder: refused, the file kept.
+    std::fs::write(out.join("notes.txt"), "keep").expect("write");
+    let o = render("3");
+    assert_ne!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
+    assert!(out.join("notes.txt").exists());
+}
+
+#[test]
+fn small_generations_work_and_their_table_counts_what_was_written() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("g.csv");
+    let o = synergy([
+        "data",
+        "generate",
+        "--hand",
+        "icub",
+        "--count",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows = std::fs::read_to_string(&out)
+        .expect("written")
+        .lines()
+        .count()
+        - 1;
+    assert!(rows >= 5, "{rows} rows");
+    let text = stdout(&o);
+    assert!(
+        text.contains(&format!("{rows} iCub grasps ({rows} kept")),
+        "{text}"
+    );
+}
+
+#[test]
+fn model_info_is_plain_text_and_huge_numbers_stay_short() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = dir.path().join("m");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--out",
+        s(&model),
+        "--epochs",
+        "3",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let info = stdout(&synergy(["model", "info", s(&model)]));
+    for debug in ["Some(", "[64, 64]", "{\""] {
+        assert!(
+            !info.contains(debug),
+            "Rust debug text '{debug}' in:\n{info}"
+        );
+    }
+    assert!(
+        info.contains("64, 64 (tanh hidden, sigmoid output)"),
+        "{info}"
+    );
+    // A pose value of 1e308 is written as 1e308, not 309 digits, and reads back exactly.
+    let text = std::fs::read_to_string(repo_root().join("data").join("icub.csv")).expect("data");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    let row = lines.next().expect("row");
+    let mut fields: Vec<&str> = row.split(',').collect();
+    let last = fields.len() - 1;
+    fields[last - 4] = "1e308"; // obj_pz: the loader checks poses only for being finite
+    let odd = dir.path().join("odd.csv");
+    // Two grasps of the object, as every object needs for test pairs.
+    std::fs::write(&odd, format!("{header}\n{}\n{row}\n", fields.join(","))).expect("write");
+    let back = dir.path().join("back.csv");
+    let o = synergy(["data", "convert", s(&odd), s(&back)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let written = std::fs::read_to_string(&back).expect("converted");
+    assert!(written.contains(",1e308,"), "{written}");
+    assert!(written.lines().all(|l| l.len() < 1000));
+}
