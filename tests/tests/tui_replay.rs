@@ -357,3 +357,34 @@ fn a_collapsed_run_is_flagged_in_the_status_line_and_the_results() {
     let o = replay(dir.path(), script, "200x50", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn a_plugin_file_replaced_with_cp_is_seen_on_reload_and_nothing_crashes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let user = dir.path().join("user-plugins");
+    std::fs::create_dir(&user).expect("mkdir");
+    let installed = user.join("libuser.so");
+    std::fs::copy(synergy_tests::shipped_plugin("template"), &installed).expect("install");
+    let faulty = test_plugins().faulty.clone();
+    // While the script sleeps, the "rebuilt" plugin is copied over the installed file in
+    // place (cp, not an atomic rename: what the author kit's install step does); `r` reloads.
+    let screens = dir.path().join("screens");
+    let watcher = {
+        let (screens, installed) = (screens.clone(), installed.clone());
+        std::thread::spawn(move || {
+            let started = std::time::Instant::now();
+            while !screens.join("before.txt").exists() {
+                assert!(started.elapsed().as_secs() < 120, "the script never dumped");
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            std::fs::write(&installed, std::fs::read(&faulty).expect("read")).expect("cp");
+        })
+    };
+    let script = "2\nwait\nassert template-scaled-identity\ndump before\nsleep 1500\n\
+                  r\nwait\nassert test-faulty\nassert plugin(s) loaded, 0 failed\ndump after\nq\n";
+    let o = replay(dir.path(), script, "120x40", &["--plugins", s(&user)]);
+    watcher.join().expect("watcher");
+    assert_ok(&o);
+    let after = screen(dir.path(), "after");
+    assert!(after.contains("libuser.so"), "{after}");
+}

@@ -41,6 +41,18 @@ pub struct Cli {
     /// Without a subcommand, the terminal workbench opens on the bundled iCub dataset.
     #[command(subcommand)]
     command: Option<Command>,
+    /// Seconds a metric plugin may take to describe itself or compute G before its worker
+    /// process is stopped and the call fails.
+    #[arg(long, global = true, value_name = "SECONDS", default_value_t = 30.0, value_parser = plugin_timeout)]
+    plugin_timeout: f64,
+}
+
+/// `--plugin-timeout`: more than 0 and at most a day.
+fn plugin_timeout(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 86_400.0 => Ok(v),
+        _ => Err(format!("expected seconds from 0 to 86400, got '{s}'")),
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -90,6 +102,12 @@ enum Command {
     /// Open the terminal workbench (the default), or replay a key script on a headless one.
     #[command(after_long_help = tui::SCRIPT_HELP)]
     Tui(tui::TuiArgs),
+    /// (Internal) Load one plugin library and answer one request on stdin.
+    #[command(name = "__plugin-worker", hide = true)]
+    PluginWorker {
+        /// The library.
+        file: PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -344,7 +362,19 @@ pub(crate) enum Status {
 
 /// Parse the process arguments and run; the process' exit code.
 pub fn main() -> ExitCode {
+    // A plugin worker answers its request and exits; nothing else of the CLI runs.
+    let mut args = std::env::args_os().skip(1);
+    if args
+        .next()
+        .is_some_and(|a| a == crate::plugins::worker::WORKER_COMMAND)
+    {
+        return match args.next() {
+            Some(file) => crate::plugins::worker::serve(std::path::Path::new(&file)),
+            None => ExitCode::from(2),
+        };
+    }
     let cli = Cli::parse();
+    crate::plugins::worker::set_timeout(std::time::Duration::from_secs_f64(cli.plugin_timeout));
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     match run(cli, &mut out) {
@@ -384,5 +414,15 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Render(args) => render::run(args, out),
         Command::Report { dir } => sweep::report(&dir, out),
         Command::Simulate(args) => simulate::run(args, out),
+        Command::PluginWorker { file } => {
+            // Reached only through clap when arguments were odd; the fast path is in `main`.
+            Ok(
+                if crate::plugins::worker::serve(&file) == ExitCode::SUCCESS {
+                    Status::Done
+                } else {
+                    Status::Failed
+                },
+            )
+        }
     }
 }

@@ -128,10 +128,19 @@ pub(super) fn metric_by_name(
     }
     let found = plugins::discover(dirs);
     match found.find(name) {
-        Some(plugin) => Ok(Box::new(
-            PluginMetric::new(plugin, params)
-                .map_err(|e| anyhow::anyhow!("metric '{name}': {e}"))?,
-        )),
+        Some(plugin) => {
+            for (file, _) in found.shadowed.iter().filter(|(_, n)| n == name) {
+                eprintln!(
+                    "note: {} also provides '{name}'; the one in {} is used (it comes first in the plugin search path)",
+                    file.display(),
+                    plugin.path.display()
+                );
+            }
+            Ok(Box::new(
+                PluginMetric::new(plugin, params)
+                    .map_err(|e| anyhow::anyhow!("metric '{name}': {e}"))?,
+            ))
+        }
         None => {
             for f in &found.failures {
                 eprintln!("warning: {f}");
@@ -662,6 +671,15 @@ pub(super) fn info(dir: &Path, json: bool, out: &mut dyn Write) -> anyhow::Resul
                     format!("unit, the metric's G divided by {:.4}", me.scale_divisor),
             }
         )?;
+        if let Some(file) = &me.source {
+            writeln!(
+                out,
+                "  plugin file     {file}{}",
+                me.source_sha256
+                    .as_ref()
+                    .map_or(String::new(), |h| format!(" (sha256 {h})"))
+            )?;
+        }
         for row in &me.g {
             let cells: Vec<String> = row.iter().map(|v| format!("{v:9.4}")).collect();
             writeln!(out, "    G  [{}]", cells.join(" "))?;

@@ -46,6 +46,9 @@ pub struct MetricRecord {
     pub codes: String,
     /// The plugin file, for a plugin metric.
     pub source: Option<String>,
+    /// The SHA-256 (hex) of that file when G was computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_sha256: Option<String>,
     /// Set when the metric's G was not positive definite and was projected: what was done.
     pub projection: Option<String>,
     /// How the host rescaled the metric's G (`none`, or `unit`: divided by its mean

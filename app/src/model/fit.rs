@@ -165,6 +165,7 @@ pub fn fit(
                 }
                 .into(),
                 source: metric.source(),
+                source_sha256: metric.source_sha256(),
                 projection,
                 scale: config.metric_scale,
                 scale_divisor,

@@ -30,8 +30,22 @@ pub trait Metric: Send + Sync {
     fn params(&self) -> BTreeMap<String, f64>;
     /// G for a latent size, d_z × d_z (checked by the caller: see [`check_or_project`]).
     fn tensor(&self, input: &MetricInput<'_>, dz: usize) -> Result<DMatrix<f64>, String>;
+    /// [`Self::tensor`], stopped early when `cancel` is set (a plugin's worker is killed).
+    fn tensor_cancellable(
+        &self,
+        input: &MetricInput<'_>,
+        dz: usize,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Result<DMatrix<f64>, String> {
+        let _ = cancel;
+        self.tensor(input, dz)
+    }
     /// The file it was loaded from, for a plugin.
     fn source(&self) -> Option<String> {
+        None
+    }
+    /// The SHA-256 (hex) of that file.
+    fn source_sha256(&self) -> Option<String> {
         None
     }
 }

@@ -3,11 +3,13 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use abi_stable::std_types::{RResult, RSlice, RStr, RString};
+use std::sync::atomic::AtomicBool;
+
 use nalgebra::DMatrix;
 use synergy_hands::OBJECTS;
-use synergy_plugin_api::{DatasetView, ParamKind, ParamSpec, ParamValue};
+use synergy_plugin_api::{ParamKind, ParamSpec};
 
+use super::worker::{self, DatasetMessage, Request, Response};
 use super::Plugin;
 use crate::model::{Metric, MetricInput};
 
@@ -86,53 +88,70 @@ impl PluginMetric {
     }
 }
 
+/// The dataset as a worker receives it.
+pub fn dataset_message(input: &MetricInput<'_>) -> DatasetMessage {
+    let ds = input.dataset;
+    let (n, d) = (ds.len(), ds.dof());
+    let scaled = &input.prepared.scaled;
+    DatasetMessage {
+        n,
+        d,
+        values: (0..n)
+            .flat_map(|i| (0..d).map(move |j| scaled[(i, j)]))
+            .collect(),
+        degrees: ds.angles().to_vec(),
+        objects: ds.labels().iter().map(|l| l.object).collect(),
+        grasp_types: ds.labels().iter().map(|l| l.grasp).collect(),
+        object_names: OBJECTS.iter().map(|o| o.name.to_string()).collect(),
+        joint_names: ds.spec().joint_names().map(String::from).collect(),
+    }
+}
+
 impl Plugin {
-    /// Call the plugin for G: d_z × d_z, as returned (not yet checked for symmetry or
-    /// definiteness); errors name the plugin file.
+    /// Ask the plugin for G, in a worker process: d_z × d_z, as returned (not yet checked for
+    /// symmetry or definiteness); errors name the plugin file and the cause. `cancel` stops
+    /// the request (the worker is killed).
+    pub fn metric_tensor_cancellable(
+        &self,
+        input: &MetricInput<'_>,
+        dz: usize,
+        values: &[(String, f64)],
+        cancel: Option<&AtomicBool>,
+    ) -> Result<DMatrix<f64>, String> {
+        let request = Request::Compute {
+            dz,
+            params: values.to_vec(),
+            data: dataset_message(input),
+        };
+        let at = self.path.display();
+        match worker::call(&self.path, &request, cancel) {
+            Ok(Response::Computed(bits)) if bits.len() == dz * dz => {
+                let g: Vec<f64> = bits.into_iter().map(f64::from_bits).collect();
+                Ok(DMatrix::from_row_slice(dz, dz, &g))
+            }
+            Ok(Response::Computed(bits)) => Err(format!(
+                "{at}: returned {} numbers for G, expected {} ({dz}×{dz})",
+                bits.len(),
+                dz * dz
+            )),
+            Ok(Response::Failed(e)) => Err(format!("{at}: {e}")),
+            Ok(Response::LoadFailed { summary, .. }) => Err(format!("{at}: {summary}")),
+            Ok(Response::Described(_)) => Err(format!("{at}: the worker answered out of turn")),
+            Err(f) => {
+                crate::log::write(&format!("plugin {at}: {}\n{}", f.summary, f.details));
+                Err(format!("{at}: {}", f.summary))
+            }
+        }
+    }
+
+    /// [`Self::metric_tensor_cancellable`] without a way to stop it but the time limit.
     pub fn metric_tensor(
         &self,
         input: &MetricInput<'_>,
         dz: usize,
         values: &[(String, f64)],
     ) -> Result<DMatrix<f64>, String> {
-        let ds = input.dataset;
-        let (n, d) = (ds.len(), ds.dof());
-        let scaled = &input.prepared.scaled;
-        let values_unit: Vec<f64> = (0..n)
-            .flat_map(|i| (0..d).map(move |j| scaled[(i, j)]))
-            .collect();
-        let objects: Vec<u8> = ds.labels().iter().map(|l| l.object).collect();
-        let grasps: Vec<u8> = ds.labels().iter().map(|l| l.grasp).collect();
-        let object_names: Vec<RStr<'static>> =
-            OBJECTS.iter().map(|o| RStr::from_str(o.name)).collect();
-        let joint_names: Vec<RStr<'static>> = ds.spec().joint_names().map(RStr::from_str).collect();
-        let view = DatasetView {
-            n,
-            d,
-            values: RSlice::from_slice(&values_unit),
-            degrees: RSlice::from_slice(ds.angles()),
-            objects: RSlice::from_slice(&objects),
-            grasp_types: RSlice::from_slice(&grasps),
-            object_names: RSlice::from_slice(&object_names),
-            joint_names: RSlice::from_slice(&joint_names),
-        };
-        let params: Vec<ParamValue> = values
-            .iter()
-            .map(|(name, value)| ParamValue {
-                name: RString::from(name.as_str()),
-                value: *value,
-            })
-            .collect();
-        let at = self.path.display();
-        match (self.module.metric_tensor())(&view, dz, RSlice::from_slice(&params)) {
-            RResult::ROk(g) if g.len() == dz * dz => Ok(DMatrix::from_row_slice(dz, dz, &g)),
-            RResult::ROk(g) => Err(format!(
-                "{at}: returned {} numbers for G, expected {} ({dz}×{dz})",
-                g.len(),
-                dz * dz
-            )),
-            RResult::RErr(e) => Err(format!("{at}: {e}")),
-        }
+        self.metric_tensor_cancellable(input, dz, values, None)
     }
 }
 
@@ -149,8 +168,20 @@ impl Metric for PluginMetric {
     fn tensor(&self, input: &MetricInput<'_>, dz: usize) -> Result<DMatrix<f64>, String> {
         self.plugin.metric_tensor(input, dz, &self.values)
     }
+    fn tensor_cancellable(
+        &self,
+        input: &MetricInput<'_>,
+        dz: usize,
+        cancel: &AtomicBool,
+    ) -> Result<DMatrix<f64>, String> {
+        self.plugin
+            .metric_tensor_cancellable(input, dz, &self.values, Some(cancel))
+    }
     fn source(&self) -> Option<String> {
         Some(self.plugin.path.display().to_string())
+    }
+    fn source_sha256(&self) -> Option<String> {
+        Some(self.plugin.sha256.clone())
     }
 }
 

@@ -1,27 +1,28 @@
-//! The metric-plugin host: find plugin libraries, load each through the stable ABI, and turn
-//! the one the user picks into a [`crate::model::Metric`].
+//! The metric-plugin host: find plugin libraries, describe each, and turn the one the user
+//! picks into a [`crate::model::Metric`].
 //!
-//! Every library is loaded on its own (`RawLibrary::load_at` + `lib_header_from_raw_library` +
-//! `init_root_module`), not through abi_stable's `RootModule::load_from_file`, which caches one
-//! module per interface type and would hand back the first plugin for every path. A library
-//! that fails to load is reported with its file and a one-line cause ([`LoadError`]), the full
-//! text goes to the log, and the others load as usual. Libraries are never unloaded: abi_stable
-//! hands out `'static` references into them.
+//! The workbench never loads a plugin into its own process: every description and every G is
+//! asked of a short-lived worker process ([`worker`]) that loads the library through the stable
+//! ABI ([`library`]). A library that fails to load, crashes, hangs or misbehaves is reported
+//! with its file and a one-line cause ([`LoadError`]), the full text goes to the log, and the
+//! others work as usual.
 
+mod library;
 mod metric;
+pub mod worker;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use abi_stable::library::{lib_header_from_raw_library, LibraryError, RawLibrary};
-use synergy_plugin_api::{MetricMod_Ref, ParamKind, ParamSpec};
+use synergy_plugin_api::{ParamKind, ParamSpec};
 
-pub use metric::{resolve_params, PluginMetric};
+pub use metric::{dataset_message, resolve_params, PluginMetric};
 
 /// The environment variable with extra plugin folders (colon-separated).
 pub const PATH_VAR: &str = "SYNERGY_PLUGIN_PATH";
 
-/// A plugin loaded and ready to call.
+/// A plugin library as its worker described it, ready to call (each call in a worker).
+#[derive(Clone)]
 pub struct Plugin {
     /// The library file.
     pub path: PathBuf,
@@ -33,7 +34,8 @@ pub struct Plugin {
     pub description: String,
     /// Its parameters.
     pub params: Vec<ParamSpec>,
-    module: MetricMod_Ref,
+    /// SHA-256 (hex) of the library file as described.
+    pub sha256: String,
 }
 
 impl std::fmt::Debug for Plugin {
@@ -59,7 +61,7 @@ pub struct LoadError {
 }
 
 impl LoadError {
-    fn new(path: &Path, summary: impl Into<String>, details: impl Into<String>) -> Self {
+    pub(crate) fn new(path: &Path, summary: impl Into<String>, details: impl Into<String>) -> Self {
         Self {
             path: path.to_path_buf(),
             summary: summary.into(),
@@ -73,79 +75,83 @@ pub fn interface_version() -> &'static str {
     synergy_plugin_api::INTERFACE_VERSION
 }
 
-/// Load one plugin library.
+/// Describe one plugin library, in a worker process ([`worker`]): its name, version,
+/// description and parameters, or why it is not a usable plugin. Descriptions are cached by
+/// path, size, modification time and content hash, so a rebuilt file at the same path is
+/// described anew.
 pub fn load(path: &Path) -> Result<Plugin, LoadError> {
-    if !path.exists() {
+    let meta =
+        std::fs::metadata(path).map_err(|e| LoadError::new(path, "no such file", e.to_string()))?;
+    if !meta.is_file() {
         return Err(LoadError::new(
             path,
-            "no such file",
-            "the file does not exist",
+            "not a file",
+            "plugins are library files",
         ));
     }
-    let raw = RawLibrary::load_at(path)
-        .map_err(|e| LoadError::new(path, "not a loadable dynamic library", e.to_string()))?;
-    // SAFETY: the library stays loaded for the life of the process (`forget` below), so the
-    // 'static header and module references it hands out never dangle.
-    let header =
-        unsafe { lib_header_from_raw_library(&raw) }.map_err(|e| {
-            match e {
-        LibraryError::GetSymbolError { .. } => LoadError::new(
-            path,
-            "a dynamic library, but not a synergy plugin (it exports no abi_stable root module)",
-            e.to_string(),
-        ),
-        other => LoadError::new(path, "built with an incompatible abi_stable", other.to_string()),
-    }
-        })?;
-    let module = header
-        .init_root_module::<MetricMod_Ref>()
-        .map_err(|e| match &e {
-            LibraryError::IncompatibleVersionNumber { actual_version, .. } => LoadError::new(
-                path,
-                format!(
-                    "built against synergy-plugin-api {actual_version}, this workbench has {}: \
-                     rebuild the plugin",
-                    interface_version()
-                ),
-                e.to_string(),
-            ),
-            LibraryError::AbiInstability(_) => {
-                let details = e.to_string();
-                let summary = match other_api_version(&details) {
-                    Some(v) => format!(
-                        "built against synergy-plugin-api {v}, this workbench has {}: rebuild the plugin",
-                        interface_version()
-                    ),
-                    None => "its plugin interface types differ from this workbench's (ABI layout \
-                             mismatch): rebuild the plugin"
-                        .to_string(),
-                };
-                LoadError::new(path, summary, details)
-            }
-            _ => LoadError::new(
-                path,
-                "the plugin's root module failed to initialise",
-                e.to_string(),
-            ),
-        })?;
-    std::mem::forget(raw);
-
-    let params = match (module.params())() {
-        abi_stable::std_types::RResult::ROk(p) => p.into_vec(),
-        abi_stable::std_types::RResult::RErr(e) => {
-            return Err(LoadError::new(
-                path,
-                format!("could not list its parameters: {e}"),
-                e.to_string(),
-            ))
-        }
+    let bytes =
+        std::fs::read(path).map_err(|e| LoadError::new(path, "cannot be read", e.to_string()))?;
+    let sha256 = {
+        use sha2::Digest as _;
+        sha2::Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
     };
-    for p in &params {
+    let key = (
+        path.to_path_buf(),
+        meta.len(),
+        meta.modified().ok(),
+        sha256.clone(),
+    );
+    static CACHE: std::sync::Mutex<Vec<(CacheKey, Result<Plugin, LoadError>)>> =
+        std::sync::Mutex::new(Vec::new());
+    if let Some(hit) = CACHE
+        .lock()
+        .ok()
+        .and_then(|c| c.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone()))
+    {
+        return hit;
+    }
+    let described = match worker::call(path, &worker::Request::Describe, None) {
+        Ok(worker::Response::Described(d)) => Ok(Plugin {
+            path: path.to_path_buf(),
+            name: d.name,
+            version: d.version,
+            description: d.description,
+            params: d.params.iter().map(worker::ParamInfo::spec).collect(),
+            sha256,
+        }),
+        Ok(worker::Response::LoadFailed { summary, details }) => {
+            Err(LoadError::new(path, summary, details))
+        }
+        Ok(other) => Err(LoadError::new(
+            path,
+            "the plugin worker gave an unexpected answer",
+            format!("{other:?}"),
+        )),
+        Err(f) => Err(LoadError::new(path, f.summary, f.details)),
+    };
+    let described = described.and_then(check_params);
+    // Faults that depend on the moment (a timeout, a stop) are not remembered.
+    let lasting = !matches!(&described, Err(e) if e.summary.contains("timed out") || e.summary.contains("stopped"));
+    if let (true, Ok(mut cache)) = (lasting, CACHE.lock()) {
+        cache.retain(|(k, _)| k.0 != key.0);
+        cache.push((key, described.clone()));
+    }
+    described
+}
+
+type CacheKey = (PathBuf, u64, Option<std::time::SystemTime>, String);
+
+/// A plugin whose parameter declarations make sense.
+fn check_params(plugin: Plugin) -> Result<Plugin, LoadError> {
+    for p in &plugin.params {
         let bad_range = !(p.min <= p.default && p.default <= p.max);
         let bad_int = p.kind == ParamKind::Integer && p.default.fract() != 0.0;
         if bad_range || bad_int || p.name.is_empty() {
             return Err(LoadError::new(
-                path,
+                &plugin.path,
                 format!(
                     "declares an invalid parameter '{}' (default {} outside {}..={} or not whole)",
                     p.name, p.default, p.min, p.max
@@ -154,24 +160,7 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
             ));
         }
     }
-    Ok(Plugin {
-        path: path.to_path_buf(),
-        name: (module.name())().into_string(),
-        version: (module.version())().into_string(),
-        description: (module.description())().into_string(),
-        params,
-        module,
-    })
-}
-
-/// The synergy-plugin-api version other than ours named in an abi_stable layout report.
-fn other_api_version(details: &str) -> Option<String> {
-    const MARK: &str = "package:'synergy-plugin-api' version:'";
-    details
-        .match_indices(MARK)
-        .filter_map(|(at, _)| details[at + MARK.len()..].split('\'').next())
-        .find(|v| *v != interface_version())
-        .map(str::to_string)
+    Ok(plugin)
 }
 
 /// The folders searched, in order: `extra` (from `--plugins`), `$SYNERGY_PLUGIN_PATH`, and the
@@ -223,25 +212,37 @@ impl Discovery {
     }
 }
 
-/// Load every candidate in the search path. Failures are logged in full and collected.
+/// Describe every candidate in the search path, four workers at a time. Failures are logged
+/// in full and collected; the first plugin of each name wins, later ones are listed as
+/// shadowed.
 pub fn discover(extra: &[PathBuf]) -> Discovery {
+    let files: Vec<PathBuf> = search_path(extra)
+        .iter()
+        .flat_map(|dir| candidates(dir))
+        .collect();
+    let mut described: Vec<Option<Result<Plugin, LoadError>>> = vec![None; files.len()];
+    for (chunk, slots) in files.chunks(4).zip(described.chunks_mut(4)) {
+        std::thread::scope(|scope| {
+            for (file, slot) in chunk.iter().zip(slots.iter_mut()) {
+                scope.spawn(move || *slot = Some(load(file)));
+            }
+        });
+    }
     let mut found = Discovery::default();
-    for dir in search_path(extra) {
-        for file in candidates(&dir) {
-            match load(&file) {
-                Ok(p) if found.plugins.iter().any(|q| q.name == p.name) => {
-                    found.shadowed.push((file, p.name));
-                }
-                Ok(p) => found.plugins.push(Arc::new(p)),
-                Err(e) => {
-                    crate::log::write(&format!(
-                        "plugin {}: {}\n{}",
-                        e.path.display(),
-                        e.summary,
-                        e.details
-                    ));
-                    found.failures.push(e);
-                }
+    for (file, result) in files.into_iter().zip(described) {
+        match result.unwrap_or_else(|| Err(LoadError::new(&file, "not described", ""))) {
+            Ok(p) if found.plugins.iter().any(|q| q.name == p.name) => {
+                found.shadowed.push((file, p.name));
+            }
+            Ok(p) => found.plugins.push(Arc::new(p)),
+            Err(e) => {
+                crate::log::write(&format!(
+                    "plugin {}: {}\n{}",
+                    e.path.display(),
+                    e.summary,
+                    e.details
+                ));
+                found.failures.push(e);
             }
         }
     }

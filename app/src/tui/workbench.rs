@@ -179,16 +179,17 @@ pub struct PreviewRequest {
 }
 
 impl PreviewRequest {
-    /// Call the metric for G and check it.
-    pub fn compute(self) -> MetricPreview {
+    /// Call the metric for G and check it; `cancel` stops a plugin's worker.
+    pub fn compute(self, cancel: &std::sync::atomic::AtomicBool) -> MetricPreview {
         let dz = self.dz;
         let g = self.metric.and_then(|m| {
-            m.tensor(
+            m.tensor_cancellable(
                 &MetricInput {
                     dataset: &self.dataset,
                     prepared: &self.prepared,
                 },
                 dz,
+                cancel,
             )
         });
         let (eigenvalues, spd) = match &g {

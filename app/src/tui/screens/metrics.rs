@@ -25,8 +25,23 @@ pub struct MetricsScreen {
     preview: Option<MetricPreview>,
     /// G being computed on its own thread; a newer request replaces it (the old answer is
     /// dropped), so a slow or stuck plugin never holds the screen.
-    pending: Option<std::sync::mpsc::Receiver<MetricPreview>>,
+    pending: Option<Pending>,
     preview_of: Option<PreviewKey>,
+}
+
+/// G on its way: where it will arrive, since when, and the flag that stops its worker.
+struct Pending {
+    rx: std::sync::mpsc::Receiver<MetricPreview>,
+    started: std::time::Instant,
+    cancel: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Drop for Pending {
+    /// A replaced or abandoned request stops its worker instead of leaving it running.
+    fn drop(&mut self) {
+        self.cancel
+            .store(true, std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 impl MetricsScreen {
@@ -40,6 +55,10 @@ impl MetricsScreen {
             "latent size d_z of the preview (shared with Train)",
         ),
         ("r", "reload the plugins from disk"),
+        (
+            "Esc",
+            "stop a G being computed (its plugin worker is killed)",
+        ),
     ];
 
     /// Handle a key.
@@ -83,6 +102,16 @@ impl MetricsScreen {
                     paths: false,
                 };
             }
+            KeyCode::Esc if self.pending.is_some() => {
+                let took = self
+                    .pending
+                    .as_ref()
+                    .map_or(0.0, |p| p.started.elapsed().as_secs_f64());
+                self.pending = None;
+                return Action::Info(format!(
+                    "stopped computing G after {took:.0} s (the plugin's worker was killed)"
+                ));
+            }
             KeyCode::Char('r') => {
                 wb.reload_plugins();
                 self.preview_of = None;
@@ -124,12 +153,18 @@ impl MetricsScreen {
         if self.preview_of.as_ref() != Some(&key) {
             let request = wb.preview_request();
             let (tx, rx) = std::sync::mpsc::channel();
+            let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let flag = cancel.clone();
             let spawned = std::thread::Builder::new()
                 .name("metric-preview".into())
                 .spawn(move || {
-                    let _ = tx.send(request.compute());
+                    let _ = tx.send(request.compute(&flag));
                 });
-            self.pending = spawned.is_ok().then_some(rx);
+            self.pending = spawned.is_ok().then_some(Pending {
+                rx,
+                started: std::time::Instant::now(),
+                cancel,
+            });
             self.preview_of = Some(key);
         }
         self.take_preview();
@@ -137,8 +172,8 @@ impl MetricsScreen {
 
     /// Take the computed G if it has arrived.
     fn take_preview(&mut self) {
-        if let Some(rx) = &self.pending {
-            match rx.try_recv() {
+        if let Some(p) = &self.pending {
+            match p.rx.try_recv() {
                 Ok(p) => {
                     self.preview = Some(p);
                     self.pending = None;
@@ -272,8 +307,14 @@ impl MetricsScreen {
             ptable,
         );
         let mut lines = Vec::new();
-        if self.pending.is_some() {
-            lines.push(Line::from("computing G…".yellow()));
+        if let Some(p) = &self.pending {
+            lines.push(Line::from(
+                format!(
+                    "computing G… {:.0} s, Esc to stop",
+                    p.started.elapsed().as_secs_f64()
+                )
+                .yellow(),
+            ));
         }
         if let Some(p) = self.preview.as_ref().filter(|_| self.pending.is_none()) {
             match &p.g {

@@ -1,7 +1,8 @@
 //! A plugin whose `fault` parameter picks how it misbehaves, for the host's fault tests:
 //! 0 a valid G (the identity), 1 panic, 2 NaN, 3 one number short, 4 asymmetric,
 //! 5 symmetric but not positive definite, 6 an error value, 7 a valid G after 3 s (a slow
-//! plugin).
+//! plugin), 8 `abort()`, 9 a segfault (a write through a null pointer), 10 a valid G after
+//! 30 s (a hung plugin), 11 prints to stdout, then a valid G.
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -13,7 +14,7 @@ impl MetricPlugin for Faulty {
     const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
 
     fn params() -> Vec<ParamSpec> {
-        vec![ParamSpec::integer("fault", 0, 0, 7, "which fault to show")]
+        vec![ParamSpec::integer("fault", 0, 0, 11, "which fault to show")]
     }
 
     fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
@@ -29,6 +30,11 @@ impl MetricPlugin for Faulty {
             4 => g[1] = 0.5,
             5 => g = (0..dz * dz).map(|k| if k % (dz + 1) == 0 { 1.0 } else { 2.0 }).collect(),
             7 => std::thread::sleep(std::time::Duration::from_secs(3)),
+            8 => std::process::abort(),
+            // SAFETY: none; the crash is the point.
+            9 => unsafe { std::ptr::write_volatile(std::ptr::null_mut::<u64>(), 1) },
+            10 => std::thread::sleep(std::time::Duration::from_secs(30)),
+            11 => println!("noise on stdout from a plugin"),
             _ => return Err("deliberate error".into()),
         }
         Ok(g)

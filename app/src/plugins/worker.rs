@@ -1,0 +1,358 @@
+//! Plugins out of process: each request (describe a library, or compute its G) runs in a
+//! fresh worker, the `synergy` binary re-executed as `synergy __plugin-worker FILE`, which
+//! loads the one library ([`super::library`]), answers one JSON line on its stdout and exits.
+//!
+//! The host writes the request to the worker's stdin and waits for it with a time limit and a
+//! cancel flag. A worker that dies by a signal (`abort()`, a segfault, `panic = "abort"`),
+//! exits without answering, or runs past the limit (it is killed) becomes a [`Fault`] naming
+//! the cause; the workbench goes on. The worker points its own stdout at stderr before it loads
+//! the library, so a plugin that prints cannot corrupt the answer. Floats in answers travel as
+//! their bit patterns, so NaN and infinities arrive as the plugin returned them.
+
+use std::io::{Read as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use synergy_plugin_api::{DatasetView, ParamKind, ParamSpec};
+
+use super::library;
+
+/// The hidden subcommand that runs a worker.
+pub const WORKER_COMMAND: &str = "__plugin-worker";
+
+/// Default time limit of one plugin request (describe or compute G).
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(30);
+
+static TIMEOUT_MS: AtomicU64 = AtomicU64::new(30_000);
+static WORKER: OnceLock<PathBuf> = OnceLock::new();
+
+/// Set the time limit of every plugin request from now on (`--plugin-timeout`).
+pub fn set_timeout(limit: Duration) {
+    TIMEOUT_MS.store(limit.as_millis().max(1) as u64, Ordering::Relaxed);
+}
+
+/// The time limit of a plugin request.
+pub fn timeout() -> Duration {
+    Duration::from_millis(TIMEOUT_MS.load(Ordering::Relaxed))
+}
+
+/// Use this executable as the worker (for hosts that are not the `synergy` binary, such as
+/// test harnesses); the first call wins.
+pub fn set_worker_binary(path: PathBuf) {
+    let _ = WORKER.set(path);
+}
+
+/// The worker executable: as set, else `$SYNERGY_PLUGIN_WORKER`, else this process' own
+/// binary when it is `synergy`, else a `synergy` beside it or one folder up (cargo's
+/// `target/<profile>/deps/` test binaries).
+fn worker_binary() -> Result<PathBuf, String> {
+    if let Some(p) = WORKER.get() {
+        return Ok(p.clone());
+    }
+    if let Some(p) = std::env::var_os("SYNERGY_PLUGIN_WORKER") {
+        return Ok(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
+    if exe.file_stem().is_some_and(|s| s == "synergy") {
+        return Ok(exe);
+    }
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    for candidate in [dir.join("synergy"), dir.join("..").join("synergy")] {
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    Err(format!(
+        "no synergy binary to run plugin workers beside {}",
+        exe.display()
+    ))
+}
+
+/// A parameter as the protocol carries it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamInfo {
+    name: String,
+    integer: bool,
+    default: f64,
+    min: f64,
+    max: f64,
+    help: String,
+}
+
+impl ParamInfo {
+    fn of(p: &ParamSpec) -> Self {
+        Self {
+            name: p.name.to_string(),
+            integer: p.kind == ParamKind::Integer,
+            default: p.default,
+            min: p.min,
+            max: p.max,
+            help: p.help.to_string(),
+        }
+    }
+
+    /// Back to the ABI type the host's parameter checks use.
+    pub fn spec(&self) -> ParamSpec {
+        ParamSpec {
+            name: self.name.as_str().into(),
+            kind: if self.integer {
+                ParamKind::Integer
+            } else {
+                ParamKind::Float
+            },
+            default: self.default,
+            min: self.min,
+            max: self.max,
+            help: self.help.as_str().into(),
+        }
+    }
+}
+
+/// What a library says about itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Description {
+    /// `--metric NAME`.
+    pub name: String,
+    /// The plugin's own version.
+    pub version: String,
+    /// What it computes.
+    pub description: String,
+    /// Its parameters.
+    pub params: Vec<ParamInfo>,
+}
+
+/// The dataset as a worker receives it (see [`DatasetView`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DatasetMessage {
+    pub n: usize,
+    pub d: usize,
+    pub values: Vec<f64>,
+    pub degrees: Vec<f64>,
+    pub objects: Vec<u8>,
+    pub grasp_types: Vec<u8>,
+    pub object_names: Vec<String>,
+    pub joint_names: Vec<String>,
+}
+
+/// A request to a worker.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum Request {
+    /// Load and describe the library.
+    Describe,
+    /// Load it and compute G.
+    Compute {
+        /// Latent size.
+        dz: usize,
+        /// Parameter values, by name.
+        params: Vec<(String, f64)>,
+        /// The dataset.
+        data: DatasetMessage,
+    },
+}
+
+/// A worker's answer.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum Response {
+    /// The library's description.
+    Described(Description),
+    /// G, row-major, as f64 bit patterns.
+    Computed(Vec<u64>),
+    /// The library could not be loaded as a plugin: a one-line cause and the details.
+    LoadFailed { summary: String, details: String },
+    /// The plugin returned an error.
+    Failed(String),
+}
+
+/// Why a request got no answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// One line: `killed by SIGSEGV`, `timed out after 30 s`, ...
+    pub summary: String,
+    /// The worker's stderr tail and exit status.
+    pub details: String,
+}
+
+fn signal_name(sig: i32) -> String {
+    let name = match sig {
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGILL => "SIGILL",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTRAP => "SIGTRAP",
+        libc::SIGTERM => "SIGTERM",
+        _ => return format!("signal {sig}"),
+    };
+    format!("{name} (signal {sig})")
+}
+
+/// Run one request for `file` in a fresh worker, within [`timeout`]; `cancel` stops waiting
+/// and kills the worker.
+pub fn call(
+    file: &Path,
+    request: &Request,
+    cancel: Option<&AtomicBool>,
+) -> Result<Response, Fault> {
+    let fault = |summary: String, details: String| Fault { summary, details };
+    let bin = worker_binary().map_err(|e| fault(e.clone(), e))?;
+    let text = serde_json::to_string(request)
+        .map_err(|e| fault(format!("cannot encode the request: {e}"), String::new()))?;
+    let mut child = Command::new(&bin)
+        .arg(WORKER_COMMAND)
+        .arg(file)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| {
+            fault(
+                format!("cannot start a plugin worker ({}): {e}", bin.display()),
+                String::new(),
+            )
+        })?;
+    // Feed the request and drain both pipes on their own threads, so that neither side can
+    // block the other on a full pipe.
+    let stdin = child.stdin.take();
+    let feeder = std::thread::spawn(move || {
+        if let Some(mut s) = stdin {
+            let _ = s.write_all(text.as_bytes());
+            let _ = s.write_all(b"\n");
+        }
+    });
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let err = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let limit = timeout();
+    let started = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break Ok(status),
+            Ok(None) => {}
+            Err(e) => break Err(format!("cannot wait for the plugin worker: {e}")),
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break Err(format!(
+                "timed out after {} s (--plugin-timeout) and was stopped",
+                limit.as_secs_f64()
+            ));
+        }
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            let _ = child.kill();
+            let _ = child.wait();
+            break Err("stopped by the user".to_string());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let _ = feeder.join();
+    let stdout = out.join().unwrap_or_default();
+    let stderr = err.join().unwrap_or_default();
+    let tail = {
+        let text = String::from_utf8_lossy(&stderr);
+        let start = text.len().saturating_sub(2000);
+        let start = (start..text.len())
+            .find(|&i| text.is_char_boundary(i))
+            .unwrap_or(text.len());
+        text[start..].trim().to_string()
+    };
+    let status = status.map_err(|e| fault(e, tail.clone()))?;
+    let answer = String::from_utf8_lossy(&stdout);
+    if let Some(line) = answer.lines().rev().find(|l| !l.trim().is_empty()) {
+        if let Ok(r) = serde_json::from_str::<Response>(line) {
+            return Ok(r);
+        }
+    }
+    use std::os::unix::process::ExitStatusExt as _;
+    let summary = match (status.signal(), status.code()) {
+        (Some(sig), _) => format!("the plugin crashed: killed by {}", signal_name(sig)),
+        (None, Some(code)) => {
+            format!("the plugin worker exited with code {code} without an answer")
+        }
+        (None, None) => "the plugin worker ended without an answer".to_string(),
+    };
+    Err(fault(summary, format!("{status}; worker stderr:\n{tail}")))
+}
+
+/// The worker's side: answer one request for `file` read from stdin. Returns the exit code.
+pub fn serve(file: &Path) -> ExitCode {
+    // Keep the real stdout for the answer; whatever the plugin prints goes to stderr.
+    // SAFETY: plain descriptor duplication on descriptors this process owns.
+    let answer_fd = unsafe { libc::dup(libc::STDOUT_FILENO) };
+    if answer_fd < 0 || unsafe { libc::dup2(libc::STDERR_FILENO, libc::STDOUT_FILENO) } < 0 {
+        eprintln!("plugin worker: cannot set up its output");
+        return ExitCode::from(2);
+    }
+    // SAFETY: `answer_fd` is a fresh descriptor owned by nothing else.
+    let mut answer = unsafe { <std::fs::File as std::os::fd::FromRawFd>::from_raw_fd(answer_fd) };
+    let mut line = String::new();
+    if std::io::stdin().read_line(&mut line).is_err() {
+        eprintln!("plugin worker: cannot read the request");
+        return ExitCode::from(2);
+    }
+    let response = match serde_json::from_str::<Request>(&line) {
+        Ok(request) => respond(file, request),
+        Err(e) => Response::Failed(format!("plugin worker: bad request: {e}")),
+    };
+    let text = serde_json::to_string(&response).unwrap_or_default();
+    if writeln!(answer, "{text}")
+        .and_then(|()| answer.flush())
+        .is_err()
+    {
+        return ExitCode::from(2);
+    }
+    ExitCode::SUCCESS
+}
+
+/// Answer a request in this process: what a worker does, and the in-process peer of the
+/// plugin bench. The host never calls it (it would load the plugin into the host).
+pub fn respond(file: &Path, request: Request) -> Response {
+    let lib = match library::open(file) {
+        Ok(l) => l,
+        Err(e) => {
+            return Response::LoadFailed {
+                summary: e.summary,
+                details: e.details,
+            }
+        }
+    };
+    match request {
+        Request::Describe => Response::Described(Description {
+            name: lib.name.clone(),
+            version: lib.version.clone(),
+            description: lib.description.clone(),
+            params: lib.params.iter().map(ParamInfo::of).collect(),
+        }),
+        Request::Compute { dz, params, data } => {
+            let object_names = library::rstrs(&data.object_names);
+            let joint_names = library::rstrs(&data.joint_names);
+            let view = DatasetView {
+                n: data.n,
+                d: data.d,
+                values: data.values.as_slice().into(),
+                degrees: data.degrees.as_slice().into(),
+                objects: data.objects.as_slice().into(),
+                grasp_types: data.grasp_types.as_slice().into(),
+                object_names: object_names.as_slice().into(),
+                joint_names: joint_names.as_slice().into(),
+            };
+            match lib.metric_tensor(&view, dz, &params) {
+                Ok(g) => Response::Computed(g.iter().map(|v| v.to_bits()).collect()),
+                Err(e) => Response::Failed(e),
+            }
+        }
+    }
+}
