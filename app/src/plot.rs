@@ -143,13 +143,22 @@ pub fn line_plot(path: &Path, chart: &Chart<'_>, width: u32, height: u32) -> Res
     let (x0, x1) = (x0 - x_pad, x1 + x_pad);
     let mut px = vec![255u8; width as usize * height as usize * 3];
     let log = chart.log_y && y0 > 0.0;
+    // Room above the data for the legend (one row per series that has points), so it covers
+    // no line.
+    let rows = chart
+        .series
+        .iter()
+        .filter(|s| s.points.iter().any(|p| p.1.is_some_and(f64::is_finite)))
+        .count() as f64;
+    let legend_room = 0.07 * rows;
     let drawn = if log {
+        let top = y1 * 1.3 * (y1 * 1.3 / (y0 / 1.3)).powf(legend_room);
         draw(
             &mut px,
             (width, height),
             chart,
             x0..x1,
-            (y0 / 1.3..y1 * 1.3).log_scale(),
+            (y0 / 1.3..top).log_scale(),
         )
     } else {
         if y0 > 0.0 && y0 < 0.5 * y1 {
@@ -159,19 +168,27 @@ pub fn line_plot(path: &Path, chart: &Chart<'_>, width: u32, height: u32) -> Res
             y1 = y0 + 1.0;
         }
         let pad = 0.05 * (y1 - y0);
-        draw(&mut px, (width, height), chart, x0..x1, y0 - pad..y1 + pad)
+        let top = y1 + pad + legend_room * (y1 - y0);
+        draw(&mut px, (width, height), chart, x0..x1, y0 - pad..top)
     };
     drawn.map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
     let tmp = path.with_extension("png.tmp");
-    image::save_buffer_with_format(
-        &tmp,
-        &px,
-        width,
-        height,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    // Best compression with adaptive filters: plots are mostly flat colour, and a study ships
+    // a few hundred of them.
+    let encoded = std::fs::File::create(&tmp).and_then(|file| {
+        use image::ImageEncoder as _;
+        image::codecs::png::PngEncoder::new_with_quality(
+            std::io::BufWriter::new(file),
+            image::codecs::png::CompressionType::Best,
+            image::codecs::png::FilterType::Adaptive,
+        )
+        .write_image(&px, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(std::io::Error::other)
+    });
+    if let Err(e) = encoded {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("cannot write {}: {e}", path.display()));
+    }
     std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
@@ -220,7 +237,7 @@ where
         .y_label_formatter(&|v| label(*v))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
-        .light_line_style(RGBColor(240, 240, 240))
+        .light_line_style(WHITE)
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
         .map_err(|e| e.to_string())?;
