@@ -224,8 +224,16 @@ fn every_fault_gives_one_line_naming_the_file_and_the_cause() {
             "fault {fault}: the host panicked:\n{err}"
         );
     }
-    // Without --strict a non-SPD G is projected, with a warning that shows the eigenvalues.
+    // A non-SPD G that can be projected fails the check unless the projection is accepted,
+    // and then it passes with a warning that shows the eigenvalues.
     let o = check("5", &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("pass --allow-projection"),
+        "{}",
+        stderr(&o)
+    );
+    let o = check("5", &["--allow-projection"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
         stderr(&o).contains(
@@ -261,8 +269,9 @@ fn every_fault_gives_one_line_naming_the_file_and_the_cause() {
         );
     }
 
-    // A broken file next to good ones: the good ones still check and load.
-    let m1 = shipped_plugin("metric1_object_spread");
+    // A broken file next to good ones: the good ones still check and load (metric 3: on the
+    // fixture, metrics 1 and 2 at their defaults need a projection, which fails a check).
+    let m1 = shipped_plugin("metric3_nearest_neighbour");
     let o = synergy([
         "plugins",
         "check",
@@ -667,4 +676,31 @@ fn damaged_library_files_are_listed_as_failures_beside_the_good_plugins() {
     ]);
     assert!(o.status.code().is_some(), "killed by a signal: {o:?}");
     let _ = t;
+}
+
+#[test]
+fn plugins_check_takes_names_and_refuses_parameters_no_plugin_takes() {
+    let o = synergy(["plugins", "check", "metric3-nearest-neighbour", "--dz", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("ok: "), "{}", stdout(&o));
+    let o = synergy([
+        "plugins",
+        "check",
+        "metric3-nearest-neighbour",
+        "--metric-param",
+        "gamma=2",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no plugin checked takes a parameter 'gamma'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = synergy(["plugins", "check", "no-such-metric"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no plugin of that name"),
+        "{}",
+        stderr(&o)
+    );
 }

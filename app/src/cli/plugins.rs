@@ -35,7 +35,7 @@ pub(super) enum PluginsCommand {
     },
     /// Load plugin files, call them on a dataset, validate and print G.
     Check {
-        /// Plugin library files (.so).
+        /// Plugin library files (.so), or names of plugins on the search path.
         #[arg(required = true)]
         files: Vec<PathBuf>,
         /// Dataset to call them on (default: the bundled iCub dataset).
@@ -49,9 +49,14 @@ pub(super) enum PluginsCommand {
         /// A parameter, `name=value` (repeatable; applied to every file that declares it).
         #[arg(long = "metric-param", value_name = "NAME=VALUE")]
         metric_params: Vec<String>,
-        /// Treat a G that is not positive definite as a failure instead of projecting it.
-        #[arg(long)]
+        /// Treat a G that is not positive definite as a failure, even projected.
+        #[arg(long, conflicts_with = "allow_projection")]
         strict: bool,
+        /// Accept a G that had to be projected to a positive definite one (exit 0 with a
+        /// warning); without it such a G fails the check, since training would not use the
+        /// plugin's own G.
+        #[arg(long)]
+        allow_projection: bool,
     },
 }
 
@@ -173,7 +178,34 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             dz,
             metric_params,
             strict,
+            allow_projection,
         } => {
+            // A name instead of a file: the plugin of that name on the search path.
+            let mut found: Option<plugins::Discovery> = None;
+            let mut resolved = Vec::new();
+            for f in &files {
+                let name = f.to_string_lossy();
+                if f.exists() || name.contains('/') {
+                    resolved.push(f.clone());
+                    continue;
+                }
+                let d = found.get_or_insert_with(|| plugins::discover(&[]));
+                match d.find(&name) {
+                    Some(p) => resolved.push(p.path.clone()),
+                    None => {
+                        let names: Vec<&str> = d.plugins.iter().map(|p| p.name.as_str()).collect();
+                        anyhow::bail!(
+                            "{name}: no such file, and no plugin of that name (plugins found: {})",
+                            if names.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
+                        );
+                    }
+                }
+            }
+            let files = resolved;
             let path = data.unwrap_or_else(default_dataset);
             let Some(ds) = load.load(&path)? else {
                 return Ok(Status::Failed);
@@ -184,9 +216,11 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                 prepared: &prepared,
             };
             let mut failed = false;
+            let mut declared: Vec<String> = Vec::new();
             for file in &files {
-                match check_one(file, &input, dz, &metric_params, strict) {
+                match check_one(file, &input, dz, &metric_params, strict, allow_projection) {
                     Ok((p, text)) => {
+                        declared.extend(p.params.iter().map(|s| s.name.to_string()));
                         writeln!(
                             out,
                             "ok: {}: {} {} on {} (N = {}, d_z = {dz})",
@@ -201,6 +235,20 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                     Err(msg) => {
                         failed = true;
                         eprintln!("error: {msg}");
+                    }
+                }
+            }
+            // A parameter no checked plugin takes is a mistake, as it is for `train`.
+            if !failed {
+                for given in &metric_params {
+                    let name = given
+                        .split_once('=')
+                        .map_or(given.as_str(), |(n, _)| n.trim());
+                    if !declared.iter().any(|d| d == name) {
+                        failed = true;
+                        eprintln!(
+                            "error: --metric-param {given}: no plugin checked takes a parameter '{name}'"
+                        );
                     }
                 }
             }
@@ -221,6 +269,7 @@ fn check_one(
     dz: usize,
     given: &[String],
     strict: bool,
+    allow_projection: bool,
 ) -> Result<(Plugin, String), String> {
     let plugin = plugins::load(file).map_err(|e| {
         crate::log::write(&format!(
@@ -246,6 +295,13 @@ fn check_one(
         check_or_project(g, dz, strict).map_err(|e| format!("{}: {e}", file.display()))?;
     let mut text = String::new();
     if let Some(w) = projection {
+        if !allow_projection {
+            return Err(format!(
+                "{}: {w}; training would use that projection, not the plugin's G (pass \
+                 --allow-projection to accept it)",
+                file.display()
+            ));
+        }
         eprintln!("warning: {}: {w}", file.display());
     }
     let params: Vec<String> = values.iter().map(|(n, v)| format!("{n}={v}")).collect();

@@ -59,14 +59,17 @@ impl StudyArgs {
             // Relative to the current folder when run from the repository, so the shipped
             // results name `data/icub.csv`, not this machine's absolute path.
             let cwd = std::env::current_dir().unwrap_or_default();
-            [synergy_hands::HandKind::ICub, synergy_hands::HandKind::Shadow]
-                .into_iter()
-                .map(|h| {
-                    let file = crate::dataset::bundled(h);
-                    let file = std::fs::canonicalize(&file).unwrap_or(file);
-                    file.strip_prefix(&cwd).map(PathBuf::from).unwrap_or(file)
-                })
-                .collect()
+            [
+                synergy_hands::HandKind::ICub,
+                synergy_hands::HandKind::Shadow,
+            ]
+            .into_iter()
+            .map(|h| {
+                let file = crate::dataset::bundled(h);
+                let file = std::fs::canonicalize(&file).unwrap_or(file);
+                file.strip_prefix(&cwd).map(PathBuf::from).unwrap_or(file)
+            })
+            .collect()
         } else {
             self.data.clone()
         };

@@ -163,13 +163,24 @@ fn check_params(plugin: Plugin) -> Result<Plugin, LoadError> {
     Ok(plugin)
 }
 
-/// The folders searched, in order: `extra` (from `--plugins`), `$SYNERGY_PLUGIN_PATH`, and the
-/// running executable's folder.
+/// The per-user plugin folder, searched without any setting: `$XDG_DATA_HOME/synergy/plugins`,
+/// by default `~/.local/share/synergy/plugins`.
+pub fn user_folder() -> Option<PathBuf> {
+    let data = std::env::var_os("XDG_DATA_HOME")
+        .map(PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share")))?;
+    Some(data.join("synergy").join("plugins"))
+}
+
+/// The folders searched, in order: `extra` (from `--plugins`), `$SYNERGY_PLUGIN_PATH`, the
+/// per-user folder ([`user_folder`]), and the running executable's folder.
 pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
     let mut dirs: Vec<PathBuf> = extra.to_vec();
     if let Ok(var) = std::env::var(PATH_VAR) {
         dirs.extend(var.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
     }
+    dirs.extend(user_folder());
     if let Some(dir) = std::env::current_exe()
         .ok()
         .and_then(|e| e.parent().map(Path::to_path_buf))
