@@ -12,10 +12,23 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// The grasp indices of each object present, by ascending object id.
-pub fn object_groups(data: &DatasetView<'_>) -> Vec<(u8, Vec<usize>)> {
+/// Which label of a grasp to group by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Label {
+    /// The object id.
+    Object,
+    /// The grasp-type id.
+    GraspType,
+}
+
+/// The grasp indices of each value of `label` present, by ascending id.
+pub fn groups_by(data: &DatasetView<'_>, label: Label) -> Vec<(u8, Vec<usize>)> {
+    let ids = match label {
+        Label::Object => data.objects,
+        Label::GraspType => data.grasp_types,
+    };
     let mut groups: Vec<(u8, Vec<usize>)> = Vec::new();
-    for (i, &o) in data.objects.iter().enumerate() {
+    for (i, &o) in ids.iter().enumerate() {
         match groups.iter_mut().find(|(id, _)| *id == o) {
             Some((_, g)) => g.push(i),
             None => groups.push((o, vec![i])),
@@ -23,6 +36,11 @@ pub fn object_groups(data: &DatasetView<'_>) -> Vec<(u8, Vec<usize>)> {
     }
     groups.sort_by_key(|(id, _)| *id);
     groups
+}
+
+/// The grasp indices of each object present, by ascending object id.
+pub fn object_groups(data: &DatasetView<'_>) -> Vec<(u8, Vec<usize>)> {
+    groups_by(data, Label::Object)
 }
 
 /// The mean row of some grasps.
@@ -66,4 +84,30 @@ pub fn uniform_metric(dz: usize, diagonal: f64, off: f64) -> Vec<f64> {
     (0..dz * dz)
         .map(|k| if k / dz == k % dz { diagonal } else { off })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::TestData;
+
+    #[test]
+    fn groups_by_object_or_grasp_type() {
+        let data = TestData::new(&[&[0.0], &[1.0], &[2.0], &[3.0]], &[2, 1, 2, 1])
+            .with_grasp_types(&[5, 5, 3, 5])
+            .with_joint_names(&["a"]);
+        let view = data.view();
+        assert_eq!(
+            groups_by(&view, Label::Object),
+            vec![(1, vec![1, 3]), (2, vec![0, 2])]
+        );
+        assert_eq!(
+            groups_by(&view, Label::GraspType),
+            vec![(3, vec![2]), (5, vec![0, 1, 3])]
+        );
+        assert_eq!(view.joint_names[0].as_str(), "a");
+        // Mean over objects of the mean distance to the centre: both objects spread 1.
+        assert!((mean_object_spread(&view) - 1.0).abs() < 1e-12);
+        assert!((summed_object_spread(&view) - 2.0).abs() < 1e-12);
+    }
 }

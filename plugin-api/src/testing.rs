@@ -35,6 +35,20 @@ impl TestData {
         }
     }
 
+    /// The grasp type of each row (default: all 1).
+    pub fn with_grasp_types(mut self, types: &[u8]) -> Self {
+        assert_eq!(types.len(), self.objects.len(), "one grasp type per row");
+        self.grasps = types.to_vec();
+        self
+    }
+
+    /// The joint names, in column order (default: all `joint`).
+    pub fn with_joint_names(mut self, names: &[&'static str]) -> Self {
+        assert_eq!(names.len(), self.d, "one name per column");
+        self.joints = names.iter().map(|n| RStr::from_str(n)).collect();
+        self
+    }
+
     /// The view a plugin receives (degrees equal the values here).
     pub fn view(&self) -> DatasetView<'_> {
         DatasetView {

@@ -127,7 +127,7 @@ pub fn check_or_project(
             let max = before.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             if max <= 0.0 {
                 return Err(format!(
-                    "G has no positive eigenvalue ({before:?}): it cannot be projected to a metric"
+                    "G has no positive eigenvalue ({before:?}): it cannot be projected to a metric and is refused"
                 ));
             }
             let floor = PROJECTION_EPS * max;

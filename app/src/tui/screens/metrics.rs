@@ -335,11 +335,15 @@ impl MetricsScreen {
                     lines.push(match &p.spd {
                         Ok(()) => Line::from("SPD: yes, symmetric positive definite".green()),
                         Err(e) => {
-                            // Training projects a G that is only indefinite; others it refuses.
-                            let then = if e.starts_with("G is not positive definite") {
-                                "training projects it to the nearest SPD matrix"
-                            } else {
-                                "training refuses it"
+                            // What training does with it, decided as training decides.
+                            let then = match crate::model::metric::check_or_project(
+                                g.clone(),
+                                g.nrows(),
+                                false,
+                            ) {
+                                Ok(_) => "training projects it to the nearest SPD matrix".to_string(),
+                                Err(why) if why != *e => format!("training refuses it: {why}"),
+                                Err(_) => "training refuses it".to_string(),
                             };
                             Line::from(format!("SPD: no, {e}; {then}").light_red())
                         }
