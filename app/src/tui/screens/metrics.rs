@@ -341,7 +341,9 @@ impl MetricsScreen {
                                 g.nrows(),
                                 false,
                             ) {
-                                Ok(_) => "training projects it to the nearest SPD matrix".to_string(),
+                                Ok(_) => {
+                                    "training projects it to the nearest SPD matrix".to_string()
+                                }
                                 Err(why) if why != *e => format!("training refuses it: {why}"),
                                 Err(_) => "training refuses it".to_string(),
                             };
