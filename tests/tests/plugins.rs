@@ -696,6 +696,23 @@ fn plugins_check_takes_names_and_refuses_parameters_no_plugin_takes() {
         "{}",
         stderr(&o)
     );
+    // --json: G at full precision, the same numbers as the text's rounded ones.
+    let o = synergy([
+        "plugins",
+        "check",
+        "metric3-nearest-neighbour",
+        "--dz",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    let g00 = v["results"][0]["g"][0][0].as_f64().expect("g");
+    assert!(g00 > 0.0 && format!("{g00}").len() > 10, "{g00}");
+    assert_eq!(
+        v["results"][0]["eigenvalues"].as_array().map(Vec::len),
+        Some(2)
+    );
     let o = synergy(["plugins", "check", "no-such-metric"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(

@@ -388,3 +388,30 @@ fn a_plugin_file_replaced_with_cp_is_seen_on_reload_and_nothing_crashes() {
     let after = screen(dir.path(), "after");
     assert!(after.contains("libuser.so"), "{after}");
 }
+
+#[test]
+fn a_dataset_still_loading_is_abandoned_with_esc_and_the_next_job_can_start() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // 100 000 rows (~19 MB): long enough to load that Esc, pressed at once, finds it running.
+    let text = std::fs::read_to_string(repo_root().join("data").join("icub.csv")).expect("data");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    let rows: Vec<&str> = lines.collect();
+    let mut big = String::with_capacity(20_000_000);
+    big.push_str(header);
+    for i in 0..100_000 {
+        big.push('\n');
+        big.push_str(rows[i % rows.len()]);
+    }
+    big.push('\n');
+    let file = dir.path().join("big.csv");
+    std::fs::write(&file, big).expect("write");
+    let script = format!(
+        "1\no\nC-u\ntype {}\nEnter\nEsc\nassert the dataset in use is unchanged\n\
+         assert N=536\no\nC-u\ntype {}\nEnter\nwait\nassert N=40\n",
+        file.display(),
+        fixture("icub.csv").display()
+    );
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+}

@@ -57,6 +57,9 @@ pub(super) enum PluginsCommand {
         /// plugin's own G.
         #[arg(long)]
         allow_projection: bool,
+        /// Print each file's result as JSON (G and its eigenvalues at full precision).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -179,6 +182,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             metric_params,
             strict,
             allow_projection,
+            json,
         } => {
             // A name instead of a file: the plugin of that name on the search path.
             let mut found: Option<plugins::Discovery> = None;
@@ -217,9 +221,25 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             };
             let mut failed = false;
             let mut declared: Vec<String> = Vec::new();
+            let mut reports = Vec::new();
             for file in &files {
-                match check_one(file, &input, dz, &metric_params, strict, allow_projection) {
-                    Ok((p, text)) => {
+                let checked = check_one(file, &input, dz, &metric_params, strict, allow_projection);
+                if json {
+                    reports.push(match &checked {
+                        Ok((p, _, g)) => serde_json::json!({
+                            "file": file.display().to_string(),
+                            "name": p.name, "version": p.version, "sha256": p.sha256,
+                            "g": g.row_iter().map(|r| r.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+                            "eigenvalues": sorted_eigenvalues(g),
+                        }),
+                        Err(e) => serde_json::json!({"file": file.display().to_string(), "error": e}),
+                    });
+                }
+                match checked {
+                    Ok((p, _, _)) if json => {
+                        declared.extend(p.params.iter().map(|s| s.name.to_string()));
+                    }
+                    Ok((p, text, _)) => {
                         declared.extend(p.params.iter().map(|s| s.name.to_string()));
                         writeln!(
                             out,
@@ -252,6 +272,16 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                     }
                 }
             }
+            if json {
+                writeln!(
+                    out,
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({
+                        "data": path.display().to_string(), "n": ds.len(), "dz": dz,
+                        "results": reports,
+                    }))?
+                )?;
+            }
             if failed {
                 if let Some(log) = crate::log::path() {
                     eprintln!("(full details in {})", log.display());
@@ -270,7 +300,7 @@ fn check_one(
     given: &[String],
     strict: bool,
     allow_projection: bool,
-) -> Result<(Plugin, String), String> {
+) -> Result<(Plugin, String, nalgebra::DMatrix<f64>), String> {
     let plugin = plugins::load(file).map_err(|e| {
         crate::log::write(&format!(
             "plugin {}: {}\n{}",
@@ -317,12 +347,20 @@ fn check_one(
         let cells: Vec<String> = row.iter().map(|v| format!("{v:10.5}")).collect();
         text.push_str(&format!("  G [{}]\n", cells.join(" ")));
     }
-    let mut eig: Vec<f64> = g.clone().symmetric_eigenvalues().iter().copied().collect();
-    eig.sort_by(f64::total_cmp);
-    let eig: Vec<String> = eig.iter().map(|v| format!("{v:.5}")).collect();
+    let eig: Vec<String> = sorted_eigenvalues(&g)
+        .iter()
+        .map(|v| format!("{v:.5}"))
+        .collect();
     text.push_str(&format!(
         "  eigenvalues [{}]: symmetric positive definite\n",
         eig.join(", ")
     ));
-    Ok((plugin, text))
+    Ok((plugin, text, g))
+}
+
+/// G's eigenvalues, ascending.
+fn sorted_eigenvalues(g: &nalgebra::DMatrix<f64>) -> Vec<f64> {
+    let mut eig: Vec<f64> = g.clone().symmetric_eigenvalues().iter().copied().collect();
+    eig.sort_by(f64::total_cmp);
+    eig
 }

@@ -109,6 +109,7 @@ const GLOBAL_KEYS: KeyHelp = &[
     ("?", "this help (Esc closes)"),
     ("q", "quit (asks when a job runs)"),
     ("Ctrl-C", "quit now, cancelling any job"),
+    ("Esc", "stop loading a dataset (the one in use stays)"),
 ];
 
 enum Popup {
@@ -200,6 +201,13 @@ impl App {
             return;
         }
         match key.code {
+            // A dataset still loading is abandoned at once (its thread finishes reading, at
+            // most the 1 GiB a dataset may be, and its result is dropped).
+            KeyCode::Esc if self.job.as_ref().is_some_and(|j| j.kind == Kind::Load) => {
+                let label = self.job.take().map(|j| j.label).unwrap_or_default();
+                self.info(format!("stopped {label}; the dataset in use is unchanged"));
+                return;
+            }
             KeyCode::Char('q') => {
                 if self.job.is_some() {
                     self.popup = Some(Popup::ConfirmQuit);
