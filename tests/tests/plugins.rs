@@ -578,6 +578,14 @@ fn plugins_that_crash_hang_or_print_take_down_only_their_worker() {
             assert!(started.elapsed() < std::time::Duration::from_secs(20));
         }
     }
+    // A negative definite G cannot be projected: refused, in the words training uses.
+    let o = check("12", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot be projected to a metric and is refused"),
+        "{}",
+        stderr(&o)
+    );
     // What a plugin prints does not corrupt the worker's answer.
     let o = check("11", &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -608,6 +616,9 @@ fn plugins_that_crash_hang_or_print_take_down_only_their_worker() {
     let o = train("9");
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("killed by SIGSEGV"), "{}", stderr(&o));
+    let o = train("12");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is refused"), "{}", stderr(&o));
     let o = train("0");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // The model records the plugin file and its SHA-256.

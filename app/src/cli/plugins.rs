@@ -235,6 +235,21 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                         Err(e) => serde_json::json!({"file": file.display().to_string(), "error": e}),
                     });
                 }
+                // A file whose name another plugin takes first is not what `--metric` uses.
+                if let Ok((p, _, _)) = &checked {
+                    let d = found.get_or_insert_with(|| plugins::discover(&[]));
+                    if let Some(first) = d.find(&p.name).filter(|f| {
+                        std::fs::canonicalize(&f.path).ok() != std::fs::canonicalize(file).ok()
+                    }) {
+                        eprintln!(
+                            "note: {} provides '{}', but `--metric {}` uses {} (earlier in the plugin search path)",
+                            file.display(),
+                            p.name,
+                            p.name,
+                            first.path.display()
+                        );
+                    }
+                }
                 match checked {
                     Ok((p, _, _)) if json => {
                         declared.extend(p.params.iter().map(|s| s.name.to_string()));

@@ -211,7 +211,20 @@ impl MetricsScreen {
             None => " built in: G = I, the plain Euclidean latent distance ".to_string(),
             Some(i) => {
                 let p = &wb.discovery.plugins[i];
-                format!(" {} · {} ", p.description, short_path(&p.path))
+                // A plugin of the same name later in the search path is hidden by this one.
+                let hidden: Vec<String> = wb
+                    .discovery
+                    .shadowed
+                    .iter()
+                    .filter(|(_, n)| *n == p.name)
+                    .map(|(f, _)| short_path(f))
+                    .collect();
+                let hides = if hidden.is_empty() {
+                    String::new()
+                } else {
+                    format!(" · hides {}", hidden.join(", "))
+                };
+                format!(" {} · {}{hides} ", p.description, short_path(&p.path))
             }
         };
         let mut rows = vec![Row::new(vec![

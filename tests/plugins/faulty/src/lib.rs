@@ -2,7 +2,7 @@
 //! 0 a valid G (the identity), 1 panic, 2 NaN, 3 one number short, 4 asymmetric,
 //! 5 symmetric but not positive definite, 6 an error value, 7 a valid G after 3 s (a slow
 //! plugin), 8 `abort()`, 9 a segfault (a write through a null pointer), 10 a valid G after
-//! 30 s (a hung plugin), 11 prints to stdout, then a valid G.
+//! 30 s (a hung plugin), 11 prints to stdout, then a valid G, 12 a negative definite G (−I).
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -14,7 +14,7 @@ impl MetricPlugin for Faulty {
     const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
 
     fn params() -> Vec<ParamSpec> {
-        vec![ParamSpec::integer("fault", 0, 0, 11, "which fault to show")]
+        vec![ParamSpec::integer("fault", 0, 0, 12, "which fault to show")]
     }
 
     fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
@@ -35,6 +35,7 @@ impl MetricPlugin for Faulty {
             9 => unsafe { std::ptr::write_volatile(std::ptr::null_mut::<u64>(), 1) },
             10 => std::thread::sleep(std::time::Duration::from_secs(30)),
             11 => println!("noise on stdout from a plugin"),
+            12 => g.iter_mut().for_each(|v| *v = -*v),
             _ => return Err("deliberate error".into()),
         }
         Ok(g)
