@@ -115,7 +115,7 @@ fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
     // and a plugin that takes 3 s (fault 7) leaves the keys working meanwhile.
     let script = "2\nassert Libraries that failed to load\nassert not_a_library\n\
          j j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\nassert alpha        2\n\
-         wait\ndump metric1\nEnter\nC-u\ntype -5\nEnter\nassert is outside 0..=1000000\n\
+         wait\ndump metric1\nEnter\nC-u\ntype -5\nEnter\nassert is outside 0..=1000000\nEsc\n\
          + +\nassert d_z = 5\nwait\nassert SPD: yes\n\
          k\nassert test-faulty\nEnter\nC-u\ntype 1\nEnter\n\
          wait\nassert the metric failed\nEnter\nC-u\ntype 5\nEnter\nwait\nassert SPD: no\n\
@@ -287,13 +287,13 @@ fn mistakes_are_reported_in_the_status_line_and_the_session_goes_on() {
     let script = "3\nj j Enter\nC-u\ntype 30\nEnter\ns\nwait\n\
          5\nEnter Enter\nassert the goal must differ from the start\nEsc\nassert start cleared\n\
          2\nEnter\nassert the euclidean metric (G = I) has no parameters\n\
-         1\no\nC-u\nEnter\nassert no file given\n\
-         4\no\nC-u\ntype /no/such/sweep\nEnter\nassert cannot read the sweep results\n\
-         3\nk\nEnter\nC-u\ntype 0\nEnter\nassert d_z: '0' is not a latent size in 1..=64\n\
-         j Enter\nC-u\ntype 0\nEnter\nassert epochs: '0' is not a positive number of epochs\n\
-         j Enter\nC-u\ntype -1\nEnter\nassert w_KL: '-1' is not a finite weight >= 0\n\
-         j j j j Enter\nC-u\ntype 0\nEnter\nassert lr: '0' is not a positive learning rate\n\
-         j Enter\nC-u\ntype x\nEnter\nassert seed: 'x' is not a whole number >= 0\n\
+         1\no\nC-u\nEnter\nassert no file given\nEsc\n\
+         4\no\nC-u\ntype /no/such/sweep\nEnter\nassert cannot read the sweep results\nEsc\n\
+         3\nk\nEnter\nC-u\ntype 0\nEnter\nassert d_z: '0' is not a latent size in 1..=64\nEsc\n\
+         j Enter\nC-u\ntype 0\nEnter\nassert epochs: '0' is not a positive number of epochs\nEsc\n\
+         j Enter\nC-u\ntype -1\nEnter\nassert w_KL: '-1' is not a finite weight >= 0\nEsc\n\
+         j j j j Enter\nC-u\ntype 0\nEnter\nassert lr: '0' is not a positive learning rate\nEsc\n\
+         j Enter\nC-u\ntype x\nEnter\nassert seed: 'x' is not a whole number >= 0\nEsc\n\
          k k k k k k Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
          1\nb\nassert a job is running (training run 2\nassert grasps N 40\n\
          wait 0.2\n";
@@ -319,7 +319,7 @@ fn mistakes_are_reported_in_the_status_line_and_the_session_goes_on() {
 fn the_screens_before_a_run_say_what_to_do_first() {
     let dir = tempfile::tempdir().expect("tempdir");
     let script =
-        "4\nx\nC-u\ntype out.csv\nEnter\nassert nothing to export: train a run or open a sweep\n\
+        "4\nx\nC-u\ntype out.csv\nEnter\nassert nothing to export: train a run or open a sweep\nEsc\n\
          5\nj\nassert no run yet: train one on the Train screen\n\
          6\ns\nassert no path: pick a pair on the Latent screen\n";
     let o = replay(dir.path(), script, "120x40", &[]);
@@ -413,5 +413,46 @@ fn a_dataset_still_loading_is_abandoned_with_esc_and_the_next_job_can_start() {
         fixture("icub.csv").display()
     );
     let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+}
+
+#[test]
+fn runs_of_later_sessions_get_new_numbers_and_folders() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for session in 1..=2 {
+        // The screen names the run by its folder's number (it used to say "run 1" for run-2).
+        let script = format!(
+            "3\nj j Enter\nC-u\ntype 20\nEnter\ns\nwait\nassert run {session} finished\nq\n"
+        );
+        let o = replay(
+            dir.path(),
+            &script,
+            "120x40",
+            &["--data", s(&fixture("icub.csv"))],
+        );
+        assert_ok(&o);
+        let runs: Vec<String> = std::fs::read_dir(dir.path().join("runs"))
+            .expect("runs")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("run-"))
+            .collect();
+        assert_eq!(runs.len(), session, "{runs:?}");
+        assert!(
+            runs.iter()
+                .any(|n| n.starts_with(&format!("run-{session}-"))),
+            "{runs:?}"
+        );
+    }
+}
+
+#[test]
+fn a_refused_value_keeps_its_prompt_open_and_the_next_keys_edit_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // "64,0" is refused; what is typed next goes into the prompt (it used to run as commands:
+    // the "4" switched to the Results screen). Readline keys edit it: C-a, C-k, C-w.
+    let script = "3\nj j j j j j Enter\nC-u\ntype 64,0\nEnter\nassert hidden: '64,0' is not\n\
+         assert 64,0\nC-w\ntype 48\nEnter\nassert-not Results (\nassert hidden   64,48\n\
+         k k k k Enter\nC-a\nC-k\ntype 40\nEnter\nassert epochs   40\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
 }

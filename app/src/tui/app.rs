@@ -272,7 +272,7 @@ impl App {
                 InputResult::Editing => self.popup = Some(Popup::Prompt { id, title, input }),
                 InputResult::Cancel => self.info("cancelled"),
                 InputResult::Submit => {
-                    let value = input.value;
+                    let value = input.value.clone();
                     let action = match self.tab {
                         Tab::Dataset => self.dataset.on_prompt(id, &value, &mut self.wb),
                         Tab::Metrics => self.metrics.on_prompt(id, &value, &mut self.wb),
@@ -281,6 +281,13 @@ impl App {
                         Tab::Latent => self.latent.on_prompt(id, &value, &mut self.wb),
                         Tab::Regrasp => self.regrasp.on_prompt(id, &value, &mut self.wb),
                     };
+                    // A refused value keeps the prompt open with the text, to be mended; the
+                    // reason shows in the status line below it (Esc gives up).
+                    if let Action::Error(e) = action {
+                        self.error(e);
+                        self.popup = Some(Popup::Prompt { id, title, input });
+                        return;
+                    }
                     self.apply(action);
                 }
             },
@@ -336,14 +343,18 @@ impl App {
     }
 
     /// Take in what the running job sent; called before every frame.
-    pub fn tick(&mut self) {
+    /// Returns whether anything arrived (a job message, a computed G): the screen is stale.
+    pub fn tick(&mut self) -> bool {
+        let g_arrived = self.metrics.take_arrived();
         let Some(job) = &mut self.job else {
-            return;
+            return g_arrived;
         };
         let kind = job.kind;
         let label = job.label.clone();
         let elapsed = job.elapsed();
-        for m in job.poll() {
+        let messages = job.poll();
+        let arrived = g_arrived || !messages.is_empty();
+        for m in messages {
             match m {
                 Message::Train(e) => {
                     if let crate::model::train::TrainEvent::Warning(w) = &e {
@@ -355,10 +366,11 @@ impl App {
                 Message::Done(result) => {
                     self.job = None;
                     self.finish(kind, &label, elapsed, result);
-                    return;
+                    return true;
                 }
             }
         }
+        arrived
     }
 
     fn finish(

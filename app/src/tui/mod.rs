@@ -51,8 +51,10 @@ fn event_loop(app: &mut App, terminal: &mut ratatui::DefaultTerminal) -> std::io
     let mut last_draw = Instant::now() - Duration::from_secs(1);
     let mut dirty = true;
     loop {
-        app.tick();
-        // Redraw on input, while work runs (live progress), and now and then otherwise.
+        // A job message or a computed G makes the screen stale at once: draw it this turn,
+        // not at the next half-second refresh.
+        dirty |= app.tick();
+        // Redraw on input, on news, while work runs (live progress), and now and then otherwise.
         if dirty || app.busy() || last_draw.elapsed() > Duration::from_millis(500) {
             terminal.draw(|f| app.draw(f))?;
             last_draw = Instant::now();

@@ -132,11 +132,38 @@ impl TextInput {
         match key.code {
             KeyCode::Enter => return InputResult::Submit,
             KeyCode::Esc => return InputResult::Cancel,
-            // Ctrl-U clears the line, as in a shell.
-            KeyCode::Char('u') if key.modifiers.contains(KeyModifiers::CONTROL) => {
-                self.value.clear();
-                self.cursor = 0;
+            // Readline's line editing: Ctrl-U kills to the start, Ctrl-K to the end, Ctrl-W the
+            // word before the cursor, Ctrl-A / Ctrl-E jump to the start / end, Ctrl-H deletes
+            // back; Alt-B / Alt-F move a word. Other control or alt chords type nothing.
+            KeyCode::Char(c) if key.modifiers.contains(KeyModifiers::CONTROL) => {
+                let at = self.byte_at(self.cursor);
+                match c {
+                    'u' => {
+                        self.value.drain(..at);
+                        self.cursor = 0;
+                    }
+                    'k' => self.value.truncate(at),
+                    'a' => self.cursor = 0,
+                    'e' => self.cursor = self.value.chars().count(),
+                    'h' if self.cursor > 0 => {
+                        self.cursor -= 1;
+                        let at = self.byte_at(self.cursor);
+                        self.value.remove(at);
+                    }
+                    'w' => {
+                        let start = self.word_start();
+                        let from = self.byte_at(start);
+                        self.value.drain(from..at);
+                        self.cursor = start;
+                    }
+                    _ => {}
+                }
             }
+            KeyCode::Char(c) if key.modifiers.contains(KeyModifiers::ALT) => match c {
+                'b' => self.cursor = self.word_start(),
+                'f' => self.cursor = self.word_end(),
+                _ => {}
+            },
             KeyCode::Char(c) => {
                 let at = self.byte_at(self.cursor);
                 self.value.insert(at, c);
@@ -159,6 +186,34 @@ impl TextInput {
             _ => {}
         }
         InputResult::Editing
+    }
+
+    /// Where the word before the cursor starts (words end at spaces, `/`, `,` and `=`).
+    fn word_start(&self) -> usize {
+        let chars: Vec<char> = self.value.chars().collect();
+        let sep = |c: char| c == ' ' || c == '/' || c == ',' || c == '=';
+        let mut i = self.cursor;
+        while i > 0 && sep(chars[i - 1]) {
+            i -= 1;
+        }
+        while i > 0 && !sep(chars[i - 1]) {
+            i -= 1;
+        }
+        i
+    }
+
+    /// Where the word after the cursor ends.
+    fn word_end(&self) -> usize {
+        let chars: Vec<char> = self.value.chars().collect();
+        let sep = |c: char| c == ' ' || c == '/' || c == ',' || c == '=';
+        let mut i = self.cursor;
+        while i < chars.len() && sep(chars[i]) {
+            i += 1;
+        }
+        while i < chars.len() && !sep(chars[i]) {
+            i += 1;
+        }
+        i
     }
 
     /// Complete the path to the longest common prefix of the entries it starts; list them
@@ -282,6 +337,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn prompts_edit_like_readline() {
+        let ctrl = |c| KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL);
+        let alt = |c| KeyEvent::new(KeyCode::Char(c), KeyModifiers::ALT);
+        let mut t = TextInput::new("data/icub.csv", false);
+        t.handle(ctrl('w'));
+        assert_eq!(t.value, "data/");
+        t.handle(ctrl('a'));
+        t.handle(KeyEvent::new(KeyCode::Char('x'), KeyModifiers::NONE));
+        assert_eq!(t.value, "xdata/");
+        t.handle(ctrl('k'));
+        assert_eq!(t.value, "x");
+        t.handle(ctrl('e'));
+        t.handle(ctrl('h'));
+        assert_eq!(t.value, "");
+        let mut t = TextInput::new("alpha=1,beta=2", false);
+        t.handle(alt('b'));
+        t.handle(alt('b'));
+        t.handle(ctrl('u'));
+        assert_eq!(t.value, "beta=2");
+        t.handle(alt('f'));
+        assert_eq!(t.cursor, 4);
+        // Control and alt chords never type their letter.
+        t.handle(ctrl('z'));
+        t.handle(alt('z'));
+        assert_eq!(t.value, "beta=2");
+    }
+
+    #[test]
     fn bars_and_tracks_have_their_width() {
         assert_eq!(bar(5.0, 10.0, 4), "██");
         assert_eq!(bar(10.0, 10.0, 4), "████");
@@ -313,6 +396,10 @@ mod tests {
         t.handle(key(KeyCode::Delete));
         assert_eq!(t.value, format!("{base}grasps_b.cs")[1..]);
         assert_eq!(t.handle(key(KeyCode::Enter)), InputResult::Submit);
+        // Ctrl-U kills back to the start: nothing at the start, everything from the end.
+        t.handle(KeyEvent::new(KeyCode::Char('u'), KeyModifiers::CONTROL));
+        assert_eq!(t.value, format!("{base}grasps_b.cs")[1..]);
+        t.handle(key(KeyCode::End));
         t.handle(KeyEvent::new(KeyCode::Char('u'), KeyModifiers::CONTROL));
         assert_eq!(t.value, "");
         let mut o = TextInput::new(&format!("{base}o"), true);

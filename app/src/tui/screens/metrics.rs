@@ -184,6 +184,13 @@ impl MetricsScreen {
         }
     }
 
+    /// Take a computed G if it has arrived; whether one did (the screen must be redrawn).
+    pub fn take_arrived(&mut self) -> bool {
+        let waiting = self.pending.is_some();
+        self.take_preview();
+        waiting && self.pending.is_none()
+    }
+
     /// Whether G is still being computed.
     pub fn computing(&mut self) -> bool {
         self.take_preview();

@@ -94,13 +94,26 @@ impl RegraspScreen {
             KeyCode::Char('r') => match Self::request(wb) {
                 Ok((req, key)) => {
                     self.job_key = Some(key);
-                    let dir = wb.out_dir.join("renders").join(format!(
+                    // Unique per render: a second render of the same pair gets `-2`, never the
+                    // first one's folder (whose frames would be mixed with its own).
+                    let stem = format!(
                         "run{}-{}-{}-{}",
                         wb.runs[key.0].id,
                         key.1,
                         key.2,
                         key.3.id()
-                    ));
+                    );
+                    let renders = wb.out_dir.join("renders");
+                    let dir = (1..)
+                        .map(|k| {
+                            renders.join(if k == 1 {
+                                stem.clone()
+                            } else {
+                                format!("{stem}-{k}")
+                            })
+                        })
+                        .find(|d| !d.exists())
+                        .unwrap_or_else(|| renders.join(&stem));
                     Action::Start {
                         kind: Kind::Render,
                         label: format!("rendering {} → {} ({})", key.1, key.2, key.3.id()),

@@ -180,20 +180,29 @@ impl TrainScreen {
             Ok(m) => m,
             Err(e) => return Action::Error(e),
         };
-        let id = wb.runs.len() + 1;
         let name = match self.kind {
             ModelKind::Pca => "pca".to_string(),
             ModelKind::Cvae => metric.name(),
         };
-        // Never overwrite a run of an earlier session: take the next free folder.
-        let mut n = id;
-        let dir = loop {
-            let d = wb.out_dir.join(format!("run-{n}-{name}-dz{}", config.dz));
-            if !d.exists() {
-                break d;
-            }
-            n += 1;
-        };
+        // One run number per output folder, never reused across sessions: after the highest
+        // `run-N-…` already there (and this session's), so the number on screen is the folder's.
+        let taken = std::fs::read_dir(&wb.out_dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.strip_prefix("run-")?
+                    .split('-')
+                    .next()?
+                    .parse::<usize>()
+                    .ok()
+            })
+            .chain(wb.runs.iter().map(|r| r.id))
+            .max()
+            .unwrap_or(0);
+        let id = taken + 1;
+        let dir = wb.out_dir.join(format!("run-{id}-{name}-dz{}", config.dz));
         let label = format!("training run {id} ({name}, d_z = {})", config.dz);
         self.series = Default::default();
         self.last = None;
