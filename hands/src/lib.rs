@@ -17,6 +17,7 @@ pub mod grasp;
 pub mod icub;
 pub mod judge;
 pub mod mjcf;
+pub mod openai_shadow;
 pub mod render;
 pub mod shadow;
 pub mod sim;

@@ -39,6 +39,43 @@ impl Simulation {
         Ok(Self { data, model })
     }
 
+    /// Compile an MJCF file (its includes and meshes are read relative to it).
+    pub fn from_mjcf_file(path: &std::path::Path) -> Result<Self, SimError> {
+        let model = Arc::new(
+            MjModel::from_xml(path)
+                .map_err(|e| SimError::Load(format!("{}: {e:?}", path.display())))?,
+        );
+        let data = MjData::new(Arc::clone(&model));
+        Ok(Self { data, model })
+    }
+
+    /// A hinge or slide joint's range (radians or metres) by name, if the model has it.
+    pub fn joint_range(&self, name: &str) -> Option<(f64, f64)> {
+        let id = self.model.name_to_id(MjtObjBase::mjOBJ_JOINT, name)?;
+        let r = self.model.jnt_range()[id];
+        Some((r[0], r[1]))
+    }
+
+    /// A joint's position (radians or metres) by name, if the model has it.
+    pub fn joint_position(&self, name: &str) -> Option<f64> {
+        let id = self.model.name_to_id(MjtObjBase::mjOBJ_JOINT, name)?;
+        Some(self.data.qpos()[self.model.jnt_qposadr()[id] as usize])
+    }
+
+    /// Set joints by name (radians or metres) and recompute the kinematics.
+    pub fn set_joints(&mut self, joints: &[(&str, f64)]) -> Result<(), SimError> {
+        for &(name, value) in joints {
+            let id = self
+                .model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, name)
+                .ok_or_else(|| SimError::Posture(format!("the model has no joint '{name}'")))?;
+            let adr = self.model.jnt_qposadr()[id] as usize;
+            self.data.qpos_mut()[adr] = value;
+        }
+        self.data.forward();
+        Ok(())
+    }
+
     /// The scene of a hand ([`mjcf::scene`]).
     pub fn hand(hand: HandKind, quality: Quality) -> Result<Self, SimError> {
         Self::from_mjcf_str(&mjcf::scene(hand, quality))
