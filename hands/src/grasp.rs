@@ -101,50 +101,127 @@ fn object_geom(o: &Object, scale: f64) -> (String, f64, f64) {
 /// The grasp types that suit an object (ids of thesis Table A.2).
 pub fn suitable_grasps(o: &Object) -> &'static [u8] {
     match (o.shape, o.approach) {
-        (Shape::Sphere { .. }, _) => &[1, 2, 4, 5, 8],
+        (Shape::Sphere { .. }, _) => &[1, 2, 4, 5, 7, 8],
         (Shape::Cylinder { diameter_mm, .. }, _) if diameter_mm <= 15.0 => &[3, 4, 6, 7, 8],
         (Shape::Cylinder { .. }, Approach::Top) => &[1, 2, 4, 7, 8],
-        (Shape::Cylinder { .. }, _) => &[2, 3, 5, 8],
-        (Shape::Box { .. }, _) => &[1, 2, 3, 5, 7],
+        (Shape::Cylinder { .. }, _) => &[2, 3, 5, 6, 8],
+        (Shape::Box { .. }, _) => &[1, 2, 3, 5, 6, 7],
     }
 }
 
 /// Closed pre-shape of a grasp type: per dataset joint, the fraction of its range to aim for.
-fn closed_preshape(hand: HandKind, grasp: u8) -> Vec<f64> {
+/// The eight types differ as the grasp taxonomy describes them (Feix et al.): which fingers
+/// close and how far, how the distal joints bend against the proximal ones, how far apart the
+/// fingers spread and where the thumb goes ([`PRESHAPE_MIN_DISTANCE_DEG`] apart pairwise).
+pub fn closed_preshape(hand: HandKind, grasp: u8) -> Vec<f64> {
     match hand {
         HandKind::Shadow => {
-            // (first, middle, ring, little) finger flexion and the thumb (THJ5, THJ4, THJ2, THJ1).
-            let (ff, mf, rf, lf, th): (f64, f64, f64, f64, [f64; 4]) = match grasp {
-                1 | 4 => (0.9, 0.9, 0.5, 0.5, [0.7, 0.9, 0.5, 0.6]),
-                2 | 7 => (0.9, 0.6, 0.6, 0.6, [0.75, 0.9, 0.5, 0.7]),
-                3 | 8 => (0.8, 0.8, 0.8, 0.8, [0.4, 0.6, 0.5, 0.7]),
-                5 => (0.7, 0.7, 0.7, 0.7, [0.7, 0.9, 0.5, 0.3]),
-                _ => (0.9, 0.9, 0.9, 0.9, [0.6, 0.8, 0.5, 0.6]),
+            // Per finger (first, middle, ring, little): J4 spread (0.5 straight), J3 at the
+            // knuckle, J2 and J1 at the middle and end joints; the thumb THJ5..THJ1.
+            type F = [f64; 4];
+            let (ff, mf, rf, lf, th): (F, F, F, F, [f64; 5]) = match grasp {
+                // Tripod: thumb, index and middle pads; ring and little half closed.
+                1 => (
+                    [0.5, 0.85, 0.85, 0.85],
+                    [0.5, 0.85, 0.85, 0.85],
+                    [0.5, 0.45, 0.45, 0.45],
+                    [0.5, 0.4, 0.4, 0.4],
+                    [0.7, 0.9, 0.5, 0.5, 0.6],
+                ),
+                // Palmar pinch: thumb and index pads, the others flexed into the palm.
+                2 => (
+                    [0.5, 0.9, 0.9, 0.9],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.75, 0.9, 0.5, 0.5, 0.7],
+                ),
+                // Lateral: the thumb, adducted, presses on the side of the index.
+                3 => (
+                    [0.5, 0.8, 0.8, 0.8],
+                    [0.5, 0.8, 0.8, 0.8],
+                    [0.5, 0.8, 0.8, 0.8],
+                    [0.5, 0.8, 0.8, 0.8],
+                    [0.3, 0.5, 0.5, 0.6, 0.7],
+                ),
+                // Writing tripod: thumb and index pads, the object resting on the middle
+                // finger, which curls with ring and little.
+                4 => (
+                    [0.65, 0.75, 0.6, 0.6],
+                    [0.35, 0.95, 0.95, 0.95],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.65, 0.85, 0.5, 0.4, 0.5],
+                ),
+                // Parallel extension: flexed knuckles, straight fingers, thumb opposed.
+                5 => (
+                    [0.5, 0.75, 0.15, 0.15],
+                    [0.5, 0.75, 0.15, 0.15],
+                    [0.5, 0.75, 0.15, 0.15],
+                    [0.5, 0.75, 0.15, 0.15],
+                    [0.7, 0.9, 0.5, 0.5, 0.3],
+                ),
+                // Adduction grip: between the sides of index and middle, spread apart then
+                // closing; ring and little curled.
+                6 => (
+                    [0.2, 0.4, 0.3, 0.3],
+                    [0.8, 0.4, 0.3, 0.3],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.5, 0.95, 0.95, 0.95],
+                    [0.4, 0.4, 0.5, 0.5, 0.7],
+                ),
+                // Tip pinch: index and thumb tips, the others straight.
+                7 => (
+                    [0.5, 0.7, 0.95, 0.95],
+                    [0.5, 0.2, 0.2, 0.2],
+                    [0.5, 0.2, 0.2, 0.2],
+                    [0.5, 0.2, 0.2, 0.2],
+                    [0.75, 0.95, 0.5, 0.5, 0.9],
+                ),
+                // Lateral tripod: thumb on index and middle sides, ring and little half closed.
+                _ => (
+                    [0.5, 0.85, 0.85, 0.85],
+                    [0.5, 0.85, 0.85, 0.85],
+                    [0.5, 0.6, 0.6, 0.6],
+                    [0.5, 0.6, 0.6, 0.6],
+                    [0.35, 0.55, 0.5, 0.6, 0.75],
+                ),
             };
-            let finger = |f: f64| [0.5, f, f, f];
             let mut v = Vec::with_capacity(21);
             for f in [ff, mf, rf, lf] {
-                v.extend(finger(f));
+                v.extend(f);
             }
-            v.extend([th[0], th[1], 0.5, th[2], th[3]]);
+            v.extend(th);
             v
         }
         HandKind::ICub => {
-            // hand_finger, thumb oppose/proximal/distal, index, middle, pinky.
-            let (spread, thumb, index, middle, pinky): (f64, [f64; 3], f64, f64, f64) = match grasp
-            {
-                1 | 4 => (0.5, [0.9, 0.6, 0.6], 0.9, 0.9, 0.4),
-                2 | 7 => (0.5, [0.9, 0.6, 0.7], 0.9, 0.5, 0.5),
-                3 | 8 => (0.9, [0.3, 0.6, 0.6], 0.8, 0.8, 0.8),
-                5 => (0.9, [0.9, 0.5, 0.3], 0.6, 0.6, 0.6),
-                _ => (0.8, [0.8, 0.6, 0.6], 0.9, 0.9, 0.9),
-            };
+            // hand_finger (the fingers' adduction: 0 spread apart, 1 together), thumb
+            // oppose/proximal/distal, index proximal/distal, middle proximal/distal, pinky
+            // (ring and little together). The adduction grip spreads index and middle apart
+            // for the object to sit between them; lateral and parallel extension keep the
+            // fingers together.
+            let (spread, thumb, index, middle, pinky): (f64, [f64; 3], [f64; 2], [f64; 2], f64) =
+                match grasp {
+                    1 => (0.5, [0.9, 0.6, 0.6], [0.9, 0.9], [0.9, 0.9], 0.4),
+                    2 => (0.5, [0.9, 0.6, 0.7], [0.9, 0.9], [0.95, 0.95], 0.95),
+                    3 => (0.9, [0.3, 0.6, 0.6], [0.8, 0.8], [0.8, 0.8], 0.8),
+                    4 => (0.3, [0.8, 0.6, 0.5], [0.75, 0.6], [0.95, 0.95], 0.95),
+                    5 => (0.9, [0.9, 0.5, 0.3], [0.75, 0.15], [0.75, 0.15], 0.6),
+                    6 => (0.1, [0.4, 0.4, 0.5], [0.4, 0.3], [0.4, 0.3], 0.95),
+                    7 => (0.5, [0.95, 0.7, 0.9], [0.7, 0.95], [0.2, 0.2], 0.2),
+                    _ => (0.7, [0.35, 0.6, 0.7], [0.85, 0.85], [0.85, 0.85], 0.6),
+                };
             vec![
-                spread, thumb[0], thumb[1], thumb[2], index, index, middle, middle, pinky,
+                spread, thumb[0], thumb[1], thumb[2], index[0], index[1], middle[0], middle[1],
+                pinky,
             ]
         }
     }
 }
+
+/// The least RMS difference (degrees over the hand's joints) between the closed pre-shapes of
+/// any two grasp types, on either hand (tested).
+pub const PRESHAPE_MIN_DISTANCE_DEG: f64 = 10.0;
 
 /// Open pre-shape: fingers nearly straight, thumb part-way opposed.
 fn open_preshape(hand: HandKind, closed: &[f64]) -> Vec<f64> {
@@ -833,6 +910,45 @@ impl GraspScene {
             end_posture,
             end_pose,
             hold,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_eight_grasp_types_have_distinct_preshapes() {
+        for hand in [HandKind::ICub, HandKind::Shadow] {
+            let spec = hand.spec();
+            let deg = |g: u8| -> Vec<f64> {
+                closed_preshape(hand, g)
+                    .iter()
+                    .zip(spec.joints)
+                    .map(|(f, j)| f * j.span_deg())
+                    .collect()
+            };
+            let mut least = f64::INFINITY;
+            for a in 1..=8u8 {
+                assert_eq!(deg(a).len(), spec.dof());
+                for b in (a + 1)..=8 {
+                    let d = (deg(a)
+                        .iter()
+                        .zip(deg(b))
+                        .map(|(x, y)| (x - y).powi(2))
+                        .sum::<f64>()
+                        / spec.dof() as f64)
+                        .sqrt();
+                    assert!(
+                        d > PRESHAPE_MIN_DISTANCE_DEG,
+                        "{}: types {a} and {b} are {d:.1}° RMS apart",
+                        spec.name
+                    );
+                    least = least.min(d);
+                }
+            }
+            eprintln!("{}: closest pre-shapes {least:.1}° RMS apart", spec.name);
         }
     }
 }
