@@ -360,6 +360,11 @@ pub(crate) enum Status {
     Failed,
 }
 
+/// The CLI's definition (clap), for documentation checks.
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
+}
+
 /// Parse the process arguments and run; the process' exit code.
 pub fn main() -> ExitCode {
     // A plugin worker answers its request and exits; nothing else of the CLI runs.

@@ -1,0 +1,140 @@
+//! The README's command table against the CLI's own definition (clap), both ways: every
+//! subcommand has a row, every flag a subcommand takes is in its row, and every flag a row
+//! names exists on that subcommand. The flags every dataset reader shares and the global ones
+//! are checked once, against the sentences that document them.
+
+use std::collections::BTreeSet;
+
+use synergy_tests::repo_root;
+
+/// Flags documented once for every command that reads a dataset, or for every command.
+const SHARED: [&str; 4] = ["hand", "tolerance", "max-errors", "plugin-timeout"];
+
+/// Every visible leaf subcommand (its words after `synergy`) with its long flags.
+fn leaves(
+    cmd: &clap::Command,
+    path: &mut Vec<String>,
+    out: &mut Vec<(Vec<String>, BTreeSet<String>)>,
+) {
+    let subs: Vec<&clap::Command> = cmd
+        .get_subcommands()
+        .filter(|c| !c.is_hide_set() && c.get_name() != "help")
+        .collect();
+    if subs.is_empty() {
+        let flags = cmd
+            .get_arguments()
+            .filter(|a| !a.is_hide_set())
+            .filter_map(|a| a.get_long().map(str::to_string))
+            .filter(|l| l != "help" && l != "version" && !SHARED.contains(&l.as_str()))
+            .collect();
+        out.push((path.clone(), flags));
+    }
+    for c in subs {
+        path.push(c.get_name().to_string());
+        leaves(c, path, out);
+        path.pop();
+    }
+}
+
+fn flags_in(text: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i + 2 < b.len() {
+        if b[i] == b'-'
+            && b[i + 1] == b'-'
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric() && b[i - 1] != b'-')
+        {
+            let start = i + 2;
+            let mut end = start;
+            while end < b.len()
+                && (b[end].is_ascii_lowercase() || b[end].is_ascii_digit() || b[end] == b'-')
+            {
+                end += 1;
+            }
+            let flag = text[start..end].trim_end_matches('-');
+            if !flag.is_empty() && b[start].is_ascii_lowercase() {
+                out.insert(flag.to_string());
+            }
+            i = end;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_command_table_documents_every_subcommand_and_flag_and_nothing_else() {
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).expect("README");
+    let mut all = Vec::new();
+    leaves(&synergy::cli::command(), &mut Vec::new(), &mut all);
+    // The table's rows: `synergy WORDS ...` in the first cell.
+    let rows: Vec<(&str, String)> = readme
+        .lines()
+        .filter(|l| l.starts_with("| `synergy"))
+        .filter_map(|l| {
+            let cell = l.split('`').nth(1)?;
+            Some((l, cell.trim_start_matches("synergy").trim().to_string()))
+        })
+        .collect();
+    let mut problems = Vec::new();
+    for (path, flags) in &all {
+        let words = path.join(" ");
+        // The row whose first cell starts with these words (as whole words).
+        let row = rows.iter().find(|(line, cell)| {
+            cell == &words
+                || cell.starts_with(&format!("{words} "))
+                || (words == "tui" && line.contains("`synergy tui"))
+        });
+        let Some((line, _)) = row else {
+            problems.push(format!(
+                "`synergy {words}` has no row in the README's command table"
+            ));
+            continue;
+        };
+        let documented = flags_in(line);
+        for f in flags.difference(&documented) {
+            problems.push(format!(
+                "`synergy {words}` takes --{f}, which its README row does not name"
+            ));
+        }
+        for f in documented.difference(flags) {
+            // A row may name a flag of a command it points to (`see synergy render --quality`).
+            if !SHARED.contains(&f.as_str())
+                && !line.contains(&format!("synergy {} --{f}", "render"))
+            {
+                problems.push(format!(
+                    "the README row of `synergy {words}` names --{f}, which it does not take"
+                ));
+            }
+        }
+    }
+    for shared in SHARED {
+        assert!(
+            readme.contains(&format!("`--{shared}")),
+            "--{shared} is not documented"
+        );
+    }
+    assert!(
+        problems.is_empty(),
+        "{} problem(s):\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn the_check_notices_a_missing_and_an_extra_flag() {
+    // The negative control: the same comparison on a row with one flag dropped and one made
+    // up finds both.
+    let documented = flags_in("| `synergy data pairs FILE [--count 30] [--made-up]` | … |");
+    let takes: BTreeSet<String> = ["count", "seed", "json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let missing: Vec<&String> = takes.difference(&documented).collect();
+    let extra: Vec<&String> = documented.difference(&takes).collect();
+    assert_eq!(missing, vec!["json", "seed"]);
+    assert_eq!(extra, vec!["made-up"]);
+}
