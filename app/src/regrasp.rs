@@ -146,7 +146,8 @@ pub fn write_frames(
         on_saved(k, frames.len(), &file);
         files.push(file);
     }
-    if frames.len() > 1 {
+    // A contact sheet for every render, a single frame too (shrunk like the others).
+    if !frames.is_empty() {
         let cols = (frames.len() as f64).sqrt().ceil() as usize;
         if let Some(sheet) = synergy_hands::render::contact_sheet(frames, cols, 2) {
             sheet

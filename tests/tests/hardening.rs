@@ -366,3 +366,30 @@ fn model_info_is_plain_text_and_huge_numbers_stay_short() {
     assert!(written.contains(",1e308,"), "{written}");
     assert!(written.lines().all(|l| l.len() < 1000));
 }
+
+#[test]
+fn the_workbench_takes_the_dataset_options_of_every_reader() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = dir.path().join("s.keys");
+    std::fs::write(&script, "assert Shadow\nassert N=438\nq\n").expect("write");
+    // --hand without --data opens that hand's bundled dataset.
+    let o = synergy([
+        "tui",
+        "--replay",
+        s(&script),
+        "--hand",
+        "shadow",
+        "--out",
+        s(&dir.path().join("runs")),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The control: without it, the iCub's.
+    let o = synergy([
+        "tui",
+        "--replay",
+        s(&script),
+        "--out",
+        s(&dir.path().join("runs")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+}

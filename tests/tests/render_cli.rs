@@ -67,6 +67,9 @@ fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
             std::fs::read(again.join("frame_000.png")).expect("png"),
             first
         );
+        // A single grasp gets its contact sheet too, showing the hand.
+        let (n, _, _) = hand_pixels(&again.join("sheet.png"));
+        assert!(n > 100, "the one-frame sheet shows {n} hand pixels");
     }
     let o = synergy([
         "render",

@@ -120,11 +120,10 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         let mut renderer = scene.renderer(args.width, args.height)?;
         renderer.set_camera(&args.camera)?;
         let frame = scene.frame(&mut renderer)?;
-        let file = args.out.join("frame_000.png");
-        frame.save_png(&file)?;
+        write_frames(&args.out, std::slice::from_ref(&frame))?;
         writeln!(
             out,
-            "wrote 1 frame(s) of the {} hand holding its object to {}",
+            "wrote 1 frame(s) and sheet.png of the {} hand holding its object to {}",
             hand.spec().name,
             args.out.display()
         )?;
@@ -139,14 +138,9 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         frames.push(renderer.render(&mut sim)?);
     }
     write_frames(&args.out, &frames)?;
-    let sheet = if frames.len() > 1 {
-        " and sheet.png"
-    } else {
-        ""
-    };
     writeln!(
         out,
-        "wrote {} frame(s){sheet} of the {} hand to {}",
+        "wrote {} frame(s) and sheet.png of the {} hand to {}",
         postures.len(),
         hand.spec().name,
         args.out.display()
@@ -188,7 +182,7 @@ fn clear_render_out(dir: &std::path::Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Write frame_000.png … and, for more than one frame, sheet.png, one progress line each.
+/// Write frame_000.png … and sheet.png, one progress line each.
 fn write_frames(
     dir: &std::path::Path,
     frames: &[synergy_hands::render::Frame],

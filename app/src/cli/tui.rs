@@ -39,6 +39,8 @@ pub(super) struct TuiArgs {
     /// Dataset to open (default: the bundled iCub dataset).
     #[arg(long)]
     data: Option<PathBuf>,
+    #[command(flatten)]
+    load: super::LoadArgs,
     /// Also look for metric plugins in this folder (repeatable; before $SYNERGY_PLUGIN_PATH
     /// and the executable's folder).
     #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
@@ -62,6 +64,11 @@ impl TuiArgs {
     pub(super) fn default_interactive() -> Self {
         Self {
             data: None,
+            load: super::LoadArgs {
+                hand: None,
+                tolerance: 0.5,
+                max_errors: 100,
+            },
             plugin_dirs: Vec::new(),
             out: PathBuf::from(DEFAULT_OUT),
             replay: None,
@@ -87,8 +94,13 @@ pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> 
     } else {
         std::env::current_dir()?.join(&args.out)
     };
-    let wb = Workbench::new(args.data.as_deref(), args.plugin_dirs.clone(), out_dir)
-        .map_err(anyhow::Error::msg)?;
+    let wb = Workbench::with_options(
+        args.data.as_deref(),
+        args.plugin_dirs.clone(),
+        out_dir,
+        args.load.options()?,
+    )
+    .map_err(anyhow::Error::msg)?;
     let mut app = App::new(wb);
     match (script, &args.replay) {
         (Some(steps), Some(file)) => {

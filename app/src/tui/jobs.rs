@@ -183,8 +183,8 @@ impl Job {
 }
 
 /// Read a dataset: a large file can take a while, and the screen keeps drawing meanwhile.
-pub fn load_dataset(path: PathBuf) -> Result<Output, String> {
-    let loaded = crate::dataset::load(&path, &crate::dataset::LoadOptions::default());
+pub fn load_dataset(path: PathBuf, options: crate::dataset::LoadOptions) -> Result<Output, String> {
+    let loaded = crate::dataset::load(&path, &options);
     Ok(Output::Dataset {
         path,
         loaded: Box::new(loaded),

@@ -334,7 +334,8 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
 fn write_screen(dir: &Path, name: &str, text: &str) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let file = dir.join(format!("{name}.txt"));
-    std::fs::write(&file, text).map_err(|e| format!("cannot write {}: {e}", file.display()))
+    crate::dataset::write_atomically(&file, text.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", file.display()))
 }
 
 #[cfg(test)]

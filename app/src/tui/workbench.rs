@@ -215,6 +215,8 @@ impl PreviewRequest {
 pub struct Workbench {
     /// The dataset in use.
     pub data: LoadedData,
+    /// How datasets are read (`--hand`, `--tolerance`, `--max-errors`), the first and later ones.
+    pub load_options: LoadOptions,
     /// Problems of the last dataset that failed to load (it was not taken).
     pub load_problems: Option<(PathBuf, Vec<String>)>,
     /// Something to tell the user when the session opens (a `--data` file that failed).
@@ -254,8 +256,19 @@ impl Workbench {
         plugin_dirs: Vec<PathBuf>,
         out_dir: PathBuf,
     ) -> Result<Self, String> {
-        let bundled = dataset::bundled(synergy_hands::HandKind::ICub);
-        let options = LoadOptions::default();
+        Self::with_options(data, plugin_dirs, out_dir, LoadOptions::default())
+    }
+
+    /// [`Self::new`] reading datasets with `options` (the bundled fallback with the defaults).
+    pub fn with_options(
+        data: Option<&Path>,
+        plugin_dirs: Vec<PathBuf>,
+        out_dir: PathBuf,
+        options: LoadOptions,
+    ) -> Result<Self, String> {
+        let bundled = dataset::bundled(options.hand.unwrap_or(synergy_hands::HandKind::ICub));
+        let load_options = options.clone();
+        let bundled_options = LoadOptions::default();
         let mut load_problems = None;
         let mut notice = None;
         let (path, ds) = match data.map(|p| (p, dataset::load(p, &options))) {
@@ -268,11 +281,11 @@ impl Workbench {
                     e.total()
                 ));
                 load_problems = Some((p.to_path_buf(), problem_lines(&e)));
-                let ds = dataset::load(&bundled, &options).map_err(|e| e.to_string())?;
+                let ds = dataset::load(&bundled, &bundled_options).map_err(|e| e.to_string())?;
                 (bundled, ds)
             }
             None => {
-                let ds = dataset::load(&bundled, &options).map_err(|e| e.to_string())?;
+                let ds = dataset::load(&bundled, &bundled_options).map_err(|e| e.to_string())?;
                 (bundled, ds)
             }
         };
@@ -280,6 +293,7 @@ impl Workbench {
         let params = default_params(&discovery);
         Ok(Self {
             data: LoadedData::new(path, ds),
+            load_options,
             load_problems,
             notice,
             plugin_dirs,

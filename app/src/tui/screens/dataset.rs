@@ -53,7 +53,12 @@ impl DatasetScreen {
                     HandKind::ICub => HandKind::Shadow,
                     HandKind::Shadow => HandKind::ICub,
                 };
-                self.open(&crate::dataset::bundled(other))
+                // The other hand's file: read with the default options (a `--hand` given at
+                // start-up names the first hand, not this one).
+                self.open(
+                    &crate::dataset::bundled(other),
+                    crate::dataset::LoadOptions::default(),
+                )
             }
             KeyCode::Char('j') | KeyCode::Down => {
                 self.scroll += 1;
@@ -71,12 +76,12 @@ impl DatasetScreen {
         }
     }
 
-    fn open(&mut self, path: &std::path::Path) -> Action {
+    fn open(&mut self, path: &std::path::Path, options: crate::dataset::LoadOptions) -> Action {
         let path = path.to_path_buf();
         Action::Start {
             kind: Kind::Load,
             label: format!("loading {}", short_path(&path)),
-            work: Box::new(move |_, _| jobs::load_dataset(path)),
+            work: Box::new(move |_, _| jobs::load_dataset(path, options)),
         }
     }
 
@@ -98,10 +103,10 @@ impl DatasetScreen {
     }
 
     /// A prompt's answer.
-    pub fn on_prompt(&mut self, id: u8, value: &str, _wb: &mut Workbench) -> Action {
+    pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
         match id {
             OPEN if value.trim().is_empty() => Action::Info("no file given".into()),
-            OPEN => self.open(std::path::Path::new(value.trim())),
+            OPEN => self.open(std::path::Path::new(value.trim()), wb.load_options.clone()),
             _ => Action::None,
         }
     }
