@@ -138,3 +138,43 @@ fn the_check_notices_a_missing_and_an_extra_flag() {
     assert_eq!(missing, vec!["json", "seed"]);
     assert_eq!(extra, vec!["made-up"]);
 }
+
+#[test]
+fn the_intro_console_example_is_what_data_check_prints() {
+    // The README's first example: the bundled iCub data with three lines damaged.
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).expect("README");
+    let block = readme
+        .split("```console\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a console block");
+    let mut lines = block.lines();
+    assert_eq!(lines.next(), Some("$ synergy data check grasps.csv"));
+    let expected: Vec<&str> = lines.collect();
+    let text = std::fs::read_to_string(repo_root().join("data").join("icub.csv")).expect("data");
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let header: Vec<String> = rows[0].split(',').map(str::to_string).collect();
+    let mut set = |line: usize, column: &str, value: &str| {
+        let k = header.iter().position(|h| h == column).expect("column");
+        let mut f: Vec<String> = rows[line - 1].split(',').map(str::to_string).collect();
+        f[k] = value.to_string();
+        rows[line - 1] = f.join(",");
+    };
+    set(14, "pinky", "300");
+    set(27, "object", "25");
+    set(31, "thumb_oppose", "abc");
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir.path().join("grasps.csv"), rows.join("\n") + "\n").expect("write");
+    let o = std::process::Command::new(synergy_tests::synergy_bin())
+        .current_dir(dir.path())
+        .args(["data", "check", "grasps.csv"])
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(1));
+    let printed = synergy_tests::stdout(&o) + &synergy_tests::stderr(&o);
+    let printed: Vec<&str> = printed
+        .lines()
+        .filter(|l| !l.starts_with("(full"))
+        .collect();
+    assert_eq!(printed, expected);
+}

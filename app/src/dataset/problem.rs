@@ -149,7 +149,15 @@ impl Problems {
         }
     }
 
-    pub(crate) fn into_error(self) -> DatasetError {
+    /// The problems in file order (line, then column; whole-file ones first), whatever order
+    /// the checks found them in.
+    pub(crate) fn into_error(mut self) -> DatasetError {
+        self.list.sort_by_key(|p| match &p.place {
+            Place::File => (0, 0),
+            Place::Line(line) => (*line, 0),
+            Place::Field { line, column, .. } => (*line, *column),
+            Place::Element { row, column, .. } => (row + 1, column + 1),
+        });
         DatasetError {
             problems: self.list,
             omitted: self.omitted,

@@ -140,7 +140,8 @@ pub(crate) fn validate(
     // Test pairs are two grasps of one object: an object seen once cannot form any.
     let mut rows_of_object = std::collections::BTreeMap::<u8, Vec<usize>>::new();
     for (row, l) in labels.iter().enumerate() {
-        if l.object != 0 {
+        // Unknown ids are reported already; counting their grasps would report them twice.
+        if l.object != 0 && catalogue::object(l.object).is_some() {
             rows_of_object.entry(l.object).or_default().push(row);
         }
     }

@@ -57,6 +57,12 @@ fn worker_binary() -> Result<PathBuf, String> {
         return Ok(PathBuf::from(p));
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
+    // A binary rebuilt while this one runs: Linux names the old file "… (deleted)"; the new one
+    // at the same path speaks the same protocol.
+    let exe = match exe.to_str().and_then(|s| s.strip_suffix(" (deleted)")) {
+        Some(path) => PathBuf::from(path),
+        None => exe,
+    };
     if exe.file_stem().is_some_and(|s| s == "synergy") {
         return Ok(exe);
     }
