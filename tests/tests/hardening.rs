@@ -393,3 +393,30 @@ fn the_workbench_takes_the_dataset_options_of_every_reader() {
     ]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn a_field_that_is_not_a_number_does_not_hide_the_other_problems_of_its_row() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(repo_root().join("data").join("icub.csv")).expect("data");
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let header: Vec<String> = rows[0].split(',').map(str::to_string).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).expect("column");
+    let mut f: Vec<String> = rows[4].split(',').map(str::to_string).collect();
+    f[col("thumb_oppose")] = "abc".into();
+    f[col("pinky")] = "300".into();
+    rows[4] = f.join(",");
+    let file = dir.path().join("g.csv");
+    std::fs::write(&file, rows.join("\n") + "\n").expect("write");
+    let o = synergy(["data", "check", s(&file)]);
+    let out = stderr(&o) + &stdout(&o);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        out.contains("g.csv:5:4 (thumb_oppose): expected a number, found 'abc'"),
+        "{out}"
+    );
+    assert!(
+        out.contains("g.csv:5:11 (pinky): angle 300 is outside the range"),
+        "{out}"
+    );
+    assert!(out.contains("2 problems found"), "{out}");
+}

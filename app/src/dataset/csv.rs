@@ -77,6 +77,7 @@ pub fn parse(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Dataset
         angles: Vec::new(),
         labels: Vec::new(),
         poses: columns.pose.map(|_| Vec::new()),
+        unparsed: Default::default(),
     };
 
     for (line, content) in lines {
@@ -93,13 +94,17 @@ pub fn parse(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Dataset
             ));
             continue;
         }
-        let before = problems.seen();
+        // A field that does not parse is reported and holds a placeholder, and the row still
+        // goes on to the checks of its other fields (which skip that one).
+        let row = raw.origins.len();
+        let mut unparsed: Vec<Field> = Vec::new();
         let mut int = |field: Field, what: &str| -> i64 {
             let col = columns.column(field);
             match parse_int(fields[col]) {
                 Ok(v) => v,
                 Err(msg) => {
                     problems.push(locator.problem(line, field, format!("{msg}: expected {what}")));
+                    unparsed.push(field);
                     0
                 }
             }
@@ -111,6 +116,7 @@ pub fn parse(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Dataset
                 Ok(v) => v,
                 Err(msg) => {
                     problems.push(locator.problem(line, field, msg));
+                    unparsed.push(field);
                     0.0
                 }
             }
@@ -119,9 +125,7 @@ pub fn parse(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<Dataset
         let pose = columns
             .pose
             .map(|_| std::array::from_fn::<f64, 7, _>(|k| number(Field::Pose(k))));
-        if problems.seen() != before {
-            continue;
-        }
+        raw.unparsed.extend(unparsed.into_iter().map(|f| (row, f)));
         raw.origins.push(line);
         raw.labels.push((object, grasp));
         raw.angles.extend(angles);

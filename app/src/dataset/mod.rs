@@ -111,6 +111,7 @@ impl Dataset {
                 .map(|l| (i64::from(l.object), i64::from(l.grasp)))
                 .collect(),
             poses,
+            unparsed: Default::default(),
         };
         let mut problems = problem::Problems::new(options.max_problems);
         let dataset = validate::validate(

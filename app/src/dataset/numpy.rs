@@ -158,6 +158,7 @@ pub fn parse(
         angles: Vec::with_capacity(n * d),
         labels: Vec::with_capacity(n),
         poses: poses.as_ref().map(|_| Vec::with_capacity(n)),
+        unparsed: Default::default(),
     };
     for row in 0..n {
         let before = problems.seen();

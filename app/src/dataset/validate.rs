@@ -12,7 +12,7 @@ use super::problem::{Place, Problem, Problems};
 use super::{Dataset, Label, LoadOptions, ObjectPose, POSE_COLUMNS};
 
 /// A cell of a grasp row, by meaning.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum Field {
     Object,
     Grasp,
@@ -36,6 +36,9 @@ pub(crate) struct RawRows {
     /// (object id, grasp id) as read.
     pub labels: Vec<(i64, i64)>,
     pub poses: Option<Vec<ObjectPose>>,
+    /// (row, field) that failed to parse and hold a placeholder: reported already, so the
+    /// checks here skip them, and the row's other fields are still checked.
+    pub unparsed: std::collections::HashSet<(usize, Field)>,
 }
 
 /// Places in array files: labels in one file, angles in another, poses in a third.
@@ -102,11 +105,12 @@ pub(crate) fn validate(
 
     for (row, &origin) in raw.origins.iter().enumerate() {
         let (object, grasp) = raw.labels[row];
-        if !(1..=n_objects).contains(&object) {
+        let parsed = |field: Field| !raw.unparsed.contains(&(row, field));
+        if parsed(Field::Object) && !(1..=n_objects).contains(&object) {
             let msg = format!("unknown object id {object}: expected 1..={n_objects} (Table A.1)");
             problems.push(problem(locator, origin, Field::Object, msg));
         }
-        if !(1..=n_grasps).contains(&grasp) {
+        if parsed(Field::Grasp) && !(1..=n_grasps).contains(&grasp) {
             let msg = format!("unknown grasp type id {grasp}: expected 1..={n_grasps} (Table A.2)");
             problems.push(problem(locator, origin, Field::Grasp, msg));
         }
@@ -116,7 +120,7 @@ pub(crate) fn validate(
         });
         for (j, joint) in spec.joints.iter().enumerate() {
             let a = raw.angles[row * d + j];
-            if a < joint.min_deg - tol || a > joint.max_deg + tol {
+            if parsed(Field::Joint(j)) && (a < joint.min_deg - tol || a > joint.max_deg + tol) {
                 let msg = format!(
                     "angle {a} is outside the range of {} ({}..{} degrees, tolerance {tol})",
                     joint.name, joint.min_deg, joint.max_deg
@@ -124,7 +128,7 @@ pub(crate) fn validate(
                 problems.push(problem(locator, origin, Field::Joint(j), msg));
             }
         }
-        if let Some(poses) = &raw.poses {
+        if let (Some(poses), true) = (&raw.poses, (3..7).all(|k| parsed(Field::Pose(k)))) {
             let q = &poses[row][3..7];
             let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             if (norm - 1.0).abs() > 1e-3 {
