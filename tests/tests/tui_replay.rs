@@ -241,7 +241,7 @@ fn screens_fit_80x24_and_follow_resizes() {
     let dir = tempfile::tempdir().expect("tempdir");
     let script = "assert 1 Dataset\nassert grasps N 536\n2\nassert euclidean\n3\nassert Settings\n\
          4\nassert MSE\n5\nassert No run yet\n6\nassert No pair yet\n\
-         resize 200x50\nassert iCub · N=536 · ? help\nresize 50x12\nassert The terminal is 50×12\n\
+         resize 200x50\nassert iCub · N=536 · ? help\nresize 50x12\nassert The terminal is 50×12\nresize 79x24\nassert needs at least 80×24\n\
          resize 80x24\nassert 6 Regrasp\n";
     let o = replay(dir.path(), script, "80x24", &[]);
     assert_ok(&o);

@@ -425,11 +425,12 @@ impl App {
     /// Draw the whole screen.
     pub fn draw(&mut self, f: &mut Frame) {
         let area = f.area();
-        if area.width < 60 || area.height < 16 {
+        // Below 80×24 the screens would cut names and numbers: say so instead of lying.
+        if area.width < 80 || area.height < 24 {
             f.render_widget(
                 Paragraph::new(format!(
-                    "The terminal is {}×{}: Synergy Workbench needs at least 60×16 (80×24 \
-                     recommended). Enlarge it, or press q to quit.",
+                    "The terminal is {}×{}: Synergy Workbench needs at least 80×24. Enlarge \
+                     it, or press q to quit.",
                     area.width, area.height
                 ))
                 .wrap(Wrap { trim: true }),
