@@ -143,11 +143,12 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
         "3\nj j Enter\nC-u\ntype 150\nEnter\nassert epochs   150\n\
          s\nwait\nassert finished: see the run below\ndump train\n\
          4\nassert run 1\nl l l l l s\nassert sorted by MSE\nx\nC-u\ntype {}\nEnter\n\
-         assert wrote 1 rows\ndump results\n\
+         assert wrote 1 rows\nx\nC-u\ntype {}\nEnter\nassert exists and was kept\ndump results\n\
          o\nEnter\nassert (208 cells)\nassert sweep  shadow\nj\nassert Sweep cell\n\
          5\nr\nassert Paths\nassert a-star\ndump latent\n\
          6\ns\nwait\nassert simulated:\ndump simulated\n\
          r\nwait\nassert frames rendered\n] ]\ndump rendered\n",
+        csv.display(),
         csv.display()
     );
     let o = replay(
@@ -157,6 +158,8 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
         &["--data", s(&fixture("icub.csv"))],
     );
     assert_ok(&o);
+    // The second export kept the first file and took the next free name.
+    assert!(csv.exists() && dir.path().join("export-2.csv").exists());
     let train = screen(dir.path(), "train");
     assert!(train.contains("epoch 150/150"), "{train}");
     // The model was saved with its evaluation.
@@ -225,7 +228,7 @@ fn training_can_be_cancelled_and_quitting_asks_while_a_job_runs() {
     let script =
         "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\ns\nassert a job is running\n\
          q\nassert Quit and cancel it? y / n\nn\nassert-not Quit and cancel\n\
-         c\nwait\nassert training was cancelled\n\
+         c\nwait\nassert stopped: training was cancelled\n\
          j j j j Enter\nC-u\ntype 0,64\nEnter\nassert hidden: '0,64' is not\n";
     let o = replay(
         dir.path(),
@@ -453,6 +456,15 @@ fn a_refused_value_keeps_its_prompt_open_and_the_next_keys_edit_it() {
     let script = "3\nj j j j j j Enter\nC-u\ntype 64,0\nEnter\nassert hidden: '64,0' is not\n\
          assert 64,0\nC-w\ntype 48\nEnter\nassert-not Results (\nassert hidden   64,48\n\
          k k k k Enter\nC-a\nC-k\ntype 40\nEnter\nassert epochs   40\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
+    assert_ok(&o);
+}
+
+#[test]
+fn edited_parameters_survive_a_plugin_reload() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "2\nj j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\n\
+         assert alpha        2\nr\nwait\nassert plugin(s) loaded\nassert alpha        2\n";
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
 }

@@ -126,6 +126,8 @@ enum Popup {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Level {
     Info,
+    /// A job the user stopped: not an error.
+    Cancelled,
     Error,
 }
 
@@ -352,6 +354,7 @@ impl App {
         let kind = job.kind;
         let label = job.label.clone();
         let elapsed = job.elapsed();
+        let cancelled = job.cancelling();
         let messages = job.poll();
         let arrived = g_arrived || !messages.is_empty();
         for m in messages {
@@ -365,7 +368,7 @@ impl App {
                 Message::Phase(_) | Message::Progress(..) => {}
                 Message::Done(result) => {
                     self.job = None;
-                    self.finish(kind, &label, elapsed, result);
+                    self.finish(kind, &label, elapsed, result, cancelled);
                     return true;
                 }
             }
@@ -379,13 +382,19 @@ impl App {
         label: &str,
         elapsed: std::time::Duration,
         result: Result<Output, String>,
+        cancelled: bool,
     ) {
         match result {
             Err(e) => {
                 if kind == Kind::Train {
                     self.train.on_failed(&e);
                 }
-                self.error(format!("{label} failed: {e}"));
+                if cancelled {
+                    // Stopped on request: said as such, in its own colour, not as a failure.
+                    self.status = Some((Level::Cancelled, format!("{label} stopped: {e}")));
+                } else {
+                    self.error(format!("{label} failed: {e}"));
+                }
             }
             Ok(Output::Run(run)) => {
                 let collapse = match &run.evaluation.collapse {
@@ -555,6 +564,7 @@ impl App {
         if let Some((level, text)) = &self.status {
             let style = match level {
                 Level::Info => Style::default().fg(Color::Gray),
+                Level::Cancelled => Style::default().fg(Color::Yellow),
                 Level::Error => Style::default().fg(Color::LightRed).bold(),
             };
             spans.push(Span::styled(text.clone(), style));

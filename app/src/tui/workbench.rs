@@ -339,8 +339,29 @@ impl Workbench {
     /// chosen when it is still there.
     pub fn reload_plugins(&mut self) {
         let chosen = self.metric_names().get(self.metric).cloned();
+        // Edited values survive a reload where the plugin still takes them (same name, in its
+        // range); new parameters start at their defaults.
+        let before: Vec<(String, Vec<(String, f64)>)> = self
+            .discovery
+            .plugins
+            .iter()
+            .map(|p| p.name.clone())
+            .zip(self.params.clone())
+            .collect();
         self.discovery = plugins::discover(&self.plugin_dirs);
         self.params = default_params(&self.discovery);
+        for (plugin, values) in self.discovery.plugins.iter().zip(self.params.iter_mut()) {
+            let Some((_, old)) = before.iter().find(|(n, _)| *n == plugin.name) else {
+                continue;
+            };
+            for ((name, value), spec) in values.iter_mut().zip(&plugin.params) {
+                if let Some((_, v)) = old.iter().find(|(n, _)| n == name) {
+                    if (spec.min..=spec.max).contains(v) {
+                        *value = *v;
+                    }
+                }
+            }
+        }
         self.metric = chosen
             .and_then(|c| self.metric_names().iter().position(|n| *n == c))
             .unwrap_or(0);

@@ -223,11 +223,21 @@ impl ResultsScreen {
                         return Action::Error(format!("cannot create {}: {e}", parent.display()));
                     }
                 }
-                match crate::dataset::write_atomically(&path, csv.as_bytes()) {
-                    Ok(()) => {
-                        Action::Info(format!("wrote {} rows to {}", rows.len(), path.display()))
-                    }
-                    Err(e) => Action::Error(format!("cannot write {}: {e}", path.display())),
+                // Never overwrite: an existing file keeps its content and the export takes the
+                // next free name (`out-2.csv`, …), which the status line names.
+                let target = free_name(&path);
+                let note = if target == path {
+                    String::new()
+                } else {
+                    format!(" ({} exists and was kept)", path.display())
+                };
+                match crate::dataset::write_atomically(&target, csv.as_bytes()) {
+                    Ok(()) => Action::Info(format!(
+                        "wrote {} rows to {}{note}",
+                        rows.len(),
+                        target.display()
+                    )),
+                    Err(e) => Action::Error(format!("cannot write {}: {e}", target.display())),
                 }
             }
             OPEN_SWEEP => match wb.open_sweep(&path) {
@@ -477,4 +487,23 @@ impl ResultsScreen {
             area,
         );
     }
+}
+
+/// `path` if it is free, else the first free `stem-N.ext` beside it.
+fn free_name(path: &std::path::Path) -> PathBuf {
+    if !path.exists() {
+        return path.to_path_buf();
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    (2..)
+        .map(|k| path.with_file_name(format!("{stem}-{k}{ext}")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| path.to_path_buf())
 }
