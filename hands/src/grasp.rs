@@ -113,7 +113,7 @@ pub fn suitable_grasps(o: &Object) -> &'static [u8] {
 /// The eight types differ as the grasp taxonomy describes them (Feix et al.): which fingers
 /// close and how far, how the distal joints bend against the proximal ones, how far apart the
 /// fingers spread and where the thumb goes ([`PRESHAPE_MIN_DISTANCE_DEG`] apart pairwise).
-pub fn closed_preshape(hand: HandKind, grasp: u8) -> Vec<f64> {
+fn closed_preshape(hand: HandKind, grasp: u8) -> Vec<f64> {
     match hand {
         HandKind::Shadow => {
             // Per finger (first, middle, ring, little): J4 spread (0.5 straight), J3 at the

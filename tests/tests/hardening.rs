@@ -420,3 +420,54 @@ fn a_field_that_is_not_a_number_does_not_hide_the_other_problems_of_its_row() {
     );
     assert!(out.contains("2 problems found"), "{out}");
 }
+
+#[test]
+fn new_refusals_name_what_was_wrong() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    let out = dir.path().join("sw");
+    for (param, says) in [
+        ("beta", "--metric-param 'beta': expected NAME=VALUE"),
+        (
+            "beta=1",
+            "--metric-param 'beta=1': no metric column takes it (metric columns: none)",
+        ),
+    ] {
+        refused(
+            &[
+                "sweep",
+                "--data",
+                s(&data),
+                "--out",
+                s(&out),
+                "--models",
+                "pca,original",
+                "--metric-param",
+                param,
+            ],
+            says,
+        );
+    }
+    refused(
+        &["plugins", "list", "--plugin-timeout", "0"],
+        "expected seconds from 0 to 86400, got '0'",
+    );
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").expect("write");
+    refused(
+        &["plugins", "list", "--plugins", s(&file)],
+        "is not a folder: --plugins takes a folder of plugin libraries",
+    );
+    refused(
+        &[
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&file),
+            "--epochs",
+            "1",
+        ],
+        "exists and is not a folder",
+    );
+}

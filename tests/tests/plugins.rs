@@ -636,7 +636,6 @@ fn plugins_that_crash_hang_or_print_take_down_only_their_worker() {
 
 #[test]
 fn damaged_library_files_are_listed_as_failures_beside_the_good_plugins() {
-    let t = test_plugins();
     let dir = tempfile::tempdir().expect("tempdir");
     let good = std::fs::read(shipped_plugin("metric3_nearest_neighbour")).expect("read");
     // Truncated copies (one to its first page, one to a third: SIGBUS when a page past the
@@ -686,7 +685,6 @@ fn damaged_library_files_are_listed_as_failures_beside_the_good_plugins() {
         s(&fixture("icub.csv")),
     ]);
     assert!(o.status.code().is_some(), "killed by a signal: {o:?}");
-    let _ = t;
 }
 
 #[test]

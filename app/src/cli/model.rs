@@ -126,7 +126,15 @@ pub(super) fn metric_by_name(
         }
         return Ok(Box::new(Euclidean));
     }
-    let found = plugins::discover(dirs);
+    metric_from(&plugins::discover(dirs), name, params)
+}
+
+/// A plugin metric by name from a discovery already made.
+fn metric_from(
+    found: &plugins::Discovery,
+    name: &str,
+    params: &[String],
+) -> anyhow::Result<Box<dyn Metric>> {
     match found.find(name) {
         Some(plugin) => {
             for (file, _) in found.shadowed.iter().filter(|(_, n)| n == name) {
@@ -161,15 +169,15 @@ pub(super) fn metric_by_name(
 /// A metric by name, given only the `NAME=VALUE` parameters it declares (a sweep applies one
 /// list to every metric column); also returns which of `given` it took.
 pub(super) fn metric_taking_declared(
+    found: &plugins::Discovery,
     name: &str,
     given: &[String],
-    dirs: &[PathBuf],
 ) -> anyhow::Result<(Box<dyn Metric>, Vec<String>)> {
     let param_name = |arg: &String| arg.split_once('=').map(|(n, _)| n.trim().to_string());
     if name == "euclidean" {
         return Ok((Box::new(Euclidean), Vec::new()));
     }
-    let declared: Vec<String> = plugins::discover(dirs)
+    let declared: Vec<String> = found
         .find(name)
         .map(|p| p.params.iter().map(|s| s.name.to_string()).collect())
         .unwrap_or_default();
@@ -178,7 +186,7 @@ pub(super) fn metric_taking_declared(
         .filter(|a| param_name(a).is_some_and(|n| declared.contains(&n)))
         .cloned()
         .collect();
-    Ok((metric_by_name(name, &taken, dirs)?, taken))
+    Ok((metric_from(found, name, &taken)?, taken))
 }
 
 /// Whether `out` may receive a model: new, empty, or (with `--force`) a model folder. Any

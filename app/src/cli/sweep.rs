@@ -140,10 +140,15 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     }
     let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
     let mut taken = Vec::new();
+    // One discovery for every metric column (each plugin is described by a worker once).
+    let found = if models.iter().any(|m| matches!(m, ModelSpec::Metric(_))) {
+        crate::plugins::discover(&args.plugin_dirs)
+    } else {
+        crate::plugins::Discovery::default()
+    };
     for m in &models {
         if let ModelSpec::Metric(name) = m {
-            let (metric, used) =
-                metric_taking_declared(name, &args.metric_params, &args.plugin_dirs)?;
+            let (metric, used) = metric_taking_declared(&found, name, &args.metric_params)?;
             metrics.insert(name.clone(), metric);
             taken.extend(used);
         }
