@@ -131,21 +131,22 @@ pub fn render_replay(
     })
 }
 
-/// Write frames to `dir` (created) as `frame_000.png`, … and, for more than one, a contact
-/// sheet `sheet.png`; `on_saved(k, total, file)` hears of each file written.
+/// Write frames to `dir` (created) as `frame_000.png`, … and a contact sheet `sheet.png` (for
+/// a single frame too); `on_saved(k, total, file)` hears of each frame file written, in the
+/// order they finish (frames are encoded on every core).
 pub fn write_frames(
     dir: &Path,
     frames: &[Frame],
     on_saved: &mut dyn FnMut(usize, usize, &Path),
 ) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut files = Vec::with_capacity(frames.len());
-    for (k, f) in frames.iter().enumerate() {
-        let file = dir.join(format!("frame_{k:03}.png"));
-        f.save_png(&file).map_err(|e| e.to_string())?;
-        on_saved(k, frames.len(), &file);
-        files.push(file);
-    }
+    let files: Vec<PathBuf> = (0..frames.len())
+        .map(|k| dir.join(format!("frame_{k:03}.png")))
+        .collect();
+    synergy_hands::render::save_pngs(frames, &files, &mut |k| {
+        on_saved(k, frames.len(), &files[k])
+    })
+    .map_err(|e| e.to_string())?;
     // A contact sheet for every render, a single frame too (shrunk like the others).
     if !frames.is_empty() {
         let cols = (frames.len() as f64).sqrt().ceil() as usize;

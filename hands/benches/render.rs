@@ -1,6 +1,6 @@
 //! Frames per second of off-screen rendering (render + PNG write) for a 9-step regrasp
 //! sequence at 640×480 per quality setting, beside the Python `mujoco` package's `Renderer`
-//! (MUJOCO_GL=osmesa) on the same scene when `$SYNERGY_BENCH_PYTHON` (default `python3`) can
+//! (MUJOCO_GL=osmesa) on the same scene (the same MJCF text, the same joint angles) when `$SYNERGY_BENCH_PYTHON` (default `python3`) can
 //! import mujoco; and `mj_step` per second of each hand's scene.
 //!
 //! `cargo bench -p synergy-hands --bench render`
@@ -54,24 +54,37 @@ fn ours(hand: HandKind, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
     (frames / render_s, frames / total_s)
 }
 
+/// A posture as the scene's joint angles by name (radians): what the Python peer sets.
+fn model_joints(hand: HandKind, degrees: &[f64]) -> Vec<(String, f64)> {
+    match hand {
+        HandKind::Shadow => synergy_hands::openai_shadow::to_model(degrees)
+            .expect("posture")
+            .joints
+            .into_iter()
+            .map(|(n, r)| (n.to_string(), r))
+            .collect(),
+        HandKind::ICub => synergy_hands::icub::moving_joint_angles(degrees)
+            .into_iter()
+            .map(|(n, d)| (n.to_string(), d.to_radians()))
+            .collect(),
+    }
+}
+
 fn python_fps(hand: HandKind, quality: Quality, dir: &std::path::Path) -> Result<f64, String> {
     let python = std::env::var("SYNERGY_BENCH_PYTHON").unwrap_or_else(|_| "python3".into());
     let xml = dir.join("scene.xml");
-    std::fs::write(&xml, scene(hand, quality)).map_err(|e| e.to_string())?;
-    let joints: Vec<String> = match hand {
-        HandKind::Shadow => hand.spec().joint_names().map(String::from).collect(),
-        HandKind::ICub => vec![],
-    };
+    let text = scene(hand, quality).map_err(|e| e.to_string())?;
+    std::fs::write(&xml, text).map_err(|e| e.to_string())?;
     let script = r#"
-import sys, time, json, math
+import sys, time, json
 import mujoco
 m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)
 r = mujoco.Renderer(m, 480, 640)
-seq = json.loads(sys.argv[2]); names = json.loads(sys.argv[3]); out = sys.argv[4]
+seq = json.loads(sys.argv[2]); out = sys.argv[3]
 from PIL import Image
 def frame(k, p):
-    for n, a in zip(names, p):
-        d.qpos[m.jnt_qposadr[m.joint(n).id]] = math.radians(a)
+    for n, a in p:
+        d.qpos[m.jnt_qposadr[m.joint(n).id]] = a
     mujoco.mj_forward(m, d); r.update_scene(d, camera=0)
     Image.fromarray(r.render()).save(f"{out}/p{k}.png")
 for k, p in enumerate(seq): frame(k, p)
@@ -80,15 +93,17 @@ for _ in range(3):
     for k, p in enumerate(seq): frame(k, p)
 print(len(seq) * 3 / (time.perf_counter() - t))
 "#;
-    let seq = serde_json_like(&sequence(hand));
-    let names = format!(
-        "[{}]",
-        joints
-            .iter()
-            .map(|j| format!("\"{j}\""))
-            .collect::<Vec<_>>()
-            .join(",")
-    );
+    let steps: Vec<String> = sequence(hand)
+        .iter()
+        .map(|p| {
+            let joints: Vec<String> = model_joints(hand, p)
+                .iter()
+                .map(|(n, r)| format!("[\"{n}\",{r}]"))
+                .collect();
+            format!("[{}]", joints.join(","))
+        })
+        .collect();
+    let seq = format!("[{}]", steps.join(","));
     let out = Command::new(&python)
         .env("MUJOCO_GL", "osmesa")
         .args([
@@ -96,7 +111,6 @@ print(len(seq) * 3 / (time.perf_counter() - t))
             script,
             xml.to_str().unwrap_or(""),
             &seq,
-            &names,
             dir.to_str().unwrap_or(""),
         ])
         .output()
@@ -109,22 +123,6 @@ print(len(seq) * 3 / (time.perf_counter() - t))
         .trim()
         .parse()
         .map_err(|e| format!("{e}"))
-}
-
-fn serde_json_like(seq: &[Vec<f64>]) -> String {
-    let rows: Vec<String> = seq
-        .iter()
-        .map(|r| {
-            format!(
-                "[{}]",
-                r.iter()
-                    .map(|v| v.to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            )
-        })
-        .collect();
-    format!("[{}]", rows.join(","))
 }
 
 fn main() {
@@ -142,18 +140,12 @@ fn main() {
             (Quality::High, "high"),
         ] {
             let (render, export) = ours(hand, q, &dir);
-            // The Python peer sets joints by name; the iCub's couplings are ours, so it is
-            // timed on the Shadow scene only.
-            let (py, ratio) = if hand == HandKind::Shadow {
-                match python_fps(hand, q, &dir) {
-                    Ok(p) => (format!("{p:.1}"), format!("{:.2}", export / p)),
-                    Err(e) => {
-                        eprintln!("Python peer skipped: {e}");
-                        ("—".into(), "—".into())
-                    }
+            let (py, ratio) = match python_fps(hand, q, &dir) {
+                Ok(p) => (format!("{p:.1}"), format!("{:.2}", export / p)),
+                Err(e) => {
+                    eprintln!("Python peer skipped: {e}");
+                    ("—".into(), "—".into())
                 }
-            } else {
-                ("—".into(), "—".into())
             };
             println!(
                 "{:<7} {:<8} {render:>11.1} {export:>15.1} {py:>15} {ratio:>8}",

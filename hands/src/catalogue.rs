@@ -81,6 +81,26 @@ pub struct Object {
     pub approach: Approach,
 }
 
+impl Object {
+    /// The object's colour for renders (RGB, 0..1): the colour its Table A.1 name says (the
+    /// blue, orange, red and yellow boxes), else plum, a colour neither hand nor the scenes
+    /// use.
+    pub fn colour(&self) -> [f64; 3] {
+        let word = |w: &str| self.name.split_whitespace().any(|n| n == w);
+        if word("Blue") {
+            [0.15, 0.35, 0.85]
+        } else if word("Orange") {
+            [0.95, 0.5, 0.1]
+        } else if word("Red") {
+            [0.8, 0.12, 0.1]
+        } else if word("Yellow") {
+            [0.95, 0.82, 0.15]
+        } else {
+            [0.6, 0.3, 0.55]
+        }
+    }
+}
+
 /// One grasp-type label.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GraspType {

@@ -38,8 +38,12 @@ pub fn object_scale(hand: HandKind) -> f64 {
 /// the palm body's world position (poses are recorded relative to it; the palm is not rotated).
 fn placement(hand: HandKind) -> ([f64; 3], [f64; 3]) {
     match hand {
-        // Palm at (0, 0, 0.06), face at y = -0.012, fingers from z 0.155 up.
-        HandKind::Shadow => ([0.012, -0.012, 0.175], [0.0, 0.0, 0.06]),
+        // The real hand's palm (openai_shadow::PALM_POS), face at y = -0.0111, knuckles at
+        // z 0.095 above it.
+        HandKind::Shadow => {
+            let p = crate::openai_shadow::PALM_POS;
+            ([p[0] + 0.012, p[1] - 0.012, p[2] + 0.115], p)
+        }
         // Palm at (0.02, 0, 0.08), face at y ≈ -0.009, fingers along -x from x ≈ -0.03.
         HandKind::ICub => ([-0.045, -0.009, 0.10], [0.02, 0.0, 0.08]),
     }
@@ -47,8 +51,15 @@ fn placement(hand: HandKind) -> ([f64; 3], [f64; 3]) {
 
 /// MJCF geom attributes and the half-extent along the palm normal (y) of an object, sized for
 /// the hand and oriented for its approach.
-fn object_geom(o: &Object, scale: f64) -> (String, f64, f64) {
+fn object_geom(o: &Object, hand: HandKind) -> (String, f64, f64) {
+    let scale = object_scale(hand);
     let mm = |v: f64| v * scale / 1000.0;
+    // A quarter turn in the scene's angle unit: our iCub file is in degrees, the Shadow
+    // model's files in radians.
+    let quarter = match hand {
+        HandKind::ICub => "90".to_string(),
+        HandKind::Shadow => std::f64::consts::FRAC_PI_2.to_string(),
+    };
     match o.shape {
         Shape::Sphere { diameter_mm } => {
             let r = mm(diameter_mm) / 2.0;
@@ -67,13 +78,13 @@ fn object_geom(o: &Object, scale: f64) -> (String, f64, f64) {
             match o.approach {
                 // End face toward the palm: the axis along the palm normal.
                 Approach::Top => (
-                    format!(r#"type="cylinder" size="{r} {h}" euler="90 0 0""#),
+                    format!(r#"type="cylinder" size="{r} {h}" euler="{quarter} 0 0""#),
                     h,
                     mass,
                 ),
                 // Mantle toward the palm: the axis across the palm (x).
                 _ => (
-                    format!(r#"type="cylinder" size="{r} {h}" euler="0 90 0""#),
+                    format!(r#"type="cylinder" size="{r} {h}" euler="0 {quarter} 0""#),
                     r,
                     mass,
                 ),
@@ -283,8 +294,11 @@ pub struct GraspScene {
     palm: [f64; 3],
     /// Joint qpos address of each physical hand joint, by name order of the hand's joints.
     joint_adr: Vec<(&'static str, usize)>,
-    /// Actuator index per dataset joint.
-    actuators: Vec<usize>,
+    /// Actuator index per dataset joint; none where a joint follows another (the Shadow
+    /// hand's distal joints, coupled by tendon).
+    actuators: Vec<Option<usize>>,
+    /// Actuators held at 0 (the Shadow hand's wrist and little-finger metacarpal).
+    held: Vec<usize>,
     finger_bodies: Vec<(usize, usize)>,
 }
 
@@ -305,13 +319,27 @@ impl Hold {
 }
 
 impl GraspScene {
-    /// The scene of `hand` with catalogue object `object`.
+    /// The scene of `hand` with catalogue object `object`, at the rendering quality the
+    /// simulations use ([`Quality::Fast`]; physics does not depend on it).
     pub fn new(hand: HandKind, object: &Object) -> Result<Self, String> {
-        let (geom, _, mass) = object_geom(object, object_scale(hand));
+        Self::with_quality(hand, object, Quality::Fast)
+    }
+
+    /// [`GraspScene::new`] with the scene's rendering quality chosen, for frames.
+    pub fn with_quality(hand: HandKind, object: &Object, quality: Quality) -> Result<Self, String> {
+        let (geom, _, mass) = object_geom(object, hand);
+        let [r, g, b] = object.colour();
+        // The contact softness of MuJoCo Menagerie's hands, so grasps hold without jitter: our
+        // iCub scene gives it to every geom by default; on the Shadow model, whose files we
+        // leave as published, the object brings it (solmix makes its values win the mix).
+        let softness = match hand {
+            HandKind::Shadow => r#" solref="0.005 1" solimp="0.5 0.99 0.0001" solmix="1000""#,
+            HandKind::ICub => "",
+        };
         let body = format!(
-            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="0.9 0.55 0.15 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"/></body>"#
+            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"{softness}/></body>"#
         );
-        let xml = scene_with_object(hand, Quality::Fast, &body);
+        let xml = scene_with_object(hand, quality, &body).map_err(|e| e.to_string())?;
         let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("{e:?}"))?);
         let data = MjData::new(Arc::clone(&model));
         let id = |t: MjtObjBase, n: &str| {
@@ -324,7 +352,11 @@ impl GraspScene {
         let object_qpos = model.jnt_qposadr()[oj] as usize;
         let object_qvel = model.jnt_dofadr()[oj] as usize;
         let names: Vec<&'static str> = match hand {
-            HandKind::Shadow => hand.spec().joint_names().collect(),
+            HandKind::Shadow => crate::openai_shadow::JOINTS
+                .iter()
+                .map(|m| m.model_joint)
+                .chain(crate::openai_shadow::HELD)
+                .collect(),
             HandKind::ICub => crate::icub::COUPLED_JOINTS
                 .iter()
                 .filter(|j| j.axis.is_some())
@@ -339,13 +371,38 @@ impl GraspScene {
             ));
         }
         let mut actuators = Vec::new();
-        for n in hand.spec().joint_names() {
-            actuators.push(id(MjtObjBase::mjOBJ_ACTUATOR, n)?);
+        let mut held = Vec::new();
+        match hand {
+            HandKind::Shadow => {
+                for m in &crate::openai_shadow::JOINTS {
+                    actuators.push(model.name_to_id(
+                        MjtObjBase::mjOBJ_ACTUATOR,
+                        &crate::openai_shadow::actuator_name(m.model_joint),
+                    ));
+                }
+                for h in crate::openai_shadow::HELD {
+                    held.push(id(
+                        MjtObjBase::mjOBJ_ACTUATOR,
+                        &crate::openai_shadow::actuator_name(h),
+                    )?);
+                }
+            }
+            HandKind::ICub => {
+                for n in hand.spec().joint_names() {
+                    actuators.push(Some(id(MjtObjBase::mjOBJ_ACTUATOR, n)?));
+                }
+            }
         }
         // Each finger's bodies (for counting finger contacts): body id → finger index.
         let mut finger_bodies = Vec::new();
         let prefixes: &[&str] = match hand {
-            HandKind::Shadow => &["FF", "MF", "RF", "LF", "th"],
+            HandKind::Shadow => &[
+                "robot0:ff",
+                "robot0:mf",
+                "robot0:rf",
+                "robot0:lf",
+                "robot0:th",
+            ],
             HandKind::ICub => &["thumb", "index", "middle", "ring", "little"],
         };
         for b in 0..model.ffi().nbody as usize {
@@ -374,6 +431,7 @@ impl GraspScene {
             palm,
             joint_adr,
             actuators,
+            held,
             finger_bodies,
         })
     }
@@ -396,9 +454,9 @@ impl GraspScene {
     /// position, then unit quaternion w x y z), everything at rest.
     pub fn set_state(&mut self, degrees: &[f64], pose: &[f64; 7]) {
         self.data.reset();
-        let joints = self.physical(degrees);
+        let joints = self.physical_radians(degrees);
         for (k, (_, adr)) in self.joint_adr.iter().enumerate() {
-            self.data.qpos_mut()[*adr] = joints[k].to_radians();
+            self.data.qpos_mut()[*adr] = joints[k];
         }
         let a = self.object_qpos;
         let q = &mut self.data.qpos_mut()[a..a + 7];
@@ -413,13 +471,13 @@ impl GraspScene {
         self.data.forward();
     }
 
-    /// Dataset joints → physical joint angles in `joint_adr` order (degrees).
-    fn physical(&self, degrees: &[f64]) -> Vec<f64> {
+    /// Dataset joints → physical joint angles in `joint_adr` order (radians).
+    fn physical_radians(&self, degrees: &[f64]) -> Vec<f64> {
         match self.hand {
-            HandKind::Shadow => degrees.to_vec(),
+            HandKind::Shadow => shadow_model_radians(degrees),
             HandKind::ICub => crate::icub::moving_joint_angles(degrees)
                 .into_iter()
-                .map(|(_, a)| a)
+                .map(|(_, a)| a.to_radians())
                 .collect(),
         }
     }
@@ -428,7 +486,8 @@ impl GraspScene {
     /// axis value goes through the coupling's gain.
     fn set_targets(&mut self, degrees: &[f64]) {
         let targets: Vec<f64> = match self.hand {
-            HandKind::Shadow => degrees.iter().map(|d| d.to_radians()).collect(),
+            // Onto the model's coupling and ranges; the distal joints have no actuator.
+            HandKind::Shadow => shadow_model_radians(degrees),
             HandKind::ICub => {
                 let gains = [1.0 / 3.0, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0 / 3.0];
                 let offsets = [-20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
@@ -438,7 +497,12 @@ impl GraspScene {
             }
         };
         for (k, a) in self.actuators.clone().into_iter().enumerate() {
-            self.data.ctrl_mut()[a] = targets[k];
+            if let Some(a) = a {
+                self.data.ctrl_mut()[a] = targets[k];
+            }
+        }
+        for a in self.held.clone() {
+            self.data.ctrl_mut()[a] = 0.0;
         }
     }
 
@@ -451,7 +515,8 @@ impl GraspScene {
                 .map_or(0.0, |(_, a)| self.data.qpos()[*a].to_degrees())
         };
         let raw: Vec<f64> = match self.hand {
-            HandKind::Shadow => self.hand.spec().joint_names().map(q).collect(),
+            HandKind::Shadow => crate::openai_shadow::from_model(|name| Some(q(name).to_radians()))
+                .expect("every mapped joint is in the scene"),
             HandKind::ICub => vec![
                 3.0 * (20.0 + q("index_0")),
                 q("thumb_0"),
@@ -638,6 +703,14 @@ impl GraspScene {
     }
 }
 
+/// A Shadow dataset posture as the model's joint angles (radians) in
+/// [`crate::openai_shadow::JOINTS`] order, then the held joints.
+fn shadow_model_radians(degrees: &[f64]) -> Vec<f64> {
+    crate::openai_shadow::to_model(degrees)
+        .map(|m| m.joints.into_iter().map(|(_, r)| r).collect())
+        .expect("a Shadow posture has the hand's 21 angles (checked where it is read)")
+}
+
 fn body_name(model: &MjModel, id: usize) -> Option<String> {
     let adr = *model.name_bodyadr().get(id)? as usize;
     let names = model.names();
@@ -662,11 +735,17 @@ pub struct Generated {
     pub pose: [f64; 7],
 }
 
+/// Attempts an object gets per grasp of its share before it sits out.
+pub const ATTEMPTS_PER_SHARE: usize = 10;
+
 /// Generation counts per (object, grasp type): (kept, rejected).
 pub type Tally = std::collections::BTreeMap<(u8, u8), (usize, usize)>;
 
-/// Generate `count` held grasps for `hand`, seeded. Objects take turns; each attempt draws a
-/// suitable grasp type, pre-shape jitter and object pose jitter. `on_progress(kept, attempts)`
+/// Generate `count` held grasps for `hand`, seeded. Objects take turns, balanced: an object
+/// with its share of the count sits out, and so does one that used
+/// [`ATTEMPTS_PER_SHARE`] attempts per grasp of its share (a rarely held object gets many
+/// tries, a never held one cannot stall the rest). Each attempt draws a suitable grasp
+/// type, pre-shape jitter and object pose jitter. `on_progress(kept, attempts)`
 /// is called after every attempt. Fails if the acceptance rate is too low to reach `count`
 /// within 20 attempts per grasp.
 pub fn generate(
@@ -684,6 +763,11 @@ pub fn generate(
     let mut kept = Vec::with_capacity(count);
     let mut tally = Tally::new();
     let mut attempts = 0;
+    let mut turn = 0;
+    let first_share = count.div_ceil(OBJECTS.len().min((count / 2).max(1)));
+    let mut share = first_share;
+    let mut kept_of = [0usize; OBJECTS.len()];
+    let mut attempts_of = [0usize; OBJECTS.len()];
     loop {
         if kept.len() >= count {
             // Every object needs two grasps to form test pairs: drop objects seen once and go on.
@@ -701,6 +785,9 @@ pub fn generate(
                 entry.1 += 1;
             }
             kept.retain(|g| !once.contains(&g.object));
+            for o in &once {
+                kept_of[usize::from(*o) - 1] = 0;
+            }
         }
         if attempts >= 20 * count.max(1) {
             return Err(format!(
@@ -710,7 +797,21 @@ pub fn generate(
         }
         // Fewer grasps than two per object: take turns among count / 2 objects only, so each
         // object kept can have the two grasps a test pair needs.
-        let k = attempts % OBJECTS.len().min((count / 2).max(1));
+        let objects = OBJECTS.len().min((count / 2).max(1));
+        let k = turn % objects;
+        turn += 1;
+        // Balanced: an object that has its share sits out, and so does one that has used
+        // its attempts (it is rarely or never held); when all sit out, every share grows.
+        let done = |o: usize, share: usize| {
+            kept_of[o] >= share || attempts_of[o] >= ATTEMPTS_PER_SHARE * first_share
+        };
+        if (0..objects).all(|o| done(o, share)) {
+            share += 1;
+        }
+        if done(k, share) {
+            continue;
+        }
+        attempts_of[k] += 1;
         attempts += 1;
         let object = &OBJECTS[k];
         let types = suitable_grasps(object);
@@ -741,11 +842,12 @@ pub fn generate(
             half.sin() * axis[1] / norm,
             half.sin() * axis[2] / norm,
         ];
-        let (_, half_depth, _) = object_geom(object, object_scale(hand));
+        let (_, half_depth, _) = object_geom(object, hand);
         let entry = tally.entry((object.id, grasp)).or_default();
         match scenes[k].attempt(&closed, offset, quat, half_depth) {
             Some((degrees, pose)) => {
                 entry.0 += 1;
+                kept_of[k] += 1;
                 kept.push(Generated {
                     object: object.id,
                     grasp,
@@ -917,6 +1019,29 @@ impl GraspScene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn on_the_real_shadow_hand_only_the_distal_joints_lack_an_actuator() {
+        let scene = GraspScene::new(HandKind::Shadow, &OBJECTS[0]).expect("scene");
+        let missing: Vec<&str> = scene
+            .actuators
+            .iter()
+            .zip(HandKind::Shadow.spec().joint_names())
+            .filter(|(a, _)| a.is_none())
+            .map(|(_, n)| n)
+            .collect();
+        assert_eq!(missing, ["FFJ1", "MFJ1", "RFJ1", "LFJ1"]);
+        assert_eq!(
+            scene.held.len(),
+            3,
+            "wrist ×2 and the little finger's metacarpal"
+        );
+        assert_eq!(
+            scene.finger_bodies.iter().filter(|(_, f)| *f == 4).count(),
+            5,
+            "thumb bodies"
+        );
+    }
 
     #[test]
     fn the_eight_grasp_types_have_distinct_preshapes() {

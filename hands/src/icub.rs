@@ -82,6 +82,8 @@ pub static SPEC: HandSpec = HandSpec {
     coupling_note: "9 axes drive 20 joints (couplingICubHandMk2): distal axes split equally over \
                     2 joints, pinky over the 6 ring and little joints, hand_finger spreads index, \
                     ring and little by 20 - a/3 degrees; middle_0 is fixed at 0",
+    model: "our own MJCF (hands/src/mjcf.rs, the workbench's licence): capsules and boxes on the \
+            iCub mk2 hand's published link offsets, axes and ranges",
 };
 
 /// One physical joint of the iCub hand and the axis that drives it.

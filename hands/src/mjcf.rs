@@ -1,12 +1,11 @@
-//! MJCF scenes of our own for both hands, built from primitives (capsules, boxes, spheres)
-//! with the hands' published kinematics (the iCub hand's link offsets and axes, and the MuJoCo
-//! Menagerie Shadow hand's): link offsets, joint axes and ranges.
+//! MJCF scenes of both hands. The Shadow hand is OpenAI's model with its meshes
+//! ([`crate::openai_shadow`]); the iCub hand is our own, built from primitives (capsules,
+//! boxes) with its published kinematics: link offsets, joint axes and ranges.
 //!
 //! Each scene has a floor, lights and two cameras that frame the hand: `front` (facing the
-//! palm) and `side`. Joints carry
-//! the dataset's names: the Shadow hand's 21 joints (`FFJ4` …), the iCub's 20 physical joints
-//! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]) tied to its 9 axes by joint equalities
-//! (middle_0 is fixed and left out). Angles in the files are degrees (`<compiler angle="degree">`).
+//! palm) and `side`. The iCub scene's joints carry the iCub's 20 physical joint names
+//! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]), tied to its 9 axes by joint equalities
+//! (middle_0 is fixed and left out); its angles are degrees (`<compiler angle="degree">`).
 
 //!
 //! Contact choices, made so that grasps hold without jitter: MuJoCo Menagerie's hand contact
@@ -18,6 +17,8 @@
 use std::fmt::Write as _;
 
 use crate::icub::COUPLED_JOINTS;
+use crate::openai_shadow;
+use crate::sim::SimError;
 use crate::spec::HandKind;
 
 /// Rendering quality, a property of the scene (shadow map size and multisampling).
@@ -32,7 +33,7 @@ pub enum Quality {
 }
 
 impl Quality {
-    fn visual(self) -> (u32, u32) {
+    pub(crate) fn visual(self) -> (u32, u32) {
         match self {
             Quality::Fast => (1024, 0),
             Quality::Default => (4096, 4),
@@ -40,6 +41,10 @@ impl Quality {
         }
     }
 }
+
+/// The floor's checker colours: warm sand, so that neither hand's colour (the iCub's blue,
+/// the Shadow hand's white) appears on it ([`crate::render::is_hand_colour`]).
+pub const FLOOR_RGB: (&str, &str) = ("0.80 0.73 0.60", "0.70 0.63 0.50");
 
 /// Largest frame the scenes allow (MuJoCo's offscreen buffer size).
 pub const MAX_FRAME: (u32, u32) = (1920, 1440);
@@ -56,7 +61,7 @@ fn header(name: &str, quality: Quality, camera: &str) -> String {
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.74 0.77" width="256" height="256"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="{}" rgb2="{}" width="256" height="256"/>
     <material name="floor" texture="grid" texrepeat="8 8"/>
     <material name="hand" rgba="0.25 0.42 0.78 1"/>
     <material name="palm" rgba="0.18 0.3 0.58 1"/>
@@ -71,33 +76,40 @@ fn header(name: &str, quality: Quality, camera: &str) -> String {
     <geom name="floor" type="plane" size="1 1 0.05" material="floor" contype="2" conaffinity="2"/>
     {camera}
 "#,
-        MAX_FRAME.0, MAX_FRAME.1
+        MAX_FRAME.0, MAX_FRAME.1, FLOOR_RGB.0, FLOOR_RGB.1
     )
 }
 
 /// The scene of a hand holding nothing.
-pub fn scene(hand: HandKind, quality: Quality) -> String {
-    hand_scene(hand, quality)
+pub fn scene(hand: HandKind, quality: Quality) -> Result<String, SimError> {
+    match hand {
+        HandKind::Shadow => openai_shadow::scene_xml(quality, None),
+        HandKind::ICub => Ok(icub(quality)),
+    }
 }
 
 /// The scene of a hand with a free object body `object` (MJCF `<body>` text), placed in the
 /// world body. Gravity is off: the grasp tests apply the object's weight as an external force
 /// in chosen directions. Hand geoms collide only with the object (contype 1, conaffinity 0;
 /// the object has contype 2, conaffinity 1), never with each other or the floor.
-pub fn scene_with_object(hand: HandKind, quality: Quality, object: &str) -> String {
-    let s = hand_scene(hand, quality);
-    let s = s.replacen(
-        r#"<option timestep="0.002""#,
-        r#"<option gravity="0 0 0" timestep="0.002""#,
-        1,
-    );
-    s.replacen("  </worldbody>", &format!("{object}\n  </worldbody>"), 1)
-}
-
-fn hand_scene(hand: HandKind, quality: Quality) -> String {
+///
+/// Angles in `object` are in the scene's unit: degrees for the iCub, radians for the Shadow
+/// model.
+pub fn scene_with_object(
+    hand: HandKind,
+    quality: Quality,
+    object: &str,
+) -> Result<String, SimError> {
     match hand {
-        HandKind::Shadow => shadow(quality),
-        HandKind::ICub => icub(quality),
+        HandKind::Shadow => openai_shadow::scene_xml(quality, Some(object)),
+        HandKind::ICub => {
+            let s = icub(quality).replacen(
+                r#"<option timestep="0.002""#,
+                r#"<option gravity="0 0 0" timestep="0.002""#,
+                1,
+            );
+            Ok(s.replacen("  </worldbody>", &format!("{object}\n  </worldbody>"), 1))
+        }
     }
 }
 
@@ -106,109 +118,6 @@ fn capsule(from: [f64; 3], to: [f64; 3], r: f64) -> String {
         r#"<geom type="capsule" fromto="{} {} {} {} {} {}" size="{r}"/>"#,
         from[0], from[1], from[2], to[0], to[1], to[2]
     )
-}
-
-fn shadow(quality: Quality) -> String {
-    // Palm frame: fingers along +z, palm facing -y (hands-facts §1.1); the palm is the root.
-    let camera = r#"<camera name="front" pos="0.02 -0.42 0.17" xyaxes="1 0 0 0 0.2 1"/>
-    <camera name="side" pos="0.45 -0.12 0.2" xyaxes="0.26 0.97 0 -0.2 0.05 1"/>"#;
-    let mut s = header("shadow_hand", quality, camera);
-    s.push_str(
-        r#"    <body name="palm" pos="0 0 0.06">
-      <geom name="palm" type="box" size="0.031 0.012 0.049" pos="0.011 0 0.038" material="palm"/>
-      <geom name="palm_heel" type="box" size="0.01 0.012 0.02" pos="-0.030 0 0.009" material="palm"/>
-"#,
-    );
-    // (prefix, knuckle position, J4 axis y sign)
-    let fingers = [
-        ("FF", [0.033, 0.0, 0.095], -1.0),
-        ("MF", [0.011, 0.0, 0.099], -1.0),
-        ("RF", [-0.011, 0.0, 0.095], 1.0),
-    ];
-    let finger = |s: &mut String, p: &str, pos: [f64; 3], sign: f64, indent: &str| {
-        let _ = write!(
-            s,
-            r#"{indent}<body name="{p}knuckle" pos="{} {} {}">
-{indent}  <joint name="{p}J4" axis="0 {sign} 0" range="-20 20"/>
-{indent}  <inertial pos="0 0 0" mass="0.008" diaginertia="1e-6 1e-6 1e-6"/>
-{indent}  <body name="{p}proximal">
-{indent}    <joint name="{p}J3" axis="1 0 0" range="-15 90"/>
-{indent}    {}
-{indent}    <body name="{p}middle" pos="0 0 0.045">
-{indent}      <joint name="{p}J2" axis="1 0 0" range="0 90"/>
-{indent}      {}
-{indent}      <body name="{p}distal" pos="0 0 0.025">
-{indent}        <joint name="{p}J1" axis="1 0 0" range="0 90"/>
-{indent}        {}
-{indent}      </body>
-{indent}    </body>
-{indent}  </body>
-{indent}</body>
-"#,
-            pos[0],
-            pos[1],
-            pos[2],
-            capsule([0.0, 0.0, 0.005], [0.0, 0.0, 0.045], 0.009),
-            capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.025], 0.009),
-            capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.017], 0.0085),
-        );
-    };
-    for (p, pos, sign) in fingers {
-        finger(&mut s, p, pos, sign, "      ");
-    }
-    // The little finger sits on the metacarpal; LFJ5 is not a dataset joint, so it is fixed.
-    s.push_str(
-        r#"      <body name="lfmetacarpal" pos="-0.033 0 0.02071">
-        <geom type="box" size="0.011 0.012 0.025" pos="0.002 0 0.033" material="palm"/>
-"#,
-    );
-    finger(&mut s, "LF", [0.0, 0.0, 0.06579], 1.0, "        ");
-    s.push_str("      </body>\n");
-    let _ = write!(
-        s,
-        r#"      <body name="thbase" pos="0.034 -0.00858 0.029" quat="0.92388 0 0.382683 0">
-        <joint name="THJ5" axis="0 0 -1" range="-60 60"/>
-        <geom type="sphere" size="0.013"/>
-        <body name="thproximal">
-          <joint name="THJ4" axis="1 0 0" range="0 70"/>
-          {}
-          <body name="thhub" pos="0 0 0.038">
-            <joint name="THJ3" axis="1 0 0" range="-12 12"/>
-            <geom type="sphere" size="0.011"/>
-            <body name="thmiddle">
-              <joint name="THJ2" axis="0 -1 0" range="-40 40"/>
-              {}
-              <geom type="sphere" size="0.010" pos="0 0 0.030"/>
-              <body name="thdistal" pos="0 0 0.032" quat="1 0 0 -1">
-                <joint name="THJ1" axis="1 0 0" range="-15 90"/>
-                {}
-              </body>
-            </body>
-          </body>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-  <contact>
-    <exclude body1="thproximal" body2="thmiddle"/>
-  </contact>
-"#,
-        capsule([0.0, 0.0, 0.011], [0.0, 0.0, 0.029], 0.0105),
-        capsule([0.0, 0.0, 0.003], [0.0, 0.0, 0.021], 0.009),
-        capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.018], 0.0095),
-    );
-    // One position actuator per dataset joint; J1 and J2 are driven separately here, their
-    // tendon coupling (J0 = J1 + J2 on the real hand) is left to the grasp generator.
-    s.push_str("  <actuator>\n");
-    for j in crate::shadow::JOINTS.iter() {
-        let _ = writeln!(
-            s,
-            r#"    <position name="{0}" joint="{0}" kp="1" ctrlrange="{1} {2}" forcerange="-1 1"/>"#,
-            j.name, j.min_deg, j.max_deg
-        );
-    }
-    s.push_str("  </actuator>\n</mujoco>\n");
-    s
 }
 
 /// (name, parent, pos, quat) of the iCub links, hands-facts §2.2 (r_hand frame: fingers

@@ -99,6 +99,53 @@ impl Frame {
     }
 }
 
+/// Write frames as PNG files (`files[k]` for `frames[k]`), encoding on every core: PNG
+/// compression costs about as much as rendering a frame, and frames are independent. Calls
+/// `on_saved(k)` on this thread as each file is written (in completion order); the first
+/// failure is returned once all workers stop.
+pub fn save_pngs(
+    frames: &[Frame],
+    files: &[std::path::PathBuf],
+    on_saved: &mut dyn FnMut(usize),
+) -> Result<(), RenderError> {
+    assert_eq!(frames.len(), files.len(), "one file per frame");
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(frames.len().max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let next = &next;
+            scope.spawn(move || loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if k >= frames.len() {
+                    break;
+                }
+                let result = frames[k].save_png(&files[k]);
+                let failed = result.is_err();
+                if tx.send((k, result)).is_err() || failed {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        let mut first_error = None;
+        for (k, result) in rx {
+            match result {
+                Ok(()) => on_saved(k),
+                Err(e) => {
+                    // Stop handing out frames; keep the first failure.
+                    next.store(frames.len(), std::sync::atomic::Ordering::Relaxed);
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        first_error.map_or(Ok(()), Err)
+    })
+}
+
 /// Tile frames (all of one size) into one contact sheet, `columns` wide, each frame shrunk by
 /// `shrink` (nearest pixel), with a 4-pixel white gutter.
 pub fn contact_sheet(frames: &[Frame], columns: usize, shrink: u32) -> Option<Frame> {
@@ -263,12 +310,15 @@ impl Drop for Renderer {
     }
 }
 
-/// Whether a rendered pixel shows the hand: close to the hand material's colour (0.25, 0.42,
-/// 0.78) under the scenes' lighting, blue clearly above red and green. Tests use it to check
-/// that a frame shows the hand.
+/// Whether a rendered pixel shows a hand: the iCub's blue (0.25, 0.42, 0.78: blue clearly
+/// above red and green) or the Shadow hand's lit white (bright and without hue). Nothing else
+/// in the scenes has these colours: the floor is sand, the sky green, objects coloured. Tests
+/// use it to check that a frame shows the hand.
 pub fn is_hand_colour([r, g, b]: [u8; 3]) -> bool {
     let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
-    b > 60 && b > r + 40 && b > g + 15
+    let blue = b > 60 && b > r + 40 && b > g + 15;
+    let white = r.min(g).min(b) >= 150 && r.max(g).max(b) - r.min(g).min(b) <= 16;
+    blue || white
 }
 
 impl Frame {
@@ -315,6 +365,62 @@ mod tests {
             assert!(
                 a.rgb.chunks_exact(3).any(|p| p != first),
                 "{hand:?}: a flat image"
+            );
+        }
+    }
+
+    #[test]
+    fn the_real_shadow_hand_is_white_where_its_palm_projects() {
+        let hand = HandKind::Shadow;
+        let mut sim = Simulation::hand(hand, Quality::Default).expect("scene");
+        let straight: Vec<f64> = hand
+            .spec()
+            .joints
+            .iter()
+            .map(|j| j.min_deg.max(0.0))
+            .collect();
+        sim.set_posture(hand, &straight).expect("posture");
+        let (w, h) = (320u32, 240u32);
+        let mut r = Renderer::new(&sim, w, h).expect("renderer");
+        let f = r.render(&mut sim).expect("frame");
+        // Where the palm's front face projects through the `front` camera (its pose as
+        // openai_shadow::scene_xml writes it, MuJoCo's default 45° vertical field of view).
+        let palm = crate::openai_shadow::PALM_POS;
+        let cam = [palm[0] + 0.02, palm[1] - 0.40, palm[2] + 0.14];
+        let norm = |v: [f64; 3]| {
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            [v[0] / n, v[1] / n, v[2] / n]
+        };
+        let (x, y) = ([1.0, 0.0, 0.0], norm([0.0, 0.2, 1.0]));
+        let z = norm([0.0, -1.0, 0.2]); // x × y: the camera looks along −z
+        let point = [palm[0] + 0.011, palm[1] - 0.0111, palm[2] + 0.038];
+        let d = [point[0] - cam[0], point[1] - cam[1], point[2] - cam[2]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let depth = -dot(d, z);
+        let focal = f64::from(h) / 2.0 / (22.5f64).to_radians().tan();
+        let u = f64::from(w) / 2.0 + focal * dot(d, x) / depth;
+        let v = f64::from(h) / 2.0 - focal * dot(d, y) / depth;
+        let pixel = |px: u32, py: u32| {
+            let k = ((py * w + px) * 3) as usize;
+            [f.rgb[k], f.rgb[k + 1], f.rgb[k + 2]]
+        };
+        let (u, v) = (u.round() as u32, v.round() as u32);
+        let block: Vec<[u8; 3]> = (v - 4..=v + 4)
+            .flat_map(|py| (u - 4..=u + 4).map(move |px| (px, py)))
+            .map(|(px, py)| pixel(px, py))
+            .collect();
+        let white = block.iter().filter(|p| is_hand_colour(**p)).count();
+        assert!(
+            white * 10 >= block.len() * 8,
+            "the palm at ({u}, {v}): {white} of {} pixels hand-coloured",
+            block.len()
+        );
+        // The negative control: sky and floor are not taken for the hand.
+        for (px, py) in [(2, 2), (w - 3, 2), (2, h - 3), (w - 3, h - 3)] {
+            assert!(
+                !is_hand_colour(pixel(px, py)),
+                "corner ({px}, {py}) {:?} taken for the hand",
+                pixel(px, py)
             );
         }
     }

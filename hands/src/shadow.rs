@@ -1,10 +1,11 @@
 //! The Shadow Dexterous Hand (right), as used by the thesis: 21 joints, without the two wrist
 //! joints and the little-finger metacarpal LFJ5.
 //!
-//! Order and ranges follow the MuJoCo Menagerie model of the Shadow hand: the four
-//! fingers first (J4 abduction, J3, J2, J1 flexion), then the thumb THJ5..THJ1. On the real hand
-//! J1 and J2 of each finger are driven together by one tendon (J0 = J1 + J2); the dataset keeps
-//! both angles.
+//! Order follows Shadow's own joint convention: the four fingers first (J4 abduction, J3, J2,
+//! J1 flexion), then the thumb THJ5..THJ1. The ranges are those of the hand model the
+//! workbench simulates (OpenAI's, [`crate::openai_shadow`]; tested against the model's file),
+//! so validation accepts exactly the postures the simulated hand can take. On the real hand J1
+//! and J2 of each finger are driven together by one tendon; the dataset keeps both angles.
 
 use crate::spec::{Finger, HandKind, HandSpec, Joint};
 
@@ -33,7 +34,7 @@ const TH: &[Finger] = &[Finger::Thumb];
 /// The Shadow dataset joints, in column order.
 pub static JOINTS: [Joint; 21] = [
     joint("FFJ4", FF, -20.0, 20.0, "first finger abduction"),
-    joint("FFJ3", FF, -15.0, 90.0, "first finger proximal flexion"),
+    joint("FFJ3", FF, 0.0, 90.0, "first finger proximal flexion"),
     joint(
         "FFJ2",
         FF,
@@ -49,7 +50,7 @@ pub static JOINTS: [Joint; 21] = [
         "first finger distal flexion (tendon with J2)",
     ),
     joint("MFJ4", MF, -20.0, 20.0, "middle finger abduction"),
-    joint("MFJ3", MF, -15.0, 90.0, "middle finger proximal flexion"),
+    joint("MFJ3", MF, 0.0, 90.0, "middle finger proximal flexion"),
     joint(
         "MFJ2",
         MF,
@@ -65,7 +66,7 @@ pub static JOINTS: [Joint; 21] = [
         "middle finger distal flexion (tendon with J2)",
     ),
     joint("RFJ4", RF, -20.0, 20.0, "ring finger abduction"),
-    joint("RFJ3", RF, -15.0, 90.0, "ring finger proximal flexion"),
+    joint("RFJ3", RF, 0.0, 90.0, "ring finger proximal flexion"),
     joint(
         "RFJ2",
         RF,
@@ -81,7 +82,7 @@ pub static JOINTS: [Joint; 21] = [
         "ring finger distal flexion (tendon with J2)",
     ),
     joint("LFJ4", LF, -20.0, 20.0, "little finger abduction"),
-    joint("LFJ3", LF, -15.0, 90.0, "little finger proximal flexion"),
+    joint("LFJ3", LF, 0.0, 90.0, "little finger proximal flexion"),
     joint(
         "LFJ2",
         LF,
@@ -99,8 +100,8 @@ pub static JOINTS: [Joint; 21] = [
     joint("THJ5", TH, -60.0, 60.0, "thumb base rotation"),
     joint("THJ4", TH, 0.0, 70.0, "thumb base flexion"),
     joint("THJ3", TH, -12.0, 12.0, "thumb hub"),
-    joint("THJ2", TH, -40.0, 40.0, "thumb middle"),
-    joint("THJ1", TH, -15.0, 90.0, "thumb distal flexion"),
+    joint("THJ2", TH, -30.0, 30.0, "thumb middle"),
+    joint("THJ1", TH, 0.0, 90.0, "thumb distal flexion"),
 ];
 
 /// The Shadow hand.
@@ -108,8 +109,10 @@ pub static SPEC: HandSpec = HandSpec {
     kind: HandKind::Shadow,
     name: "Shadow",
     joints: &JOINTS,
-    coupling_note: "J1 and J2 of each finger share one tendon actuator (J0 = J1 + J2, 0..180 \
-                    degrees); the split between them is left to the dynamics",
+    coupling_note: "J1 and J2 of each finger are coupled by a tendon, as on the real hand (J1 \
+                    turns about 1.14 times J2, a few degrees of slack); the simulator moves a \
+                    posture off the coupling onto the nearest one it allows",
+    model: crate::openai_shadow::SOURCE,
 };
 
 #[cfg(test)]
@@ -131,17 +134,10 @@ mod tests {
     }
 
     #[test]
-    // The literals are the file's own radians, not approximations of π fractions.
-    #[allow(clippy::approx_constant)]
-    fn ranges_match_the_menagerie_radians() {
-        // hands-facts §1.3, in radians: FFJ3 -0.261799..1.5708, THJ5 ±1.0472, THJ4 0..1.22173.
-        let deg = |r: f64| r.to_degrees();
-        let ffj3 = &JOINTS[SPEC.joint_index("FFJ3").expect("FFJ3")];
-        assert!((ffj3.min_deg - deg(-0.261799)).abs() < 1e-3);
-        assert!((ffj3.max_deg - deg(1.5708)).abs() < 1e-2);
-        let thj4 = &JOINTS[SPEC.joint_index("THJ4").expect("THJ4")];
-        assert!((thj4.max_deg - deg(1.22173)).abs() < 1e-3);
-        let thj5 = &JOINTS[SPEC.joint_index("THJ5").expect("THJ5")];
-        assert!((thj5.max_deg - deg(1.0472)).abs() < 1e-3);
+    fn ranges_are_the_simulated_models() {
+        for (j, m) in JOINTS.iter().zip(&crate::openai_shadow::JOINTS) {
+            assert_eq!(j.name, m.column);
+            assert_eq!((j.min_deg, j.max_deg), m.range_deg, "{}", j.name);
+        }
     }
 }

@@ -78,11 +78,12 @@ impl Simulation {
 
     /// The scene of a hand ([`mjcf::scene`]).
     pub fn hand(hand: HandKind, quality: Quality) -> Result<Self, SimError> {
-        Self::from_mjcf_str(&mjcf::scene(hand, quality))
+        Self::from_mjcf_str(&mjcf::scene(hand, quality)?)
     }
 
     /// Set the hand's joints to a dataset posture (degrees, the hand's column order) and
-    /// recompute the kinematics. iCub axes go through the coupling law to the 20 joints.
+    /// recompute the kinematics. iCub axes go through the coupling law to the 20 joints;
+    /// Shadow columns go onto the real model's joints ([`crate::openai_shadow::to_model`]).
     pub fn set_posture(&mut self, hand: HandKind, degrees: &[f64]) -> Result<(), SimError> {
         let spec = hand.spec();
         if degrees.len() != spec.dof() {
@@ -94,19 +95,17 @@ impl Simulation {
             )));
         }
         let joints: Vec<(&str, f64)> = match hand {
-            HandKind::Shadow => spec.joint_names().zip(degrees.iter().copied()).collect(),
-            HandKind::ICub => crate::icub::moving_joint_angles(degrees),
+            HandKind::Shadow => {
+                crate::openai_shadow::to_model(degrees)
+                    .map_err(SimError::Posture)?
+                    .joints
+            }
+            HandKind::ICub => crate::icub::moving_joint_angles(degrees)
+                .into_iter()
+                .map(|(n, d)| (n, d.to_radians()))
+                .collect(),
         };
-        for (name, deg) in joints {
-            let id = self
-                .model
-                .name_to_id(MjtObjBase::mjOBJ_JOINT, name)
-                .ok_or_else(|| SimError::Posture(format!("the model has no joint '{name}'")))?;
-            let adr = self.model.jnt_qposadr()[id] as usize;
-            self.data.qpos_mut()[adr] = deg.to_radians();
-        }
-        self.data.forward();
-        Ok(())
+        self.set_joints(&joints)
     }
 
     /// The model, for rendering.
@@ -184,8 +183,8 @@ mod tests {
     #[test]
     fn both_hand_scenes_compile_with_their_joints() {
         let shadow = Simulation::hand(HandKind::Shadow, Quality::Fast).expect("shadow scene loads");
-        assert_eq!(shadow.model.njnt(), 21);
-        assert_eq!(shadow.model.nu(), 21);
+        assert_eq!(shadow.model.njnt(), 24, "the real hand: 24 joints");
+        assert_eq!(shadow.model.nu(), 20, "and 20 actuators");
         let icub = Simulation::hand(HandKind::ICub, Quality::Fast).expect("iCub scene loads");
         assert_eq!(icub.model.njnt(), 19, "20 joints less the fixed middle_0");
         assert_eq!(icub.model.nu(), 9);

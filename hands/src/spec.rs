@@ -129,6 +129,8 @@ pub struct HandSpec {
     pub joints: &'static [Joint],
     /// How the dataset joints drive the physical joints (couplings), in a sentence or two.
     pub coupling_note: &'static str,
+    /// The simulated model of the hand, where it comes from and its licence.
+    pub model: &'static str,
 }
 
 impl HandSpec {

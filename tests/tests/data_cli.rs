@@ -449,7 +449,7 @@ fn malformed_numpy_pairs_are_reported_with_file_and_index() {
         "{err}"
     );
     assert!(
-        err.contains("grasps.npy[5, 20] (THJ1): angle 120 is outside the range of THJ1 (-15..90"),
+        err.contains("grasps.npy[5, 20] (THJ1): angle 120 is outside the range of THJ1 (0..90"),
         "{err}"
     );
 
@@ -580,7 +580,15 @@ fn hands_are_listed_with_their_joints() {
     assert_eq!(joints[0]["name"], "FFJ4");
     assert_eq!(joints[20]["name"], "THJ1");
     assert_eq!(joints[16]["min_deg"], -60.0);
+    // Ranges from the simulated model: the real hand's J3 does not hyperextend.
+    assert_eq!(joints[1]["min_deg"], 0.0);
+    let model = v["model"].as_str().expect("model");
+    assert!(
+        model.contains("gymnasium-robotics 1.4.2") && model.contains("MIT"),
+        "{model}"
+    );
     let text = stdout(&synergy(["hands", "show", "icub"]));
+    assert!(text.contains("model: our own MJCF"), "{text}");
     assert!(text.contains("iCub hand: 9 dataset joints"), "{text}");
     assert!(text.contains("pinky"), "{text}");
     let objects = stdout(&synergy(["hands", "objects"]));

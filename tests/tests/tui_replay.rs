@@ -58,7 +58,7 @@ fn the_tour_script_visits_every_screen_on_the_bundled_dataset() {
     let ds = screen(dir.path(), "dataset");
     assert!(ds.contains("data/icub.csv"), "{ds}");
     assert!(ds.contains("grasps N 536"), "{ds}");
-    assert!(ds.contains("Grasps per object (19 of 20)"), "{ds}");
+    assert!(ds.contains("Grasps per object (20 of 20)"), "{ds}");
     assert!(ds.contains("thumb_oppose"), "{ds}");
     let help = screen(dir.path(), "help");
     assert!(help.contains("open a dataset file"), "{help}");

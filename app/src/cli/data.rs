@@ -30,10 +30,17 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
             let result = dataset::load(&file, &load.options()?);
             if json {
                 let value = match &result {
-                    Ok(ds) => json!({
-                        "file": file.display().to_string(), "ok": true,
-                        "hand": ds.hand().id(), "n": ds.len(), "problems": [],
-                    }),
+                    Ok(ds) => {
+                        let mut v = json!({
+                            "file": file.display().to_string(), "ok": true,
+                            "hand": ds.hand().id(), "n": ds.len(), "problems": [],
+                        });
+                        if let Some(c) = coupling_report(ds) {
+                            v["coupling"] = json!({"off": c.off, "largest_deg": c.largest_deg,
+                                                   "largest_row": c.largest_row});
+                        }
+                        v
+                    }
                     Err(e) => json!({
                         "file": file.display().to_string(), "ok": false,
                         "problems": e.problems, "omitted": e.omitted,
@@ -58,6 +65,18 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
                                 ""
                             }
                         )?;
+                        if let Some(c) = coupling_report(&ds) {
+                            writeln!(
+                                out,
+                                "note: {} of {} grasps have a finger's J2/J1 off the tendon \
+                                 coupling of the simulated hand (largest {:.1}° at data row {}); \
+                                 simulation moves them onto the nearest coupled posture",
+                                c.off,
+                                ds.len(),
+                                c.largest_deg,
+                                c.largest_row
+                            )?;
+                        }
                     }
                     Ok(Status::Done)
                 }
@@ -289,4 +308,37 @@ fn write_summary(out: &mut dyn Write, file: &Path, s: &Summary) -> std::io::Resu
         ]);
     }
     write!(out, "{t}")
+}
+
+/// How far off the coupling a grasp may lie unremarked (degrees): the simulated hand itself
+/// records postures up to 1.3° outside its tendon's slack (the limit is a soft constraint).
+const COUPLING_NOTE_DEG: f64 = 2.0;
+
+/// Shadow grasps off the simulated hand's J2/J1 tendon coupling (more than
+/// [`COUPLING_NOTE_DEG`] from it).
+struct CouplingReport {
+    off: usize,
+    largest_deg: f64,
+    /// 1-based data row of the largest.
+    largest_row: usize,
+}
+
+fn coupling_report(ds: &dataset::Dataset) -> Option<CouplingReport> {
+    if ds.hand() != synergy_hands::HandKind::Shadow {
+        return None;
+    }
+    let offsets: Vec<f64> = (0..ds.len())
+        .map(|i| synergy_hands::openai_shadow::coupling_offset_deg(ds.grasp(i)))
+        .collect();
+    let off = offsets.iter().filter(|d| **d > COUPLING_NOTE_DEG).count();
+    let (row, largest) =
+        offsets.iter().enumerate().fold(
+            (0, 0.0f64),
+            |(bi, bd), (i, d)| if *d > bd { (i, *d) } else { (bi, bd) },
+        );
+    (off > 0).then_some(CouplingReport {
+        off,
+        largest_deg: largest,
+        largest_row: row + 1,
+    })
 }

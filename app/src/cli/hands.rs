@@ -36,7 +36,7 @@ pub(super) fn run(cmd: HandsCommand, out: &mut dyn Write) -> anyhow::Result<Stat
                     })
                     .collect();
                 let value = json!({"hand": hand.id(), "name": s.name, "joints": joints,
-                                   "coupling": s.coupling_note});
+                                   "coupling": s.coupling_note, "model": s.model});
                 writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
             } else {
                 writeln!(
@@ -58,6 +58,7 @@ pub(super) fn run(cmd: HandsCommand, out: &mut dyn Write) -> anyhow::Result<Stat
                 }
                 write!(out, "{t}")?;
                 writeln!(out, "coupling: {}", s.coupling_note)?;
+                writeln!(out, "model: {}", s.model)?;
             }
         }
         HandsCommand::Objects => {

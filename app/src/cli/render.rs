@@ -79,8 +79,8 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         (Some(i), Some(poses)) => {
             let object = synergy_hands::object(ds.labels()[i].object)
                 .ok_or_else(|| anyhow::anyhow!("unknown object"))?;
-            let mut scene =
-                synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
+            let mut scene = synergy_hands::grasp::GraspScene::with_quality(hand, object, quality)
+                .map_err(anyhow::Error::msg)?;
             scene.set_state(ds.grasp(i), &poses[i]);
             Some(scene)
         }
@@ -91,8 +91,8 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         let a = pair[0];
         let object = synergy_hands::object(ds.labels()[a].object)
             .ok_or_else(|| anyhow::anyhow!("unknown object"))?;
-        let mut scene =
-            synergy_hands::grasp::GraspScene::new(hand, object).map_err(anyhow::Error::msg)?;
+        let mut scene = synergy_hands::grasp::GraspScene::with_quality(hand, object, quality)
+            .map_err(anyhow::Error::msg)?;
         let mut renderer = scene.renderer(args.width, args.height)?;
         renderer.set_camera(&args.camera)?;
         let (replay, frames) =
@@ -187,8 +187,10 @@ fn write_frames(
     dir: &std::path::Path,
     frames: &[synergy_hands::render::Frame],
 ) -> anyhow::Result<()> {
-    crate::regrasp::write_frames(dir, frames, &mut |k, n, file| {
-        eprintln!("[{}/{n}] {}", k + 1, file.display())
+    let mut done = 0;
+    crate::regrasp::write_frames(dir, frames, &mut |_, n, file| {
+        done += 1;
+        eprintln!("[{done}/{n}] {}", file.display())
     })
     .map_err(anyhow::Error::msg)?;
     Ok(())
