@@ -38,13 +38,18 @@ fn ours(hand: HandKind, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
     for round in 0..=ROUNDS {
         let start = Instant::now();
         let mut render = 0.0;
-        for (k, p) in seq.iter().enumerate() {
+        let mut frames = Vec::with_capacity(seq.len());
+        for p in &seq {
             sim.set_posture(hand, p).expect("posture");
             let t = Instant::now();
-            let frame = r.render(&mut sim).expect("frame");
+            frames.push(r.render(&mut sim).expect("frame"));
             render += t.elapsed().as_secs_f64();
-            frame.save_png(&dir.join(format!("f{k}.png"))).expect("png");
         }
+        // As `synergy render` writes them: PNG encoding on every core.
+        let files: Vec<_> = (0..frames.len())
+            .map(|k| dir.join(format!("f{k}.png")))
+            .collect();
+        synergy_hands::render::save_pngs(&frames, &files, &mut |_| {}).expect("png");
         if round > 0 {
             render_s += render;
             total_s += start.elapsed().as_secs_f64();

@@ -879,6 +879,9 @@ pub struct ReplayStep {
     pub drift: f64,
     /// Deepest interpenetration of the object with the hand seen during the step (metres).
     pub penetration: f64,
+    /// Whether MuJoCo found the physics diverging during the step and reset the state
+    /// (its bad-acceleration warning): the step's other numbers then measure nothing.
+    pub unstable: bool,
 }
 
 /// Everything a replay observed; [`crate::judge::judge`] decides whether it succeeded.
@@ -951,6 +954,12 @@ impl GraspScene {
         self.posture()
     }
 
+    /// How many times MuJoCo has reset this state for diverging accelerations
+    /// (`mjWARN_BADQACC`) since the last reset of the data.
+    fn instability_resets(&self) -> i32 {
+        self.data.ffi().warning[mujoco_rs::mujoco_c::mjtWarning::mjWARN_BADQACC as usize].number
+    }
+
     /// Deepest interpenetration of the object with anything (metres, 0 when none).
     fn object_penetration(&self) -> f64 {
         let bodyid = self.model.geom_bodyid();
@@ -984,6 +993,7 @@ impl GraspScene {
             self.set_targets(&squeeze_targets(self.hand, t));
             let mut min_fingers = usize::MAX;
             let mut penetration: f64 = 0.0;
+            let resets = self.instability_resets();
             for _ in 0..SETTLE_STEPS / 10 {
                 self.step(10);
                 min_fingers = min_fingers.min(self.finger_contacts());
@@ -999,6 +1009,7 @@ impl GraspScene {
                 fingers: self.finger_contacts(),
                 drift,
                 penetration,
+                unstable: self.instability_resets() > resets,
             });
             observe(&mut self.data);
         }

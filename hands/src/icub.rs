@@ -172,7 +172,7 @@ mod tests {
 
     #[test]
     fn spread_axis_follows_the_mk2_law() {
-        // a0 = 0 is the widest spread: index -20, ring and little +20 (hands-facts §2.4).
+        // a0 = 0 is the widest spread: index -20, ring and little +20 (docs/hands.md, the coupling law).
         let open = coupled_joint_angles(&[0.0; 9]);
         assert_eq!(angle(&open, "index_0"), -20.0);
         assert_eq!(angle(&open, "ring_0"), 20.0);
@@ -198,7 +198,7 @@ mod tests {
         ] {
             assert!((angle(&j, name) - 90.0).abs() < 1e-12, "{name}");
         }
-        // The inverse of hands-facts §2.4: a0 = 3·(20 − ring_0).
+        // The inverse of the coupling law (docs/hands.md): a0 = 3·(20 − ring_0).
         assert!((3.0 * (20.0 - angle(&j, "ring_0")) - 30.0).abs() < 1e-12);
     }
 

@@ -93,6 +93,12 @@ pub enum ReplayOutcome {
         /// The fewest fingers seen during it.
         fingers: usize,
     },
+    /// MuJoCo found the physics diverging (bad accelerations) during control step `step` and
+    /// reset the state: nothing after it is a measurement.
+    Unstable {
+        /// The control step (0-based).
+        step: usize,
+    },
     /// The object moved more than [`DROP_M`] from where it started, at control step `step`.
     Dropped {
         /// The control step (0-based).
@@ -118,12 +124,13 @@ impl ReplayOutcome {
         *self == ReplayOutcome::Success
     }
 
-    /// A short machine-readable reason (`success`, `start-jump`, `contact-lost`, `dropped`,
-    /// `not-held`, `goal-missed`).
+    /// A short machine-readable reason (`success`, `start-jump`, `unstable`, `contact-lost`,
+    /// `dropped`, `not-held`, `goal-missed`).
     pub fn reason(&self) -> &'static str {
         match self {
             ReplayOutcome::Success => "success",
             ReplayOutcome::StartJump { .. } => "start-jump",
+            ReplayOutcome::Unstable { .. } => "unstable",
             ReplayOutcome::ContactLost { .. } => "contact-lost",
             ReplayOutcome::Dropped { .. } => "dropped",
             ReplayOutcome::NotHeld { .. } => "not-held",
@@ -134,9 +141,9 @@ impl ReplayOutcome {
     /// The control step a failure happened at, for those that have one.
     pub fn step(&self) -> Option<usize> {
         match self {
-            ReplayOutcome::ContactLost { step, .. } | ReplayOutcome::Dropped { step } => {
-                Some(*step)
-            }
+            ReplayOutcome::ContactLost { step, .. }
+            | ReplayOutcome::Dropped { step }
+            | ReplayOutcome::Unstable { step } => Some(*step),
             _ => None,
         }
     }
@@ -158,6 +165,10 @@ impl std::fmt::Display for ReplayOutcome {
                 "failure: contact lost at step {step} ({fingers} finger(s) touching)"
             ),
             ReplayOutcome::Dropped { step } => write!(f, "failure: dropped at step {step}"),
+            ReplayOutcome::Unstable { step } => write!(
+                f,
+                "failure: the simulation went unstable at step {step} (MuJoCo reset it)"
+            ),
             ReplayOutcome::NotHeld { fingers, drift_mm } => write!(
                 f,
                 "failure: not held at the end ({fingers} finger(s), drifted {drift_mm:.1} mm in the hold test)"
@@ -250,7 +261,9 @@ pub fn judge(
         hold_drift_mm: replay.hold.drift * 1000.0,
     };
     let during = replay.steps.iter().enumerate().find_map(|(k, s)| {
-        if s.drift > DROP_M {
+        if s.unstable {
+            Some(ReplayOutcome::Unstable { step: k })
+        } else if s.drift > DROP_M {
             Some(ReplayOutcome::Dropped { step: k })
         } else if s.min_fingers < MIN_FINGERS {
             Some(ReplayOutcome::ContactLost {
@@ -293,6 +306,7 @@ mod tests {
             fingers: min_fingers,
             drift,
             penetration: 0.001,
+            unstable: false,
         }
     }
 
@@ -384,6 +398,20 @@ mod tests {
             judge(&drop, &path, &start, &both(&goal), 5.0).outcome,
             ReplayOutcome::Dropped { step: 0 }
         );
+
+        // A step where MuJoCo reset the diverging physics: nothing after it counts, even a
+        // replay that looks held and on target.
+        let mut blown = vec![step(3, 0.0); 3];
+        blown[1].unstable = true;
+        let v = judge(
+            &replay(blown, goal.clone(), HELD),
+            &path,
+            &start,
+            &both(&goal),
+            5.0,
+        );
+        assert_eq!(v.outcome, ReplayOutcome::Unstable { step: 1 });
+        assert_eq!(v.outcome.reason(), "unstable");
 
         // A failed final hold test.
         let loose = Hold {

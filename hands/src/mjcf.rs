@@ -120,7 +120,7 @@ fn capsule(from: [f64; 3], to: [f64; 3], r: f64) -> String {
     )
 }
 
-/// (name, parent, pos, quat) of the iCub links, hands-facts §2.2 (r_hand frame: fingers
+/// (name, parent, pos, quat) of the iCub links, docs/hands.md (r_hand frame: fingers
 /// along -x, palm facing -y; every joint turns about its link's local z). The quaternions are
 /// the table's four-digit values (MuJoCo normalises them), not approximations of constants.
 #[allow(clippy::approx_constant)]
@@ -237,7 +237,7 @@ const ICUB_LINKS: [(&str, &str, [f64; 3], [f64; 4]); 20] = [
     ),
 ];
 
-/// Length and radius of each link's capsule along its +x (hands-facts §2.5).
+/// Length and radius of each link's capsule along its +x (collision-mesh bounding boxes, docs/hands.md).
 fn icub_capsule(name: &str) -> (f64, f64) {
     match name {
         "thumb_0" => (0.021, 0.0065),

@@ -22,7 +22,8 @@ pub(super) struct RenderArgs {
     /// Render grasp I (0-based row of the dataset).
     #[arg(long, conflicts_with_all = ["from_pair", "sequence"])]
     grasp: Option<usize>,
-    /// Render a sequence of joint targets (CSV: header of joint names, degrees).
+    /// Render a sequence of joint targets, degrees: CSV (a header of joint names) or JSON (an
+    /// array of targets, each an array in column order or an object by joint name).
     #[arg(long, conflicts_with = "from_pair")]
     sequence: Option<PathBuf>,
     /// Render the joint-space interpolation from grasp I to grasp J.
