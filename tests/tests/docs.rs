@@ -178,3 +178,123 @@ fn the_intro_console_example_is_what_data_check_prints() {
         .collect();
     assert_eq!(printed, expected);
 }
+
+/// Whether `printed` matches `expected` line by line, words exactly and every number within
+/// 5 % or 1 of the documented one (the same binary prints the same numbers; the slack absorbs
+/// another CPU's floating-point kernels, not a change of behaviour). The first mismatch, if any.
+fn matches_within_tolerance(printed: &[&str], expected: &[&str]) -> Result<(), String> {
+    // A line as words and numbers: "30/30" is the number 30, the word "/" and the number 30.
+    fn pieces(line: &str) -> Vec<Result<f64, String>> {
+        let mut out = Vec::new();
+        for word in line.split_whitespace() {
+            let mut rest = word;
+            while !rest.is_empty() {
+                let numeric = |c: char| c.is_ascii_digit() || c == '.';
+                let starts_number = rest.starts_with(|c: char| c.is_ascii_digit())
+                    || (rest.starts_with('-')
+                        && rest[1..].starts_with(|c: char| c.is_ascii_digit()));
+                let end = if starts_number {
+                    1 + rest[1..]
+                        .find(|c: char| !numeric(c))
+                        .unwrap_or(rest.len() - 1)
+                } else {
+                    rest.find(|c: char| c.is_ascii_digit())
+                        .unwrap_or(rest.len())
+                        .max(1)
+                };
+                let (piece, tail) = rest.split_at(end);
+                // A trailing '.' ends a sentence, not a number.
+                let (piece, tail) = match piece.strip_suffix('.') {
+                    Some(p) if starts_number && !p.is_empty() => (p, &rest[p.len()..]),
+                    _ => (piece, tail),
+                };
+                out.push(match (starts_number, piece.parse::<f64>()) {
+                    (true, Ok(v)) => Ok(v),
+                    _ => Err(piece.to_string()),
+                });
+                rest = tail;
+            }
+        }
+        out
+    }
+    if printed.len() != expected.len() {
+        return Err(format!(
+            "{} lines printed, {} documented",
+            printed.len(),
+            expected.len()
+        ));
+    }
+    for (k, (p, e)) in printed.iter().zip(expected).enumerate() {
+        let (pp, ee) = (pieces(p), pieces(e));
+        let same = pp.len() == ee.len()
+            && pp.iter().zip(&ee).all(|(a, b)| match (a, b) {
+                (Ok(a), Ok(b)) => (a - b).abs() <= (0.05 * b.abs()).max(1.0),
+                (Err(a), Err(b)) => a == b,
+                _ => false,
+            });
+        if !same {
+            return Err(format!("line {}:\n printed    {p}\n documented {e}", k + 1));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn the_tolerant_comparison_catches_changed_words_and_numbers() {
+    let doc = ["  a-star  127.05  30/30  off target", "MSE 40.040 deg²."];
+    assert!(matches_within_tolerance(
+        &["  a-star 128.0 30/30 off   target", "MSE 40.9 deg²."],
+        &doc
+    )
+    .is_ok());
+    // The negative controls: a number 20 % off, a count two off, a changed word, a lost line.
+    for wrong in [
+        ["a-star 152.5 30/30 off target", "MSE 40.040 deg²."],
+        ["a-star 127.05 28/30 off target", "MSE 40.040 deg²."],
+        ["a-star 127.05 30/30 on target", "MSE 40.040 deg²."],
+    ] {
+        assert!(matches_within_tolerance(&wrong, &doc).is_err(), "{wrong:?}");
+    }
+    assert!(matches_within_tolerance(&doc[..1], &doc).is_err());
+}
+
+#[test]
+fn the_eval_console_example_is_what_train_and_eval_print() {
+    // README's `eval` example: its commands run from the repository root, the model written
+    // to a temporary folder instead of runs/.
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).expect("README");
+    let block = readme
+        .split("```text\n")
+        .find(|b| b.starts_with("$ synergy train --data data/icub.csv --out runs/icub-m1"))
+        .and_then(|b| b.split("```").next())
+        .expect("the eval example");
+    let commands: Vec<&str> = block.lines().filter(|l| l.starts_with("$ ")).collect();
+    let expected: Vec<&str> = block.lines().filter(|l| !l.starts_with("$ ")).collect();
+    assert_eq!(commands.len(), 2, "{block}");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = dir.path().join("icub-m1");
+    let mut last = String::new();
+    for c in commands {
+        let line = c
+            .trim_start_matches("$ synergy ")
+            .trim_end_matches(" > /dev/null")
+            .replace("runs/icub-m1", model.to_str().expect("utf-8"));
+        let o = std::process::Command::new(synergy_tests::synergy_bin())
+            .current_dir(repo_root())
+            .args(line.split_whitespace())
+            .output()
+            .expect("runs");
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{line}: {}",
+            synergy_tests::stderr(&o)
+        );
+        // Paths as the README writes them.
+        last = synergy_tests::stdout(&o).replace(model.to_str().expect("utf-8"), "runs/icub-m1");
+    }
+    let printed: Vec<&str> = last.lines().collect();
+    if let Err(e) = matches_within_tolerance(&printed, &expected) {
+        panic!("README's eval example no longer matches: {e}\n\nprinted:\n{last}");
+    }
+}
