@@ -468,3 +468,20 @@ fn edited_parameters_survive_a_plugin_reload() {
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn results_page_jump_and_filter_a_sweep() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let grid = repo_root().join("docs/results/study/grid");
+    let script = format!(
+        "4\no\nC-u\ntype {}\nEnter\nassert opened 208 cells\n\
+         /\ntype shadow\nEnter\nassert 104 of 208 rows contain 'shadow'\nassert 104 rows with 'shadow'\n\
+         assert-not sweep  icub\nl l l s\nassert sorted by d_z (ascending)\n\
+         G\nassert cell shadow-\nassert -dz9-kl\ng\nassert -dz2-kl\n\
+         PageDown\nassert -dz3-kl\nEnd\nassert -dz9-kl\nHome\nassert -dz2-kl\n\
+         /\nC-u\nEnter\nassert all 208 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n",
+        s(&grid)
+    );
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+}

@@ -19,6 +19,7 @@ use crate::tui::workbench::Workbench;
 
 const EXPORT: u8 = 0;
 const OPEN_SWEEP: u8 = 1;
+const FILTER: u8 = 2;
 
 /// Column headers; from index 3 on, the columns are numbers that can be charted.
 const COLUMNS: [&str; 12] = [
@@ -44,6 +45,10 @@ pub struct ResultsScreen {
     descending: bool,
     sorted_by: Option<usize>,
     table: TableState,
+    /// Rows shown only when their source, hand or model contains this (lower case).
+    filter: String,
+    /// Table rows visible at the last draw, for paging.
+    page: usize,
 }
 
 /// One table row: where it came from and its numbers.
@@ -95,6 +100,12 @@ impl ResultsScreen {
         ),
         ("s", "sort by the chosen column (again: reverse)"),
         ("j/k, ↓/↑", "move in the table"),
+        ("PgDn/PgUp", "a page down or up"),
+        ("g/G, Home/End", "the first or last row"),
+        (
+            "/",
+            "filter rows by source, hand or model (empty: all rows)",
+        ),
         ("o", "open a sweep's results folder"),
         ("x", "export the table to CSV"),
     ];
@@ -111,6 +122,10 @@ impl ResultsScreen {
                 },
                 run: (i < wb.runs.len()).then_some(i),
                 cell: c,
+            })
+            .filter(|r| {
+                self.filter.is_empty()
+                    || (0..3).any(|c| text(r, c).to_lowercase().contains(&self.filter))
             })
             .collect();
         if let Some(col) = self.sorted_by {
@@ -171,6 +186,18 @@ impl ResultsScreen {
             }
             KeyCode::Char('j') | KeyCode::Down => self.table.select_next(),
             KeyCode::Char('k') | KeyCode::Up => self.table.select_previous(),
+            KeyCode::PageDown => self.table.scroll_down_by(self.page.max(1) as u16),
+            KeyCode::PageUp => self.table.scroll_up_by(self.page.max(1) as u16),
+            KeyCode::Char('g') | KeyCode::Home => self.table.select_first(),
+            KeyCode::Char('G') | KeyCode::End => self.table.select_last(),
+            KeyCode::Char('/') => {
+                return Action::Prompt {
+                    id: FILTER,
+                    title: "Show rows whose source, hand or model contains (empty: all)".into(),
+                    value: self.filter.clone(),
+                    paths: false,
+                }
+            }
             KeyCode::Char('x') => {
                 return Action::Prompt {
                     id: EXPORT,
@@ -240,6 +267,21 @@ impl ResultsScreen {
                     Err(e) => Action::Error(format!("cannot write {}: {e}", target.display())),
                 }
             }
+            FILTER => {
+                self.filter = value.trim().to_lowercase();
+                self.table.select(None);
+                let cells = Self::cells(wb);
+                let shown = self.rows(wb, &cells).len();
+                if self.filter.is_empty() {
+                    Action::Info(format!("all {shown} rows shown"))
+                } else {
+                    Action::Info(format!(
+                        "{shown} of {} rows contain '{}'",
+                        cells.len(),
+                        self.filter
+                    ))
+                }
+            }
             OPEN_SWEEP => match wb.open_sweep(&path) {
                 Ok(n) => Action::Info(format!("opened {} cells of {}", n, path.display())),
                 Err(e) => Action::Error(e),
@@ -267,15 +309,26 @@ impl ResultsScreen {
             .iter()
             .map(|r| Row::new((0..COLUMNS.len()).map(|c| text(r, c))))
             .collect();
+        let filtered = if self.filter.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "· {} rows with '{}' (/ to change) ",
+                rows.len(),
+                self.filter
+            )
+        };
+        // Bordered, one header line: what remains is the page.
+        self.page = usize::from(top.height.saturating_sub(3));
         let title = match &wb.sweep {
             Some((dir, s)) => format!(
-                " {} run(s) of this session · sweep {} ({} cells) · smoothness: mean degrees ",
+                " {} run(s) of this session · sweep {} ({} cells) {filtered}· smoothness: mean degrees ",
                 wb.runs.len(),
                 short_path(dir),
                 s.len()
             ),
             None => format!(
-                " {} run(s) of this session (o opens a sweep) · smoothness: mean degrees ",
+                " {} run(s) of this session (o opens a sweep) {filtered}· smoothness: mean degrees ",
                 wb.runs.len()
             ),
         };
