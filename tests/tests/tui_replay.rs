@@ -485,3 +485,26 @@ fn results_page_jump_and_filter_a_sweep() {
     let o = replay(dir.path(), &script, "120x40", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn dataset_lists_scroll_one_at_a_time_and_stop_at_their_end() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A file with 13 problems, one per line, for the problems panel.
+    let mut bad = String::from("object,grasp,hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n");
+    for k in 0..13 {
+        bad.push_str(&format!("1,1,{},0,0,0,0,0,0,0,0\n", 100 + k));
+    }
+    let file = dir.path().join("bad.csv");
+    std::fs::write(&file, bad).expect("write");
+    let j30 = vec!["j"; 30].join(" ");
+    let script = format!(
+        "assert ▸ Grasps per object\n{j30}\n\
+         assert Yellow Box Large Side\nassert-not Ball Medium\nassert hand_finger\n\
+         l\nassert j/k scroll the grasp types\nl\nassert ▸ Joint ranges\n{j30}\nassert pinky\n\
+         o\nC-u\ntype {}\nEnter\nwait\nassert could not be loaded\n\
+         l\nassert ▸ \nassert (1..\n{j30}\nassert ..13 of 13, h/l\nassert angle 112\nassert-not angle 100 \n",
+        s(&file)
+    );
+    let o = replay(dir.path(), &script, "80x24", &[]);
+    assert_ok(&o);
+}

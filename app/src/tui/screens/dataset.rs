@@ -16,10 +16,18 @@ use crate::tui::workbench::Workbench;
 
 const OPEN: u8 = 0;
 
+/// The screen's scrollable lists, in `h`/`l` order.
+const LISTS: [&str; 4] = ["objects", "grasp types", "joints", "problems"];
+
 /// Dataset screen state.
 #[derive(Debug, Default)]
 pub struct DatasetScreen {
-    scroll: usize,
+    /// The list `j`/`k` scroll (an index into [`LISTS`]).
+    focus: usize,
+    /// First line shown, per list.
+    scroll: [usize; 4],
+    /// The largest useful scroll per list at the last draw (lines beyond what fits).
+    max_scroll: std::cell::Cell<[usize; 4]>,
 }
 
 impl DatasetScreen {
@@ -27,7 +35,11 @@ impl DatasetScreen {
     pub const KEYS: KeyHelp = &[
         ("o", "open a dataset file (.csv, or a NumPy pair folder)"),
         ("b", "open the bundled dataset of the other hand"),
-        ("j/k, ↓/↑", "scroll the lists"),
+        (
+            "h/l, ←/→",
+            "choose the list to scroll: objects, grasp types, joints, problems",
+        ),
+        ("j/k, ↓/↑", "scroll the chosen list"),
         ("x", "clear the list of load problems"),
     ];
 
@@ -60,12 +72,21 @@ impl DatasetScreen {
                     crate::dataset::LoadOptions::default(),
                 )
             }
+            KeyCode::Char('l') | KeyCode::Right => {
+                self.focus = (self.focus + 1) % LISTS.len();
+                Action::Info(format!("j/k scroll the {}", LISTS[self.focus]))
+            }
+            KeyCode::Char('h') | KeyCode::Left => {
+                self.focus = (self.focus + LISTS.len() - 1) % LISTS.len();
+                Action::Info(format!("j/k scroll the {}", LISTS[self.focus]))
+            }
             KeyCode::Char('j') | KeyCode::Down => {
-                self.scroll += 1;
+                let max = self.max_scroll.get()[self.focus];
+                self.scroll[self.focus] = (self.scroll[self.focus] + 1).min(max);
                 Action::None
             }
             KeyCode::Char('k') | KeyCode::Up => {
-                self.scroll = self.scroll.saturating_sub(1);
+                self.scroll[self.focus] = self.scroll[self.focus].saturating_sub(1);
                 Action::None
             }
             KeyCode::Char('x') => {
@@ -93,7 +114,7 @@ impl DatasetScreen {
         loaded: Result<crate::dataset::Dataset, crate::dataset::DatasetError>,
     ) -> Result<String, String> {
         wb.adopt_dataset(path, loaded)?;
-        self.scroll = 0;
+        self.scroll = [0; 4];
         Ok(format!(
             "loaded {}: {} grasps of the {} hand",
             short_path(path),
@@ -144,14 +165,34 @@ impl DatasetScreen {
         let types_rows = s.grasp_types.iter().filter(|c| c.count > 0).count() as u16 + 2;
         let [objects, types] =
             Layout::vertical([Constraint::Min(0), Constraint::Length(types_rows)]).areas(left);
-        let counts = |items: &[crate::dataset::summary::LabelCount], area: Rect| {
+        // Each list's lines beyond what its box shows (bordered: two rows less).
+        let mut max_scroll = [0usize; 4];
+        let fits = |area: Rect| usize::from(area.height.saturating_sub(2));
+        let shown = |list: usize, len: usize, area: Rect, max: &mut [usize; 4]| {
+            max[list] = len.saturating_sub(fits(area));
+            self.scroll[list].min(max[list])
+        };
+        let title = |list: usize, text: String| {
+            if list == self.focus {
+                format!(" ▸ {}", text.trim_start())
+            } else {
+                text
+            }
+        };
+        let counts = |items: &[crate::dataset::summary::LabelCount], area: Rect, skip: usize| {
             let max = items.iter().map(|c| c.count).max().unwrap_or(1) as f64;
-            let name_w = 20usize;
-            let bar_w = (area.width as usize).saturating_sub(name_w + 8).max(1);
+            // Names whole (the longest is 21 characters); the bar takes what is left.
+            let name_w = items
+                .iter()
+                .map(|c| c.name.chars().count() + 1)
+                .max()
+                .unwrap_or(1)
+                .min((area.width as usize).saturating_sub(8));
+            let bar_w = (area.width as usize).saturating_sub(name_w + 7).max(1);
             items
                 .iter()
                 .filter(|c| c.count > 0)
-                .skip(self.scroll)
+                .skip(skip)
                 .map(|c| {
                     Line::from(vec![
                         format!("{:<name_w$.name_w$}", c.name).into(),
@@ -162,21 +203,26 @@ impl DatasetScreen {
                 .collect::<Vec<_>>()
         };
         let present = s.objects.iter().filter(|c| c.count > 0).count();
+        let skip = shown(0, present, objects, &mut max_scroll);
         f.render_widget(
-            Paragraph::new(counts(&s.objects, objects))
-                .block(Block::bordered().title(format!(" Grasps per object ({present} of 20) "))),
+            Paragraph::new(counts(&s.objects, objects, skip)).block(
+                Block::bordered().title(title(0, format!(" Grasps per object ({present} of 20) "))),
+            ),
             objects,
         );
+        let type_count = s.grasp_types.iter().filter(|c| c.count > 0).count();
+        let skip = shown(1, type_count, types, &mut max_scroll);
         f.render_widget(
-            Paragraph::new(counts(&s.grasp_types, types))
-                .block(Block::bordered().title(" Grasps per grasp type ")),
+            Paragraph::new(counts(&s.grasp_types, types, skip))
+                .block(Block::bordered().title(title(1, " Grasps per grasp type ".into()))),
             types,
         );
         let track_w = (right.width as usize).saturating_sub(16 + 18).max(4);
+        let skip = shown(2, s.joints.len(), right, &mut max_scroll);
         let joints: Vec<Line> = s
             .joints
             .iter()
-            .skip(self.scroll)
+            .skip(skip)
             .map(|j| {
                 Line::from(vec![
                     format!("{:<16.16}", j.name).into(),
@@ -186,25 +232,65 @@ impl DatasetScreen {
             })
             .collect();
         f.render_widget(
-            Paragraph::new(joints).block(
-                Block::bordered()
-                    .title(" Joint ranges, degrees (━ data min..max, ┃ mean, · joint limits) "),
-            ),
+            Paragraph::new(joints).block(Block::bordered().title(title(
+                2,
+                " Joint ranges, degrees (━ data min..max, ┃ mean, · joint limits) ".into(),
+            ))),
             right,
         );
         if let Some((path, lines)) = problems {
-            let text: Vec<Line> = lines.iter().map(|l| Line::from(l.clone())).collect();
+            // Whole problems scroll; a long one wraps over several rows, so the last scroll
+            // position is the first from which the rest fits.
+            let width = usize::from(errs.width.saturating_sub(2)).max(1);
+            let rows: Vec<usize> = lines
+                .iter()
+                .map(|l| l.chars().count().div_ceil(width).max(1))
+                .collect();
+            let room = fits(errs);
+            let fitting_from = |from: usize| {
+                let mut used = 0;
+                rows[from..]
+                    .iter()
+                    .take_while(|r| {
+                        used += **r;
+                        used <= room
+                    })
+                    .count()
+            };
+            max_scroll[3] = (0..rows.len())
+                .find(|&k| k + fitting_from(k) == rows.len())
+                .unwrap_or(0);
+            let skip = self.scroll[3].min(max_scroll[3]);
+            let text: Vec<Line> = lines
+                .iter()
+                .skip(skip)
+                .map(|l| Line::from(l.clone()))
+                .collect();
+            let more = if max_scroll[3] > 0 {
+                format!(
+                    "{}..{} of {}, h/l then j/k scroll, ",
+                    skip + 1,
+                    skip + fitting_from(skip).max(1),
+                    lines.len()
+                )
+            } else {
+                String::new()
+            };
             f.render_widget(
                 Paragraph::new(text).wrap(Wrap { trim: false }).block(
                     Block::bordered()
-                        .title(format!(
-                            " {} could not be loaded (x clears) ",
-                            short_path(path)
+                        .title(title(
+                            3,
+                            format!(
+                                " {} could not be loaded ({more}x clears) ",
+                                short_path(path)
+                            ),
                         ))
                         .light_red(),
                 ),
                 errs,
             );
         }
+        self.max_scroll.set(max_scroll);
     }
 }
