@@ -475,6 +475,7 @@ fn results_page_jump_and_filter_a_sweep() {
     let grid = repo_root().join("docs/results/study/grid");
     let script = format!(
         "4\no\nC-u\ntype {}\nEnter\nassert opened 208 cells\n\
+         assert ━ shadow m3-nearest-neighbour\nassert ━ icub original\nassert  m1-object-spread \n\
          /\ntype shadow\nEnter\nassert 104 of 208 rows contain 'shadow'\nassert 104 rows with 'shadow'\n\
          assert-not sweep  icub\nl l l s\nassert sorted by d_z (ascending)\n\
          G\nassert cell shadow-\nassert -dz9-kl\ng\nassert -dz2-kl\n\

@@ -24,6 +24,61 @@ pub const PALETTE: [Color; 10] = [
     Color::LightCyan,
 ];
 
+/// A model id as short as it can be while staying distinct: `metric1-object-spread` is
+/// `m1-object-spread`; other ids (`pca`, `original`, a user's metric) are kept.
+pub fn short_model(id: &str) -> String {
+    match id.strip_prefix("metric") {
+        Some(rest) if rest.starts_with(|c: char| c.is_ascii_digit()) => format!("m{rest}"),
+        _ => id.to_string(),
+    }
+}
+
+/// Split `area` into a chart and, to its right, a legend of `entries` (a mark and a name a
+/// line, in the entry's colour), so the legend never covers the data. No legend when the
+/// chart would be left narrower than `min_chart` columns or the entries do not fit in height.
+pub fn split_for_legend(
+    area: Rect,
+    entries: &[(String, Color)],
+    min_chart: u16,
+) -> (Rect, Option<Rect>) {
+    let longest = entries
+        .iter()
+        .map(|(n, _)| n.chars().count())
+        .max()
+        .unwrap_or(0) as u16;
+    let width = longest + 4; // mark, space, borders
+    let fits_height = entries.len() as u16 + 2 <= area.height;
+    if entries.is_empty() || !fits_height || area.width < min_chart + width {
+        return (area, None);
+    }
+    let chart = Rect::new(area.x, area.y, area.width - width, area.height);
+    let legend = Rect::new(
+        area.x + area.width - width,
+        area.y,
+        width,
+        (entries.len() as u16 + 2).min(area.height),
+    );
+    (chart, Some(legend))
+}
+
+/// Draw a legend made by [`split_for_legend`].
+pub fn draw_legend(f: &mut ratatui::Frame, area: Rect, entries: &[(String, Color)], mark: &str) {
+    let lines: Vec<ratatui::text::Line> = entries
+        .iter()
+        .map(|(name, c)| {
+            ratatui::text::Line::from(vec![
+                ratatui::text::Span::styled(format!("{mark} "), Style::new().fg(*c)),
+                ratatui::text::Span::styled(name.clone(), Style::new().fg(*c)),
+            ])
+        })
+        .collect();
+    f.render_widget(
+        ratatui::widgets::Paragraph::new(lines)
+            .block(ratatui::widgets::Block::bordered().title(" key ")),
+        area,
+    );
+}
+
 /// The style of a list row or table cell: reversed when it is the chosen one.
 pub fn highlight(chosen: bool) -> Style {
     if chosen {

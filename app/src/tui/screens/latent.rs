@@ -16,7 +16,7 @@ use nalgebra::DMatrix;
 use crate::eval::paths::{Algorithm, Outcome};
 use crate::model::Pca;
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::{colour, highlight};
+use crate::tui::widgets::{colour, draw_legend, highlight, split_for_legend};
 use crate::tui::workbench::Workbench;
 
 /// Latent screen state.
@@ -245,6 +245,18 @@ impl LatentScreen {
             "z1 × z2".to_string()
         };
         let selected = self.object;
+        // The key: each drawn path's algorithm in its colour, then the marks.
+        let mut entries: Vec<(String, Color)> = paths
+            .iter()
+            .map(|(k, _)| (Algorithm::ALL[*k].id().to_string(), PATH_COLOURS[*k]))
+            .collect();
+        entries.push(("S start grasp".into(), Color::LightGreen));
+        entries.push(("◆ cursor".into(), Color::Yellow));
+        entries.push(("chosen object".into(), Color::White));
+        let (plot, legend) = split_for_legend(plot, &entries, 30);
+        if let Some(l) = legend {
+            draw_legend(f, l, &entries, "•");
+        }
         f.render_widget(
             Canvas::default()
                 .block(Block::bordered().title(format!(

@@ -17,7 +17,7 @@ use synergy_hands::render::Frame as Image;
 use crate::eval::paths::Algorithm;
 use crate::tui::app::{Action, KeyHelp};
 use crate::tui::jobs::{self, Job, Kind, Output, RegraspRequest};
-use crate::tui::widgets::{colour, short_path, HalfBlockImage};
+use crate::tui::widgets::{colour, draw_legend, short_path, split_for_legend, HalfBlockImage};
 use crate::tui::workbench::Workbench;
 
 /// Frame size of renders: small enough to be quick, large enough to see the fingers.
@@ -205,21 +205,15 @@ impl RegraspScreen {
         } else {
             (lo - 1.0, lo + 1.0)
         };
-        let legend = g.ncols() <= 10;
         let datasets: Vec<Dataset> = series
             .iter()
             .enumerate()
             .map(|(j, s)| {
-                let d = Dataset::default()
+                Dataset::default()
                     .marker(Marker::Braille)
                     .graph_type(GraphType::Line)
                     .style(Style::default().fg(colour(j)))
-                    .data(s);
-                if legend {
-                    d.name(spec.joints[j].name)
-                } else {
-                    d
-                }
+                    .data(s)
             })
             .collect();
         // Where the replay failed, if it did: a red line at that control step (step k drives
@@ -233,7 +227,6 @@ impl RegraspScreen {
         if !marker.is_empty() {
             datasets.push(
                 Dataset::default()
-                    .name("replay failed")
                     .marker(Marker::Braille)
                     .graph_type(GraphType::Line)
                     .style(Style::default().fg(ratatui::style::Color::Red))
@@ -261,13 +254,18 @@ impl RegraspScreen {
                     .bounds([lo, hi])
                     .labels(vec![format!("{lo:.0}°"), format!("{hi:.0}°")]),
             );
-        // The joint legend is tall (one line per joint): show it whenever it fits beside the
-        // lines, and never for the Shadow hand's 21 joints.
-        let c = if legend {
-            c.hidden_legend_constraints((Constraint::Ratio(1, 3), Constraint::Ratio(9, 10)))
-        } else {
-            c.hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)))
-        };
+        // The joint key is tall (a line per joint): beside the lines, never over them, when
+        // the screen has the room.
+        let mut entries: Vec<(String, ratatui::style::Color)> = (0..g.ncols())
+            .map(|j| (spec.joints[j].name.to_string(), colour(j)))
+            .collect();
+        if !marker.is_empty() {
+            entries.push(("replay failed".into(), ratatui::style::Color::Red));
+        }
+        let (chart, key_area) = split_for_legend(chart, &entries, 40);
+        if let Some(k) = key_area {
+            draw_legend(f, k, &entries, "━");
+        }
         f.render_widget(c, chart);
 
         let [info, preview] =

@@ -14,7 +14,9 @@ use ratatui::Frame;
 use crate::eval::paths::Algorithm;
 use crate::sweep::CellResult;
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::{colour, highlight, short_path};
+use crate::tui::widgets::{
+    colour, draw_legend, highlight, short_model, short_path, split_for_legend,
+};
 use crate::tui::workbench::Workbench;
 
 const EXPORT: u8 = 0;
@@ -78,7 +80,7 @@ fn text(r: &ResultRow<'_>, column: usize) -> String {
     match column {
         0 => r.source.clone(),
         1 => r.cell.cell.hand.clone(),
-        2 => r.cell.cell.model.id().to_string(),
+        2 => short_model(r.cell.cell.model.id()),
         3 => r.cell.cell.dz.to_string(),
         4 => r.cell.cell.kl.to_string(),
         // The within-object variance decode(μ) keeps, and the collapse flag in words.
@@ -468,7 +470,11 @@ impl ResultsScreen {
             let Some(v) = value(r.cell, col) else {
                 continue;
             };
-            let name = format!("{} {}", r.cell.cell.hand, r.cell.cell.model.id());
+            let name = format!(
+                "{} {}",
+                r.cell.cell.hand,
+                short_model(r.cell.cell.model.id())
+            );
             let point = (r.cell.cell.dz as f64, v);
             match series.iter_mut().find(|(n, _)| *n == name) {
                 Some((_, pts)) => pts.push(point),
@@ -501,12 +507,20 @@ impl ResultsScreen {
             },
             hi + pad,
         );
+        let entries: Vec<(String, ratatui::style::Color)> = series
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| (name.clone(), colour(k)))
+            .collect();
+        let (area, legend) = split_for_legend(area, &entries, 30);
+        if let Some(l) = legend {
+            draw_legend(f, l, &entries, "━");
+        }
         let datasets: Vec<Dataset> = series
             .iter()
             .enumerate()
-            .map(|(k, (name, pts))| {
+            .map(|(k, (_, pts))| {
                 Dataset::default()
-                    .name(name.clone())
                     .marker(Marker::Braille)
                     .graph_type(if pts.len() > 1 {
                         GraphType::Line
