@@ -453,9 +453,11 @@ fn a_refused_value_keeps_its_prompt_open_and_the_next_keys_edit_it() {
     let dir = tempfile::tempdir().expect("tempdir");
     // "64,0" is refused; what is typed next goes into the prompt (it used to run as commands:
     // the "4" switched to the Results screen). Readline keys edit it: C-a, C-k, C-w.
-    let script = "3\nj j j j j j Enter\nC-u\ntype 64,0\nEnter\nassert hidden: '64,0' is not\n\
+    let script = "3\nj j j j j j Enter\nassert hidden: comma-separated positive widths\n\
+         C-u\ntype 64,0\nEnter\nassert hidden: '64,0' is not\n\
          assert 64,0\nC-w\ntype 48\nEnter\nassert-not Results (\nassert hidden   64,48\n\
-         k k k k Enter\nC-a\nC-k\ntype 40\nEnter\nassert epochs   40\n";
+         k k k k Enter\nassert epochs: a positive number of epochs\nC-a\nC-k\ntype 40\nEnter\n\
+         assert epochs   40\n";
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
 }

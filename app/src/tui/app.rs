@@ -274,7 +274,7 @@ impl App {
                 InputResult::Editing => self.popup = Some(Popup::Prompt { id, title, input }),
                 InputResult::Cancel => self.info("cancelled"),
                 InputResult::Submit => {
-                    let value = input.value.clone();
+                    let value = input.submitted();
                     let action = match self.tab {
                         Tab::Dataset => self.dataset.on_prompt(id, &value, &mut self.wb),
                         Tab::Metrics => self.metrics.on_prompt(id, &value, &mut self.wb),

@@ -153,6 +153,16 @@ pub struct TextInput {
     pub candidates: Vec<String>,
 }
 
+/// `~` or `~/…` with the home folder (`$HOME`) put in; anything else as it is.
+pub fn expand_home(text: &str) -> String {
+    match (text.strip_prefix('~'), std::env::var_os("HOME")) {
+        (Some(rest), Some(home)) if rest.is_empty() || rest.starts_with('/') => {
+            format!("{}{rest}", home.to_string_lossy().trim_end_matches('/'))
+        }
+        _ => text.to_string(),
+    }
+}
+
 /// What a key did to a text field.
 #[derive(Debug, PartialEq, Eq)]
 pub enum InputResult {
@@ -273,7 +283,35 @@ impl TextInput {
 
     /// Complete the path to the longest common prefix of the entries it starts; list them
     /// when several remain.
+    /// The text as the program takes it: for paths, a leading `~` is the home folder
+    /// (`$HOME`), as in a shell.
+    pub fn submitted(&self) -> String {
+        if self.paths {
+            expand_home(&self.value)
+        } else {
+            self.value.clone()
+        }
+    }
+
     fn complete(&mut self) {
+        // `~/…` completes in the home folder, and stays written as `~/…`.
+        if self.value == "~" {
+            self.value.push('/');
+        }
+        let home = expand_home("~");
+        if self.value.starts_with("~/") && home != "~" {
+            self.value = format!("{home}{}", &self.value[1..]);
+            self.complete_expanded();
+            if let Some(rest) = self.value.strip_prefix(home.as_str()) {
+                self.value = format!("~{rest}");
+            }
+            self.cursor = self.value.chars().count();
+            return;
+        }
+        self.complete_expanded();
+    }
+
+    fn complete_expanded(&mut self) {
         let (dir, stem) = match self.value.rfind('/') {
             Some(i) => (&self.value[..=i], &self.value[i + 1..]),
             None => ("", self.value.as_str()),
@@ -417,6 +455,22 @@ mod tests {
         t.handle(ctrl('z'));
         t.handle(alt('z'));
         assert_eq!(t.value, "beta=2");
+    }
+
+    #[test]
+    fn a_leading_tilde_is_the_home_folder_in_paths_only() {
+        let home = std::env::var("HOME").expect("HOME is set where tests run");
+        let home = home.trim_end_matches('/');
+        assert_eq!(expand_home("~/runs/a"), format!("{home}/runs/a"));
+        assert_eq!(expand_home("~"), home);
+        // Not a home folder: another user's, a tilde inside, a plain path.
+        assert_eq!(expand_home("~bob/x"), "~bob/x");
+        assert_eq!(expand_home("a/~/b"), "a/~/b");
+        assert_eq!(
+            TextInput::new("~/d.csv", true).submitted(),
+            format!("{home}/d.csv")
+        );
+        assert_eq!(TextInput::new("~/d.csv", false).submitted(), "~/d.csv");
     }
 
     #[test]

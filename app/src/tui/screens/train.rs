@@ -20,6 +20,18 @@ use crate::tui::workbench::Workbench;
 const FIELDS: [&str; 9] = [
     "model", "d_z", "epochs", "w_KL", "w_Dz", "w_Cz", "hidden", "lr", "seed",
 ];
+/// What each setting takes: shown in its prompt while editing, and in the refusal.
+const EXPECTED: [&str; 9] = [
+    "cvae or pca",
+    "a latent size in 1..=64",
+    "a positive number of epochs",
+    "a finite weight >= 0",
+    "a finite weight >= 0",
+    "a finite weight >= 0",
+    "comma-separated positive widths, like 64,64",
+    "a positive learning rate",
+    "a whole number >= 0",
+];
 const TERMS: [&str; 5] = ["MSE", "KL", "D_z", "C_z", "total"];
 
 /// Train screen state.
@@ -102,7 +114,7 @@ impl TrainScreen {
             KeyCode::Enter | KeyCode::Char('e') => {
                 return Action::Prompt {
                     id: self.field as u8,
-                    title: FIELDS[self.field].to_string(),
+                    title: format!("{}: {}", FIELDS[self.field], EXPECTED[self.field]),
                     value: self.value(self.field, wb),
                     paths: false,
                 }
@@ -135,11 +147,11 @@ impl TrainScreen {
         match id {
             1 => match v.parse::<usize>() {
                 Ok(n) if (1..=64).contains(&n) => wb.dz = n,
-                _ => return bad("a latent size in 1..=64"),
+                _ => return bad(EXPECTED[1]),
             },
             2 => match v.parse::<usize>() {
                 Ok(n) if n > 0 => c.epochs = n,
-                _ => return bad("a positive number of epochs"),
+                _ => return bad(EXPECTED[2]),
             },
             3..=5 => match float(v) {
                 Some(x) => match id {
@@ -147,7 +159,7 @@ impl TrainScreen {
                     4 => c.weights.dz = x,
                     _ => c.weights.cz = x,
                 },
-                None => return bad("a finite weight >= 0"),
+                None => return bad(EXPECTED[3]),
             },
             6 => match v
                 .split(',')
@@ -155,15 +167,15 @@ impl TrainScreen {
                 .collect::<Result<Vec<_>, _>>()
             {
                 Ok(h) if !h.is_empty() && !h.contains(&0) => c.hidden = h,
-                _ => return bad("comma-separated positive widths, like 64,64"),
+                _ => return bad(EXPECTED[6]),
             },
             7 => match v.parse::<f64>() {
                 Ok(x) if x > 0.0 && x.is_finite() => c.lr = x,
-                _ => return bad("a positive learning rate"),
+                _ => return bad(EXPECTED[7]),
             },
             8 => match v.parse::<u64>() {
                 Ok(s) => c.seed = s,
-                Err(_) => return bad("a whole number >= 0"),
+                Err(_) => return bad(EXPECTED[8]),
             },
             _ => {}
         }
