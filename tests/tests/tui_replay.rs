@@ -511,3 +511,28 @@ fn dataset_lists_scroll_one_at_a_time_and_stop_at_their_end() {
     let o = replay(dir.path(), &script, "80x24", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn the_mouse_opens_tabs_and_its_wheel_moves_in_lists() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let grid = repo_root().join("docs/results/study/grid");
+    // " 1 Dataset │ 2 Metrics │ 3 Train │ 4 Results …": column 14 is "2 Metrics", 11 the divider,
+    // 38 "4 Results".
+    let script = format!(
+        "click 14 0\nassert euclidean\nclick 11 0\nassert euclidean\nclick 38 0\nassert MSE°²\n\
+         o\nC-u\ntype {}\nEnter\nassert opened 208 cells\nassert j/k selects a row\n\
+         scroll down\nassert-not j/k selects a row\nassert cell icub-\n\
+         click 3 0\nassert Grasps per object\n",
+        s(&grid)
+    );
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+    // A bad mouse line names its line and what it takes.
+    let o = replay(dir.path(), "scroll sideways\n", "120x40", &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("`scroll` takes up or down"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -4,7 +4,9 @@
 
 use std::sync::mpsc::Sender;
 
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style, Stylize};
 use ratatui::text::{Line, Span};
@@ -36,6 +38,23 @@ pub enum Tab {
     Latent,
     /// Regrasp simulation and rendering.
     Regrasp,
+}
+
+/// The tab whose title is drawn at `column` of the tab bar (ratatui's `Tabs`: a space either
+/// side of each "N Title", a one-column divider between).
+fn tab_at(column: u16) -> Option<Tab> {
+    let mut x = 0u16;
+    for (i, t) in Tab::ALL.iter().enumerate() {
+        let width = format!("{} {}", i + 1, t.title()).chars().count() as u16 + 2;
+        if column < x + width {
+            return Some(*t);
+        }
+        x += width + 1;
+        if column < x {
+            return None; // the divider
+        }
+    }
+    None
 }
 
 impl Tab {
@@ -188,6 +207,24 @@ impl App {
     pub fn shutdown(&mut self) {
         if let Some(job) = &self.job {
             job.cancel();
+        }
+    }
+
+    /// Handle a mouse event: a click on a tab's title opens it; the wheel moves in the
+    /// screen's list as ↓/↑ do. Ignored while a popup is open (its keys stay the keyboard's).
+    pub fn handle_mouse(&mut self, event: MouseEvent) {
+        if self.popup.is_some() {
+            return;
+        }
+        match event.kind {
+            MouseEventKind::ScrollDown => self.handle_key(KeyEvent::from(KeyCode::Down)),
+            MouseEventKind::ScrollUp => self.handle_key(KeyEvent::from(KeyCode::Up)),
+            MouseEventKind::Down(MouseButton::Left) if event.row == 0 => {
+                if let Some(tab) = tab_at(event.column) {
+                    self.tab = tab;
+                }
+            }
+            _ => {}
         }
     }
 

@@ -18,7 +18,10 @@ pub mod workbench;
 
 use std::time::{Duration, Instant};
 
-use ratatui::crossterm::event::{self, Event, KeyEventKind};
+use ratatui::crossterm::event::{
+    self, DisableMouseCapture, EnableMouseCapture, Event, KeyEventKind,
+};
+use ratatui::crossterm::execute;
 
 pub use app::App;
 pub use workbench::Workbench;
@@ -32,9 +35,12 @@ const POLL: Duration = Duration::from_millis(25);
 /// job thread ends only that job (it is caught there), so the hook leaves the screen alone.
 pub fn run(mut app: App) -> std::io::Result<()> {
     let mut terminal = ratatui::try_init()?;
+    // Clicks and the wheel; released on every exit, as the raw mode is.
+    execute!(std::io::stdout(), EnableMouseCapture)?;
     let restore_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         if std::thread::current().name() == Some("main") {
+            let _ = execute!(std::io::stdout(), DisableMouseCapture);
             // ratatui's hook restores the terminal, then prints the panic as usual.
             restore_hook(info);
         } else {
@@ -43,7 +49,8 @@ pub fn run(mut app: App) -> std::io::Result<()> {
     }));
     let result = event_loop(&mut app, &mut terminal);
     app.shutdown();
-    let restored = ratatui::try_restore();
+    let released = execute!(std::io::stdout(), DisableMouseCapture);
+    let restored = ratatui::try_restore().and(released);
     result.and(restored)
 }
 
@@ -68,6 +75,7 @@ fn event_loop(app: &mut App, terminal: &mut ratatui::DefaultTerminal) -> std::io
             loop {
                 match event::read()? {
                     Event::Key(k) if k.kind != KeyEventKind::Release => app.handle_key(k),
+                    Event::Mouse(m) => app.handle_mouse(m),
                     Event::Resize(..) => {}
                     _ => {}
                 }

@@ -11,7 +11,8 @@
 //! - `timeout SECONDS`: the timeout of later `wait` and `wait-for` lines (default 600 s);
 //! - `assert TEXT` / `assert-not TEXT`: the screen must (not) contain TEXT;
 //! - `dump NAME`: write the screen to DIR/NAME.txt (DIR from `--dump`, else `.`);
-//! - `sleep MILLISECONDS`; `resize WxH` (20x5 to [`MAX_SIZE`]).
+//! - `sleep MILLISECONDS`; `resize WxH` (20x5 to [`MAX_SIZE`]);
+//! - `click COLUMN ROW` (a left click, 0-based cells), `scroll up|down [COLUMN ROW]` (the wheel).
 //!
 //! A line after the workbench has quit fails the script: it could not have run.
 
@@ -49,6 +50,8 @@ pub enum Step {
     Sleep(Duration),
     /// Change the terminal size.
     Resize(u16, u16),
+    /// A mouse event.
+    Mouse(ratatui::crossterm::event::MouseEvent),
 }
 
 /// A parsed script line.
@@ -157,6 +160,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
                 let (w, h) = parse_size(rest.trim()).map_err(at)?;
                 Step::Resize(w, h)
             }
+            "click" | "scroll" => Step::Mouse(parse_mouse(word, rest.trim()).map_err(at)?),
             _ => Step::Keys(
                 line.split_whitespace()
                     .map(keys::parse)
@@ -171,6 +175,45 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
         });
     }
     Ok(out)
+}
+
+/// A `click COLUMN ROW` or `scroll up|down [COLUMN ROW]` line as a mouse event.
+fn parse_mouse(word: &str, rest: &str) -> Result<ratatui::crossterm::event::MouseEvent, String> {
+    use ratatui::crossterm::event::{KeyModifiers, MouseButton, MouseEvent, MouseEventKind};
+    let mut parts = rest.split_whitespace();
+    let kind = if word == "click" {
+        MouseEventKind::Down(MouseButton::Left)
+    } else {
+        match parts.next() {
+            Some("up") => MouseEventKind::ScrollUp,
+            Some("down") => MouseEventKind::ScrollDown,
+            other => {
+                return Err(format!(
+                    "`scroll` takes up or down, then optionally COLUMN ROW; got '{}'",
+                    other.unwrap_or("")
+                ))
+            }
+        }
+    };
+    let cells: Vec<&str> = parts.collect();
+    let (column, row) = match (word, cells.as_slice()) {
+        ("scroll", []) => (0, 0),
+        (_, [c, r]) => match (c.parse::<u16>(), r.parse::<u16>()) {
+            (Ok(c), Ok(r)) => (c, r),
+            _ => return Err(format!("`{word}` takes whole cell numbers, got '{rest}'")),
+        },
+        _ => {
+            return Err(format!(
+                "`{word}` takes COLUMN ROW (0-based cells), got '{rest}'"
+            ))
+        }
+    };
+    Ok(MouseEvent {
+        kind,
+        column,
+        row,
+        modifiers: KeyModifiers::NONE,
+    })
 }
 
 /// The screen as text, one line per row (trailing spaces kept off).
@@ -317,6 +360,10 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
             }
             Step::Resize(w, h) => {
                 t.backend_mut().resize(*w, *h);
+                draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+            }
+            Step::Mouse(m) => {
+                app.handle_mouse(*m);
                 draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
             }
         }
