@@ -165,6 +165,54 @@ fn main() {
         median(latency),
         sorted[sorted.len() - 1]
     );
+    // A job's result to the frame that shows it: `b` loads the other hand's bundled dataset
+    // on the job thread; the loop below is the event loop's (tick, draw on news, else poll
+    // every 25 ms). Timed: the key to the first frame showing the loaded data, and the same
+    // load done directly (its own cost), so the difference is what the loop adds.
+    let mut shown = Vec::new();
+    let mut direct = Vec::new();
+    for k in 0..6 {
+        press(&mut app, "1");
+        let (hand, path) = if k % 2 == 0 {
+            (
+                "Shadow · N=438",
+                synergy::dataset::bundled(synergy_hands::HandKind::Shadow),
+            )
+        } else {
+            (
+                "iCub · N=536",
+                synergy::dataset::bundled(synergy_hands::HandKind::ICub),
+            )
+        };
+        let t0 = Instant::now();
+        let _ = black_box(synergy::dataset::load(&path, &Default::default()));
+        direct.push(t0.elapsed().as_secs_f64() * 1e3);
+        let t0 = Instant::now();
+        app.handle_key(key('b'));
+        loop {
+            if app.tick() {
+                t.draw(|f| app.draw(f)).expect("draw");
+                let text: String = t
+                    .backend()
+                    .buffer()
+                    .content()
+                    .iter()
+                    .map(|c| c.symbol())
+                    .collect();
+                if text.contains(hand) {
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(25));
+        }
+        shown.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    println!(
+        "job result to frame (`b` loads the other bundled dataset, 200×50): key to the frame showing it median {:.1} ms; the load alone {:.1} ms; the loop adds {:.1} ms (poll 25 ms)",
+        median(shown.clone()),
+        median(direct.clone()),
+        median(shown) - median(direct)
+    );
     println!(
         "startup to first frame, in process (dataset + plugins + first 200×50 frame): median {:.1} ms of {} (target < 200 ms)",
         median(startup.clone()),
