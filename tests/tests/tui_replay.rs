@@ -114,7 +114,7 @@ fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
     // G is computed off the UI thread: `wait` lets it arrive before an assertion reads it,
     // and a plugin that takes 3 s (fault 7) leaves the keys working meanwhile.
     let script = "2\nassert Libraries that failed to load\nassert not_a_library\n\
-         j j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\nassert alpha        2\n\
+         j j\nassert m1-object-spread\nEnter\nC-u\ntype 2\nEnter\nassert alpha        2\n\
          wait\ndump metric1\nEnter\nC-u\ntype -5\nEnter\nassert is outside 0..=1000000\nEsc\n\
          + +\nassert d_z = 5\nwait\nassert SPD: yes\n\
          k\nassert test-faulty\nEnter\nC-u\ntype 1\nEnter\n\
@@ -385,7 +385,8 @@ fn a_plugin_file_replaced_with_cp_is_seen_on_reload_and_nothing_crashes() {
     };
     let script = "2\nwait\nassert template-scaled-identity\ndump before\nsleep 1500\n\
                   r\nwait\nassert test-faulty\nassert plugin(s) loaded, 0 failed\ndump after\nq\n";
-    let o = replay(dir.path(), script, "120x40", &["--plugins", s(&user)]);
+    // Wide enough for the file column (it is left out when the names need the room).
+    let o = replay(dir.path(), script, "200x50", &["--plugins", s(&user)]);
     watcher.join().expect("watcher");
     assert_ok(&o);
     let after = screen(dir.path(), "after");
@@ -465,7 +466,7 @@ fn a_refused_value_keeps_its_prompt_open_and_the_next_keys_edit_it() {
 #[test]
 fn edited_parameters_survive_a_plugin_reload() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let script = "2\nj j\nassert metric1-object-spread\nEnter\nC-u\ntype 2\nEnter\n\
+    let script = "2\nj j\nassert m1-object-spread\nEnter\nC-u\ntype 2\nEnter\n\
          assert alpha        2\nr\nwait\nassert plugin(s) loaded\nassert alpha        2\n";
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
@@ -535,4 +536,17 @@ fn the_mouse_opens_tabs_and_its_wheel_moves_in_lists() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn a_9_by_9_g_is_printed_as_the_width_allows_and_never_wrapped() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Metric 1 at d_z = 9: at 80×24 its eigenvalues stand for it; at 120×40 one decimal fits;
+    // names stay whole and distinct either way.
+    let script = "2\nj\nwait\n+ + + + + + +\nwait\nassert d_z = 9\nassert m1-object-spread \n\
+         assert m3-nearest-neighbour \nassert G is 9×9: too wide to print here\nassert eigenvalues\n\
+         resize 120x40\nassert-not too wide\nassert   0.4  0.2  0.2  0.2  0.2  0.2  0.2  0.2  0.2\n\
+         assert SPD: yes\n";
+    let o = replay(dir.path(), script, "80x24", &[]);
+    assert_ok(&o);
 }

@@ -10,7 +10,7 @@ use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
 use ratatui::Frame;
 
 use crate::tui::app::{Action, KeyHelp};
-use crate::tui::widgets::{highlight, short_path};
+use crate::tui::widgets::{highlight, short_model, short_path};
 use crate::tui::workbench::{MetricPreview, Workbench};
 
 const EDIT: u8 = 0;
@@ -231,39 +231,71 @@ impl MetricsScreen {
                 } else {
                     format!(" · hides {}", hidden.join(", "))
                 };
-                format!(" {} · {}{hides} ", p.description, short_path(&p.path))
+                format!(
+                    " {}: {} · {}{hides} ",
+                    p.name,
+                    p.description,
+                    short_path(&p.path)
+                )
             }
         };
-        let mut rows = vec![Row::new(vec![
+        // Names whole (abbreviated: m1-object-spread); the file column goes first when the
+        // list is narrow (the selected one's path is in the bottom line anyway).
+        let mut entries = vec![(
             "euclidean".to_string(),
-            "builtin".into(),
-            "G = I".into(),
-        ])];
+            "builtin".to_string(),
+            "G = I".to_string(),
+        )];
         for p in &wb.discovery.plugins {
-            rows.push(Row::new(vec![
-                p.name.clone(),
+            entries.push((
+                short_model(&p.name),
                 p.version.clone(),
                 p.path
                     .file_name()
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default(),
-            ]));
+            ));
         }
-        let rows: Vec<Row> = rows
+        let inner = usize::from(list.width.saturating_sub(2));
+        let longest = entries
+            .iter()
+            .map(|e| e.0.chars().count())
+            .max()
+            .unwrap_or(6);
+        let name_w = (longest + 1).min(inner.saturating_sub(9)).max(6);
+        let file_w = entries
+            .iter()
+            .map(|e| e.2.chars().count())
+            .max()
+            .unwrap_or(0);
+        let with_file = inner >= name_w + 9 + file_w;
+        let rows: Vec<Row> = entries
             .into_iter()
             .enumerate()
-            .map(|(i, r)| r.style(highlight(i == wb.metric)))
+            .map(|(i, (name, version, file))| {
+                let cells = if with_file {
+                    vec![name, version, file]
+                } else {
+                    vec![name, version]
+                };
+                Row::new(cells).style(highlight(i == wb.metric))
+            })
             .collect();
+        let header = if with_file {
+            vec!["metric", "version", "file"]
+        } else {
+            vec!["metric", "version"]
+        };
         f.render_widget(
             Table::new(
                 rows,
                 [
-                    Constraint::Percentage(45),
+                    Constraint::Length(name_w as u16),
                     Constraint::Length(8),
                     Constraint::Min(0),
                 ],
             )
-            .header(Row::new(vec!["metric", "version", "file"]).bold())
+            .header(Row::new(header).bold())
             .block(
                 Block::bordered()
                     .title(" Metrics (the highlighted one trains) ")
@@ -339,11 +371,34 @@ impl MetricsScreen {
         if let Some(p) = self.preview.as_ref().filter(|_| self.pending.is_none()) {
             match &p.g {
                 Ok(g) => {
-                    for r in 0..g.nrows() {
-                        let cells: Vec<String> = (0..g.ncols())
-                            .map(|c| format!("{:>8.3}", g[(r, c)]))
-                            .collect();
-                        lines.push(Line::from(cells.join(" ")));
+                    // As many decimals as the width allows, never a wrapped row: at 80×24 a
+                    // 9×9 G shows one decimal; narrower still, its eigenvalues stand for it.
+                    let inner = usize::from(gview.width.saturating_sub(2));
+                    let cell = inner / g.ncols().max(1);
+                    let decimals = match cell {
+                        9.. => Some(3),
+                        7..=8 => Some(2),
+                        5..=6 => Some(1),
+                        _ => None,
+                    };
+                    match decimals {
+                        Some(d) => {
+                            let w = 2 * d + 3; // 9, 7 or 5 columns: a space at least
+                            for r in 0..g.nrows() {
+                                let cells: String = (0..g.ncols())
+                                    .map(|c| format!("{:>w$.d$}", g[(r, c)]))
+                                    .collect();
+                                lines.push(Line::from(cells));
+                            }
+                        }
+                        None => lines.push(Line::from(
+                            format!(
+                                "G is {0}×{0}: too wide to print here (widen the terminal); \
+                                 its eigenvalues:",
+                                g.nrows()
+                            )
+                            .dark_gray(),
+                        )),
                     }
                     let eig: Vec<String> =
                         p.eigenvalues.iter().map(|e| format!("{e:.4}")).collect();
