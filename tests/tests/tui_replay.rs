@@ -550,3 +550,39 @@ fn a_9_by_9_g_is_printed_as_the_width_allows_and_never_wrapped() {
     let o = replay(dir.path(), script, "80x24", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn a_run_of_an_earlier_session_opens_as_a_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let runs = dir.path().join("runs");
+    let model = runs.join("run-7-pca");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--out",
+        s(&model),
+        "--model",
+        "pca",
+        "--dz",
+        "3",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let script = format!(
+        "4\nm\nC-u\ntype {}\nEnter\nwait\nassert opened run 7 from\nassert run 7\n\
+         m\nC-u\ntype {}\nEnter\nassert is open already, as run 7\nEsc\n\
+         m\nC-u\ntype {}\nEnter\nwait\nassert cannot read the model manifest\n\
+         5\nassert Run 7 codes\n",
+        s(&model),
+        s(&model),
+        s(dir.path())
+    );
+    let o = replay(
+        dir.path(),
+        &script,
+        "120x40",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_ok(&o);
+}

@@ -455,6 +455,20 @@ impl App {
                 self.train.on_finished();
                 self.info(text);
             }
+            Ok(Output::Opened(run)) => {
+                let text = format!(
+                    "opened run {} from {}: reconstruction MSE {:.2} deg², evaluated anew in {:.1} s",
+                    run.id,
+                    super::widgets::short_path(&run.dir),
+                    run.evaluation.reconstruction.mse_deg2,
+                    elapsed.as_secs_f64()
+                );
+                self.wb.runs.push(*run);
+                self.wb.current_run = Some(self.wb.runs.len() - 1);
+                self.wb.pair = None;
+                self.latent.reset();
+                self.info(text);
+            }
             Ok(Output::Dataset { path, loaded }) => {
                 match self.dataset.on_loaded(&mut self.wb, &path, *loaded) {
                     Ok(text) => self.info(text),

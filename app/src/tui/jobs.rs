@@ -41,6 +41,8 @@ pub enum Output {
     },
     /// A trained and evaluated model.
     Run(Box<Run>),
+    /// A model folder of an earlier session, read and evaluated anew.
+    Opened(Box<Run>),
     /// A replayed regrasp.
     Simulated {
         /// How it ended, with its measurements.
@@ -250,6 +252,68 @@ pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Resu
         metric: req.metric.name(),
         config: req.config,
         data: req.data,
+        model: Arc::new(trained),
+        evaluation,
+        codes,
+        seconds: started.elapsed().as_secs_f64(),
+    })))
+}
+
+/// Open a model folder written earlier (by `synergy train` or a TUI session): read and check
+/// it, take its dataset (the workbench's when it is the same file content, else the file the
+/// manifest names, which must still hash the same), evaluate it as a run of this session.
+pub fn open_run(
+    dir: PathBuf,
+    id: usize,
+    current: Arc<Dataset>,
+    tx: &Sender<Message>,
+) -> Result<Output, String> {
+    let started = Instant::now();
+    let _ = tx.send(Message::Phase("reading the model".into()));
+    let trained = crate::model::checkpoint::TrainedModel::load(&dir)?;
+    let record = &trained.manifest.dataset;
+    let data = if current.content_hash() == record.sha256 {
+        current
+    } else {
+        let file = PathBuf::from(&record.file);
+        let ds = crate::dataset::load(&file, &Default::default()).map_err(|e| {
+            format!(
+                "the run was trained on {}, which cannot be read now ({} problem(s)): load that                  dataset first",
+                file.display(),
+                e.problems.len()
+            )
+        })?;
+        if ds.content_hash() != record.sha256 {
+            return Err(format!(
+                "the run was trained on {}, which has changed since: its SHA-256 is {}…, the                  manifest's {}…",
+                file.display(),
+                &ds.content_hash()[..12],
+                &record.sha256[..12.min(record.sha256.len())]
+            ));
+        }
+        Arc::new(ds)
+    };
+    let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
+    let evaluation = evaluate(&trained, &data, &EvalSettings::default())?;
+    let codes: DMatrix<f64> = trained.encode_dataset(&data)?.mu;
+    let m = &trained.manifest;
+    let kind = if m.kind == "pca" {
+        ModelKind::Pca
+    } else {
+        ModelKind::Cvae
+    };
+    let metric = m
+        .metric
+        .as_ref()
+        .map_or_else(|| "euclidean".to_string(), |r| r.name.clone());
+    let config = m.training.clone().unwrap_or_default();
+    Ok(Output::Opened(Box::new(Run {
+        id,
+        dir,
+        kind,
+        metric,
+        config,
+        data,
         model: Arc::new(trained),
         evaluation,
         codes,

@@ -170,7 +170,7 @@ impl RegraspScreen {
                 self.rendered = Some((key, verdict, frames, files));
                 text
             }
-            Output::Run(_) | Output::Dataset { .. } => String::new(),
+            Output::Run(_) | Output::Opened(_) | Output::Dataset { .. } => String::new(),
         }
     }
 

@@ -22,6 +22,7 @@ use crate::tui::workbench::Workbench;
 const EXPORT: u8 = 0;
 const OPEN_SWEEP: u8 = 1;
 const FILTER: u8 = 2;
+const OPEN_RUN: u8 = 3;
 
 /// Column headers; from index 3 on, the columns are numbers that can be charted.
 const COLUMNS: [&str; 12] = [
@@ -109,6 +110,10 @@ impl ResultsScreen {
             "filter rows by source, hand or model (empty: all rows)",
         ),
         ("o", "open a sweep's results folder"),
+        (
+            "m",
+            "open a model folder of an earlier session (run-N-…) as a run",
+        ),
         ("x", "export the table to CSV"),
     ];
 
@@ -192,6 +197,14 @@ impl ResultsScreen {
             KeyCode::PageUp => self.table.scroll_up_by(self.page.max(1) as u16),
             KeyCode::Char('g') | KeyCode::Home => self.table.select_first(),
             KeyCode::Char('G') | KeyCode::End => self.table.select_last(),
+            KeyCode::Char('m') => {
+                return Action::Prompt {
+                    id: OPEN_RUN,
+                    title: "Open a model folder (run-N-…, or any synergy train --out)".into(),
+                    value: format!("{}/", short_path(&wb.out_dir)),
+                    paths: true,
+                }
+            }
             KeyCode::Char('/') => {
                 return Action::Prompt {
                     id: FILTER,
@@ -267,6 +280,30 @@ impl ResultsScreen {
                         target.display()
                     )),
                     Err(e) => Action::Error(format!("cannot write {}: {e}", target.display())),
+                }
+            }
+            OPEN_RUN if value.trim().is_empty() => Action::Info("no folder given".into()),
+            OPEN_RUN => {
+                if let Some(open) = wb.runs.iter().find(|r| r.dir == path) {
+                    return Action::Error(format!(
+                        "{} is open already, as run {}",
+                        path.display(),
+                        open.id
+                    ));
+                }
+                // The folder's own number when it has one (run-N-…), else the next free one.
+                let id = path
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .and_then(|n| n.strip_prefix("run-"))
+                    .and_then(|n| n.split('-').next())
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .unwrap_or_else(|| wb.runs.iter().map(|r| r.id).max().unwrap_or(0) + 1);
+                let current = std::sync::Arc::clone(&wb.data.dataset);
+                Action::Start {
+                    kind: crate::tui::jobs::Kind::Load,
+                    label: format!("opening {}", short_path(&path)),
+                    work: Box::new(move |tx, _| crate::tui::jobs::open_run(path, id, current, tx)),
                 }
             }
             FILTER => {
