@@ -1,5 +1,6 @@
-//! Frames per second of off-screen rendering (render + PNG write) for a 9-step regrasp
-//! sequence at 640×480 per quality setting, beside the Python `mujoco` package's `Renderer`
+//! Frames per second of off-screen rendering for a 9-step sequence at 640×480 per quality
+//! setting (render alone; render + PNG encoded on every core; one scene and OSMesa context per
+//! core), beside the Python `mujoco` package's `Renderer`
 //! (MUJOCO_GL=osmesa) on the same scene (the same MJCF text, the same joint angles) when `$SYNERGY_BENCH_PYTHON` (default `python3`) can
 //! import mujoco; and `mj_step` per second of each hand's scene.
 //!
@@ -75,6 +76,40 @@ fn model_joints(hand: HandKind, degrees: &[f64]) -> Vec<(String, f64)> {
     }
 }
 
+/// Frames per second rendering the sequence on every core at once, one simulation and one
+/// OSMesa context per thread (frames of a posture sequence are independent), PNG included.
+fn ours_parallel(hand: HandKind, quality: Quality, dir: &std::path::Path) -> f64 {
+    let seq = sequence(hand);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // Every thread sets up its scene and context and renders its share once before the clock
+    // starts (the barrier), as the single-context figures exclude set-up too.
+    let barrier = std::sync::Barrier::new(threads + 1);
+    std::thread::scope(|scope| {
+        for t in 0..threads {
+            let (seq, barrier) = (&seq, &barrier);
+            scope.spawn(move || {
+                let mut sim = Simulation::hand(hand, quality).expect("scene");
+                let mut r = Renderer::new(&sim, 640, 480).expect("renderer");
+                for round in 0..=ROUNDS {
+                    if round == 1 {
+                        barrier.wait();
+                    }
+                    for (k, p) in seq.iter().enumerate().skip(t).step_by(threads) {
+                        sim.set_posture(hand, p).expect("posture");
+                        let frame = r.render(&mut sim).expect("frame");
+                        frame.save_png(&dir.join(format!("q{k}.png"))).expect("png");
+                    }
+                }
+                barrier.wait();
+            });
+        }
+        barrier.wait();
+        let start = Instant::now();
+        barrier.wait();
+        (STEPS * ROUNDS) as f64 / start.elapsed().as_secs_f64()
+    })
+}
+
 fn python_fps(hand: HandKind, quality: Quality, dir: &std::path::Path) -> Result<f64, String> {
     let python = std::env::var("SYNERGY_BENCH_PYTHON").unwrap_or_else(|_| "python3".into());
     let xml = dir.join("scene.xml");
@@ -135,8 +170,15 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     println!("9-step sequence at 640×480, {ROUNDS} timed rounds; fps = frames per second\n");
     println!(
-        "{:<7} {:<8} {:>11} {:>15} {:>15} {:>8}",
-        "hand", "quality", "render fps", "render+PNG fps", "Python fps", "ratio"
+        "{:<7} {:<8} {:>11} {:>15} {:>15} {:>15} {:>8} {:>8}",
+        "hand",
+        "quality",
+        "render fps",
+        "render+PNG fps",
+        "parallel fps",
+        "Python fps",
+        "ratio",
+        "parallel"
     );
     for hand in HandKind::ALL {
         for (q, name) in [
@@ -145,15 +187,20 @@ fn main() {
             (Quality::High, "high"),
         ] {
             let (render, export) = ours(hand, q, &dir);
-            let (py, ratio) = match python_fps(hand, q, &dir) {
-                Ok(p) => (format!("{p:.1}"), format!("{:.2}", export / p)),
+            let parallel = ours_parallel(hand, q, &dir);
+            let (py, ratio, pratio) = match python_fps(hand, q, &dir) {
+                Ok(p) => (
+                    format!("{p:.1}"),
+                    format!("{:.2}", export / p),
+                    format!("{:.2}", parallel / p),
+                ),
                 Err(e) => {
                     eprintln!("Python peer skipped: {e}");
-                    ("—".into(), "—".into())
+                    ("—".into(), "—".into(), "—".into())
                 }
             };
             println!(
-                "{:<7} {:<8} {render:>11.1} {export:>15.1} {py:>15} {ratio:>8}",
+                "{:<7} {:<8} {render:>11.1} {export:>15.1} {parallel:>15.1} {py:>15} {ratio:>8} {pratio:>8}",
                 hand.id(),
                 name
             );
