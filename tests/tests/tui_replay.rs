@@ -483,7 +483,9 @@ fn results_page_jump_and_filter_a_sweep() {
          assert-not sweep  icub\nl l l s\nassert sorted by d_z (ascending)\n\
          G\nassert cell shadow-\nassert -dz9-kl\ng\nassert -dz2-kl\n\
          PageDown\nassert -dz3-kl\nEnd\nassert -dz9-kl\nHome\nassert -dz2-kl\n\
-         /\nC-u\nEnter\nassert all 208 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n",
+         /\nC-u\nEnter\nassert all 208 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n\
+         /\ntype a-filter-long-enough-to-need-two-rows-of-the-status-line-at-120-columns-so-that-it-wraps-onto-a-second-row-end\nEnter\n\
+         assert onto-a-second-row-end'\n",
         s(&grid)
     );
     let o = replay(dir.path(), &script, "120x40", &[]);

@@ -498,10 +498,13 @@ impl App {
             );
             return;
         }
+        // The status line wraps onto up to three rows rather than cut a folder name off.
+        let status_chars: usize = self.status_spans().iter().map(|s| s.width()).sum();
+        let status_rows = status_chars.div_ceil(usize::from(area.width)).clamp(1, 3) as u16;
         let [tabs, body, status] = Layout::vertical([
             Constraint::Length(1),
             Constraint::Min(0),
-            Constraint::Length(1),
+            Constraint::Length(status_rows),
         ])
         .areas(area);
         self.draw_tabs(f, tabs);
@@ -591,6 +594,14 @@ impl App {
     }
 
     fn draw_status(&self, f: &mut Frame, area: Rect) {
+        f.render_widget(
+            Paragraph::new(Line::from(self.status_spans())).wrap(Wrap { trim: false }),
+            area,
+        );
+    }
+
+    /// The status line: the running job's phase and progress, then the last message.
+    fn status_spans(&self) -> Vec<Span<'static>> {
         let mut spans = Vec::new();
         if let Some(job) = &self.job {
             let progress = match job.progress {
@@ -620,7 +631,7 @@ impl App {
             };
             spans.push(Span::styled(text.clone(), style));
         }
-        f.render_widget(Line::from(spans), area);
+        spans
     }
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {

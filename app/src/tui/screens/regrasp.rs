@@ -20,8 +20,9 @@ use crate::tui::jobs::{self, Job, Kind, Output, RegraspRequest};
 use crate::tui::widgets::{colour, draw_legend, short_path, split_for_legend, HalfBlockImage};
 use crate::tui::workbench::Workbench;
 
-/// Frame size of renders: small enough to be quick, large enough to see the fingers.
-const RENDER_SIZE: (u32, u32) = (320, 240);
+/// Frame size of renders: the CLI's default, so a TUI render is as good as `synergy render`
+/// (10 frames of the real Shadow hand take about 0.3 s at this quality).
+const RENDER_SIZE: (u32, u32) = (640, 480);
 
 /// Which path a result belongs to: (run, a, b, algorithm).
 type PathKey = (usize, usize, usize, Algorithm);
@@ -286,16 +287,17 @@ impl RegraspScreen {
                 } else {
                     Line::from(text.light_red().bold())
                 });
-                let fingers: Vec<String> =
-                    steps.iter().map(|s| s.min_fingers.to_string()).collect();
-                lines.push(Line::from(format!(
-                    "fingers in contact per step: {}",
-                    fingers.join(" ")
-                )));
                 let m = &verdict.measures;
                 lines.push(Line::from(format!(
                     "goal {:.1}° RMS away at the end (tolerance {DEFAULT_GOAL_TOLERANCE_DEG}°), start jump {:.1}°",
                     m.goal_error_deg_rms, m.start_jump_deg_rms
+                )));
+                // Every step counted, in runs ("3×7 2×2" = 3 fingers for 7 steps, then 2 for
+                // 2), so a long path fits a narrow screen.
+                lines.push(Line::from(format!(
+                    "fingers per step ({} steps): {}",
+                    steps.len(),
+                    runs_of(steps.iter().map(|s| s.min_fingers))
                 )));
                 lines.push(Line::from(format!(
                     "object moved {:.1} mm, turned {:.1}°; final hold {} finger(s)",
@@ -368,5 +370,38 @@ impl RegraspScreen {
                 preview,
             ),
         }
+    }
+}
+
+/// A sequence as runs of equal values: `3 3 3 2 2 0` is `3×3 2×2 0`.
+fn runs_of(values: impl Iterator<Item = usize>) -> String {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for v in values {
+        match runs.last_mut() {
+            Some((last, n)) if *last == v => *n += 1,
+            _ => runs.push((v, 1)),
+        }
+    }
+    runs.iter()
+        .map(|(v, n)| {
+            if *n == 1 {
+                v.to_string()
+            } else {
+                format!("{v}×{n}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::runs_of;
+
+    #[test]
+    fn runs_are_counted_in_order() {
+        assert_eq!(runs_of([3, 3, 3, 2, 2, 0].into_iter()), "3×3 2×2 0");
+        assert_eq!(runs_of([1, 2, 1].into_iter()), "1 2 1");
+        assert_eq!(runs_of(std::iter::empty()), "");
     }
 }

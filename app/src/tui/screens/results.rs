@@ -40,6 +40,8 @@ const COLUMNS: [&str; 12] = [
     "kept %",
 ];
 const FIRST_VALUE: usize = 5;
+/// Each column's width: its longest header or value (`m3-nearest-neighbour`, `99.9 collapsed`).
+const WIDTHS: [usize; 12] = [6, 6, 20, 4, 6, 7, 8, 9, 7, 7, 6, 14];
 
 /// Results screen state.
 #[derive(Default)]
@@ -335,7 +337,24 @@ impl ResultsScreen {
         let rows = self.rows(wb, &cells);
         let [top, bottom] =
             Layout::vertical([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(area);
-        let header = Row::new(COLUMNS.iter().enumerate().map(|(i, c)| {
+        // Columns whole or not at all: the first four always, then the chosen column, then the
+        // others in order while they fit; the title says how many h/l can still reach.
+        let inner = usize::from(top.width.saturating_sub(2));
+        let mut shown: Vec<usize> = vec![0, 1, 2, 3];
+        let mut used: usize = shown.iter().map(|&c| WIDTHS[c] + 1).sum();
+        let order = std::iter::once(self.column)
+            .chain(4..COLUMNS.len())
+            .filter(|c| *c >= 4);
+        for c in order {
+            if !shown.contains(&c) && used + WIDTHS[c] < inner {
+                shown.push(c);
+                used += WIDTHS[c] + 1;
+            }
+        }
+        shown.sort_unstable();
+        let hidden = COLUMNS.len() - shown.len();
+        let header = Row::new(shown.iter().map(|&i| {
+            let c = COLUMNS[i];
             let mark = match self.sorted_by {
                 Some(s) if s == i && self.descending => "▼",
                 Some(s) if s == i => "▲",
@@ -346,45 +365,49 @@ impl ResultsScreen {
         .bold();
         let body: Vec<Row> = rows
             .iter()
-            .map(|r| Row::new((0..COLUMNS.len()).map(|c| text(r, c))))
+            .map(|r| Row::new(shown.iter().map(|&c| text(r, c))))
             .collect();
-        let filtered = if self.filter.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "· {} rows with '{}' (/ to change) ",
-                rows.len(),
-                self.filter
-            )
-        };
+
         // Bordered, one header line: what remains is the page.
         self.page = usize::from(top.height.saturating_sub(3));
-        let title = match &wb.sweep {
+        // The title's parts, most important first; what does not fit the border is left off.
+        let mut parts = vec![match &wb.sweep {
             Some((dir, s)) => format!(
-                " {} run(s) of this session · sweep {} ({} cells) {filtered}· smoothness: mean degrees ",
+                "{} run(s) · sweep {} ({} cells)",
                 wb.runs.len(),
                 short_path(dir),
                 s.len()
             ),
-            None => format!(
-                " {} run(s) of this session (o opens a sweep) {filtered}· smoothness: mean degrees ",
-                wb.runs.len()
-            ),
-        };
-        let widths = [
-            Constraint::Length(6),
-            Constraint::Length(6),
-            Constraint::Length(26),
-            Constraint::Length(4),
-            Constraint::Length(6),
-            Constraint::Length(7),
-            Constraint::Length(8),
-            Constraint::Length(9),
-            Constraint::Length(7),
-            Constraint::Length(7),
-            Constraint::Length(6),
-            Constraint::Length(14),
-        ];
+            None => format!("{} run(s) of this session (o opens a sweep)", wb.runs.len()),
+        }];
+        if !self.filter.is_empty() {
+            parts.push(format!(
+                "{} rows with '{}' (/ changes)",
+                rows.len(),
+                self.filter
+            ));
+        }
+        if hidden > 0 {
+            parts.push(format!("{hidden} more columns: h/l"));
+        }
+        parts.push("smoothness: mean degrees".into());
+        let mut title = String::new();
+        for p in parts {
+            let next = if title.is_empty() {
+                p
+            } else {
+                format!("{title} · {p}")
+            };
+            if next.chars().count() + 2 > inner {
+                break;
+            }
+            title = next;
+        }
+        let title = format!(" {title} ");
+        let widths: Vec<Constraint> = shown
+            .iter()
+            .map(|&c| Constraint::Length(WIDTHS[c] as u16))
+            .collect();
         f.render_stateful_widget(
             Table::new(body, widths)
                 .header(header)
