@@ -2,8 +2,6 @@
 //! and the one background job. Screens get keys and draw; what they ask for comes back as an
 //! [`Action`] that the app carries out.
 
-use std::sync::mpsc::Sender;
-
 use ratatui::crossterm::event::{
     KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
 };
@@ -13,6 +11,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Tabs, Wrap};
 use ratatui::Frame;
 
+pub use super::action::{Action, KeyHelp, Work};
 use super::jobs::{Job, Kind, Message, Output};
 use super::keys::is_interrupt;
 use super::screens::{
@@ -21,7 +20,6 @@ use super::screens::{
 };
 use super::widgets::{centred, InputResult, TextInput};
 use super::workbench::Workbench;
-use crate::model::train::StopHandle;
 
 /// The screens, in tab order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,44 +82,6 @@ impl Tab {
         Tab::ALL.iter().position(|t| *t == self).unwrap_or(0)
     }
 }
-
-/// Work for a background job: runs on its thread with the message sender and stop handle.
-pub type Work = Box<dyn FnOnce(&Sender<Message>, &StopHandle) -> Result<Output, String> + Send>;
-
-/// What a screen asks the app to do.
-pub enum Action {
-    /// Nothing.
-    None,
-    /// Show a message in the status line.
-    Info(String),
-    /// Show an error in the status line.
-    Error(String),
-    /// Ask for a text; the answer goes to the screen's `on_prompt` with `id`.
-    Prompt {
-        /// Which question, for the screen.
-        id: u8,
-        /// The question.
-        title: String,
-        /// The starting text.
-        value: String,
-        /// Whether Tab completes paths.
-        paths: bool,
-    },
-    /// Start a background job.
-    Start {
-        /// Its kind.
-        kind: Kind,
-        /// What it does.
-        label: String,
-        /// The work.
-        work: Work,
-    },
-    /// Cancel the running job.
-    Cancel,
-}
-
-/// Key help: (keys, what they do).
-pub type KeyHelp = &'static [(&'static str, &'static str)];
 
 const GLOBAL_KEYS: KeyHelp = &[
     ("1..6, Tab, S-Tab", "switch screen"),

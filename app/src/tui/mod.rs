@@ -3,11 +3,13 @@
 //! the CLI. Long work runs on a job thread ([`jobs`]); the draw loop only polls it.
 //!
 //! - [`workbench`]: the state the screens share and the operations on it;
+//! - [`action`]: what a screen asks of the app, and its key help;
 //! - [`app`]: tabs, status line, popups, global keys, the job;
 //! - [`screens`]: one module per screen;
 //! - [`replay`]: scripted keys on a headless terminal;
 //! - [`keys`], [`widgets`]: key names and small drawing pieces.
 
+pub mod action;
 pub mod app;
 pub mod jobs;
 pub mod keys;

@@ -9,7 +9,7 @@ use ratatui::widgets::{Block, Paragraph, Wrap};
 use ratatui::Frame;
 use synergy_hands::HandKind;
 
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::jobs::{self, Kind};
 use crate::tui::widgets::{bar, range_track, short_path};
 use crate::tui::workbench::Workbench;

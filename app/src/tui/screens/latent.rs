@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 
 use crate::eval::paths::{Algorithm, Outcome};
 use crate::model::Pca;
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::widgets::{colour, draw_legend, highlight, split_for_legend};
 use crate::tui::workbench::Workbench;
 

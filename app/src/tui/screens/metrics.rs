@@ -9,7 +9,7 @@ use ratatui::text::Line;
 use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
 use ratatui::Frame;
 
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::widgets::{highlight, short_model, short_path};
 use crate::tui::workbench::{MetricPreview, Workbench};
 

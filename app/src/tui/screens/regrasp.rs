@@ -15,7 +15,7 @@ use synergy_hands::judge::{Verdict, DEFAULT_GOAL_TOLERANCE_DEG};
 use synergy_hands::render::Frame as Image;
 
 use crate::eval::paths::Algorithm;
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::jobs::{self, Job, Kind, Output, RegraspRequest};
 use crate::tui::widgets::{colour, draw_legend, short_path, split_for_legend, HalfBlockImage};
 use crate::tui::workbench::Workbench;

@@ -13,7 +13,7 @@ use ratatui::Frame;
 
 use crate::eval::paths::Algorithm;
 use crate::sweep::CellResult;
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::widgets::{
     colour, draw_legend, highlight, short_model, short_path, split_for_legend,
 };

@@ -12,7 +12,7 @@ use ratatui::Frame;
 use crate::model::fit::ModelKind;
 use crate::model::train::{TrainConfig, TrainEvent};
 use crate::model::LossWeights;
-use crate::tui::app::{Action, KeyHelp};
+use crate::tui::action::{Action, KeyHelp};
 use crate::tui::jobs::{self, Job, Kind, TrainRequest};
 use crate::tui::widgets::{colour, highlight, short_path};
 use crate::tui::workbench::Workbench;
