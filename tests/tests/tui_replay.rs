@@ -242,7 +242,8 @@ fn training_can_be_cancelled_and_quitting_asks_while_a_job_runs() {
 #[test]
 fn screens_fit_80x24_and_follow_resizes() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let script = "assert 1 Dataset\nassert grasps N 536\n2\nassert euclidean\n3\nassert Settings\n\
+    let script = "assert 1 Dataset\nassert grasps N 536\nassert o open dataset · b open bundled\nassert ? all keys\n\
+         2\nassert euclidean\n3\nassert Settings\n\
          4\nassert MSE\n5\nassert No run yet\n6\nassert No pair yet\n\
          resize 200x50\nassert iCub · N=536 · ? help\nresize 50x12\nassert The terminal is 50×12\nresize 79x24\nassert needs at least 80×24\n\
          resize 80x24\nassert 6 Regrasp\n";

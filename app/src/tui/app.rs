@@ -38,6 +38,19 @@ pub enum Tab {
     Regrasp,
 }
 
+/// A key's help in a word or two for the key bar: "open a dataset file (.csv, …)" is
+/// "open dataset".
+fn short_label(what: &str) -> String {
+    what.split([',', '(', ':', ';'])
+        .next()
+        .unwrap_or(what)
+        .split_whitespace()
+        .filter(|w| !matches!(*w, "a" | "an" | "the" | "of" | "to" | "in" | "its"))
+        .take(2)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// The tab whose title is drawn at `column` of the tab bar (ratatui's `Tabs`: a space either
 /// side of each "N Title", a one-column divider between).
 fn tab_at(column: u16) -> Option<Tab> {
@@ -461,12 +474,14 @@ impl App {
         // The status line wraps onto up to three rows rather than cut a folder name off.
         let status_chars: usize = self.status_spans().iter().map(|s| s.width()).sum();
         let status_rows = status_chars.div_ceil(usize::from(area.width)).clamp(1, 3) as u16;
-        let [tabs, body, status] = Layout::vertical([
+        let [tabs, body, status, key_bar] = Layout::vertical([
             Constraint::Length(1),
             Constraint::Min(0),
             Constraint::Length(status_rows),
+            Constraint::Length(1),
         ])
         .areas(area);
+        self.draw_key_bar(f, key_bar);
         self.draw_tabs(f, tabs);
         let job = self.job.as_ref();
         match self.tab {
@@ -553,6 +568,42 @@ impl App {
         );
     }
 
+    /// The current screen's keys.
+    fn screen_keys(&self) -> KeyHelp {
+        match self.tab {
+            Tab::Dataset => DatasetScreen::KEYS,
+            Tab::Metrics => MetricsScreen::KEYS,
+            Tab::Train => TrainScreen::KEYS,
+            Tab::Results => ResultsScreen::KEYS,
+            Tab::Latent => LatentScreen::KEYS,
+            Tab::Regrasp => RegraspScreen::KEYS,
+        }
+    }
+
+    /// The key bar: the screen's keys in a word or two each, as many as fit, then `? keys`.
+    fn draw_key_bar(&self, f: &mut Frame, area: Rect) {
+        let width = usize::from(area.width);
+        let end = "? all keys";
+        let mut spans: Vec<Span> = Vec::new();
+        let mut used = end.chars().count();
+        for (keys, what) in self.screen_keys() {
+            let label = short_label(what);
+            // The first spelling of the keys ("h/l" of "h/l, ←/→").
+            let keys = keys.split(", ").next().unwrap_or(keys);
+            let piece = format!("{keys} {label}");
+            let cost = piece.chars().count() + 3;
+            if used + cost > width {
+                break;
+            }
+            used += cost;
+            spans.push(Span::from(keys.to_string()).cyan());
+            spans.push(Span::from(format!(" {label} · ")).dark_gray());
+        }
+        spans.push(Span::from("?").cyan());
+        spans.push(Span::from(" all keys").dark_gray());
+        f.render_widget(Line::from(spans), area);
+    }
+
     fn draw_status(&self, f: &mut Frame, area: Rect) {
         f.render_widget(
             Paragraph::new(Line::from(self.status_spans())).wrap(Wrap { trim: false }),
@@ -595,14 +646,7 @@ impl App {
     }
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {
-        let keys: KeyHelp = match self.tab {
-            Tab::Dataset => DatasetScreen::KEYS,
-            Tab::Metrics => MetricsScreen::KEYS,
-            Tab::Train => TrainScreen::KEYS,
-            Tab::Results => ResultsScreen::KEYS,
-            Tab::Latent => LatentScreen::KEYS,
-            Tab::Regrasp => RegraspScreen::KEYS,
-        };
+        let keys = self.screen_keys();
         let mut lines = vec![Line::from(format!("{} screen", self.tab.title()).bold())];
         let row =
             |k: &str, v: &str| Line::from(vec![format!("{k:>18}  ").cyan(), v.to_string().into()]);

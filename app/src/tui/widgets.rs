@@ -10,20 +10,6 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::widgets::Widget;
 use synergy_hands::render::Frame as Image;
 
-/// Colours for series and objects, distinct on dark and light terminals.
-pub const PALETTE: [Color; 10] = [
-    Color::Cyan,
-    Color::Yellow,
-    Color::Magenta,
-    Color::Green,
-    Color::LightRed,
-    Color::Blue,
-    Color::LightGreen,
-    Color::LightMagenta,
-    Color::LightYellow,
-    Color::LightCyan,
-];
-
 /// A model id as short as it can be while staying distinct: `metric1-object-spread` is
 /// `m1-object-spread`; other ids (`pca`, `original`, a user's metric) are kept.
 pub fn short_model(id: &str) -> String {
@@ -88,9 +74,11 @@ pub fn highlight(chosen: bool) -> Style {
     }
 }
 
-/// The colour of series `i`.
+/// The colour of series `i`: the PNG plots' palette ([`crate::plot::PALETTE`]), so a series
+/// is the same colour on screen and in `loss.png` or a sweep's figures (blue MSE, orange KL, …).
 pub fn colour(i: usize) -> Color {
-    PALETTE[i % PALETTE.len()]
+    let [r, g, b] = crate::plot::PALETTE[i % crate::plot::PALETTE.len()].0;
+    Color::Rgb(r, g, b)
 }
 
 /// A `w`×`h` rectangle centred in `area` (clipped to it).

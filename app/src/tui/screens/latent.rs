@@ -252,7 +252,14 @@ impl LatentScreen {
             .collect();
         entries.push(("S start grasp".into(), Color::LightGreen));
         entries.push(("◆ cursor".into(), Color::Yellow));
-        entries.push(("chosen object".into(), Color::White));
+        // The scatter's colours are per object; the chosen one is white, by name.
+        let chosen = objects
+            .get(self.object)
+            .and_then(|(o, _)| synergy_hands::object(*o))
+            .map_or("chosen object".to_string(), |o| {
+                format!("{} (chosen)", o.name)
+            });
+        entries.push((chosen, Color::White));
         let (plot, legend) = split_for_legend(plot, &entries, 30);
         if let Some(l) = legend {
             draw_legend(f, l, &entries, "•");
