@@ -604,3 +604,18 @@ fn results_at_80x24_show_whole_columns_and_say_how_many_are_off_screen() {
     let o = replay(dir.path(), &script, "80x24", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn c_stops_a_training_from_another_screen() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
+         4\nc\nassert cancelling training run 1\nwait\nassert stopped\n\
+         c\nassert-not cancelling\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "120x40",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_ok(&o);
+}

@@ -101,6 +101,7 @@ const GLOBAL_KEYS: KeyHelp = &[
     ("?", "this help (Esc closes)"),
     ("q", "quit (asks when a job runs)"),
     ("Ctrl-C", "quit now, cancelling any job"),
+    ("c", "stop the running job, from any screen"),
     ("Esc", "stop loading a dataset (the one in use stays)"),
 ];
 
@@ -218,6 +219,23 @@ impl App {
             KeyCode::Esc if self.job.as_ref().is_some_and(|j| j.kind == Kind::Load) => {
                 let label = self.job.take().map(|j| j.label).unwrap_or_default();
                 self.info(format!("stopped {label}; the dataset in use is unchanged"));
+                return;
+            }
+            // Stop the running job from any screen: a training stops at the end of its epoch
+            // (its partial run is not saved); a load or a simulation is abandoned at once (its
+            // thread finishes on its own and the result is dropped); a render writes its frames
+            // whole or not at all, so it is left to finish.
+            KeyCode::Char('c') if key.modifiers.is_empty() && self.job.is_some() => {
+                match self.job.as_ref().map(|j| j.kind) {
+                    Some(Kind::Train) => self.apply(Action::Cancel),
+                    Some(Kind::Render) => {
+                        self.info("a render cannot be stopped midway: it finishes in moments")
+                    }
+                    _ => {
+                        let label = self.job.take().map(|j| j.label).unwrap_or_default();
+                        self.status = Some((Level::Cancelled, format!("{label} stopped")));
+                    }
+                }
                 return;
             }
             KeyCode::Char('q') => {
