@@ -526,7 +526,8 @@ fn the_mouse_opens_tabs_and_its_wheel_moves_in_lists() {
         "click 14 0\nassert euclidean\nclick 11 0\nassert euclidean\nclick 38 0\nassert MSE°²\n\
          o\nC-u\ntype {}\nEnter\nassert opened 208 cells\nassert j/k selects a row\n\
          scroll down\nassert-not j/k selects a row\nassert cell icub-\n\
-         click 3 0\nassert Grasps per object\n",
+         click 10 5\nassert cell icub-pca-dz4-\n\
+         click 3 0\nassert ▸ Grasps per object\nscroll down 100 10\nassert ▸ Joint ranges\n",
         s(&grid)
     );
     let o = replay(dir.path(), &script, "120x40", &[]);

@@ -190,13 +190,28 @@ impl App {
         if self.popup.is_some() {
             return;
         }
+        let (column, row) = (event.column, event.row);
         match event.kind {
-            MouseEventKind::ScrollDown => self.handle_key(KeyEvent::from(KeyCode::Down)),
-            MouseEventKind::ScrollUp => self.handle_key(KeyEvent::from(KeyCode::Up)),
-            MouseEventKind::Down(MouseButton::Left) if event.row == 0 => {
-                if let Some(tab) = tab_at(event.column) {
+            // The wheel scrolls the list under the pointer where a screen has several.
+            MouseEventKind::ScrollDown | MouseEventKind::ScrollUp => {
+                let down = event.kind == MouseEventKind::ScrollDown;
+                let handled =
+                    self.tab == Tab::Dataset && self.dataset.handle_wheel(column, row, down);
+                if !handled {
+                    self.handle_key(KeyEvent::from(if down {
+                        KeyCode::Down
+                    } else {
+                        KeyCode::Up
+                    }));
+                }
+            }
+            MouseEventKind::Down(MouseButton::Left) if row == 0 => {
+                if let Some(tab) = tab_at(column) {
                     self.tab = tab;
                 }
+            }
+            MouseEventKind::Down(MouseButton::Left) if self.tab == Tab::Results => {
+                self.results.handle_click(column, row);
             }
             _ => {}
         }

@@ -28,6 +28,8 @@ pub struct DatasetScreen {
     scroll: [usize; 4],
     /// The largest useful scroll per list at the last draw (lines beyond what fits).
     max_scroll: std::cell::Cell<[usize; 4]>,
+    /// Where each list was drawn, for the mouse wheel.
+    areas: std::cell::Cell<[Rect; 4]>,
 }
 
 impl DatasetScreen {
@@ -95,6 +97,22 @@ impl DatasetScreen {
             }
             _ => Action::None,
         }
+    }
+
+    /// The mouse wheel over a list scrolls that list (and chooses it).
+    pub fn handle_wheel(&mut self, column: u16, row: u16, down: bool) -> bool {
+        let at = ratatui::layout::Position { x: column, y: row };
+        let Some(list) = self.areas.get().iter().position(|a| a.contains(at)) else {
+            return false;
+        };
+        self.focus = list;
+        let max = self.max_scroll.get()[list];
+        self.scroll[list] = if down {
+            (self.scroll[list] + 1).min(max)
+        } else {
+            self.scroll[list].saturating_sub(1)
+        };
+        true
     }
 
     fn open(&mut self, path: &std::path::Path, options: crate::dataset::LoadOptions) -> Action {
@@ -292,5 +310,6 @@ impl DatasetScreen {
             );
         }
         self.max_scroll.set(max_scroll);
+        self.areas.set([objects, types, right, errs]);
     }
 }

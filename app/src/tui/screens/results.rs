@@ -54,6 +54,8 @@ pub struct ResultsScreen {
     filter: String,
     /// Table rows visible at the last draw, for paging.
     page: usize,
+    /// Where the table was drawn, for clicks.
+    table_area: Rect,
 }
 
 /// One table row: where it came from and its numbers.
@@ -243,6 +245,22 @@ impl ResultsScreen {
         Action::None
     }
 
+    /// A click on a table row selects it.
+    pub fn handle_click(&mut self, column: u16, row: u16) -> bool {
+        let a = self.table_area;
+        // Inside the border, below the header line.
+        if column <= a.x
+            || column + 1 >= a.x + a.width
+            || row < a.y + 2
+            || row + 1 >= a.y + a.height
+        {
+            return false;
+        }
+        let index = self.table.offset() + usize::from(row - a.y - 2);
+        self.table.select(Some(index));
+        true
+    }
+
     /// A prompt's answer.
     pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
         let path = PathBuf::from(value.trim());
@@ -368,6 +386,7 @@ impl ResultsScreen {
             .map(|r| Row::new(shown.iter().map(|&c| text(r, c))))
             .collect();
 
+        self.table_area = top;
         // Bordered, one header line: what remains is the page.
         self.page = usize::from(top.height.saturating_sub(3));
         // The title's parts, most important first; what does not fit the border is left off.
