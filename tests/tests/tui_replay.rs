@@ -620,3 +620,15 @@ fn c_stops_a_training_from_another_screen() {
     );
     assert_ok(&o);
 }
+
+#[test]
+fn the_results_say_which_row_is_chosen() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let grid = repo_root().join("docs/results/study/grid");
+    let script = format!(
+        "4\nassert-not /208\no\nC-u\ntype {}\nEnter\nj j j\nassert row 3/208\nG\nassert row 208/208\n",
+        s(&grid)
+    );
+    let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+}

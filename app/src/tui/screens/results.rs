@@ -399,6 +399,9 @@ impl ResultsScreen {
             ),
             None => format!("{} run(s) of this session (o opens a sweep)", wb.runs.len()),
         }];
+        if let Some(i) = self.table.selected().filter(|_| !rows.is_empty()) {
+            parts.push(format!("row {}/{}", i.min(rows.len() - 1) + 1, rows.len()));
+        }
         if !self.filter.is_empty() {
             parts.push(format!(
                 "{} rows with '{}' (/ changes)",
