@@ -56,6 +56,75 @@ pub struct ResultsScreen {
     page: usize,
     /// Where the table was drawn, for clicks.
     table_area: Rect,
+    /// The run browser, when open (`b`): what it found, and the chosen entry.
+    browser: Option<(Vec<Found>, usize)>,
+}
+
+/// A folder the run browser found.
+struct Found {
+    dir: PathBuf,
+    /// A model folder (`manifest.json`), else a sweep (`results.json`).
+    run: bool,
+    /// One line from its manifest or results.
+    summary: String,
+}
+
+/// Model and sweep folders directly under `roots` (and the roots themselves), newest first,
+/// each with a summary line read from its manifest or its results; unreadable ones say why.
+fn browse(roots: &[PathBuf]) -> Vec<Found> {
+    let mut dirs: Vec<(std::time::SystemTime, PathBuf)> = Vec::new();
+    for root in roots {
+        let children = std::fs::read_dir(root)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path());
+        for d in std::iter::once(root.clone()).chain(children) {
+            if d.join("manifest.json").is_file() || d.join("results.json").is_file() {
+                let when = std::fs::metadata(&d)
+                    .and_then(|m| m.modified())
+                    .unwrap_or(std::time::UNIX_EPOCH);
+                if !dirs.iter().any(|(_, x)| *x == d) {
+                    dirs.push((when, d));
+                }
+            }
+        }
+    }
+    dirs.sort_by(|a, b| b.0.cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
+    dirs.into_iter()
+        .map(|(_, dir)| {
+            let run = dir.join("manifest.json").is_file();
+            let summary = if run {
+                std::fs::read_to_string(dir.join("manifest.json"))
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| {
+                        serde_json::from_str::<crate::model::checkpoint::Manifest>(&t)
+                            .map_err(|e| format!("not a model manifest: {e}"))
+                    })
+                    .map_or_else(
+                        |e| format!("unreadable: {e}"),
+                        |m| {
+                            let metric = m.metric.as_ref().map_or("", |r| r.name.as_str());
+                            format!(
+                                "{} {} d_z {} {} · MSE {:.2}°² · N {}",
+                                m.kind,
+                                m.hand,
+                                m.sizes.dz,
+                                short_model(metric),
+                                m.reconstruction_mse_deg2,
+                                m.dataset.n
+                            )
+                        },
+                    )
+            } else {
+                crate::sweep::read_results(&dir).map_or_else(
+                    |e| format!("unreadable: {e}"),
+                    |r| format!("sweep of {} cells", r.len()),
+                )
+            };
+            Found { dir, run, summary }
+        })
+        .collect()
 }
 
 /// One table row: where it came from and its numbers.
@@ -118,6 +187,10 @@ impl ResultsScreen {
             "m",
             "open a model folder of an earlier session (run-N-…) as a run",
         ),
+        (
+            "b",
+            "browse the runs and sweeps in --out and the shipped study (Enter opens)",
+        ),
         ("x", "export the table to CSV"),
     ];
 
@@ -173,7 +246,43 @@ impl ResultsScreen {
 
     /// Handle a key.
     pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench) -> Action {
+        if let Some((found, chosen)) = &mut self.browser {
+            match key.code {
+                KeyCode::Char('j') | KeyCode::Down => {
+                    *chosen = (*chosen + 1).min(found.len().saturating_sub(1))
+                }
+                KeyCode::Char('k') | KeyCode::Up => *chosen = chosen.saturating_sub(1),
+                KeyCode::Esc | KeyCode::Char('b') => self.browser = None,
+                KeyCode::Enter => {
+                    let Some(f) = found.get(*chosen) else {
+                        return Action::Info("nothing to open".into());
+                    };
+                    let (dir, run) = (f.dir.clone(), f.run);
+                    self.browser = None;
+                    let id = if run { OPEN_RUN } else { OPEN_SWEEP };
+                    return self.on_prompt(id, &dir.to_string_lossy(), wb);
+                }
+                _ => {}
+            }
+            return Action::None;
+        }
         match key.code {
+            KeyCode::Char('b') => {
+                let mut roots = vec![wb.out_dir.clone()];
+                if let Some(study) = crate::dataset::bundled(synergy_hands::HandKind::ICub)
+                    .parent()
+                    .and_then(Path::parent)
+                    .map(|root| root.join("docs/results/study"))
+                {
+                    roots.push(study);
+                }
+                let found = browse(&roots);
+                let n = found.len();
+                self.browser = Some((found, 0));
+                return Action::Info(format!(
+                    "{n} run and sweep folder(s) found: j/k choose, Enter opens, Esc closes"
+                ));
+            }
             KeyCode::Char('l') | KeyCode::Right => self.column = (self.column + 1) % COLUMNS.len(),
             KeyCode::Char('h') | KeyCode::Left => {
                 self.column = (self.column + COLUMNS.len() - 1) % COLUMNS.len()
@@ -351,6 +460,36 @@ impl ResultsScreen {
 
     /// Draw.
     pub fn draw(&mut self, f: &mut Frame, area: Rect, wb: &Workbench) {
+        if let Some((found, chosen)) = &self.browser {
+            let rows: Vec<Row> = found
+                .iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    Row::new(vec![
+                        if x.run { "run" } else { "sweep" }.to_string(),
+                        short_path(&x.dir),
+                        x.summary.clone(),
+                    ])
+                    .style(highlight(i == *chosen))
+                })
+                .collect();
+            let mut state = TableState::default().with_selected(Some(*chosen));
+            f.render_stateful_widget(
+                Table::new(
+                    rows,
+                    [Constraint::Length(5), Constraint::Percentage(45), Constraint::Min(0)],
+                )
+                .header(Row::new(vec!["kind", "folder", "summary"]).bold())
+                .block(Block::bordered().title(format!(
+                    " Runs and sweeps in {} and the shipped study · {} found · Enter opens, Esc closes ",
+                    short_path(&wb.out_dir),
+                    found.len()
+                ))),
+                area,
+                &mut state,
+            );
+            return;
+        }
         let cells = Self::cells(wb);
         let rows = self.rows(wb, &cells);
         let [top, bottom] =
