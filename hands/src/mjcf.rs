@@ -63,8 +63,8 @@ fn header(name: &str, quality: Quality, camera: &str) -> String {
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="{}" rgb2="{}" width="256" height="256"/>
     <material name="floor" texture="grid" texrepeat="8 8"/>
-    <material name="hand" rgba="0.25 0.42 0.78 1"/>
-    <material name="palm" rgba="0.18 0.3 0.58 1"/>
+    <material name="hand" rgba="0.84 0.84 0.86 1"/>
+    <material name="palm" rgba="0.72 0.72 0.75 1"/>
   </asset>
   <default>
     <joint damping="0.05" armature="0.0002" frictionloss="0.01"/>
@@ -252,7 +252,7 @@ fn icub_capsule(name: &str) -> (f64, f64) {
 }
 
 fn icub(quality: Quality) -> String {
-    let camera = r#"<camera name="front" pos="-0.05 -0.36 0.2" xyaxes="1 0 0 0 0.3 1"/>
+    let camera = r#"<camera name="front" pos="-0.02 -0.26 0.16" xyaxes="1 0 0 0 0.3 1"/>
     <camera name="side" pos="-0.05 0.05 0.45" xyaxes="1 0 0 0 1 0.5"/>"#;
     let mut s = header("icub_hand", quality, camera);
     s.push_str(

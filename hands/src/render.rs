@@ -310,15 +310,13 @@ impl Drop for Renderer {
     }
 }
 
-/// Whether a rendered pixel shows a hand: the iCub's blue (0.25, 0.42, 0.78: blue clearly
-/// above red and green) or the Shadow hand's lit white (bright and without hue). Nothing else
-/// in the scenes has these colours: the floor is sand, the sky green, objects coloured. Tests
-/// use it to check that a frame shows the hand.
+/// Whether a rendered pixel shows a hand: both hands are white or light grey (the Shadow
+/// model's own material, and ours for the iCub), lit: bright and without hue. Nothing else in
+/// the scenes is: the floor is sand, the sky green or black, objects coloured (a blue box is
+/// blue, so a hand must not be). Tests use it to check that a frame shows the hand.
 pub fn is_hand_colour([r, g, b]: [u8; 3]) -> bool {
     let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
-    let blue = b > 60 && b > r + 40 && b > g + 15;
-    let white = r.min(g).min(b) >= 150 && r.max(g).max(b) - r.min(g).min(b) <= 16;
-    blue || white
+    r.min(g).min(b) >= 150 && r.max(g).max(b) - r.min(g).min(b) <= 16
 }
 
 impl Frame {
