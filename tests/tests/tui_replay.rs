@@ -505,7 +505,7 @@ fn dataset_lists_scroll_one_at_a_time_and_stop_at_their_end() {
     std::fs::write(&file, bad).expect("write");
     let j30 = vec!["j"; 30].join(" ");
     let script = format!(
-        "assert ▸ Grasps per object\n{j30}\n\
+        "assert ▸ Objects 1–\n{j30}\nassert –20 of 20\n\
          assert Yellow Box Large Side\nassert-not Ball Medium\nassert hand_finger\n\
          l\nassert j/k scroll the grasp types\nl\nassert ▸ Joint ranges\n{j30}\nassert pinky\n\
          o\nC-u\ntype {}\nEnter\nwait\nassert could not be loaded\n\

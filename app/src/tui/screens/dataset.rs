@@ -197,6 +197,15 @@ impl DatasetScreen {
                 text
             }
         };
+        // Where a list that overflows its box is: "9–16 of 20".
+        let window = |skip: usize, len: usize, area: Rect| {
+            let fit = fits(area);
+            if len > fit {
+                format!("· {}–{} of {len} ", skip + 1, (skip + fit).min(len))
+            } else {
+                String::new()
+            }
+        };
         let counts = |items: &[crate::dataset::summary::LabelCount], area: Rect, skip: usize| {
             let max = items.iter().map(|c| c.count).max().unwrap_or(1) as f64;
             // Names whole (the longest is 21 characters); the bar takes what is left.
@@ -223,16 +232,27 @@ impl DatasetScreen {
         let present = s.objects.iter().filter(|c| c.count > 0).count();
         let skip = shown(0, present, objects, &mut max_scroll);
         f.render_widget(
-            Paragraph::new(counts(&s.objects, objects, skip)).block(
-                Block::bordered().title(title(0, format!(" Grasps per object ({present} of 20) "))),
-            ),
+            Paragraph::new(counts(&s.objects, objects, skip)).block(Block::bordered().title(
+                title(
+                    0,
+                    // Short when it must also say where the list is.
+                    match window(skip, present, objects) {
+                        w if w.is_empty() => format!(" Grasps per object ({present} of 20) "),
+                        w => format!(" Objects {}", w.trim_start_matches("· ")),
+                    },
+                ),
+            )),
             objects,
         );
         let type_count = s.grasp_types.iter().filter(|c| c.count > 0).count();
         let skip = shown(1, type_count, types, &mut max_scroll);
         f.render_widget(
-            Paragraph::new(counts(&s.grasp_types, types, skip))
-                .block(Block::bordered().title(title(1, " Grasps per grasp type ".into()))),
+            Paragraph::new(counts(&s.grasp_types, types, skip)).block(Block::bordered().title(
+                title(
+                    1,
+                    format!(" Grasps per grasp type {}", window(skip, type_count, types)),
+                ),
+            )),
             types,
         );
         let track_w = (right.width as usize).saturating_sub(16 + 18).max(4);
@@ -252,7 +272,10 @@ impl DatasetScreen {
         f.render_widget(
             Paragraph::new(joints).block(Block::bordered().title(title(
                 2,
-                " Joint ranges, degrees (━ data min..max, ┃ mean, · joint limits) ".into(),
+                format!(
+                    " Joint ranges, degrees (━ data min..max, ┃ mean, · joint limits) {}",
+                    window(skip, s.joints.len(), right)
+                ),
             ))),
             right,
         );
