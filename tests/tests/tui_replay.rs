@@ -635,3 +635,18 @@ fn the_results_say_which_row_is_chosen() {
     let o = replay(dir.path(), &script, "120x40", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn the_latent_key_names_every_object_when_it_has_the_room() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A PCA run (field 0 toggles the model), then the Latent screen at 200×50 and at 80×24.
+    let script = "3\nEnter\ns\nwait\n5\nassert codes\nassert • Pen\nassert • Cube Small\n\
+         resize 80x24\nassert-not • Pen\nassert Run 1 codes\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "200x50",
+        &["--data", s(&fixture("icub.csv"))],
+    );
+    assert_ok(&o);
+}

@@ -259,8 +259,28 @@ impl LatentScreen {
             .map_or("chosen object".to_string(), |o| {
                 format!("{} (chosen)", o.name)
             });
+        // Every object in its colour when the key has the room (tall screens), else the
+        // chosen one alone.
+        let mut every = entries.clone();
+        for (k, (o, _)) in objects.iter().enumerate() {
+            let name = synergy_hands::object(*o).map_or("?", |x| x.name);
+            every.push((
+                name.to_string(),
+                if k == self.object {
+                    Color::White
+                } else {
+                    colour(k)
+                },
+            ));
+        }
         entries.push((chosen, Color::White));
-        let (plot, legend) = split_for_legend(plot, &entries, 30);
+        let (plot, legend, entries) = match split_for_legend(plot, &every, 30) {
+            (p, Some(l)) => (p, Some(l), every),
+            _ => {
+                let (p, l) = split_for_legend(plot, &entries, 30);
+                (p, l, entries)
+            }
+        };
         if let Some(l) = legend {
             draw_legend(f, l, &entries, "•");
         }
