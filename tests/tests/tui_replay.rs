@@ -650,3 +650,18 @@ fn the_latent_key_names_every_object_when_it_has_the_room() {
     );
     assert_ok(&o);
 }
+
+#[test]
+fn many_broken_plugin_files_scroll_in_their_panel() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plugins = dir.path().join("plugins");
+    std::fs::create_dir_all(&plugins).expect("mkdir");
+    for k in 0..6 {
+        std::fs::write(plugins.join(format!("libbroken{k}.so")), b"not a library").expect("write");
+    }
+    let script = "2\nwait\nassert Failed to load: 1 of 6, PgDn/PgUp\n\
+         PageDown PageDown\nassert Failed to load: 3 of 6\nassert libbroken2\nassert-not libbroken0\n\
+         PageDown PageDown PageDown PageDown PageDown\nassert 6 of 6\nPageUp\nassert 5 of 6\n";
+    let o = replay(dir.path(), script, "80x24", &["--plugins", s(&plugins)]);
+    assert_ok(&o);
+}

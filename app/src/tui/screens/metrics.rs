@@ -27,6 +27,8 @@ pub struct MetricsScreen {
     /// dropped), so a slow or stuck plugin never holds the screen.
     pending: Option<Pending>,
     preview_of: Option<PreviewKey>,
+    /// The first failed library shown in its panel (PgDn/PgUp).
+    fail_scroll: usize,
 }
 
 /// G on its way: where it will arrive, since when, and the flag that stops its worker.
@@ -55,6 +57,7 @@ impl MetricsScreen {
             "latent size d_z of the preview (shared with Train)",
         ),
         ("r", "reload the plugins from disk"),
+        ("PgDn/PgUp", "scroll the libraries that failed to load"),
         (
             "Esc",
             "stop a G being computed (its plugin worker is killed)",
@@ -83,6 +86,11 @@ impl MetricsScreen {
             KeyCode::Char('h') | KeyCode::Left if params > 0 => {
                 self.param = (self.param + params - 1) % params
             }
+            KeyCode::PageDown => {
+                let last = wb.discovery.failures.len().saturating_sub(1);
+                self.fail_scroll = (self.fail_scroll + 1).min(last);
+            }
+            KeyCode::PageUp => self.fail_scroll = self.fail_scroll.saturating_sub(1),
             KeyCode::Char('+' | '=') => wb.dz = (wb.dz + 1).min(9),
             KeyCode::Char('-') => wb.dz = (wb.dz.saturating_sub(1)).max(2),
             KeyCode::Enter | KeyCode::Char('e') => {
@@ -304,18 +312,28 @@ impl MetricsScreen {
             list,
         );
         if failures > 0 {
-            let lines: Vec<Line> = wb
-                .discovery
-                .failures
+            let all = &wb.discovery.failures;
+            let first = self.fail_scroll.min(all.len() - 1);
+            let lines: Vec<Line> = all
                 .iter()
+                .skip(first)
                 .map(|e| Line::from(format!("✗ {}: {}", short_path(&e.path), e.summary)))
                 .collect();
+            // More than one and the panel is cut: say which comes first and how to move.
+            let title = if all.len() > 1 && usize::from(failures) * 3 + 2 > usize::from(fail.height)
+            {
+                format!(
+                    " Failed to load: {} of {}, PgDn/PgUp ",
+                    first + 1,
+                    all.len()
+                )
+            } else {
+                " Libraries that failed to load ".to_string()
+            };
             f.render_widget(
-                Paragraph::new(lines).wrap(Wrap { trim: true }).block(
-                    Block::bordered()
-                        .title(" Libraries that failed to load ")
-                        .light_red(),
-                ),
+                Paragraph::new(lines)
+                    .wrap(Wrap { trim: true })
+                    .block(Block::bordered().title(title).light_red()),
                 fail,
             );
         }
