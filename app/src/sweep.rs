@@ -275,6 +275,49 @@ pub struct SweepPlan<'a> {
     pub jobs: usize,
     /// Replay each cell's interpolation paths in MuJoCo (thesis Table 5.1).
     pub simulate: bool,
+    /// Run only this slice of the cells (for several machines), else all.
+    pub shard: Option<Shard>,
+}
+
+/// Slice `index` (1-based) of `count`: the cells at table positions `index − 1`, `index − 1 +
+/// count`, …, so the slices are disjoint, cover the table, and each takes every model and d_z.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// Which slice, 1..=count.
+    pub index: usize,
+    /// How many slices.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("'{s}' is not a shard K/N with 1 <= K <= N (like 2/4)");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            k.trim().parse::<usize>().map_err(|_| bad())?,
+            n.trim().parse::<usize>().map_err(|_| bad())?,
+        );
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// The cells this plan runs: all of them, or its shard's.
+pub fn planned_cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
+    let all = cells(plan);
+    match plan.shard {
+        None => all,
+        Some(s) => all
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % s.count == s.index - 1)
+            .map(|(_, c)| c)
+            .collect(),
+    }
 }
 
 /// The cells of a plan, in table order.
@@ -505,7 +548,7 @@ pub fn run(
 ) -> Result<Vec<CellResult>, String> {
     // One sweep per folder at a time, for the whole run.
     let _lock = crate::folder::FolderLock::acquire(out)?;
-    let cells = cells(plan);
+    let cells = planned_cells(plan);
     let total = cells.len();
     std::fs::create_dir_all(out.join("cells"))
         .map_err(|e| format!("cannot create {}: {e}", out.display()))?;

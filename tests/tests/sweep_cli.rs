@@ -374,3 +374,96 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
     let kl = std::fs::read_to_string(out.join("kl/results.csv")).expect("kl results");
     assert_eq!(kl.lines().count(), 1 + 2, "{kl}");
 }
+
+#[test]
+fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = fixture("icub.csv");
+    let sweep = |out: &Path, shard: Option<&str>| {
+        let mut args = vec![
+            "sweep",
+            "--data",
+            s(&icub),
+            "--models",
+            "pca,original",
+            "--dz",
+            "2,3",
+            "--epochs",
+            "20",
+            "--pairs",
+            "4",
+            "--jobs",
+            "1",
+            "--out",
+            s(out),
+        ];
+        if let Some(sh) = shard {
+            args.extend(["--shard", sh]);
+        }
+        let o = synergy(args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        stderr(&o)
+    };
+    let whole = dir.path().join("whole");
+    sweep(&whole, None);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    assert!(sweep(&a, Some("1/2")).contains("shard 1/2: 2 of 4 cells"));
+    assert!(sweep(&b, Some("2/2")).contains("shard 2/2: 2 of 4 cells"));
+    let keys = |d: &Path| -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join("results.json")).expect("results.json"),
+        )
+        .expect("JSON");
+        let mut k: Vec<String> = v
+            .as_array()
+            .expect("cells")
+            .iter()
+            .map(|c| c["key"].as_str().expect("key").to_string())
+            .collect();
+        k.sort();
+        k
+    };
+    let (ka, kb) = (keys(&a), keys(&b));
+    assert!(ka.iter().all(|k| !kb.contains(k)), "the shards overlap");
+    // Merged (b given twice: a cell is kept once), the shards are the whole sweep.
+    let merged = dir.path().join("merged");
+    let o = synergy(["report", s(&merged), "--merge", s(&a), s(&b), s(&b)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("4 cells from 3 shard folder(s) merged"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(keys(&merged), keys(&whole));
+    for f in [
+        "report.md",
+        "results.csv",
+        "reconstruction_icub_kl0.001.csv",
+        "pairs_icub.csv",
+    ] {
+        assert!(merged.join(f).is_file(), "{f} missing");
+    }
+    assert_eq!(
+        std::fs::read_to_string(merged.join("reconstruction_icub_kl0.001.csv")).expect("csv"),
+        std::fs::read_to_string(whole.join("reconstruction_icub_kl0.001.csv")).expect("csv"),
+        "the merged figure table is the whole sweep's"
+    );
+    // A shard outside 1..=N is refused with what is expected.
+    let o = synergy([
+        "sweep",
+        "--data",
+        s(&icub),
+        "--models",
+        "pca",
+        "--out",
+        s(&dir.path().join("x")),
+        "--shard",
+        "3/2",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("'3/2' is not a shard K/N with 1 <= K <= N"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -93,8 +93,11 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Print a sweep's tables and write its report.md with the plots.
     Report {
-        /// The sweep's results folder.
+        /// The sweep's results folder (with --merge: the folder to join the shards into).
         dir: PathBuf,
+        /// Shard folders of one sweep (`synergy sweep --shard K/N`) to join into DIR first.
+        #[arg(long, value_name = "SHARD_DIR", num_args = 1..)]
+        merge: Vec<PathBuf>,
     },
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
@@ -417,7 +420,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Sweep(args) => sweep::run(args, out),
         Command::Study(args) => study::run(args, out),
         Command::Render(args) => render::run(args, out),
-        Command::Report { dir } => sweep::report(&dir, out),
+        Command::Report { dir, merge } => sweep::report(&dir, &merge, out),
         Command::Simulate(args) => simulate::run(args, out),
         Command::PluginWorker { file } => {
             // Reached only through clap when arguments were odd; the fast path is in `main`.

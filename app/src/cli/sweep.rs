@@ -88,6 +88,10 @@ pub(super) struct SweepArgs {
     /// Cells run at once (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Run only slice K of N of the cells (1-based, deterministic), for several machines;
+    /// `synergy report DIR --merge SHARD_DIR ...` joins the slices.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<sweep::Shard>,
     /// Also look for metric plugins here (repeatable).
     #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
@@ -212,13 +216,23 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         metrics,
         jobs,
         simulate: args.simulate,
+        shard: args.shard,
     };
     let started = Instant::now();
-    let total = sweep::cells(&plan).len();
-    eprintln!(
-        "sweep: {total} cells on {jobs} workers into {}",
-        args.out.display()
-    );
+    let total = sweep::planned_cells(&plan).len();
+    match plan.shard {
+        Some(s) => eprintln!(
+            "sweep: shard {}/{}: {total} of {} cells on {jobs} workers into {}",
+            s.index,
+            s.count,
+            sweep::cells(&plan).len(),
+            args.out.display()
+        ),
+        None => eprintln!(
+            "sweep: {total} cells on {jobs} workers into {}",
+            args.out.display()
+        ),
+    }
     let results = sweep::run(&plan, &args.out, &|n, total, r, skipped| {
         let c = &r.cell;
         let what = match (&r.error, skipped) {
@@ -270,13 +284,86 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
     })
 }
 
-/// `synergy report DIR`: print a sweep's tables and (re)write its report.md and plots.
-pub(super) fn report(dir: &std::path::Path, out: &mut dyn Write) -> anyhow::Result<Status> {
+/// `synergy report DIR`: print a sweep's tables and (re)write its report.md and plots; with
+/// `--merge`, first join shard folders into DIR (their results, tables and test pairs).
+pub(super) fn report(
+    dir: &std::path::Path,
+    merge: &[std::path::PathBuf],
+    out: &mut dyn Write,
+) -> anyhow::Result<Status> {
+    if !merge.is_empty() {
+        merge_shards(dir, merge)?;
+    }
     let results = sweep::read_results(dir).map_err(anyhow::Error::msg)?;
     print_tables(&results, out)?;
     sweep::write_report(dir, &results).map_err(anyhow::Error::msg)?;
     writeln!(out, "\nwrote {}", dir.join("report.md").display())?;
     Ok(Status::Done)
+}
+
+/// Join shard folders into `dir`: every cell once (by key; a key in two shards is the same
+/// cell, kept once), in table order as the shards ran them, with the results, the figure CSVs
+/// and the test pairs (which every shard draws alike).
+fn merge_shards(dir: &std::path::Path, shards: &[std::path::PathBuf]) -> anyhow::Result<()> {
+    let mut results: Vec<CellResult> = Vec::new();
+    for s in shards {
+        for r in sweep::read_results(s).map_err(anyhow::Error::msg)? {
+            if !results.iter().any(|x| x.key == r.key) {
+                results.push(r);
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let put = |name: String, text: String| {
+        dataset::write_atomically(&dir.join(&name), text.as_bytes())
+            .with_context(|| format!("cannot write {name}"))
+    };
+    put("results.csv".into(), sweep::results_csv(&results))?;
+    put(
+        "results.json".into(),
+        serde_json::to_string_pretty(&results)?,
+    )?;
+    let mut hands: Vec<String> = Vec::new();
+    let mut kls: Vec<f64> = Vec::new();
+    for r in &results {
+        if !hands.contains(&r.cell.hand) {
+            hands.push(r.cell.hand.clone());
+        }
+        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
+            kls.push(r.cell.kl);
+        }
+    }
+    for hand in &hands {
+        for &kl in &kls {
+            put(
+                format!("reconstruction_{hand}_kl{kl}.csv"),
+                sweep::figure_csv(&results, hand, kl, &|r| r.reconstruction_mse_deg2),
+            )?;
+            for a in Algorithm::ALL {
+                let id = a.id().to_string();
+                put(
+                    format!("smoothness_{hand}_{id}_kl{kl}.csv"),
+                    sweep::figure_csv(&results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
+                )?;
+            }
+        }
+    }
+    for s in shards {
+        for e in std::fs::read_dir(s).with_context(|| format!("cannot read {}", s.display()))? {
+            let e = e?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with("pairs_") && name.ends_with(".csv") && !dir.join(&name).exists() {
+                put(name, std::fs::read_to_string(e.path())?)?;
+            }
+        }
+    }
+    eprintln!(
+        "report: {} cells from {} shard folder(s) merged into {}",
+        results.len(),
+        shards.len(),
+        dir.display()
+    );
+    Ok(())
 }
 
 /// Every figure's table, per hand and KL weight.
