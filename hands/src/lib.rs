@@ -3,14 +3,16 @@
 //! - [`spec`]: what a hand is (dataset joints in order, ranges in degrees, fingers), with the
 //!   [`icub`] and [`shadow`] hands;
 //! - [`catalogue`]: the 20 objects and 8 grasp types that label every grasp (thesis Appendix A);
-//! - [`mjcf`]: MJCF scenes of both hands built from primitives;
+//! - [`mjcf`]: MJCF scenes of both hands (the iCub from primitives; the Shadow hand is
+//!   OpenAI's model, spliced in by [`openai_shadow`]);
 //! - [`sim`]: a MuJoCo simulation behind a small API of our own;
 //! - [`render`]: off-screen frames through OSMesa, written as PNG;
 //! - [`grasp`]: grasps generated, held and replayed in MuJoCo, and [`judge`]: whether a
 //!   replayed regrasp succeeded.
 //!
 //! This crate knows nothing of datasets, training or the interface: it must not depend on the
-//! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside [`sim`].
+//! app. Angles are in degrees at every public boundary; MuJoCo's radians stay inside this
+//! crate.
 
 pub mod catalogue;
 pub mod grasp;
