@@ -466,4 +466,11 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
         "{}",
         stderr(&o)
     );
+    let o = synergy(["study", "--out", s(&dir.path().join("y")), "--shard", "0/3"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("'0/3' is not a shard K/N"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -42,6 +42,10 @@ pub(super) struct StudyArgs {
     /// Also look for metric plugins here (repeatable).
     #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
+    /// Run only slice K of N of each part's cells (as `sweep --shard`); the sweep bench times
+    /// one slice to project the whole study.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<crate::sweep::Shard>,
 }
 
 /// Parses a sweep's arguments as the command line would.
@@ -88,6 +92,9 @@ impl StudyArgs {
         }
         for p in &self.plugin_dirs {
             v.extend(["--plugins".into(), p.display().to_string()]);
+        }
+        if let Some(s) = self.shard {
+            v.extend(["--shard".into(), format!("{}/{}", s.index, s.count)]);
         }
         v
     }
