@@ -323,30 +323,9 @@ fn merge_shards(dir: &std::path::Path, shards: &[std::path::PathBuf]) -> anyhow:
         "results.json".into(),
         serde_json::to_string_pretty(&results)?,
     )?;
-    let mut hands: Vec<String> = Vec::new();
-    let mut kls: Vec<f64> = Vec::new();
-    for r in &results {
-        if !hands.contains(&r.cell.hand) {
-            hands.push(r.cell.hand.clone());
-        }
-        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
-            kls.push(r.cell.kl);
-        }
-    }
+    let (hands, kls) = hands_and_kls(&results);
     for hand in &hands {
-        for &kl in &kls {
-            put(
-                format!("reconstruction_{hand}_kl{kl}.csv"),
-                sweep::figure_csv(&results, hand, kl, &|r| r.reconstruction_mse_deg2),
-            )?;
-            for a in Algorithm::ALL {
-                let id = a.id().to_string();
-                put(
-                    format!("smoothness_{hand}_{id}_kl{kl}.csv"),
-                    sweep::figure_csv(&results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
-                )?;
-            }
-        }
+        write_figure_csvs(&put, &results, hand, &kls)?;
     }
     for s in shards {
         for e in std::fs::read_dir(s).with_context(|| format!("cannot read {}", s.display()))? {
@@ -366,8 +345,8 @@ fn merge_shards(dir: &std::path::Path, shards: &[std::path::PathBuf]) -> anyhow:
     Ok(())
 }
 
-/// Every figure's table, per hand and KL weight.
-fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<()> {
+/// The hands of the results, and the KL weights of their CVAE cells, in first-seen order.
+fn hands_and_kls(results: &[CellResult]) -> (Vec<String>, Vec<f64>) {
     let mut hands: Vec<String> = Vec::new();
     let mut kls: Vec<f64> = Vec::new();
     for r in results {
@@ -378,6 +357,35 @@ fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<(
             kls.push(r.cell.kl);
         }
     }
+    (hands, kls)
+}
+
+/// A hand's figure tables per KL weight: reconstruction and each algorithm's smoothness.
+fn write_figure_csvs(
+    put: &dyn Fn(String, String) -> anyhow::Result<()>,
+    results: &[CellResult],
+    hand: &str,
+    kls: &[f64],
+) -> anyhow::Result<()> {
+    for &kl in kls {
+        put(
+            format!("reconstruction_{hand}_kl{kl}.csv"),
+            sweep::figure_csv(results, hand, kl, &|r| r.reconstruction_mse_deg2),
+        )?;
+        for a in Algorithm::ALL {
+            let id = a.id().to_string();
+            put(
+                format!("smoothness_{hand}_{id}_kl{kl}.csv"),
+                sweep::figure_csv(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Every figure's table, per hand and KL weight.
+fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<()> {
+    let (hands, kls) = hands_and_kls(results);
     for hand in &hands {
         for &kl in &kls {
             writeln!(out, "\n{hand}, KL weight {kl}: reconstruction MSE (deg²)")?;
@@ -459,19 +467,7 @@ fn write_tables(
             .file_stem()
             .map_or_else(|| hand.into(), |s| s.to_string_lossy());
         put(format!("pairs_{stem}.csv"), pairs)?;
-        for &kl in &plan.kls {
-            put(
-                format!("reconstruction_{hand}_kl{kl}.csv"),
-                sweep::figure_csv(results, hand, kl, &|r| r.reconstruction_mse_deg2),
-            )?;
-            for a in Algorithm::ALL {
-                let id = a.id().to_string();
-                put(
-                    format!("smoothness_{hand}_{id}_kl{kl}.csv"),
-                    sweep::figure_csv(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
-                )?;
-            }
-        }
+        write_figure_csvs(&put, results, hand, &plan.kls)?;
     }
     Ok(())
 }

@@ -424,9 +424,7 @@ impl ResultsScreen {
                 let id = path
                     .file_name()
                     .and_then(|n| n.to_str())
-                    .and_then(|n| n.strip_prefix("run-"))
-                    .and_then(|n| n.split('-').next())
-                    .and_then(|n| n.parse::<usize>().ok())
+                    .and_then(crate::tui::workbench::run_number)
                     .unwrap_or_else(|| wb.runs.iter().map(|r| r.id).max().unwrap_or(0) + 1);
                 let current = std::sync::Arc::clone(&wb.data.dataset);
                 Action::Start {

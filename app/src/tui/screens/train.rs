@@ -202,14 +202,7 @@ impl TrainScreen {
             .into_iter()
             .flatten()
             .flatten()
-            .filter_map(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                name.strip_prefix("run-")?
-                    .split('-')
-                    .next()?
-                    .parse::<usize>()
-                    .ok()
-            })
+            .filter_map(|e| crate::tui::workbench::run_number(&e.file_name().to_string_lossy()))
             .chain(wb.runs.iter().map(|r| r.id))
             .max()
             .unwrap_or(0);
