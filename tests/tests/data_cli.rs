@@ -602,3 +602,34 @@ fn hands_are_listed_with_their_joints() {
     assert_eq!(types.lines().count(), 9);
     assert!(types.contains("Writing Tripod"));
 }
+
+#[test]
+fn data_check_notes_shadow_grasps_off_the_tendon_coupling_and_not_the_bundled_ones() {
+    // The synthetic fixture draws J2 and J1 independently: far off the coupling.
+    let out = synergy([
+        "data",
+        "check",
+        fixture("shadow.csv").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.contains("note: 42 of 42 grasps have a finger's J2/J1 off the tendon coupling")
+            && text.contains("simulation moves them onto the nearest coupled posture"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&synergy([
+        "data",
+        "check",
+        fixture("shadow.csv").to_str().expect("utf-8"),
+        "--json",
+    ])))
+    .expect("JSON");
+    assert_eq!(v["coupling"]["off"], 42);
+    // The bundled data was recorded from the model: nothing to note, and no iCub note ever.
+    for f in ["data/shadow.csv", "data/icub.csv"] {
+        let file = synergy_tests::repo_root().join(f);
+        let text = stdout(&synergy(["data", "check", file.to_str().expect("utf-8")]));
+        assert!(!text.contains("coupling"), "{f}: {text}");
+    }
+}

@@ -102,3 +102,50 @@ fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
         stderr(&o)
     );
 }
+
+#[test]
+fn a_missing_or_altered_shadow_model_is_refused_in_words() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let render = |assets: &std::path::Path| {
+        std::process::Command::new(synergy_tests::synergy_bin())
+            .env("SYNERGY_SHADOW_HAND", assets)
+            .args([
+                "render",
+                "--data",
+                "data/shadow.csv",
+                "--grasp",
+                "0",
+                "--out",
+            ])
+            .arg(dir.path().join("frames"))
+            .current_dir(synergy_tests::repo_root())
+            .output()
+            .expect("runs")
+    };
+    // Not fetched: the message says how to get it.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).expect("mkdir");
+    let o = render(&empty);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("run scripts/setup, which fetches the Shadow hand model"),
+        "{}",
+        stderr(&o)
+    );
+    // A robot.xml whose mount is not the pinned wheel's: refused, not silently misplaced.
+    let real = synergy_tests::repo_root().join(".deps/shadow-hand/assets/hand");
+    let altered = dir.path().join("altered");
+    std::fs::create_dir_all(altered.join("hand")).expect("mkdir");
+    for f in ["shared.xml", "shared_asset.xml", "robot.xml"] {
+        let text = std::fs::read_to_string(real.join(f)).expect("model file");
+        let text = text.replace(r#"pos="1 1.25 0.15""#, r#"pos="0 0 0""#);
+        std::fs::write(altered.join("hand").join(f), text).expect("write");
+    }
+    let o = render(&altered);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("robot.xml: the hand mount is not at"),
+        "{}",
+        stderr(&o)
+    );
+}

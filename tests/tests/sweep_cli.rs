@@ -466,6 +466,19 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
         "{}",
         stderr(&o)
     );
+    // A shard folder that is not a sweep's is named with what is wrong.
+    let o = synergy([
+        "report",
+        s(&dir.path().join("m2")),
+        "--merge",
+        s(&dir.path().join("nope")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot read the sweep results"),
+        "{}",
+        stderr(&o)
+    );
     let o = synergy(["study", "--out", s(&dir.path().join("y")), "--shard", "0/3"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(

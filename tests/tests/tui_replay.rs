@@ -665,3 +665,40 @@ fn many_broken_plugin_files_scroll_in_their_panel() {
     let o = replay(dir.path(), script, "80x24", &["--plugins", s(&plugins)]);
     assert_ok(&o);
 }
+
+#[test]
+fn a_run_whose_dataset_changed_since_is_refused_when_opened() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Trained on a copy of the fixture that is then changed (one angle).
+    let data = dir.path().join("icub.csv");
+    std::fs::copy(fixture("icub.csv"), &data).expect("copy");
+    let model = dir.path().join("runs").join("run-4-pca");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--out",
+        s(&model),
+        "--model",
+        "pca",
+        "--dz",
+        "2",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&data).expect("read");
+    let changed = text.replacen("\n1,", "\n2,", 1);
+    assert_ne!(text, changed, "the fixture has a row of object 1");
+    std::fs::write(&data, changed).expect("write");
+    let script = format!(
+        "4\nm\nC-u\ntype {}\nEnter\nwait\nassert which has changed since\nassert-not opened run 4\n",
+        s(&model)
+    );
+    let o = replay(
+        dir.path(),
+        &script,
+        "120x40",
+        &["--data", s(&fixture("shadow.csv"))],
+    );
+    assert_ok(&o);
+}
