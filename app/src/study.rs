@@ -269,7 +269,81 @@ pub fn findings(grid: &[CellResult], kl: &[CellResult]) -> Vec<Finding> {
             )
         },
     });
+    out.push(geodesic_finding(grid));
     out
+}
+
+/// Beyond the thesis: the geodesic against interpolation on the Original and metric-3 models,
+/// per hand: at or below its mean smoothness at every d_z (means over seeds), and not fewer
+/// simulated successes summed over d_z and seeds.
+fn geodesic_finding(grid: &[CellResult]) -> Finding {
+    use crate::eval::stats::fisher_exact_two_sided;
+    let claim = "Beyond the thesis: geodesic paths are at least as smooth as interpolation (Original and metric 3, every d_z) and succeed as often in simulation";
+    let mut checks = Vec::new();
+    let mut evidence = Vec::new();
+    for hand in hands(grid) {
+        for model in ["original", METRIC3] {
+            let mine: Vec<&CellResult> = grid
+                .iter()
+                .filter(|r| r.cell.hand == hand && r.cell.model.id() == model && r.error.is_none())
+                .collect();
+            let mut dzs: Vec<usize> = mine.iter().map(|r| r.cell.dz).collect();
+            dzs.sort_unstable();
+            dzs.dedup();
+            let mut rows = 0;
+            let mut smoother = 0;
+            for dz in dzs {
+                let at: Vec<&&CellResult> = mine.iter().filter(|r| r.cell.dz == dz).collect();
+                let m = |alg: &str| {
+                    mean(
+                        &at.iter()
+                            .filter_map(|r| r.smoothness_mean.get(alg).copied())
+                            .collect::<Vec<_>>(),
+                    )
+                };
+                if let (Some(i), Some(g)) = (m("interpolation"), m("geodesic")) {
+                    rows += 1;
+                    smoother += usize::from(g <= i + 1e-9);
+                }
+            }
+            if rows == 0 {
+                continue;
+            }
+            checks.push(smoother == rows);
+            let tally = |f: &dyn Fn(&CellResult) -> Option<&crate::sweep::SimulationTally>| {
+                mine.iter()
+                    .filter_map(|r| f(r))
+                    .fold((0, 0), |(s, n), t| (s + t.successes, n + t.pairs))
+            };
+            let (si, ni) = tally(&|r| r.simulation.as_ref());
+            let (sg, ng) = tally(&|r| r.geodesic_simulation.as_ref());
+            let sim = if ni > 0 && ng > 0 {
+                checks.push(sg >= si);
+                format!(
+                    ", simulated successes {sg}/{ng} vs {si}/{ni} (Fisher p {:.2})",
+                    fisher_exact_two_sided(sg, ng - sg, si, ni - si)
+                )
+            } else {
+                String::new()
+            };
+            evidence.push(format!(
+                "{hand} {model}: smoother at {smoother} of {rows} d_z{sim}"
+            ));
+        }
+    }
+    Finding {
+        claim,
+        verdict: if checks.is_empty() {
+            "no"
+        } else {
+            verdict(&checks)
+        },
+        evidence: if evidence.is_empty() {
+            "no geodesic cells".into()
+        } else {
+            evidence.join("; ")
+        },
+    }
 }
 
 /// The findings as a Markdown table.
@@ -337,6 +411,7 @@ mod tests {
         assert!(f[0]
             .evidence
             .contains("smoothest metric1-object-spread 40.0°"));
+        assert_eq!(f[5].verdict, "no", "no geodesic numbers: {:?}", f[5]);
 
         // The negative control: the same cells with metric 1's paths the roughest and its
         // regrasps the most successful turn findings 1 and 5 to no.
@@ -350,6 +425,42 @@ mod tests {
         collapsed[1].collapsed = Some(true);
         let f = findings(&collapsed, &[]);
         assert!(!f[0].evidence.contains("metric1"), "{:?}", f[0]);
+    }
+
+    #[test]
+    fn the_geodesic_finding_follows_smoothness_and_successes() {
+        let with = |model: &str, dz: usize, interp: f64, geo: f64, si: usize, sg: usize| {
+            let mut r = cell("icub", model, 0.001, 50.0, si);
+            r.cell.dz = dz;
+            r.smoothness_mean.insert("interpolation".into(), interp);
+            r.smoothness_mean.insert("geodesic".into(), geo);
+            r.geodesic_simulation = Some(SimulationTally {
+                pairs: 30,
+                successes: sg,
+                failures: BTreeMap::new(),
+            });
+            r
+        };
+        let good = vec![
+            with("original", 2, 100.0, 90.0, 20, 21),
+            with("original", 3, 95.0, 95.0, 18, 18),
+            with(METRIC3, 2, 110.0, 99.0, 17, 19),
+        ];
+        let f = &findings(&good, &[])[5];
+        assert_eq!(f.verdict, "yes", "{f:?}");
+        assert!(
+            f.evidence.contains(
+                "icub original: smoother at 2 of 2 d_z, simulated successes 39/60 vs 38/60"
+            ),
+            "{f:?}"
+        );
+        // Negative controls: one d_z where the geodesic is rougher, or fewer successes.
+        let mut rough = good.clone();
+        rough[1] = with("original", 3, 95.0, 96.0, 18, 18);
+        assert_eq!(findings(&rough, &[])[5].verdict, "partly");
+        let mut worse = good.clone();
+        worse[2] = with(METRIC3, 2, 110.0, 99.0, 17, 12);
+        assert_eq!(findings(&worse, &[])[5].verdict, "partly");
     }
 
     #[test]

@@ -186,9 +186,13 @@ pub struct CellResult {
     /// Whether the model is flagged as collapsed (CVAE cells).
     #[serde(default)]
     pub collapsed: Option<bool>,
-    /// Simulated regrasps: successes and failures by reason, when the sweep simulates.
+    /// Simulated regrasps of the interpolation paths: successes and failures by reason, when
+    /// the sweep simulates.
     #[serde(default)]
     pub simulation: Option<SimulationTally>,
+    /// The same for the geodesic paths.
+    #[serde(default)]
+    pub geodesic_simulation: Option<SimulationTally>,
     /// Silhouette of μ by object.
     #[serde(default)]
     pub silhouette_object: Option<f64>,
@@ -229,6 +233,7 @@ impl CellResult {
             variance_kept: None,
             collapsed: None,
             simulation: None,
+            geodesic_simulation: None,
             silhouette_object: None,
             silhouette_grasp_type: None,
             epochs_run: None,
@@ -248,6 +253,13 @@ pub struct SimulationTally {
     pub successes: usize,
     /// Failures by reason (`goal-missed`, `contact-lost`, …).
     pub failures: BTreeMap<String, usize>,
+}
+
+impl SimulationTally {
+    /// Successes as a percentage of the pairs (0 with none).
+    pub fn percent(&self) -> f64 {
+        100.0 * self.successes as f64 / self.pairs.max(1) as f64
+    }
 }
 
 /// The whole sweep's settings.
@@ -464,13 +476,17 @@ fn run_cell(
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
     crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
         .map_err(|e| e.to_string())?;
-    let simulation = if plan.simulate {
+    // Table 5.1 replays the interpolation paths; the geodesic's are replayed beside them.
+    let simulate = |algorithm: Algorithm| -> Result<Option<SimulationTally>, String> {
+        if !plan.simulate || !plan.eval.algorithms.contains(&algorithm) {
+            return Ok(None);
+        }
         let pairs =
             crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed);
         let runs = crate::eval::simulate_paths(
             &model,
             ds,
-            Algorithm::Interpolation,
+            algorithm,
             &plan.eval.paths,
             &pairs,
             plan.eval.tolerance_deg,
@@ -486,10 +502,10 @@ fn run_cell(
                 *tally.failures.entry(r.reason().to_string()).or_default() += 1;
             }
         }
-        Some(tally)
-    } else {
-        None
+        Ok(Some(tally))
     };
+    let simulation = simulate(Algorithm::Interpolation)?;
+    let geodesic_simulation = simulate(Algorithm::Geodesic)?;
     let simulation_success_pct = simulation
         .as_ref()
         .map(|t| 100.0 * t.successes as f64 / t.pairs.max(1) as f64);
@@ -526,6 +542,7 @@ fn run_cell(
         variance_kept: ev.collapse.as_ref().map(|c| c.variance_kept),
         collapsed: ev.collapse.as_ref().map(|c| c.collapsed),
         simulation,
+        geodesic_simulation,
         silhouette_object: ev.clustering.by_object,
         silhouette_grasp_type: ev.clustering.by_grasp_type,
         epochs_run: model.manifest.outcome.as_ref().map(|o| o.epochs_run),
@@ -616,7 +633,7 @@ pub fn results_csv(results: &[CellResult]) -> String {
             s.push_str(&format!(",{prefix}_{}", a.id()));
         }
     }
-    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,seconds,error\n");
+    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,geodesic_simulation_successes,geodesic_simulation_failures,seconds,error\n");
     let opt = |v: Option<String>| v.unwrap_or_default();
     for r in results {
         let c = &r.cell;
@@ -660,18 +677,24 @@ pub fn results_csv(results: &[CellResult]) -> String {
         }
         let err = r.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
         let sim = opt(r.simulation_success_pct.map(|v| v.to_string()));
-        let (ok, failures) = match &r.simulation {
-            Some(t) => (
-                t.successes.to_string(),
+        let tally = |t: &Option<SimulationTally>| match t {
+            Some(t) => format!(
+                "{},{}",
+                t.successes,
                 t.failures
                     .iter()
                     .map(|(k, v)| format!("{v} {k}"))
                     .collect::<Vec<_>>()
-                    .join("; "),
+                    .join("; ")
             ),
-            None => (String::new(), String::new()),
+            None => ",".to_string(),
         };
-        s.push_str(&format!(",{sim},{ok},{failures},{:.3},{err}\n", r.seconds));
+        s.push_str(&format!(
+            ",{sim},{},{},{:.3},{err}\n",
+            tally(&r.simulation),
+            tally(&r.geodesic_simulation),
+            r.seconds
+        ));
     }
     s
 }
@@ -857,6 +880,16 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     Box::new(|r: &CellResult| r.simulation_success_pct),
                 ));
             }
+            if results.iter().any(|r| r.geodesic_simulation.is_some()) {
+                charts.push((
+                    "simulation_geodesic".into(),
+                    "regrasp success in simulation, geodesic (%)".into(),
+                    "simulated regrasp success (%)".into(),
+                    Box::new(|r: &CellResult| {
+                        r.geodesic_simulation.as_ref().map(SimulationTally::percent)
+                    }),
+                ));
+            }
             if results.iter().any(|r| r.variance_kept.is_some()) {
                 charts.push((
                     "variance_kept".into(),
@@ -980,6 +1013,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     }
     md.push_str(&collapse_section(results));
     md.push_str(&simulation_section(results));
+    md.push_str(&geodesic_section(results));
     if !failed.is_empty() {
         md.push_str("## Failed cells\n\n");
         for r in failed {
@@ -1080,6 +1114,78 @@ fn simulation_section(results: &[CellResult]) -> String {
             100.0 * lo,
             100.0 * hi,
             failures.join(", ")
+        ));
+    }
+    md.push('\n');
+    md
+}
+
+/// The geodesic beside interpolation and A*: per hand, model, d_z and KL weight, the mean
+/// smoothness over seeds and the simulated successes summed over seeds.
+fn geodesic_section(results: &[CellResult]) -> String {
+    let geo = Algorithm::Geodesic.id();
+    let done: Vec<&CellResult> = results
+        .iter()
+        .filter(|r| r.smoothness_mean.contains_key(geo))
+        .collect();
+    if done.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "## Geodesic paths against interpolation and A*\n\nMean accumulated smoothness (degrees, over the evaluated pairs, then the mean over seeds) and simulated regrasp successes (summed over seeds). The geodesic starts on interpolation's line and only lowers its decoded curve energy.\n\n| hand | model | d_z | KL | seeds | interpolation | geodesic | A* | geodesic ≤ interpolation | success interpolation | success geodesic |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut seen: Vec<(&str, &ModelSpec, usize, f64)> = Vec::new();
+    for r in &done {
+        let c = &r.cell;
+        let group = (c.hand.as_str(), &c.model, c.dz, c.kl);
+        if seen.contains(&group) {
+            continue;
+        }
+        seen.push(group);
+        let mine: Vec<&&CellResult> = done
+            .iter()
+            .filter(|o| o.cell.same_but_seed(group.0, group.1, group.2, group.3))
+            .collect();
+        let mean = |id: &str| {
+            OverSeeds::of(
+                &mine
+                    .iter()
+                    .filter_map(|o| o.smoothness_mean.get(id).copied())
+                    .collect::<Vec<_>>(),
+            )
+            .map(|v| v.mean)
+        };
+        let cell = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
+        let (interp, geodesic) = (mean(Algorithm::Interpolation.id()), mean(geo));
+        let sum = |f: &dyn Fn(&CellResult) -> Option<&SimulationTally>| {
+            let t: Vec<&SimulationTally> = mine.iter().filter_map(|o| f(o)).collect();
+            if t.is_empty() {
+                "—".to_string()
+            } else {
+                format!(
+                    "{}/{}",
+                    t.iter().map(|t| t.successes).sum::<usize>(),
+                    t.iter().map(|t| t.pairs).sum::<usize>()
+                )
+            }
+        };
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            c.hand,
+            c.model.id(),
+            c.dz,
+            c.kl,
+            mine.len(),
+            cell(interp),
+            cell(geodesic),
+            cell(mean(Algorithm::AStar.id())),
+            match (interp, geodesic) {
+                (Some(i), Some(g)) if g <= i + 1e-9 => "yes",
+                (Some(_), Some(_)) => "**no**",
+                _ => "—",
+            },
+            sum(&|o| o.simulation.as_ref()),
+            sum(&|o| o.geodesic_simulation.as_ref()),
         ));
     }
     md.push('\n');

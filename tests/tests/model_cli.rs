@@ -356,6 +356,7 @@ fn eval_writes_tables_for_every_algorithm() {
         "latent-neighbours",
         "a-star",
         "interpolation",
+        "geodesic",
     ] {
         let st = &v["smoothness"][alg];
         assert_eq!(st["count"], 12, "{alg}: {st}");
@@ -393,7 +394,7 @@ fn eval_writes_tables_for_every_algorithm() {
             .expect("pairs")
             .lines()
             .count(),
-        1 + 12 * 4
+        1 + 12 * 5
     );
     assert!(std::fs::read_to_string(eval_dir.join("reconstruction.csv"))
         .expect("rec")

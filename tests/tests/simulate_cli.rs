@@ -435,3 +435,51 @@ fn negative_controls_fail_and_interpolation_succeeds() {
     .expect("JSON");
     assert!(v["successful"].as_u64() >= Some(25), "{v}");
 }
+
+/// Pairs replayed in parallel (one scene per object group) give exactly what one scene
+/// replaying them in turn gives: every replay starts from a reset state.
+#[test]
+fn parallel_replays_equal_sequential_ones() {
+    use synergy::dataset::{csv, prepare::draw_pairs, LoadOptions};
+    use synergy::eval::{simulate_all, simulate_targets};
+    use synergy::regrasp::{ramp, Task};
+    let ds = csv::read(&repo_root().join("data/icub.csv"), &LoadOptions::default()).expect("data");
+    let tasks: Vec<(Task, Option<Vec<Vec<f64>>>)> = draw_pairs(ds.labels(), 10, 3)
+        .into_iter()
+        .map(|(a, b)| {
+            let task = Task {
+                start: a,
+                goal: b,
+                tolerance_deg: 10.0,
+            };
+            (task, Some(ramp(ds.grasp(a), ds.grasp(b), 5)))
+        })
+        .collect();
+    let parallel = simulate_all(&ds, tasks.clone()).expect("parallel");
+    let mut scenes = std::collections::BTreeMap::new();
+    // In reverse, so each scene also meets its pairs in another order.
+    let mut sequential: Vec<_> = tasks
+        .into_iter()
+        .rev()
+        .map(|(task, t)| {
+            simulate_targets(&ds, &mut scenes, task, t.expect("targets")).expect("runs")
+        })
+        .collect();
+    sequential.reverse();
+    assert_eq!(parallel.len(), 10);
+    assert_eq!(parallel, sequential);
+    // Negative control: other targets give other verdicts, so the equality above means something.
+    let a = parallel[0].a;
+    let other = simulate_targets(
+        &ds,
+        &mut scenes,
+        Task {
+            start: a,
+            goal: parallel[0].b,
+            tolerance_deg: 10.0,
+        },
+        vec![ds.grasp(a).iter().map(|v| v * 0.5).collect()],
+    )
+    .expect("runs");
+    assert_ne!(other.verdict, parallel[0].verdict);
+}

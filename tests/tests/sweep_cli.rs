@@ -108,8 +108,8 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     );
     assert_eq!(
         report.matches("## Figure ").count(),
-        38,
-        "2 hands × (reconstruction + variance kept + 2 silhouettes + 4 algorithms × (all, on target, left out) + 3 models' smoothness)"
+        44,
+        "2 hands × (reconstruction + variance kept + 2 silhouettes + 5 algorithms × (all, on target, left out) + 3 models' smoothness)"
     );
     assert!(report.contains("## Collapse diagnostics"), "{report}");
     assert!(out.join("model_original_shadow_kl0.001.png").exists());
@@ -363,7 +363,11 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
         .lines()
         .filter(|l| l.starts_with("| ") && l.contains("| **"))
         .collect();
-    assert_eq!(rows.len(), 5, "{report}");
+    assert_eq!(rows.len(), 6, "{report}");
+    assert!(
+        report.contains("| Beyond the thesis: geodesic paths are at least as smooth"),
+        "{report}"
+    );
     for r in &rows {
         assert!(
             r.contains("| **yes** |") || r.contains("| **no** |") || r.contains("| **partly** |"),
@@ -371,6 +375,29 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
         );
     }
     assert!(report.contains("icub w_KL 15"), "{report}");
+    // The simulated grid replays the geodesic's paths beside interpolation's, and its report
+    // compares them.
+    let grid: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("grid/results.json")).expect("grid results"),
+    )
+    .expect("JSON");
+    for cell in grid.as_array().expect("cells") {
+        assert_eq!(cell["simulation"]["pairs"], 4, "{cell}");
+        assert_eq!(cell["geodesic_simulation"]["pairs"], 4, "{cell}");
+        assert!(
+            cell["smoothness_mean"]["geodesic"].as_f64().is_some(),
+            "{cell}"
+        );
+    }
+    let grid_report = std::fs::read_to_string(out.join("grid/report.md")).expect("grid report");
+    assert!(
+        grid_report.contains("## Geodesic paths against interpolation and A*"),
+        "{grid_report}"
+    );
+    assert!(
+        grid_report.contains("| icub | original | 2 | 0.001 | 1 |"),
+        "{grid_report}"
+    );
     let kl = std::fs::read_to_string(out.join("kl/results.csv")).expect("kl results");
     assert_eq!(kl.lines().count(), 1 + 2, "{kl}");
 }

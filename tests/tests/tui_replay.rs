@@ -145,8 +145,8 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
          4\nassert run 1\nl l l l l s\nassert sorted by MSE\nx\nC-u\ntype {}\nEnter\n\
          assert wrote 1 rows\nx\nC-u\ntype {}\nEnter\nassert exists and was kept\ndump results\n\
          o\nEnter\nassert (208 cells)\nassert sweep  shadow\nj\nassert Sweep cell\n\
-         5\nr\nassert Paths\nassert a-star\ndump latent\n\
-         6\ns\nwait\nassert simulated:\ndump simulated\n\
+         5\nr\nassert Paths\nassert a-star\nassert geodesic\ndump latent\n\
+         6\na a\nassert using the geodesic path\ns\nwait\nassert simulated:\ndump simulated\n\
          r\nwait\nassert frames rendered\n] ]\ndump rendered\n",
         csv.display(),
         csv.display()

@@ -27,14 +27,17 @@ pub(super) struct EvalArgs {
     /// Same-object pairs to draw (object-balanced).
     #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
-    /// Algorithms, comma-separated: real-neighbours, latent-neighbours, a-star, interpolation.
+    /// Algorithms, comma-separated: real-neighbours, latent-neighbours, a-star, interpolation,
+    /// geodesic.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "real-neighbours,latent-neighbours,a-star,interpolation"
+        default_value = "real-neighbours,latent-neighbours,a-star,interpolation,geodesic"
     )]
     algorithms: Vec<Algorithm>,
-    /// Points of an interpolation path (both ends included).
+    #[command(flatten)]
+    geodesic: super::GeodesicArgs,
+    /// Points of an interpolation or geodesic path (both ends included).
     #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Neighbours per code in A*'s latent k-NN graph.
@@ -109,6 +112,7 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
                 EdgeCost::Distance
             },
             steps: args.steps,
+            geodesic: args.geodesic.settings(),
         },
         tolerance_deg: args.goal_tolerance,
     };
@@ -187,5 +191,30 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
         ]);
     }
     s.push_str(&t.to_string());
+    if let Some(g) = ev
+        .summary
+        .get(&Algorithm::Geodesic)
+        .and_then(|sum| sum.geodesic.as_ref())
+    {
+        let gs = &ev.settings.paths.geodesic;
+        let _ = writeln!(
+            s,
+            "geodesic: curve energy {:.1} → {:.1} deg², smoothness {:.2} → {:.2} (means, from the {} start), \
+             {:.0} iterations (median), {} of {} converged (tolerance {:e}, cap {}, data weight {})",
+            g.energy_before.mean,
+            g.energy_after.mean,
+            g.smoothness_before.mean,
+            ev.summary[&Algorithm::Geodesic]
+                .smoothness
+                .map_or(f64::NAN, |s| s.mean),
+            gs.init.id(),
+            g.iterations.median,
+            g.converged,
+            g.iterations.count,
+            gs.tolerance,
+            gs.max_iterations,
+            gs.data_weight
+        );
+    }
     s
 }

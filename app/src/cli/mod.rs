@@ -247,6 +247,55 @@ fn plugin_folder(s: &str) -> Result<PathBuf, String> {
     }
 }
 
+/// How the `geodesic` path algorithm optimises (shared by every command that finds paths).
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct GeodesicArgs {
+    /// Geodesic: the initial curve, `line` (interpolation's straight line) or `a-star` (A*'s
+    /// path resampled to --steps points; the line when A* finds none).
+    #[arg(long, value_enum, default_value_t = crate::eval::geodesic::GeodesicInit::Line)]
+    geodesic_init: crate::eval::geodesic::GeodesicInit,
+    /// Geodesic: stop when an iteration lowers the objective by less than this fraction.
+    #[arg(long, value_name = "REL", default_value_t = crate::eval::geodesic::DEFAULT_TOLERANCE, value_parser = geodesic_tolerance)]
+    geodesic_tolerance: f64,
+    /// Geodesic: the most iterations of gradient descent per path.
+    #[arg(long, value_name = "N", default_value_t = crate::eval::geodesic::DEFAULT_MAX_ITERATIONS)]
+    geodesic_iterations: usize,
+    /// Geodesic: weight of the term that keeps the path near the codes of its object (0: the
+    /// decoded curve energy alone).
+    #[arg(long, value_name = "WEIGHT", default_value_t = crate::eval::geodesic::DEFAULT_DATA_WEIGHT, value_parser = geodesic_weight)]
+    geodesic_data_weight: f64,
+}
+
+impl GeodesicArgs {
+    /// The settings these flags give.
+    pub(crate) fn settings(&self) -> crate::eval::geodesic::GeodesicSettings {
+        crate::eval::geodesic::GeodesicSettings {
+            init: self.geodesic_init,
+            tolerance: self.geodesic_tolerance,
+            max_iterations: self.geodesic_iterations,
+            data_weight: self.geodesic_data_weight,
+        }
+    }
+}
+
+/// `--geodesic-tolerance`: a fraction in (0, 1).
+fn geodesic_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        _ => Err(format!(
+            "expected a relative improvement between 0 and 1 (e.g. 1e-4); got '{s}'"
+        )),
+    }
+}
+
+/// `--geodesic-data-weight`: a finite weight ≥ 0.
+fn geodesic_weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a weight of 0 or more; got '{s}'")),
+    }
+}
+
 /// The most points a path may have (`--steps`).
 const MAX_STEPS: usize = 1000;
 /// The most test pairs a run may draw (`--pairs`, `--count`).

@@ -29,7 +29,18 @@ pub(super) struct RenderArgs {
     /// Render the joint-space interpolation from grasp I to grasp J.
     #[arg(long, value_name = "I,J", value_delimiter = ',')]
     from_pair: Option<Vec<usize>>,
-    /// Frames of an interpolation (both ends included).
+    /// With --from-pair: render the path this model decodes between the two grasps (see
+    /// --algorithm) instead of the joint-space interpolation.
+    #[arg(long, value_name = "DIR", requires = "from_pair")]
+    model: Option<PathBuf>,
+    /// With --model: the path algorithm (real-neighbours, latent-neighbours, a-star,
+    /// interpolation, geodesic).
+    #[arg(long, default_value = "interpolation", requires = "model")]
+    algorithm: crate::eval::paths::Algorithm,
+    #[command(flatten)]
+    geodesic: super::GeodesicArgs,
+    /// Frames of an interpolation or a decoded interpolation or geodesic path (both ends
+    /// included).
     #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Output folder for frame_000.png, frame_001.png, ...
@@ -49,6 +60,34 @@ pub(super) struct RenderArgs {
     camera: String,
 }
 
+/// The joint targets of the path `args.algorithm` finds under the model in `dir` (degrees,
+/// clamped to the joint ranges).
+fn decoded_path(
+    args: &RenderArgs,
+    dir: &std::path::Path,
+    ds: &crate::dataset::Dataset,
+    (a, b): (usize, usize),
+) -> anyhow::Result<Vec<Vec<f64>>> {
+    use crate::eval::paths::{Outcome, PathSettings};
+    let model = crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?;
+    let settings = PathSettings {
+        steps: args.steps,
+        geodesic: args.geodesic.settings(),
+        ..PathSettings::default()
+    };
+    match crate::eval::model_path(&model, ds, args.algorithm, (a, b), &settings)
+        .map_err(anyhow::Error::msg)?
+    {
+        Outcome::Reached(p) => Ok(crate::regrasp::targets_within_limits(ds, &p.grasps)),
+        Outcome::Unreachable { explored, .. } => bail!(
+            "{} found no path from grasp {a} to grasp {b} under {} (it reached {explored} codes): \
+             try another --algorithm",
+            args.algorithm.id(),
+            dir.display()
+        ),
+    }
+}
+
 pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let Some((path, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
@@ -64,7 +103,10 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         (None, Some(pair)) => {
             let (a, b) = (check(pair[0])?, check(pair[1])?);
             super::same_object(&ds, a, b)?;
-            crate::regrasp::ramp(ds.grasp(a), ds.grasp(b), args.steps)
+            match &args.model {
+                None => crate::regrasp::ramp(ds.grasp(a), ds.grasp(b), args.steps),
+                Some(dir) => decoded_path(&args, dir, &ds, (a, b))?,
+            }
         }
         _ => bail!("give --grasp I, --from-pair I,J or --sequence FILE"),
     };

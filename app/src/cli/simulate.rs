@@ -56,10 +56,12 @@ pub(super) struct SimulateArgs {
     #[arg(long, requires = "pairs")]
     model: Option<PathBuf>,
     /// With --model: the path algorithm (real-neighbours, latent-neighbours, a-star,
-    /// interpolation).
+    /// interpolation, geodesic).
     #[arg(long, default_value = "interpolation")]
     algorithm: crate::eval::paths::Algorithm,
-    /// Points of an interpolation (both ends included).
+    #[command(flatten)]
+    geodesic: super::GeodesicArgs,
+    /// Points of an interpolation or geodesic path (both ends included).
     #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
     /// Seed of the pair draw (and of the random control's postures).
@@ -186,14 +188,14 @@ fn run_pairs(
                 crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?;
             let settings = crate::eval::paths::PathSettings {
                 steps: args.steps,
+                geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
             crate::eval::simulate_paths(&m, ds, args.algorithm, &settings, &pairs, tol)
                 .map_err(anyhow::Error::msg)?
         }
         None => {
-            let mut scenes = std::collections::BTreeMap::new();
-            pairs
+            let tasks = pairs
                 .iter()
                 .map(|&(a, b)| {
                     let targets = baseline_targets(ds, args.control, (a, b), args.steps, args.seed);
@@ -202,10 +204,10 @@ fn run_pairs(
                         goal: b,
                         tolerance_deg: tol,
                     };
-                    crate::eval::simulate_targets(ds, &mut scenes, task, targets)
-                        .map_err(anyhow::Error::msg)
+                    (task, Some(targets))
                 })
-                .collect::<anyhow::Result<Vec<_>>>()?
+                .collect();
+            crate::eval::simulate_all(ds, tasks).map_err(anyhow::Error::msg)?
         }
     };
     if let Some(dir) = &args.render {

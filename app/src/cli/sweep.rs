@@ -79,9 +79,11 @@ pub(super) struct SweepArgs {
     /// Same-object pairs per evaluation.
     #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
-    /// Interpolation points.
+    /// Interpolation and geodesic points.
     #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
     steps: usize,
+    #[command(flatten)]
+    geodesic: super::GeodesicArgs,
     /// A* neighbours.
     #[arg(long, default_value_t = 8)]
     k: usize,
@@ -210,6 +212,7 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
                 k: args.k,
                 cost: EdgeCost::Distance,
                 steps: args.steps,
+                geodesic: args.geodesic.settings(),
             },
             tolerance_deg: args.goal_tolerance,
         },

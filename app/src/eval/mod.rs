@@ -2,6 +2,7 @@
 //! regrasp paths between same-object grasp pairs (thesis chapter 5).
 
 pub mod cluster;
+pub mod geodesic;
 pub mod paths;
 pub mod stats;
 
@@ -30,6 +31,11 @@ pub struct ModelDecoder<'a> {
 impl Decoder for ModelDecoder<'_> {
     fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
         self.model.decode_degrees(z, &vec![self.object; z.nrows()])
+    }
+
+    fn pullback(&self, z: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+        self.model
+            .decode_degrees_pullback(z, &vec![self.object; z.nrows()], upstream)
     }
 }
 
@@ -98,6 +104,9 @@ pub struct PairResult {
     pub length: Option<usize>,
     /// How far the path's ends are from the recorded grasps, `None` when b was unreachable.
     pub ends: Option<PathEnds>,
+    /// What the optimisation did (geodesic paths only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geodesic: Option<geodesic::GeodesicReport>,
 }
 
 /// A decoded path's ends against the recorded start and goal grasps, and its smoothness
@@ -175,6 +184,40 @@ pub struct AlgorithmSummary {
     pub start_error_deg_rms: Option<Stats>,
     /// Decoded goal error (degrees RMS) over reached pairs.
     pub goal_error_deg_rms: Option<Stats>,
+    /// The geodesic's optimisation over its paths (geodesic only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geodesic: Option<GeodesicSummary>,
+}
+
+/// What the geodesic's optimisation did over the pairs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GeodesicSummary {
+    /// Curve energy (degrees²) of the initial curves.
+    pub energy_before: Stats,
+    /// Curve energy of the optimised curves.
+    pub energy_after: Stats,
+    /// Accumulated smoothness (degrees) of the initial curves.
+    pub smoothness_before: Stats,
+    /// Iterations per path.
+    pub iterations: Stats,
+    /// Paths that stopped on the tolerance rather than the iteration cap.
+    pub converged: usize,
+}
+
+impl GeodesicSummary {
+    /// The summary of the reports; `None` when there are none.
+    pub fn of(reports: &[geodesic::GeodesicReport]) -> Option<Self> {
+        let stats = |f: &dyn Fn(&geodesic::GeodesicReport) -> f64| {
+            Stats::of(&reports.iter().map(f).collect::<Vec<_>>())
+        };
+        Some(Self {
+            energy_before: stats(&|r| r.energy_before)?,
+            energy_after: stats(&|r| r.energy_after)?,
+            smoothness_before: stats(&|r| r.smoothness_before)?,
+            iterations: stats(&|r| r.iterations as f64)?,
+            converged: reports.iter().filter(|r| r.converged).count(),
+        })
+    }
 }
 
 impl AlgorithmSummary {
@@ -198,6 +241,9 @@ impl AlgorithmSummary {
             ratio: stats(&|(_, e)| e.ratio),
             start_error_deg_rms: stats(&|(_, e)| Some(e.start_error_deg_rms)),
             goal_error_deg_rms: stats(&|(_, e)| Some(e.goal_error_deg_rms)),
+            geodesic: GeodesicSummary::of(
+                &mine.iter().filter_map(|r| r.geodesic).collect::<Vec<_>>(),
+            ),
         }
     }
 }
@@ -293,6 +339,10 @@ pub fn evaluate(
                     settings: &settings.paths,
                 },
             )?;
+            let report = match &outcome {
+                Outcome::Reached(p) => p.geodesic,
+                Outcome::Unreachable { .. } => None,
+            };
             let (smoothness, length, ends) = match &outcome {
                 Outcome::Reached(p) => (
                     Some(p.smoothness),
@@ -315,6 +365,7 @@ pub fn evaluate(
                 smoothness,
                 length,
                 ends,
+                geodesic: report,
             });
         }
     }
@@ -374,6 +425,39 @@ pub fn pair_paths(
         .collect()
 }
 
+/// One algorithm's path for the pair (a, b) of one object under `model`: the codes are the
+/// dataset's μ, A*'s graph is built for the call.
+pub fn model_path(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    algorithm: Algorithm,
+    (a, b): (usize, usize),
+    settings: &PathSettings,
+) -> Result<Outcome, String> {
+    let z = model.encode_dataset(dataset)?.mu;
+    let object = dataset.labels()[a].object;
+    if dataset.labels()[b].object != object {
+        return Err(format!(
+            "grasps {a} and {b} hold different objects: a regrasp keeps its object"
+        ));
+    }
+    let decoder = ModelDecoder { model, object };
+    let decoded = decoder.decode(&z)?;
+    let by_object = dataset.grasps_by_object();
+    find_path(
+        algorithm,
+        (a, b),
+        &PathInputs {
+            z: &z,
+            decoded: &decoded,
+            same_object: &by_object[&object],
+            graph: None,
+            decoder: &decoder,
+            settings,
+        },
+    )
+}
+
 /// Write an evaluation to `dir` (created): evaluation.json (everything), smoothness.csv (per
 /// algorithm), pairs.csv (per pair and algorithm) and reconstruction.csv (per joint).
 pub fn write_files(dir: &std::path::Path, ev: &Evaluation, ds: &Dataset) -> Result<(), String> {
@@ -412,7 +496,7 @@ pub fn write_files(dir: &std::path::Path, ev: &Evaluation, ds: &Dataset) -> Resu
         );
     }
     put("smoothness.csv", &csv)?;
-    let mut pairs = String::from("a,b,object,algorithm,status,smoothness,points,start_error_deg,start_error_deg_rms,goal_error_deg,goal_error_deg_rms,end_to_end,direct,ratio,on_target\n");
+    let mut pairs = String::from("a,b,object,algorithm,status,smoothness,points,start_error_deg,start_error_deg_rms,goal_error_deg,goal_error_deg_rms,end_to_end,direct,ratio,on_target,energy_before,energy_after,smoothness_before,iterations,converged\n");
     for p in &ev.pairs {
         let sm = p.smoothness.map_or(String::new(), |v| v.to_string());
         let len = p.length.map_or(String::new(), |v| v.to_string());
@@ -437,9 +521,16 @@ pub fn write_files(dir: &std::path::Path, ev: &Evaluation, ds: &Dataset) -> Resu
             ),
             None => ("unreachable", ",,,,,,,".to_string()),
         };
+        let opt = match &p.geodesic {
+            Some(g) => format!(
+                "{},{},{},{},{}",
+                g.energy_before, g.energy_after, g.smoothness_before, g.iterations, g.converged
+            ),
+            None => ",,,,".to_string(),
+        };
         let _ = writeln!(
             pairs,
-            "{},{},{},{},{status},{sm},{len},{ends}",
+            "{},{},{},{},{status},{sm},{len},{ends},{opt}",
             p.a,
             p.b,
             p.object,
@@ -527,10 +618,56 @@ pub fn simulate_targets(
     })
 }
 
+/// A regrasp to replay and its joint targets (`None`: the algorithm found no path).
+pub type SimulationTask = (Task, Option<Vec<Vec<f64>>>);
+
+/// Replay every task's targets (`None`: the algorithm found no path, a failure with no
+/// verdict), in the order given. Tasks run in parallel, one group per object, each group with
+/// its own scene; a replay starts from a reset state, so the numbers are those of one scene
+/// replaying them one after another.
+pub fn simulate_all(
+    dataset: &Dataset,
+    tasks: Vec<SimulationTask>,
+) -> Result<Vec<SimulatedPair>, String> {
+    use rayon::prelude::*;
+    let mut groups: BTreeMap<u8, Vec<(usize, SimulationTask)>> = BTreeMap::new();
+    for (i, task) in tasks.into_iter().enumerate() {
+        let object = dataset.labels()[task.0.start].object;
+        groups.entry(object).or_default().push((i, task));
+    }
+    let done: Vec<Vec<(usize, SimulatedPair)>> = groups
+        .into_values()
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|group| {
+            let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
+            group
+                .into_iter()
+                .map(|(i, (task, targets))| {
+                    let pair = match targets {
+                        Some(t) => simulate_targets(dataset, &mut scenes, task, t)?,
+                        None => SimulatedPair {
+                            a: task.start,
+                            b: task.goal,
+                            verdict: None,
+                            targets: Vec::new(),
+                        },
+                    };
+                    Ok((i, pair))
+                })
+                .collect::<Result<Vec<_>, String>>()
+        })
+        .collect::<Result<_, String>>()?;
+    let mut all: Vec<(usize, SimulatedPair)> = done.into_iter().flatten().collect();
+    all.sort_by_key(|(i, _)| *i);
+    Ok(all.into_iter().map(|(_, p)| p).collect())
+}
+
 /// Replay in MuJoCo the paths `algorithm` finds for `pairs`: each decoded path (degrees,
 /// clamped to the joint ranges) drives the hand from the start grasp's recorded posture and
 /// object pose, and is judged against the recorded goal grasp with `tolerance_deg`.
-/// Unreachable pairs are failures with no verdict.
+/// Unreachable pairs are failures with no verdict. Paths are found first, then replayed in
+/// parallel ([`simulate_all`]).
 pub fn simulate_paths(
     model: &TrainedModel,
     dataset: &Dataset,
@@ -545,9 +682,8 @@ pub fn simulate_paths(
     let z = model.encode_dataset(dataset)?.mu;
     let by_object = dataset.grasps_by_object();
     let graph = (algorithm == Algorithm::AStar).then(|| paths::knn_graph(&z, settings.k));
-    let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
     let mut decoded_by_object: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
-    let mut out = Vec::new();
+    let mut tasks = Vec::new();
     for &(a, b) in pairs {
         let object = dataset.labels()[a].object;
         let decoder = ModelDecoder { model, object };
@@ -567,25 +703,20 @@ pub fn simulate_paths(
                 settings,
             },
         )?;
-        out.push(match found {
-            Outcome::Reached(p) => {
-                let targets = crate::regrasp::targets_within_limits(dataset, &p.grasps);
-                let task = Task {
-                    start: a,
-                    goal: b,
-                    tolerance_deg,
-                };
-                simulate_targets(dataset, &mut scenes, task, targets)?
-            }
-            Outcome::Unreachable { .. } => SimulatedPair {
-                a,
-                b,
-                verdict: None,
-                targets: Vec::new(),
-            },
+        let task = Task {
+            start: a,
+            goal: b,
+            tolerance_deg,
+        };
+        tasks.push(match found {
+            Outcome::Reached(p) => (
+                task,
+                Some(crate::regrasp::targets_within_limits(dataset, &p.grasps)),
+            ),
+            Outcome::Unreachable { .. } => (task, None),
         });
     }
-    Ok(out)
+    simulate_all(dataset, tasks)
 }
 
 #[cfg(test)]

@@ -12,10 +12,16 @@ use std::collections::BinaryHeap;
 
 use nalgebra::{DMatrix, DVector};
 
+use super::geodesic::{self, DataRegion, GeodesicInit, GeodesicReport, GeodesicSettings};
+
 /// Maps latent points (rows) to grasps in degrees (rows), for one fixed object condition.
 pub trait Decoder {
     /// Decode every row of `z`.
     fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String>;
+
+    /// The vector–Jacobian product at `z`: for `upstream` = ∂L/∂decode(z) (rows, per degree),
+    /// ∂L/∂z (rows). The geodesic's gradient comes through it.
+    fn pullback(&self, z: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String>;
 }
 
 /// The path algorithms.
@@ -32,15 +38,19 @@ pub enum Algorithm {
     AStar,
     /// Straight line in latent space, n points (Alg. 3.3).
     Interpolation,
+    /// n points with fixed ends moved to the least decoded curve energy (beyond the thesis;
+    /// see [`super::geodesic`]).
+    Geodesic,
 }
 
 impl Algorithm {
     /// Every algorithm, in report order.
-    pub const ALL: [Algorithm; 4] = [
+    pub const ALL: [Algorithm; 5] = [
         Algorithm::RealNeighbours,
         Algorithm::LatentNeighbours,
         Algorithm::AStar,
         Algorithm::Interpolation,
+        Algorithm::Geodesic,
     ];
 
     /// The command-line name.
@@ -50,6 +60,7 @@ impl Algorithm {
             Algorithm::LatentNeighbours => "latent-neighbours",
             Algorithm::AStar => "a-star",
             Algorithm::Interpolation => "interpolation",
+            Algorithm::Geodesic => "geodesic",
         }
     }
 }
@@ -87,17 +98,21 @@ pub struct PathSettings {
     pub k: usize,
     /// A*'s edge cost.
     pub cost: EdgeCost,
-    /// Points of an interpolation path, both ends included.
+    /// Points of an interpolation or geodesic path, both ends included.
     pub steps: usize,
+    /// How the geodesic is optimised.
+    #[serde(default)]
+    pub geodesic: GeodesicSettings,
 }
 
 impl Default for PathSettings {
-    /// k = 8, distance cost, 9 steps.
+    /// k = 8, distance cost, 9 steps, the default geodesic settings.
     fn default() -> Self {
         Self {
             k: 8,
             cost: EdgeCost::Distance,
             steps: 9,
+            geodesic: GeodesicSettings::default(),
         }
     }
 }
@@ -115,6 +130,8 @@ pub struct Path {
     pub indices: Option<Vec<usize>>,
     /// Accumulated smoothness, degrees.
     pub smoothness: f64,
+    /// What the optimisation did (geodesic paths only).
+    pub geodesic: Option<GeodesicReport>,
 }
 
 /// What an algorithm found for a pair.
@@ -155,6 +172,7 @@ fn path_through(
         smoothness: accumulated_smoothness(&grasps),
         grasps,
         indices: Some(idx),
+        geodesic: None,
     }
 }
 
@@ -213,10 +231,11 @@ pub fn find_path(
         z,
         decoded,
         same_object,
-        graph,
+        graph: _,
         decoder,
         settings,
     } = inputs;
+    let row = |i: usize| -> Vec<f64> { z.row(i).iter().copied().collect() };
     let grasp_dist = |i: usize, j: usize| (decoded.row(i) - decoded.row(j)).norm();
     let latent_dist = |i: usize, j: usize| (z.row(i) - z.row(j)).norm();
     Ok(match algorithm {
@@ -232,30 +251,15 @@ pub fn find_path(
             decoded,
             greedy(a, b, same_object, latent_dist),
         )),
-        Algorithm::AStar => {
-            let built;
-            let graph = match graph {
-                Some(g) => g,
-                None => {
-                    built = knn_graph(z, settings.k);
-                    &built
-                }
-            };
-            match a_star(graph, a, b, &grasp_dist, settings.cost) {
-                Ok(idx) => Outcome::Reached(path_through(algorithm, z, decoded, idx)),
-                Err(explored) => Outcome::Unreachable {
-                    algorithm,
-                    explored,
-                },
-            }
-        }
+        Algorithm::AStar => match a_star_indices(inputs, (a, b), &grasp_dist) {
+            Ok(idx) => Outcome::Reached(path_through(algorithm, z, decoded, idx)),
+            Err(explored) => Outcome::Unreachable {
+                algorithm,
+                explored,
+            },
+        },
         Algorithm::Interpolation => {
-            let n = settings.steps.max(2);
-            let (za, zb) = (z.row(a), z.row(b));
-            let latent = DMatrix::from_fn(n, z.ncols(), |k, c| {
-                let t = k as f64 / (n - 1) as f64;
-                (1.0 - t) * za[c] + t * zb[c]
-            });
+            let latent = geodesic::line(&row(a), &row(b), settings.steps);
             let grasps = decoder.decode(&latent)?;
             Outcome::Reached(Path {
                 algorithm,
@@ -263,9 +267,59 @@ pub fn find_path(
                 latent,
                 grasps,
                 indices: None,
+                geodesic: None,
+            })
+        }
+        Algorithm::Geodesic => {
+            let g = &settings.geodesic;
+            let (init, used) = match g.init {
+                GeodesicInit::AStar => match a_star_indices(inputs, (a, b), &grasp_dist) {
+                    Ok(idx) => (
+                        geodesic::resample(&rows(z, &idx), settings.steps),
+                        GeodesicInit::AStar,
+                    ),
+                    Err(_) => (
+                        geodesic::line(&row(a), &row(b), settings.steps),
+                        GeodesicInit::Line,
+                    ),
+                },
+                GeodesicInit::Line => (
+                    geodesic::line(&row(a), &row(b), settings.steps),
+                    GeodesicInit::Line,
+                ),
+            };
+            let region = (g.data_weight > 0.0)
+                .then(|| DataRegion::of(rows(z, same_object)))
+                .flatten();
+            let found = geodesic::optimise(decoder, init, used, region.as_ref(), g)?;
+            Outcome::Reached(Path {
+                algorithm,
+                smoothness: accumulated_smoothness(&found.grasps),
+                latent: found.latent,
+                grasps: found.grasps,
+                indices: None,
+                geodesic: Some(found.report),
             })
         }
     })
+}
+
+/// A*'s path of dataset indices from a to b on the inputs' graph (built when not given), or
+/// how many codes it explored when b is unreachable.
+fn a_star_indices(
+    inputs: &PathInputs<'_>,
+    (a, b): (usize, usize),
+    grasp_dist: &dyn Fn(usize, usize) -> f64,
+) -> Result<Vec<usize>, usize> {
+    let built;
+    let graph = match inputs.graph {
+        Some(g) => g,
+        None => {
+            built = knn_graph(inputs.z, inputs.settings.k);
+            &built
+        }
+    };
+    a_star(graph, a, b, grasp_dist, inputs.settings.cost)
 }
 
 /// The symmetric k-nearest-neighbour graph of the rows of `z` (Euclidean latent distance):
@@ -404,6 +458,10 @@ impl Decoder for IdentityDecoder {
     fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
         Ok(z.clone())
     }
+
+    fn pullback(&self, _: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+        Ok(upstream.clone())
+    }
 }
 
 /// A linear decoder `x = A z + b`, for tests.
@@ -422,6 +480,10 @@ impl Decoder for LinearDecoder {
             row += self.b.transpose();
         }
         Ok(x)
+    }
+
+    fn pullback(&self, _: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+        Ok(upstream * &self.a)
     }
 }
 

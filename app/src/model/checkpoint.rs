@@ -182,6 +182,32 @@ impl TrainedModel {
         }))
     }
 
+    /// ∂/∂z of Σ decode_degrees(z, c) ⊙ `upstream` (n × D, per degree): the vector–Jacobian
+    /// product of [`Self::decode_degrees`] at `z`, n × d_z. Degrees are `min + unit · span`,
+    /// so the upstream gradient reaches the training scale multiplied by each joint's span.
+    pub fn decode_degrees_pullback(
+        &self,
+        z: &DMatrix<f64>,
+        objects: &[u8],
+        upstream: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, String> {
+        let scaler = self.scaler()?;
+        let span = scaler.span_deg();
+        if upstream.ncols() != span.len() {
+            return Err(format!(
+                "gradient has {} columns, the hand {} joints",
+                upstream.ncols(),
+                span.len()
+            ));
+        }
+        let unit = DMatrix::from_fn(upstream.nrows(), upstream.ncols(), |i, j| {
+            upstream[(i, j)] * span[j]
+        });
+        self.model
+            .decode_pullback(z, objects, &unit)
+            .map_err(|e| e.to_string())
+    }
+
     /// decode(μ(x, c), c) of every grasp, in degrees.
     pub fn reconstruct_dataset(&self, dataset: &Dataset) -> Result<DMatrix<f64>, String> {
         let e = self.encode_dataset(dataset)?;

@@ -119,6 +119,24 @@ impl Cvae {
         Ok(to_matrix(&x.as_vec(), z.nrows(), self.sizes().d))
     }
 
+    /// ∂/∂z of Σ decode(z, c) ⊙ `upstream` (n × D, training scale): the decoder's
+    /// vector–Jacobian product at `z`, n × d_z.
+    pub fn decode_pullback(
+        &self,
+        z: &DMatrix<f64>,
+        objects: &[u8],
+        upstream: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        self.check(z, self.sizes().dz, "latent columns", objects)?;
+        self.check(upstream, self.sizes().d, "gradient columns", objects)?;
+        let g = self.net.decode_pullback(
+            self.matrix(z),
+            self.conditions_tensor(objects)?,
+            self.matrix(upstream),
+        );
+        Ok(to_matrix(&g, z.nrows(), self.sizes().dz))
+    }
+
     /// Every parameter by name, with its shape and values.
     pub(crate) fn named_tensors(&mut self) -> Vec<NamedTensor> {
         self.net
@@ -171,4 +189,57 @@ impl Cvae {
 
 pub(crate) fn to_matrix(row_major: &[f32], rows: usize, cols: usize) -> DMatrix<f64> {
     DMatrix::from_fn(rows, cols, |i, j| f64::from(row_major[i * cols + j]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The decoder's pullback (dfdx's autodiff with respect to the codes) against central
+    /// finite differences of `decode`, on a random network: ⟨upstream, ∂decode/∂z_rc⟩.
+    #[test]
+    fn the_decoder_pullback_matches_finite_differences() {
+        let sizes = Sizes {
+            d: 5,
+            c: 3,
+            dz: 3,
+            hidden: vec![8, 6],
+        };
+        let cvae = Cvae::new(sizes, vec![2, 7, 9], 11);
+        let z = DMatrix::from_row_slice(
+            4,
+            3,
+            &[
+                0.3, -0.5, 1.1, -1.2, 0.2, 0.0, 0.7, 0.9, -0.4, 0.0, 0.0, 0.5,
+            ],
+        );
+        let objects = [2, 7, 9, 7];
+        let up = DMatrix::from_fn(4, 5, |r, c| ((r * 5 + c) as f64 * 0.37).sin());
+        let g = cvae.decode_pullback(&z, &objects, &up).expect("pullback");
+        assert_eq!(g.shape(), (4, 3));
+        let h = 1e-2;
+        for r in 0..4 {
+            for c in 0..3 {
+                let at = |d: f64| {
+                    let mut zz = z.clone();
+                    zz[(r, c)] += d;
+                    cvae.decode(&zz, &objects)
+                        .expect("decodes")
+                        .component_mul(&up)
+                        .sum()
+                };
+                let fd = (at(h) - at(-h)) / (2.0 * h);
+                assert!(
+                    (fd - g[(r, c)]).abs() < 2e-3 + 1e-2 * fd.abs(),
+                    "z[{r},{c}]: autodiff {} vs finite difference {fd}",
+                    g[(r, c)]
+                );
+            }
+        }
+        // Negative control: the rows of another object condition give another gradient.
+        let other = cvae
+            .decode_pullback(&z, &[9, 9, 2, 2], &up)
+            .expect("pullback");
+        assert!((&other - &g).abs().max() > 1e-3);
+    }
 }

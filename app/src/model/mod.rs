@@ -140,6 +140,35 @@ impl Model {
         }
     }
 
+    /// ∂/∂z of Σ decode(z, c) ⊙ `upstream` (n × D, training scale): the decoder's
+    /// vector–Jacobian product at `z` (n × d_z). PCA's decoder is linear, so it is
+    /// `upstream · W`.
+    pub fn decode_pullback(
+        &self,
+        z: &DMatrix<f64>,
+        objects: &[u8],
+        upstream: &DMatrix<f64>,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        match self {
+            Model::Pca(p) => {
+                for (m, what, cols) in [
+                    (z, "latent columns", p.dz()),
+                    (upstream, "gradient columns", p.mean.len()),
+                ] {
+                    if m.ncols() != cols {
+                        return Err(ModelError::Dimension {
+                            what,
+                            expected: cols,
+                            found: m.ncols(),
+                        });
+                    }
+                }
+                Ok(upstream * &p.components)
+            }
+            Model::Cvae(c) => c.decode_pullback(z, objects, upstream),
+        }
+    }
+
     /// decode(μ(x, c), c): the reconstruction used for the reconstruction error.
     pub fn reconstruct(
         &self,

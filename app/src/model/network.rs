@@ -188,6 +188,15 @@ impl Network {
         self.dec_out.forward(h).sigmoid()
     }
 
+    /// ∂/∂z of Σ decode(z, c) ⊙ `upstream` with the weights held fixed: the decoder's
+    /// vector–Jacobian product, by dfdx's autodiff (row-major, n × d_z). The weights' own
+    /// gradients are computed by the same backward pass and dropped.
+    pub fn decode_pullback(&self, z: Mat, c: Mat, upstream: Mat) -> Vec<f32> {
+        let x = self.decode(z.clone().leaky_traced(), c.leaky_traced());
+        let grads = (x * upstream).sum().backward();
+        grads.get(&z).as_vec()
+    }
+
     fn hidden_in<T: Tape<f32, Dev> + Merge<NoneTape> + Merge<T>>(
         &self,
         input: &Linear,

@@ -31,11 +31,12 @@ pub struct LatentScreen {
 }
 
 /// Colours of the algorithms' paths, in [`Algorithm::ALL`] order.
-const PATH_COLOURS: [Color; 4] = [
+const PATH_COLOURS: [Color; 5] = [
     Color::LightRed,
     Color::LightGreen,
     Color::White,
     Color::Yellow,
+    Color::LightCyan,
 ];
 
 impl LatentScreen {
