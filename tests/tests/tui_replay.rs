@@ -600,9 +600,10 @@ fn results_at_80x24_show_whole_columns_and_say_how_many_are_off_screen() {
     let grid = repo_root().join("docs/results/study/grid");
     // Chosen column first: moving to `interp` (column 10) brings it on screen.
     let script = format!(
-        "4\no\nC-u\ntype {}\nEnter\nassert 4 more columns: h/l\nassert latent-nb \n\
+        "4\no\nC-u\ntype {}\nEnter\nassert 6 more columns: h/l\nassert latent-nb \n\
          assert-not interp\nassert sweep  icub   pca \n\
-         l l l l l l l l l\nassert interp\nassert 4 more columns: h/l\n",
+         l l l l l l l l l\nassert interp\nassert 6 more columns: h/l\n\
+         l\nassert geodesic\nassert 6 more columns: h/l\n",
         s(&grid)
     );
     let o = replay(dir.path(), &script, "80x24", &[]);

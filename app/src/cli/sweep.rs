@@ -241,24 +241,32 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
         let what = match (&r.error, skipped) {
             (_, true) => "already done".to_string(),
             (Some(e), _) => format!("FAILED: {e}"),
-            (None, _) => format!(
-                "MSE {:.2} deg², interpolation AS {:.2} deg{}{} ({:.1} s)",
-                r.reconstruction_mse_deg2.unwrap_or(f64::NAN),
-                r.smoothness_mean
-                    .get("interpolation")
-                    .copied()
-                    .unwrap_or(f64::NAN),
-                if r.collapsed == Some(true) {
-                    ", COLLAPSED"
-                } else {
-                    ""
-                },
-                r.simulation.as_ref().map_or(String::new(), |t| format!(
-                    ", {}/{} regrasps succeeded in simulation",
-                    t.successes, t.pairs
-                )),
-                r.seconds
-            ),
+            (None, _) => {
+                let smooth = |alg: &str| r.smoothness_mean.get(alg).copied().unwrap_or(f64::NAN);
+                format!(
+                    "MSE {:.2} deg², interpolation AS {:.2} deg, geodesic {:.2}{}{} ({:.1} s)",
+                    r.reconstruction_mse_deg2.unwrap_or(f64::NAN),
+                    smooth("interpolation"),
+                    smooth("geodesic"),
+                    if r.collapsed == Some(true) {
+                        ", COLLAPSED"
+                    } else {
+                        ""
+                    },
+                    r.simulation.as_ref().map_or(String::new(), |t| format!(
+                        ", {}/{} regrasps succeeded in simulation{}",
+                        t.successes,
+                        t.pairs,
+                        r.geodesic_simulation
+                            .as_ref()
+                            .map_or(String::new(), |g| format!(
+                                " ({}/{} geodesic)",
+                                g.successes, g.pairs
+                            ))
+                    )),
+                    r.seconds
+                )
+            }
         };
         eprintln!(
             "[{n}/{total}] {} {} d_z={} kl={} seed {}: {what}",

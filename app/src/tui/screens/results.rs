@@ -25,7 +25,7 @@ const FILTER: u8 = 2;
 const OPEN_RUN: u8 = 3;
 
 /// Column headers; from index 3 on, the columns are numbers that can be charted.
-const COLUMNS: [&str; 12] = [
+const COLUMNS: [&str; 14] = [
     "source",
     "hand",
     "model",
@@ -36,12 +36,14 @@ const COLUMNS: [&str; 12] = [
     "latent-nb",
     "A*",
     "interp",
+    "geodesic",
     "sim %",
+    "geo sim %",
     "kept %",
 ];
 const FIRST_VALUE: usize = 5;
 /// Each column's width: its longest header or value (`m3-nearest-neighbour`, `99.9 collapsed`).
-const WIDTHS: [usize; 12] = [6, 6, 20, 4, 6, 7, 8, 9, 7, 7, 6, 14];
+const WIDTHS: [usize; 14] = [6, 6, 20, 4, 6, 7, 8, 9, 7, 7, 8, 6, 9, 14];
 
 /// Results screen state.
 #[derive(Default)]
@@ -140,12 +142,16 @@ fn value(r: &CellResult, column: usize) -> Option<f64> {
         3 => Some(r.cell.dz as f64),
         4 => Some(r.cell.kl),
         5 => r.reconstruction_mse_deg2,
-        6..=9 => r
+        6..=10 => r
             .smoothness_mean
             .get(Algorithm::ALL[column - 6].id())
             .copied(),
-        10 => r.simulation_success_pct,
-        11 => r.variance_kept.map(|v| 100.0 * v),
+        11 => r.simulation_success_pct,
+        12 => r
+            .geodesic_simulation
+            .as_ref()
+            .map(crate::sweep::SimulationTally::percent),
+        13 => r.variance_kept.map(|v| 100.0 * v),
         _ => None,
     }
 }
@@ -158,7 +164,7 @@ fn text(r: &ResultRow<'_>, column: usize) -> String {
         3 => r.cell.cell.dz.to_string(),
         4 => r.cell.cell.kl.to_string(),
         // The within-object variance decode(μ) keeps, and the collapse flag in words.
-        11 => match (value(r.cell, column), r.cell.collapsed) {
+        13 => match (value(r.cell, column), r.cell.collapsed) {
             (Some(v), Some(true)) => format!("{v:.1} collapsed"),
             (Some(v), _) => format!("{v:.1}"),
             (None, _) => "—".into(),
