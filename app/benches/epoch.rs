@@ -5,6 +5,11 @@
 //! `TRAIN_THREADS` (1) thread; the PyTorch columns run `scripts/bench_torch.py` with 1 and
 //! with all cores when `$SYNERGY_BENCH_PYTHON` (default `python3`) can import torch; otherwise
 //! the bench says so and leaves them blank.
+//!
+//! It also prints the matrix-product arithmetic of our epoch in GFLOP/s against this machine's
+//! single-core rate for a product of the epoch's commonest shape (536×64 · 64×64, dfdx's CPU
+//! matmul on one thread, measured in the same run), so "how close to the limit" is a number:
+//! the rest of an epoch is element-wise passes and buffer set-up.
 
 use std::process::Command;
 use std::time::Instant;
@@ -63,6 +68,47 @@ fn ours(d: usize, dz: usize, metric: bool) -> f64 {
     start.expect("warm-up finished").elapsed().as_secs_f64() * 1000.0 / EPOCHS as f64
 }
 
+/// Matrix-product FLOPs of one epoch as dfdx computes it: every layer's product forward
+/// (2·n·in·out) and its two backward products (input and weight gradients); with the pair
+/// terms also the n × n product of D_z and μG for D_z and C_z.
+fn epoch_matmul_flops(d: usize, dz: usize, metric: bool) -> f64 {
+    let (n, h, c) = (N as f64, 64.0, 20.0);
+    let (d, dz) = (d as f64, dz as f64);
+    let layer = |i: f64, o: f64| 6.0 * n * i * o;
+    let encoder = layer(d, h) + layer(c, h) + layer(h, h) + 2.0 * layer(h, dz);
+    let decoder = layer(dz, h) + layer(c, h) + layer(h, h) + layer(h, d);
+    let pairs = if metric {
+        6.0 * n * n * (dz + 2.0) + 3.0 * layer(dz, dz)
+    } else {
+        0.0
+    };
+    encoder + decoder + pairs
+}
+
+/// GFLOP/s of dfdx's matmul on one thread for 536×64 · 64×64.
+fn single_core_matmul_gflops() -> f64 {
+    use dfdx::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool");
+    pool.install(|| {
+        let dev = Cpu::default();
+        let a: Tensor<(usize, usize), f32, Cpu> = dev.tensor_from_vec(vec![0.5; N * 64], (N, 64));
+        let b: Tensor<(usize, usize), f32, Cpu> =
+            dev.tensor_from_vec(vec![0.25; 64 * 64], (64, 64));
+        let reps = 2000;
+        for _ in 0..50 {
+            std::hint::black_box(a.clone().matmul(b.clone()));
+        }
+        let started = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(a.clone().matmul(b.clone()));
+        }
+        2.0 * (N * 64 * 64 * reps) as f64 / started.elapsed().as_secs_f64() / 1e9
+    })
+}
+
 /// PyTorch's version and ms per epoch by (d, dz, variant), or why there are none.
 type Peer = Result<(String, Vec<(usize, usize, String, f64)>), String>;
 
@@ -105,11 +151,13 @@ fn main() {
         }
         Err(why) => println!("PyTorch columns skipped: {why}"),
     }
+    let peak = single_core_matmul_gflops();
     println!(
-        "N = {N}, full batch, hidden 64×2 tanh, {EPOCHS} timed epochs after {WARMUP} warm-up\n"
+        "N = {N}, full batch, hidden 64×2 tanh, {EPOCHS} timed epochs after {WARMUP} warm-up; \
+         one core multiplies 536×64 · 64×64 at {peak:.1} GFLOP/s (dfdx, measured now)\n"
     );
     println!(
-        "{:>3} {:>4}  {:<12} {:>10} {:>10} {:>10} {:>9} {:>9}",
+        "{:>3} {:>4}  {:<12} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10} {:>9} {:>10}",
         "D",
         "d_z",
         "loss",
@@ -117,7 +165,10 @@ fn main() {
         "torch 1t",
         format!("torch {cores}t"),
         "ratio 1t",
-        format!("ratio {cores}t")
+        format!("ratio {cores}t"),
+        "MFLOP",
+        "GFLOP/s",
+        "floor ms"
     );
     for d in [9, 21] {
         for dz in [2, 9] {
@@ -136,9 +187,16 @@ fn main() {
                     ratios.push(theirs.map_or("—".to_string(), |t| format!("{:.2}", ms / t)));
                 }
                 let label = if metric { "+ D_z + C_z" } else { "plain" };
+                let flops = epoch_matmul_flops(d, dz, metric);
                 println!(
-                    "{d:>3} {dz:>4}  {label:<12} {ms:>10.3} {:>10} {:>10} {:>9} {:>9}",
-                    cells[0], cells[1], ratios[0], ratios[1]
+                    "{d:>3} {dz:>4}  {label:<12} {ms:>10.3} {:>10} {:>10} {:>9} {:>9} {:>10.1} {:>9.2} {:>10.3}",
+                    cells[0],
+                    cells[1],
+                    ratios[0],
+                    ratios[1],
+                    flops / 1e6,
+                    flops / (ms * 1e6),
+                    flops / (peak * 1e6)
                 );
             }
         }
