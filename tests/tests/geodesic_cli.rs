@@ -227,3 +227,50 @@ fn under_pca_the_geodesic_is_the_straight_line() {
     let (line, geo) = (mean(&v, "interpolation"), mean(&v, "geodesic"));
     assert!((geo - line).abs() <= 1e-6 * line, "{geo} vs {line}");
 }
+
+#[test]
+fn bad_geodesic_settings_are_refused_with_what_was_expected() {
+    for (flag, value, expected) in [
+        (
+            "--geodesic-tolerance",
+            "2",
+            "expected a relative improvement between 0 and 1 (e.g. 1e-4); got '2'",
+        ),
+        (
+            "--geodesic-tolerance",
+            "0",
+            "expected a relative improvement between 0 and 1 (e.g. 1e-4); got '0'",
+        ),
+        (
+            "--geodesic-data-weight",
+            "-1",
+            "expected a weight of 0 or more; got '-1'",
+        ),
+        (
+            "--geodesic-data-weight",
+            "inf",
+            "expected a weight of 0 or more; got 'inf'",
+        ),
+        ("--geodesic-init", "spline", "invalid value 'spline'"),
+    ] {
+        let o = synergy(["eval", "--model", "no-such-model", flag, value]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}");
+        assert!(
+            stderr(&o).contains(expected),
+            "{flag} {value}: {}",
+            stderr(&o)
+        );
+    }
+    // Negative control: good values pass the flags and stop at the missing model instead.
+    let o = synergy([
+        "eval",
+        "--model",
+        "no-such-model",
+        "--geodesic-tolerance",
+        "1e-6",
+        "--geodesic-data-weight",
+        "0.5",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no-such-model"), "{}", stderr(&o));
+}

@@ -311,9 +311,7 @@ pub fn evaluate(
     let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
     let by_object = dataset.grasps_by_object();
     // A*'s graph depends only on the codes: one for every pair.
-    let graph = settings
-        .algorithms
-        .contains(&Algorithm::AStar)
+    let graph = paths::uses_graph(&settings.algorithms, &settings.paths)
         .then(|| paths::knn_graph(z, settings.paths.k));
     // All codes decoded under each object's condition, once per object.
     let mut decoded: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
@@ -339,11 +337,7 @@ pub fn evaluate(
                     settings: &settings.paths,
                 },
             )?;
-            let report = match &outcome {
-                Outcome::Reached(p) => p.geodesic,
-                Outcome::Unreachable { .. } => None,
-            };
-            let (smoothness, length, ends) = match &outcome {
+            let (smoothness, length, ends, report) = match &outcome {
                 Outcome::Reached(p) => (
                     Some(p.smoothness),
                     Some(p.latent.nrows()),
@@ -354,8 +348,9 @@ pub fn evaluate(
                         dataset.grasp(b),
                         settings.tolerance_deg,
                     )),
+                    p.geodesic,
                 ),
-                Outcome::Unreachable { .. } => (None, None, None),
+                Outcome::Unreachable { .. } => (None, None, None, None),
             };
             results.push(PairResult {
                 a,
@@ -398,8 +393,35 @@ pub fn pair_paths(
     model: &TrainedModel,
     dataset: &Dataset,
     z: &DMatrix<f64>,
+    pair: (usize, usize),
+    settings: &PathSettings,
+) -> Result<Vec<Outcome>, String> {
+    paths_of_pair(model, dataset, z, pair, settings, &Algorithm::ALL)
+}
+
+/// One algorithm's path for the pair (a, b) of one object under `model`, the codes being the
+/// dataset's μ.
+pub fn model_path(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    algorithm: Algorithm,
+    pair: (usize, usize),
+    settings: &PathSettings,
+) -> Result<Outcome, String> {
+    let z = model.encode_dataset(dataset)?.mu;
+    let mut found = paths_of_pair(model, dataset, &z, pair, settings, &[algorithm])?;
+    Ok(found.remove(0))
+}
+
+/// `algorithms`' paths for the pair (a, b), which must hold one object: one decoding of the
+/// codes and at most one A* graph serve them all.
+fn paths_of_pair(
+    model: &TrainedModel,
+    dataset: &Dataset,
+    z: &DMatrix<f64>,
     (a, b): (usize, usize),
     settings: &PathSettings,
+    algorithms: &[Algorithm],
 ) -> Result<Vec<Outcome>, String> {
     let object = dataset.labels()[a].object;
     if dataset.labels()[b].object != object {
@@ -410,52 +432,19 @@ pub fn pair_paths(
     let decoder = ModelDecoder { model, object };
     let decoded = decoder.decode(z)?;
     let by_object = dataset.grasps_by_object();
-    let graph = paths::knn_graph(z, settings.k);
+    let graph = paths::uses_graph(algorithms, settings).then(|| paths::knn_graph(z, settings.k));
     let inputs = PathInputs {
         z,
         decoded: &decoded,
         same_object: &by_object[&object],
-        graph: Some(&graph),
+        graph: graph.as_deref(),
         decoder: &decoder,
         settings,
     };
-    Algorithm::ALL
+    algorithms
         .iter()
         .map(|&alg| find_path(alg, (a, b), &inputs))
         .collect()
-}
-
-/// One algorithm's path for the pair (a, b) of one object under `model`: the codes are the
-/// dataset's μ, A*'s graph is built for the call.
-pub fn model_path(
-    model: &TrainedModel,
-    dataset: &Dataset,
-    algorithm: Algorithm,
-    (a, b): (usize, usize),
-    settings: &PathSettings,
-) -> Result<Outcome, String> {
-    let z = model.encode_dataset(dataset)?.mu;
-    let object = dataset.labels()[a].object;
-    if dataset.labels()[b].object != object {
-        return Err(format!(
-            "grasps {a} and {b} hold different objects: a regrasp keeps its object"
-        ));
-    }
-    let decoder = ModelDecoder { model, object };
-    let decoded = decoder.decode(&z)?;
-    let by_object = dataset.grasps_by_object();
-    find_path(
-        algorithm,
-        (a, b),
-        &PathInputs {
-            z: &z,
-            decoded: &decoded,
-            same_object: &by_object[&object],
-            graph: None,
-            decoder: &decoder,
-            settings,
-        },
-    )
 }
 
 /// Write an evaluation to `dir` (created): evaluation.json (everything), smoothness.csv (per
@@ -681,7 +670,7 @@ pub fn simulate_paths(
         .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
     let z = model.encode_dataset(dataset)?.mu;
     let by_object = dataset.grasps_by_object();
-    let graph = (algorithm == Algorithm::AStar).then(|| paths::knn_graph(&z, settings.k));
+    let graph = paths::uses_graph(&[algorithm], settings).then(|| paths::knn_graph(&z, settings.k));
     let mut decoded_by_object: BTreeMap<u8, DMatrix<f64>> = BTreeMap::new();
     let mut tasks = Vec::new();
     for &(a, b) in pairs {

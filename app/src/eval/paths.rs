@@ -304,6 +304,15 @@ pub fn find_path(
     })
 }
 
+/// Whether any of `algorithms` searches A*'s graph (A* itself, or a geodesic started on A*'s
+/// path), so that callers build it once for all their pairs.
+pub fn uses_graph(algorithms: &[Algorithm], settings: &PathSettings) -> bool {
+    algorithms.iter().any(|a| {
+        *a == Algorithm::AStar
+            || (*a == Algorithm::Geodesic && settings.geodesic.init == GeodesicInit::AStar)
+    })
+}
+
 /// A*'s path of dataset indices from a to b on the inputs' graph (built when not given), or
 /// how many codes it explored when b is unreachable.
 fn a_star_indices(

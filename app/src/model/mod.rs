@@ -73,6 +73,19 @@ pub enum Model {
     Cvae(Box<Cvae>),
 }
 
+/// Refuse a matrix of `m.ncols() != expected` columns, naming `what` they are.
+fn columns(m: &DMatrix<f64>, what: &'static str, expected: usize) -> Result<(), ModelError> {
+    if m.ncols() == expected {
+        Ok(())
+    } else {
+        Err(ModelError::Dimension {
+            what,
+            expected,
+            found: m.ncols(),
+        })
+    }
+}
+
 impl Model {
     /// `pca` or `cvae`.
     pub fn kind(&self) -> &'static str {
@@ -102,13 +115,7 @@ impl Model {
     pub fn encode(&self, x: &DMatrix<f64>, objects: &[u8]) -> Result<Encoding, ModelError> {
         match self {
             Model::Pca(p) => {
-                if x.ncols() != p.mean.len() {
-                    return Err(ModelError::Dimension {
-                        what: "grasp columns",
-                        expected: p.mean.len(),
-                        found: x.ncols(),
-                    });
-                }
+                columns(x, "grasp columns", p.mean.len())?;
                 if x.nrows() != objects.len() {
                     return Err(ModelError::Rows {
                         rows: x.nrows(),
@@ -127,13 +134,7 @@ impl Model {
     pub fn decode(&self, z: &DMatrix<f64>, objects: &[u8]) -> Result<DMatrix<f64>, ModelError> {
         match self {
             Model::Pca(p) => {
-                if z.ncols() != p.dz() {
-                    return Err(ModelError::Dimension {
-                        what: "latent columns",
-                        expected: p.dz(),
-                        found: z.ncols(),
-                    });
-                }
+                columns(z, "latent columns", p.dz())?;
                 Ok(p.decode(z))
             }
             Model::Cvae(c) => c.decode(z, objects),
@@ -151,18 +152,8 @@ impl Model {
     ) -> Result<DMatrix<f64>, ModelError> {
         match self {
             Model::Pca(p) => {
-                for (m, what, cols) in [
-                    (z, "latent columns", p.dz()),
-                    (upstream, "gradient columns", p.mean.len()),
-                ] {
-                    if m.ncols() != cols {
-                        return Err(ModelError::Dimension {
-                            what,
-                            expected: cols,
-                            found: m.ncols(),
-                        });
-                    }
-                }
+                columns(z, "latent columns", p.dz())?;
+                columns(upstream, "gradient columns", p.mean.len())?;
                 Ok(upstream * &p.components)
             }
             Model::Cvae(c) => c.decode_pullback(z, objects, upstream),
