@@ -2,9 +2,10 @@
 //!
 //! `cargo bench -p synergy --bench epoch` prints a table: N = 536 grasps, full batch, hidden
 //! 64×2 tanh, D ∈ {9, 21}, d_z ∈ {2, 9}, plain CVAE and CVAE + D_z + C_z. Ours trains on
-//! `TRAIN_THREADS` (1) thread; the PyTorch columns run `scripts/bench_torch.py` with 1 and
-//! with all cores when `$SYNERGY_BENCH_PYTHON` (default `python3`) can import torch; otherwise
-//! the bench says so and leaves them blank.
+//! `TRAIN_THREADS` (1) thread, once with each engine: dfdx's autodiff (the reference) and the
+//! fused step training uses (the same weights bit for bit); the PyTorch columns run
+//! `scripts/bench_torch.py` with 1 and with all cores when `$SYNERGY_BENCH_PYTHON` (default
+//! `python3`) can import torch; otherwise the bench says so and leaves them blank.
 //!
 //! It also prints the matrix-product arithmetic of our epoch in GFLOP/s against this machine's
 //! single-core rate for a product of the epoch's commonest shape (536×64 · 64×64, dfdx's CPU
@@ -19,15 +20,26 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use synergy::dataset::prepare::centre;
 use synergy::model::train::{
-    train_cvae, StopHandle, TrainConfig, TrainData, TrainEvent, TRAIN_THREADS,
+    train_cvae_on, Engine, StopHandle, TrainConfig, TrainData, TrainEvent, TRAIN_THREADS,
 };
 use synergy::model::LossWeights;
 
 const N: usize = 536;
 const WARMUP: usize = 5;
-const EPOCHS: usize = 50;
+const EPOCHS: usize = 200;
+/// Each figure is the median of this many trainings.
+const ROUNDS: usize = 5;
 
-fn ours(d: usize, dz: usize, metric: bool) -> f64 {
+/// Median ms per epoch over [`ROUNDS`] trainings.
+fn ours(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
+    let mut ms: Vec<f64> = (0..ROUNDS)
+        .map(|_| one_training(engine, d, dz, metric))
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    ms[ROUNDS / 2]
+}
+
+fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let rows = DMatrix::from_fn(N, d, |_, _| rng.gen_range(0.0..1.0));
     let c = centre(&rows);
@@ -57,7 +69,8 @@ fn ours(d: usize, dz: usize, metric: bool) -> f64 {
             start = Some(Instant::now());
         }
     };
-    train_cvae(
+    train_cvae_on(
+        engine,
         &data,
         &DMatrix::identity(dz, dz),
         &config,
@@ -70,8 +83,9 @@ fn ours(d: usize, dz: usize, metric: bool) -> f64 {
 
 /// Matrix-product FLOPs of one epoch as dfdx computes it: every layer's product forward
 /// (2·n·in·out) and its two backward products (input and weight gradients); with the pair
-/// terms also the n × n product of D_z and μG for D_z and C_z.
-fn epoch_matmul_flops(d: usize, dz: usize, metric: bool) -> f64 {
+/// terms also the n × n product of D_z and μG for D_z and C_z. The fused step skips the
+/// gradients nothing uses: of the data x, of the one-hot conditions, of G's constant forms.
+fn epoch_matmul_flops(d: usize, dz: usize, metric: bool, engine: Engine) -> f64 {
     let (n, h, c) = (N as f64, 64.0, 20.0);
     let (d, dz) = (d as f64, dz as f64);
     let layer = |i: f64, o: f64| 6.0 * n * i * o;
@@ -82,7 +96,16 @@ fn epoch_matmul_flops(d: usize, dz: usize, metric: bool) -> f64 {
     } else {
         0.0
     };
-    encoder + decoder + pairs
+    let skipped = match engine {
+        Engine::Dfdx => 0.0,
+        Engine::Fused => {
+            let products = |i: f64, o: f64| 2.0 * n * i * o;
+            products(d, h)
+                + 2.0 * products(c, h)
+                + if metric { 3.0 * products(dz, dz) } else { 0.0 }
+        }
+    };
+    encoder + decoder + pairs - skipped
 }
 
 /// GFLOP/s of dfdx's matmul on one thread for 536×64 · 64×64.
@@ -153,19 +176,22 @@ fn main() {
     }
     let peak = single_core_matmul_gflops();
     println!(
-        "N = {N}, full batch, hidden 64×2 tanh, {EPOCHS} timed epochs after {WARMUP} warm-up; \
+        "N = {N}, full batch, hidden 64×2 tanh, {EPOCHS} timed epochs after {WARMUP} warm-up, \
+         median of {ROUNDS} trainings; \
          one core multiplies 536×64 · 64×64 at {peak:.1} GFLOP/s (dfdx, measured now)\n"
     );
     println!(
-        "{:>3} {:>4}  {:<12} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10} {:>9} {:>10}",
+        "{:>3} {:>4}  {:<12} {:>9} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>8} {:>9}",
         "D",
         "d_z",
         "loss",
-        "ours ms",
+        "dfdx ms",
+        "fused ms",
+        "f/dfdx",
         "torch 1t",
         format!("torch {cores}t"),
-        "ratio 1t",
-        format!("ratio {cores}t"),
+        "f/torch1",
+        format!("f/torch{cores}"),
         "MFLOP",
         "GFLOP/s",
         "floor ms"
@@ -174,7 +200,8 @@ fn main() {
         for dz in [2, 9] {
             for metric in [false, true] {
                 let variant = if metric { "metric" } else { "plain" };
-                let ms = ours(d, dz, metric);
+                let reference = ours(Engine::Dfdx, d, dz, metric);
+                let ms = ours(Engine::Fused, d, dz, metric);
                 let mut cells = Vec::new();
                 let mut ratios = Vec::new();
                 for peer in &peers {
@@ -187,9 +214,10 @@ fn main() {
                     ratios.push(theirs.map_or("—".to_string(), |t| format!("{:.2}", ms / t)));
                 }
                 let label = if metric { "+ D_z + C_z" } else { "plain" };
-                let flops = epoch_matmul_flops(d, dz, metric);
+                let flops = epoch_matmul_flops(d, dz, metric, Engine::Fused);
                 println!(
-                    "{d:>3} {dz:>4}  {label:<12} {ms:>10.3} {:>10} {:>10} {:>9} {:>9} {:>10.1} {:>9.2} {:>10.3}",
+                    "{d:>3} {dz:>4}  {label:<12} {reference:>9.3} {ms:>9.3} {:>8.2} {:>9} {:>9} {:>9} {:>9} {:>7.1} {:>8.2} {:>9.3}",
+                    ms / reference,
                     cells[0],
                     cells[1],
                     ratios[0],
@@ -201,4 +229,8 @@ fn main() {
             }
         }
     }
+    println!(
+        "\nMFLOP, GFLOP/s and floor are the fused step's matrix products (it skips dfdx's \
+         gradients of the data, the one-hot conditions and G's constant forms)."
+    );
 }

@@ -34,35 +34,51 @@ impl Adam {
 
     /// One update of every parameter from its gradient (a missing gradient counts as zero).
     pub fn step(&mut self, params: Vec<(String, Param<'_>)>, grads: &mut Gradients<f32, Dev>) {
-        self.t += 1;
-        let bc1 = 1.0 - self.beta1.powi(self.t);
-        let bc2 = 1.0 - self.beta2.powi(self.t);
+        self.begin_step();
         for (k, (_, p)) in params.into_iter().enumerate() {
-            let (values, grad) = match &p {
+            let (mut values, grad) = match &p {
                 Param::Matrix(t) => (t.as_vec(), grad_of(grads, &**t)),
                 Param::Vector(t) => (t.as_vec(), grad_of(grads, &**t)),
             };
-            if self.m.len() <= k {
-                self.m.push(vec![0.0; values.len()]);
-                self.v.push(vec![0.0; values.len()]);
-            }
-            let (m, v) = (&mut self.m[k], &mut self.v[k]);
-            let updated: Vec<f32> = values
-                .iter()
-                .zip(&grad)
-                .zip(m.iter_mut().zip(v.iter_mut()))
-                .map(|((w, g), (m, v))| {
-                    *m = self.beta1 * *m + (1.0 - self.beta1) * g;
-                    *v = self.beta2 * *v + (1.0 - self.beta2) * g * g;
-                    let m_hat = *m / bc1;
-                    let v_hat = *v / bc2;
-                    w - self.lr * m_hat / (v_hat.sqrt() + self.eps)
-                })
-                .collect();
+            self.update(k, &mut values, &grad);
             match p {
-                Param::Matrix(t) => t.copy_from(&updated),
-                Param::Vector(t) => t.copy_from(&updated),
+                Param::Matrix(t) => t.copy_from(&values),
+                Param::Vector(t) => t.copy_from(&values),
             }
+        }
+    }
+
+    /// The same update on host copies of the parameters, in the same order.
+    pub fn step_host(&mut self, params: &mut [Vec<f32>], grads: &[Vec<f32>]) {
+        self.begin_step();
+        for (k, (values, grad)) in params.iter_mut().zip(grads).enumerate() {
+            self.update(k, values, grad);
+        }
+    }
+
+    fn begin_step(&mut self) {
+        self.t += 1;
+    }
+
+    /// Update parameter `k` in place.
+    fn update(&mut self, k: usize, values: &mut [f32], grad: &[f32]) {
+        let bc1 = 1.0 - self.beta1.powi(self.t);
+        let bc2 = 1.0 - self.beta2.powi(self.t);
+        if self.m.len() <= k {
+            self.m.push(vec![0.0; values.len()]);
+            self.v.push(vec![0.0; values.len()]);
+        }
+        let (m, v) = (&mut self.m[k], &mut self.v[k]);
+        for ((w, g), (m, v)) in values
+            .iter_mut()
+            .zip(grad)
+            .zip(m.iter_mut().zip(v.iter_mut()))
+        {
+            *m = self.beta1 * *m + (1.0 - self.beta1) * g;
+            *v = self.beta2 * *v + (1.0 - self.beta2) * g * g;
+            let m_hat = *m / bc1;
+            let v_hat = *v / bc2;
+            *w -= self.lr * m_hat / (v_hat.sqrt() + self.eps);
         }
     }
 }

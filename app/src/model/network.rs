@@ -77,6 +77,24 @@ pub(crate) enum Param<'a> {
     Vector(&'a mut Vect),
 }
 
+impl Param<'_> {
+    /// Its values, row-major.
+    pub fn values(&self) -> Vec<f32> {
+        match self {
+            Param::Matrix(t) => t.as_vec(),
+            Param::Vector(t) => t.as_vec(),
+        }
+    }
+
+    /// Replace its values (row-major, same size).
+    pub fn set(&mut self, v: &[f32]) {
+        match self {
+            Param::Matrix(t) => t.copy_from(v),
+            Param::Vector(t) => t.copy_from(v),
+        }
+    }
+}
+
 /// The encoder q(z | x, c) and decoder p(x | z, c). Hidden layers use tanh; the decoder output
 /// is a sigmoid, since grasps are in the [0, 1] training scale.
 #[derive(Clone)]
@@ -248,6 +266,7 @@ impl Batch {
 }
 
 /// Host values of a [`Batch`], row-major.
+#[derive(Clone)]
 pub(crate) struct BatchParts {
     pub x: Vec<f32>,
     pub c: Vec<f32>,
@@ -367,6 +386,14 @@ pub(crate) fn loss(
     terms.kl = f64::from(kl.array());
     total = total + kl * (w.kl as f32);
     terms.total = f64::from(total.array());
+    // The sampled codes' own tape holds the copy that links the pair terms to z; the terms
+    // used only `retaped` views of it, so it is merged in here or their gradient never
+    // reaches the encoder (found by the fused step's finite-difference test).
+    if let Some(codes) = sampled {
+        let (_, codes_tape) = codes.split_tape();
+        let (value, tape) = total.split_tape();
+        total = value.put_tape(tape.merge(codes_tape));
+    }
     (total, terms)
 }
 
@@ -475,12 +502,20 @@ mod tests {
 
     /// Central finite differences agree with dfdx's gradients for the full loss (all four
     /// terms, non-identity G), element by element: |fd − grad| ≤ 1e-3 + 1e-2 |grad| (f32
-    /// arithmetic, step 3e-3). Every parameter gets a nonzero gradient, which guards the
-    /// "untaped copy drops gradients" trap; the pair term's m·mᵀ guards the same-tensor trap.
+    /// arithmetic, step 3e-3), with the pair terms on μ and on the sampled codes (whose tape
+    /// was once dropped, losing their gradient to the encoder). Every parameter gets a nonzero
+    /// gradient, which guards the "untaped copy drops gradients" trap; the pair term's m·mᵀ
+    /// guards the same-tensor trap.
     #[test]
     fn gradients_match_finite_differences() {
+        for codes in [PairCodes::Mu, PairCodes::Sample] {
+            gradients_match_finite_differences_on(codes);
+        }
+    }
+
+    fn gradients_match_finite_differences_on(codes: PairCodes) {
         let (mut net, batch, g) = problem();
-        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS, 1.0, PairCodes::Mu);
+        let (loss, terms) = loss(&net, &batch, &g, &WEIGHTS, 1.0, codes);
         assert!(terms.dz.is_some() && terms.cz.is_some());
         let mut grads = loss.backward();
         let analytic: Vec<Vec<f32>> = net
@@ -502,7 +537,7 @@ mod tests {
                     let mut v = base.clone();
                     v[e] += delta;
                     set(&mut net.params()[k].1, &v);
-                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS, 1.0, PairCodes::Mu);
+                    let (l, _) = super::loss(&net, &batch, &g, &WEIGHTS, 1.0, codes);
                     f64::from(l.array())
                 };
                 let fd = (eval(h) - eval(-h)) / (2.0 * f64::from(h));
@@ -510,7 +545,7 @@ mod tests {
                 let an = f64::from(*an);
                 assert!(
                     (fd - an).abs() <= 1e-3 + 1e-2 * an.abs(),
-                    "{name}[{e}]: fd {fd} vs dfdx {an}"
+                    "{codes:?} {name}[{e}]: fd {fd} vs dfdx {an}"
                 );
                 checked += 1;
             }

@@ -368,8 +368,32 @@ pub struct TrainData<'a> {
 /// cells side by side instead.
 pub const TRAIN_THREADS: usize = 1;
 
+/// What computes a training step. Both give the same weights bit for bit (tests in
+/// `tests::engines_give_identical_weights`); the fused step is the one training uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// The loss on dfdx's tensors and its autodiff (`network::loss`): the reference.
+    Dfdx,
+    /// The same step written out by hand (`synergy_kernels::Step`): fused element-wise loops,
+    /// buffers kept between steps, no tape.
+    #[default]
+    Fused,
+}
+
 /// Train a CVAE with metric tensor `g` (d_z × d_z).
 pub fn train_cvae(
+    data: &TrainData<'_>,
+    g: &DMatrix<f64>,
+    config: &TrainConfig,
+    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
+    stop: &StopHandle,
+) -> Result<(Cvae, TrainOutcome), TrainError> {
+    train_cvae_on(Engine::default(), data, g, config, on_event, stop)
+}
+
+/// [`train_cvae`] with the step computed by `engine`.
+pub fn train_cvae_on(
+    engine: Engine,
     data: &TrainData<'_>,
     g: &DMatrix<f64>,
     config: &TrainConfig,
@@ -381,13 +405,14 @@ pub fn train_cvae(
         .num_threads(TRAIN_THREADS)
         .build()
     {
-        Ok(pool) => pool.install(|| train_in_pool(data, g, config, on_event, stop)),
+        Ok(pool) => pool.install(|| train_in_pool(engine, data, g, config, on_event, stop)),
         // No thread for a pool: run on the caller's pool, slower but the same numbers.
-        Err(_) => train_in_pool(data, g, config, on_event, stop),
+        Err(_) => train_in_pool(engine, data, g, config, on_event, stop),
     }
 }
 
 fn train_in_pool(
+    engine: Engine,
     data: &TrainData<'_>,
     g: &DMatrix<f64>,
     config: &TrainConfig,
@@ -442,7 +467,7 @@ fn train_in_pool(
     let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
         (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
     };
-    let cut = |idx: &[usize], eps: Vec<f32>| -> Batch {
+    let cut = |idx: &[usize], eps: Vec<f32>| -> BatchParts {
         let take = |src: &[f32], width: usize| -> Vec<f32> {
             idx.iter()
                 .flat_map(|&i| src[i * width..(i + 1) * width].iter().copied())
@@ -458,18 +483,25 @@ fn train_in_pool(
                 })
                 .collect()
         });
-        let parts = BatchParts {
+        BatchParts {
             x: take(&x, d),
             c: take(&one_hot, c),
             eps,
             dist,
             dist_centre: take(&centre_dist, 1),
-        };
-        Batch::new(&dev, d, c, dz, parts)
+        }
     };
+    let to_tensors = |parts: BatchParts| Batch::new(&dev, d, c, dz, parts);
     // The full batch is cut once; each step only draws new noise.
     let all: Vec<usize> = (0..n).collect();
     let mut full = config.batch.is_none().then(|| cut(&all, vec![0.0; n * dz]));
+    let mut full_tensors = match (engine, &full) {
+        (Engine::Dfdx, Some(parts)) => Some(to_tensors(parts.clone())),
+        _ => None,
+    };
+    // The fused step's state: host copies of the parameters (written back at the end), their
+    // gradients, and the step's buffers.
+    let mut fused = (engine == Engine::Fused).then(|| FusedState::new(&mut model, &g32, config));
 
     let mut adam = Adam::new(config.lr);
     let started = Instant::now();
@@ -503,28 +535,38 @@ fn train_in_pool(
                 continue;
             }
             let eps = noise(chunk.len(), &mut rng);
-            let fresh;
-            let batch = match full.as_mut() {
-                Some(b) => {
-                    b.eps = dev.tensor_from_vec(eps, (n, dz));
-                    &*b
+            let terms = match (fused.as_mut(), full.as_mut()) {
+                (Some(state), Some(parts)) => {
+                    parts.eps = eps;
+                    state.step(parts, &mut adam)
                 }
-                None => {
-                    fresh = cut(chunk, eps);
-                    &fresh
+                (Some(state), None) => state.step(&cut(chunk, eps), &mut adam),
+                (None, _) => {
+                    let fresh;
+                    let batch = match full_tensors.as_mut() {
+                        Some(b) => {
+                            b.eps = dev.tensor_from_vec(eps, (n, dz));
+                            &*b
+                        }
+                        None => {
+                            fresh = to_tensors(cut(chunk, eps));
+                            &fresh
+                        }
+                    };
+                    let (loss, terms) = network::loss(
+                        &model.net,
+                        batch,
+                        &metric,
+                        &config.weights,
+                        config.reconstruction.factor(d),
+                        config.pair_codes,
+                    );
+                    let mut grads = loss.backward();
+                    adam.step(model.net.params(), &mut grads);
+                    terms
                 }
             };
-            let (loss, terms) = network::loss(
-                &model.net,
-                batch,
-                &metric,
-                &config.weights,
-                config.reconstruction.factor(d),
-                config.pair_codes,
-            );
             check_finite(epoch, &terms)?;
-            let mut grads = loss.backward();
-            adam.step(model.net.params(), &mut grads);
             let share = chunk.len() as f64 / n as f64;
             sum.mse += terms.mse * share;
             sum.kl += terms.kl * share;
@@ -546,6 +588,9 @@ fn train_in_pool(
             break;
         }
     }
+    if let Some(state) = fused {
+        state.write_back(&mut model);
+    }
     let outcome = TrainOutcome {
         epochs_run,
         stopped_early,
@@ -554,6 +599,88 @@ fn train_in_pool(
         seconds: started.elapsed().as_secs_f64(),
     };
     Ok((model, outcome))
+}
+
+/// The fused step with host copies of the parameters.
+struct FusedState {
+    step: synergy_kernels::Step,
+    params: Vec<Vec<f32>>,
+    grads: Vec<Vec<f32>>,
+    metric: synergy_kernels::Metric,
+    weights: synergy_kernels::Weights,
+    codes: synergy_kernels::Codes,
+}
+
+impl FusedState {
+    fn new(model: &mut Cvae, g_row_major: &[f32], config: &TrainConfig) -> Self {
+        let s = model.sizes();
+        let step = synergy_kernels::Step::new(&synergy_kernels::Sizes {
+            d: s.d,
+            c: s.c,
+            dz: s.dz,
+            hidden: s.hidden.clone(),
+        });
+        let d = s.d;
+        let params: Vec<Vec<f32>> = model.net.params().iter().map(|(_, p)| p.values()).collect();
+        let shapes = step.layout().shapes();
+        assert_eq!(params.len(), shapes.len(), "parameter lists differ");
+        for (p, (r, c)) in params.iter().zip(shapes) {
+            assert_eq!(p.len(), r * c, "parameter sizes differ");
+        }
+        let grads = params.iter().map(|p| vec![0.0; p.len()]).collect();
+        let w = &config.weights;
+        Self {
+            step,
+            params,
+            grads,
+            metric: synergy_kernels::Metric::new(g_row_major),
+            // The same f32 factors `network::loss` multiplies by.
+            weights: synergy_kernels::Weights {
+                recon: config.reconstruction.factor(d) as f32,
+                kl: w.kl as f32,
+                dz: (w.dz != 0.0).then_some(w.dz as f32),
+                cz: (w.cz != 0.0).then_some(w.cz as f32),
+            },
+            codes: match config.pair_codes {
+                PairCodes::Mu => synergy_kernels::Codes::Mu,
+                PairCodes::Sample => synergy_kernels::Codes::Sample,
+            },
+        }
+    }
+
+    /// One step on a batch: loss, gradients, Adam update.
+    fn step(&mut self, parts: &BatchParts, adam: &mut Adam) -> LossTerms {
+        let batch = synergy_kernels::Batch {
+            x: &parts.x,
+            c: &parts.c,
+            eps: &parts.eps,
+            dist: parts.dist.as_deref(),
+            dist_centre: &parts.dist_centre,
+        };
+        let t = self.step.run(
+            &self.params,
+            &mut self.grads,
+            &batch,
+            &self.metric,
+            &self.weights,
+            self.codes,
+        );
+        adam.step_host(&mut self.params, &self.grads);
+        LossTerms {
+            mse: f64::from(t.mse),
+            kl: f64::from(t.kl),
+            dz: t.dz.map(f64::from),
+            cz: t.cz.map(f64::from),
+            total: f64::from(t.total),
+        }
+    }
+
+    /// Put the trained values into the model's tensors.
+    fn write_back(self, model: &mut Cvae) {
+        for ((_, mut p), v) in model.net.params().into_iter().zip(&self.params) {
+            p.set(v);
+        }
+    }
 }
 
 fn sum_zero() -> LossTerms {
@@ -607,6 +734,110 @@ mod tests {
             centre: &p.centre,
         };
         train_cvae(&data, &g, config, &mut |_| {}, stop)
+    }
+
+    fn weights_of(model: &mut Cvae) -> Vec<Vec<f32>> {
+        model.net.params().iter().map(|(_, p)| p.values()).collect()
+    }
+
+    fn train_on(
+        engine: Engine,
+        g: &DMatrix<f64>,
+        config: &TrainConfig,
+    ) -> (Vec<Vec<f32>>, TrainOutcome, Vec<LossTerms>) {
+        let ds = fixture();
+        let p = Prepared::new(&ds);
+        let data = TrainData {
+            rows: &p.scaled,
+            objects: ds.labels().iter().map(|l| l.object).collect(),
+            centre: &p.centre,
+        };
+        let mut seen = Vec::new();
+        let mut on_event = |e: &TrainEvent| {
+            if let TrainEvent::Epoch(r) = e {
+                seen.push(r.terms);
+            }
+        };
+        let (mut model, outcome) = train_cvae_on(
+            engine,
+            &data,
+            g,
+            config,
+            &mut on_event,
+            &StopHandle::default(),
+        )
+        .expect("trains");
+        (weights_of(&mut model), outcome, seen)
+    }
+
+    /// The fused step gives dfdx's numbers exactly: every weight after training and every
+    /// epoch's loss terms, for the plain loss, the full loss with a non-identity G, and sampled
+    /// pair codes with mini-batches and three hidden layers. Negative control: a learning rate
+    /// one part in 10⁶ away changes the weights, so equality is not a property of any two runs.
+    #[test]
+    fn engines_give_identical_weights() {
+        let g = DMatrix::from_row_slice(3, 3, &[1.5, 0.3, 0.0, 0.3, 0.8, 0.1, 0.0, 0.1, 1.1]);
+        let configs = [
+            TrainConfig {
+                dz: 3,
+                epochs: 25,
+                hidden: vec![16, 16],
+                ..TrainConfig::default()
+            },
+            TrainConfig {
+                dz: 3,
+                epochs: 25,
+                hidden: vec![16, 16],
+                weights: LossWeights {
+                    kl: 0.3,
+                    dz: 0.7,
+                    cz: 0.5,
+                },
+                ..TrainConfig::default()
+            },
+            TrainConfig {
+                dz: 3,
+                epochs: 6,
+                hidden: vec![12, 8],
+                weights: LossWeights {
+                    kl: 1e-2,
+                    dz: 1.0,
+                    cz: 2.0,
+                },
+                pair_codes: PairCodes::Sample,
+                ..TrainConfig::default()
+            },
+            TrainConfig {
+                dz: 3,
+                epochs: 6,
+                hidden: vec![12, 8, 10],
+                batch: Some(16),
+                weights: LossWeights {
+                    kl: 1e-2,
+                    dz: 1.0,
+                    cz: 2.0,
+                },
+                reconstruction: Reconstruction::Mean,
+                pair_codes: PairCodes::Sample,
+                ..TrainConfig::default()
+            },
+        ];
+        for config in &configs {
+            let (w_ref, out_ref, terms_ref) = train_on(Engine::Dfdx, &g, config);
+            let (w, out, terms) = train_on(Engine::Fused, &g, config);
+            assert_eq!(terms, terms_ref, "epoch terms, {config:?}");
+            assert_eq!(out.epochs_run, out_ref.epochs_run);
+            for (k, (a, b)) in w.iter().zip(&w_ref).enumerate() {
+                assert_eq!(a, b, "parameter {k}, {config:?}");
+            }
+        }
+        let nudged = TrainConfig {
+            lr: configs[1].lr * (1.0 + 1e-6),
+            ..configs[1].clone()
+        };
+        let (w_ref, _, _) = train_on(Engine::Dfdx, &g, &configs[1]);
+        let (w, _, _) = train_on(Engine::Fused, &g, &nudged);
+        assert_ne!(w, w_ref, "a nudged learning rate must show");
     }
 
     #[test]

@@ -1,0 +1,1060 @@
+//! One training step of Synergy Workbench's CVAE, written out by hand on host buffers.
+//!
+//! The workbench's network and loss are defined on dfdx (`synergy::model::network`), whose
+//! autodiff records every element-wise operation as its own pass with its own buffer and index
+//! iteration. For this one fixed network that overhead is most of an epoch, so the step is also
+//! written out here: the same forward, the same loss terms and the same backward, with each chain
+//! of element-wise operations fused into one loop and every buffer kept between steps.
+//!
+//! It is written to give dfdx's numbers bit for bit, not merely close ones: every matrix product
+//! is the call dfdx's CPU kernel makes (`gemm::gemm` with the same operands, strides,
+//! accumulation flag and thread count), every element-wise operation is the same `f32`
+//! expression through the same `num_traits::Float` methods, every reduction adds in dfdx's
+//! order, and a tensor used more than once accumulates its gradient contributions in the order
+//! dfdx's tape replays them (the reverse of recording). The app's tests train with both and
+//! compare weights for equality. (Where dfdx adds a contribution into a zeroed gradient buffer,
+//! `0 + g`, this writes `g`: the two differ only in the sign of a zero, which no later
+//! operation here can turn into a different non-zero value.)
+//!
+//! Parameters are in the app's checkpoint order ([`Layout::shapes`]):
+//! `enc.in.x.{w,b}`, `enc.in.c.w`, `enc.h{i}.{w,b}`, `enc.mu.{w,b}`, `enc.logvar.{w,b}`,
+//! `dec.in.z.{w,b}`, `dec.in.c.w`, `dec.h{i}.{w,b}`, `dec.out.{w,b}`; matrices row-major
+//! fan_in × fan_out.
+
+use num_traits::Float;
+
+/// Squared distances are clamped to at least this before the square root (as in the app's loss).
+pub const SQRT_EPS: f32 = 1e-10;
+
+/// The sizes of the network.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Sizes {
+    /// Joints, D.
+    pub d: usize,
+    /// Conditions, C.
+    pub c: usize,
+    /// Latent size, d_z.
+    pub dz: usize,
+    /// Encoder hidden widths; the decoder mirrors them.
+    pub hidden: Vec<usize>,
+}
+
+/// Which codes the pair terms measure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Codes {
+    /// The encoder means μ.
+    Mu,
+    /// The step's sampled z = μ + σ ε.
+    Sample,
+}
+
+/// The loss weights, as the `f32` factors the loss multiplies by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    /// On the per-element MSE (1 for the mean, D for the sum over joints).
+    pub recon: f32,
+    /// On the KL divergence.
+    pub kl: f32,
+    /// On D_z; `None` leaves the term out (weight 0).
+    pub dz: Option<f32>,
+    /// On C_z; `None` leaves the term out.
+    pub cz: Option<f32>,
+}
+
+/// One batch, row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct Batch<'a> {
+    /// Grasps, n × D (training scale).
+    pub x: &'a [f32],
+    /// One-hot conditions, n × C.
+    pub c: &'a [f32],
+    /// Standard normal noise, n × d_z.
+    pub eps: &'a [f32],
+    /// Real-space distances, n × n (needed when D_z is on).
+    pub dist: Option<&'a [f32]>,
+    /// Distances to the data centre, n.
+    pub dist_centre: &'a [f32],
+}
+
+/// The metric tensor G (d_z × d_z, row-major) and −2G, the forms the pair terms multiply by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metric {
+    g: Vec<f32>,
+    minus_2g: Vec<f32>,
+}
+
+impl Metric {
+    /// From G's row-major values.
+    pub fn new(g: &[f32]) -> Self {
+        Self {
+            g: g.to_vec(),
+            minus_2g: g.iter().map(|v| -2.0 * v).collect(),
+        }
+    }
+}
+
+/// The loss terms of one step (each as the `f32` the loss computed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Terms {
+    /// Per-element reconstruction MSE.
+    pub mse: f32,
+    /// KL divergence, summed over latent dims, mean over grasps.
+    pub kl: f32,
+    /// D_z, when on.
+    pub dz: Option<f32>,
+    /// C_z, when on.
+    pub cz: Option<f32>,
+    /// The weighted sum.
+    pub total: f32,
+}
+
+/// dfdx's CPU matrix product, called as dfdx calls it: C (m × n) = A (m × k) · B (k × n), or
+/// C += A · B when `accum`, with `[row, column]` strides.
+#[allow(clippy::too_many_arguments)]
+fn matmul(
+    (m, k, n): (usize, usize, usize),
+    accum: bool,
+    a: &[f32],
+    astr: [usize; 2],
+    b: &[f32],
+    bstr: [usize; 2],
+    c: &mut [f32],
+    cstr: [usize; 2],
+) {
+    let end = |rows: usize, cols: usize, s: [usize; 2]| (rows - 1) * s[0] + (cols - 1) * s[1] + 1;
+    assert!(m > 0 && k > 0 && n > 0, "empty product {m}×{k}·{k}×{n}");
+    assert!(a.len() >= end(m, k, astr), "lhs too short");
+    assert!(b.len() >= end(k, n, bstr), "rhs too short");
+    assert!(c.len() >= end(m, n, cstr), "destination too short");
+    // SAFETY: the asserts above keep every index gemm reads or writes inside the slices, and
+    // the destination is borrowed mutably, so it cannot overlap an operand.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            c.as_mut_ptr(),
+            cstr[1] as isize,
+            cstr[0] as isize,
+            accum,
+            a.as_ptr(),
+            astr[1] as isize,
+            astr[0] as isize,
+            b.as_ptr(),
+            bstr[1] as isize,
+            bstr[0] as isize,
+            if accum { 1.0 } else { 0.0 },
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::Rayon(rayon::current_num_threads()),
+        )
+    }
+}
+
+/// `out (n × fo) = x (n × fi) · W + b`.
+fn dense_forward(x: &[f32], n: usize, fi: usize, w: &[f32], b: &[f32], out: &mut [f32]) {
+    let fo = b.len();
+    matmul((n, fi, fo), false, x, [fi, 1], w, [fo, 1], out, [fo, 1]);
+    for row in out[..n * fo].chunks_exact_mut(fo) {
+        for (o, b) in row.iter_mut().zip(b) {
+            *o += *b;
+        }
+    }
+}
+
+/// The backward of [`dense_forward`] for the upstream gradient `g` (n × fo): the bias gradient
+/// (column sums, row by row), the weight gradient `xᵀ g`, and `g Wᵀ` added into `gx` when given.
+#[allow(clippy::too_many_arguments)]
+fn dense_backward(
+    x: &[f32],
+    n: usize,
+    fi: usize,
+    w: &[f32],
+    g: &[f32],
+    gw: &mut [f32],
+    gb: &mut [f32],
+    gx: Option<&mut [f32]>,
+) {
+    let fo = gb.len();
+    if let Some(gx) = gx {
+        matmul((n, fo, fi), true, g, [fo, 1], w, [1, fo], gx, [fi, 1]);
+    }
+    bias_backward(g, gb);
+    gw.fill(0.0);
+    matmul((fi, n, fo), true, x, [1, fi], g, [fo, 1], gw, [fo, 1]);
+}
+
+/// Column sums of `g` (rows of `gb.len()`), added row by row as dfdx's broadcast backward does.
+fn bias_backward(g: &[f32], gb: &mut [f32]) {
+    gb.fill(0.0);
+    for row in g.chunks_exact(gb.len()) {
+        for (s, v) in gb.iter_mut().zip(row) {
+            *s += *v;
+        }
+    }
+}
+
+/// tanh(a) as 2σ(2a) − 1, in place: `s` holds a on entry and σ(2a) on exit, `h` the output.
+/// Three passes rather than one, so the two without the libm call vectorise.
+fn tanh_forward(s: &mut [f32], h: &mut [f32]) {
+    for v in s.iter_mut() {
+        *v = -(*v * 2.0);
+    }
+    for v in s.iter_mut() {
+        *v = Float::exp(*v);
+    }
+    for (s, h) in s.iter_mut().zip(h.iter_mut()) {
+        let sig = 1.0 / (1.0 + *s);
+        *s = sig;
+        *h = sig * 2.0 - 1.0;
+    }
+}
+
+/// The backward of [`tanh_forward`] in place: `g` holds ∂/∂h on entry and ∂/∂a on exit.
+fn tanh_backward(s: &[f32], g: &mut [f32]) {
+    for (s, g) in s.iter().zip(g.iter_mut()) {
+        let g_u = 1.0 * *g;
+        let g_s = 2.0 * g_u;
+        let g_t = (*s * (1.0 - *s)) * g_s;
+        *g = 2.0 * g_t;
+    }
+}
+
+/// Where one dense layer's parameters are, and its sizes.
+#[derive(Debug, Clone, Copy)]
+struct Dense {
+    w: usize,
+    b: usize,
+    fi: usize,
+    fo: usize,
+}
+
+/// A tanh trunk: a first layer on (input, condition), then hidden layers.
+#[derive(Debug, Clone)]
+struct Trunk {
+    first: Dense,
+    cond: usize,
+    hidden: Vec<Dense>,
+}
+
+impl Trunk {
+    fn widths(&self) -> impl Iterator<Item = usize> + '_ {
+        std::iter::once(self.first.fo).chain(self.hidden.iter().map(|l| l.fo))
+    }
+}
+
+/// Where every parameter is in the parameter list.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    sizes: Sizes,
+    enc: Trunk,
+    mu: Dense,
+    logvar: Dense,
+    dec: Trunk,
+    out: Dense,
+    shapes: Vec<(usize, usize)>,
+}
+
+impl Layout {
+    /// The layout of a network of these sizes.
+    pub fn new(sizes: &Sizes) -> Self {
+        assert!(!sizes.hidden.is_empty(), "at least one hidden layer");
+        let mut shapes: Vec<(usize, usize)> = Vec::new();
+        let dense = |shapes: &mut Vec<(usize, usize)>, fi: usize, fo: usize| {
+            shapes.push((fi, fo));
+            shapes.push((1, fo));
+            Dense {
+                w: shapes.len() - 2,
+                b: shapes.len() - 1,
+                fi,
+                fo,
+            }
+        };
+        let h = &sizes.hidden;
+        let (first, last) = (h[0], h[h.len() - 1]);
+        let enc_first = dense(&mut shapes, sizes.d, first);
+        shapes.push((sizes.c, first));
+        let enc_cond = shapes.len() - 1;
+        let enc_hidden = h
+            .windows(2)
+            .map(|w| dense(&mut shapes, w[0], w[1]))
+            .collect();
+        let mu = dense(&mut shapes, last, sizes.dz);
+        let logvar = dense(&mut shapes, last, sizes.dz);
+        let dec_first = dense(&mut shapes, sizes.dz, last);
+        shapes.push((sizes.c, last));
+        let dec_cond = shapes.len() - 1;
+        let dec_hidden = h
+            .windows(2)
+            .rev()
+            .map(|w| dense(&mut shapes, w[1], w[0]))
+            .collect();
+        let out = dense(&mut shapes, first, sizes.d);
+        Self {
+            sizes: sizes.clone(),
+            enc: Trunk {
+                first: enc_first,
+                cond: enc_cond,
+                hidden: enc_hidden,
+            },
+            mu,
+            logvar,
+            dec: Trunk {
+                first: dec_first,
+                cond: dec_cond,
+                hidden: dec_hidden,
+            },
+            out,
+            shapes,
+        }
+    }
+
+    /// Every parameter's (rows, columns) in order; a bias is (1, fan_out).
+    pub fn shapes(&self) -> &[(usize, usize)] {
+        &self.shapes
+    }
+}
+
+/// A trunk's activations: per layer σ(2a) and the output h, n × width each.
+#[derive(Debug, Default)]
+struct TrunkActs {
+    s: Vec<Vec<f32>>,
+    h: Vec<Vec<f32>>,
+}
+
+/// Every buffer of a step, sized for n grasps and kept between steps.
+#[derive(Debug, Default)]
+struct Workspace {
+    n: usize,
+    enc: TrunkActs,
+    dec: TrunkActs,
+    /// n × width scratch (the condition product, then gradients through a trunk).
+    tmp: Vec<f32>,
+    grad_h: Vec<f32>,
+    grad_h2: Vec<f32>,
+    mu: Vec<f32>,
+    logvar: Vec<f32>,
+    /// exp(log σ² / 2).
+    sigma: Vec<f32>,
+    z: Vec<f32>,
+    codes: Vec<f32>,
+    x_hat: Vec<f32>,
+    diff: Vec<f32>,
+    lv_exp: Vec<f32>,
+    g_mu: Vec<f32>,
+    g_lv: Vec<f32>,
+    g_z: Vec<f32>,
+    g_codes: Vec<f32>,
+    pair: PairBuffers,
+    centre: CentreBuffers,
+}
+
+/// Buffers of D_z.
+#[derive(Debug, Default)]
+struct PairBuffers {
+    mg: Vec<f32>,
+    q: Vec<f32>,
+    left: Vec<f32>,
+    right: Vec<f32>,
+    g2: Vec<f32>,
+    root: Vec<f32>,
+    dd: Vec<f32>,
+    g_g2: Vec<f32>,
+    g_left: Vec<f32>,
+    g_right: Vec<f32>,
+    g_mm2: Vec<f32>,
+    g_q: Vec<f32>,
+    g_prod: Vec<f32>,
+    g_mg: Vec<f32>,
+}
+
+/// Buffers of C_z.
+#[derive(Debug, Default)]
+struct CentreBuffers {
+    mean: Vec<f32>,
+    diff: Vec<f32>,
+    dg: Vec<f32>,
+    g2: Vec<f32>,
+    root: Vec<f32>,
+    e: Vec<f32>,
+    g_diff: Vec<f32>,
+    g_dg: Vec<f32>,
+    g_mean: Vec<f32>,
+}
+
+fn sized(v: &mut Vec<f32>, len: usize) {
+    v.clear();
+    v.resize(len, 0.0);
+}
+
+impl Workspace {
+    fn fit(&mut self, layout: &Layout, n: usize) {
+        if self.n == n && !self.mu.is_empty() {
+            return;
+        }
+        let s = &layout.sizes;
+        let widest = s.hidden.iter().copied().max().unwrap_or(1).max(s.d);
+        self.n = n;
+        for (acts, trunk) in [(&mut self.enc, &layout.enc), (&mut self.dec, &layout.dec)] {
+            acts.s = trunk.widths().map(|w| vec![0.0; n * w]).collect();
+            acts.h = trunk.widths().map(|w| vec![0.0; n * w]).collect();
+        }
+        for v in [&mut self.tmp, &mut self.grad_h, &mut self.grad_h2] {
+            sized(v, n * widest);
+        }
+        for v in [
+            &mut self.mu,
+            &mut self.logvar,
+            &mut self.sigma,
+            &mut self.z,
+            &mut self.codes,
+            &mut self.lv_exp,
+            &mut self.g_mu,
+            &mut self.g_lv,
+            &mut self.g_z,
+            &mut self.g_codes,
+        ] {
+            sized(v, n * s.dz);
+        }
+        sized(&mut self.x_hat, n * s.d);
+        sized(&mut self.diff, n * s.d);
+        let k2 = s.dz + 2;
+        let p = &mut self.pair;
+        for v in [&mut p.mg, &mut p.g_mm2, &mut p.g_prod, &mut p.g_mg] {
+            sized(v, n * s.dz);
+        }
+        for v in [&mut p.left, &mut p.right, &mut p.g_left, &mut p.g_right] {
+            sized(v, n * k2);
+        }
+        for v in [&mut p.g2, &mut p.root, &mut p.dd, &mut p.g_g2] {
+            sized(v, n * n);
+        }
+        sized(&mut p.q, n);
+        sized(&mut p.g_q, n);
+        let c = &mut self.centre;
+        for v in [&mut c.diff, &mut c.dg, &mut c.g_diff, &mut c.g_dg] {
+            sized(v, n * s.dz);
+        }
+        for v in [&mut c.g2, &mut c.root, &mut c.e] {
+            sized(v, n);
+        }
+        sized(&mut c.mean, s.dz);
+        sized(&mut c.g_mean, s.dz);
+    }
+}
+
+/// The training step: forward, loss and backward of the app's CVAE loss.
+#[derive(Debug)]
+pub struct Step {
+    layout: Layout,
+    ws: Workspace,
+}
+
+impl Step {
+    /// A step for a network of these sizes.
+    pub fn new(sizes: &Sizes) -> Self {
+        Self {
+            layout: Layout::new(sizes),
+            ws: Workspace::default(),
+        }
+    }
+
+    /// The parameter layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Run one step on a batch of `n` grasps: the loss terms, with every parameter's gradient
+    /// of the weighted total written into `grads` (same order and sizes as `params`).
+    pub fn run(
+        &mut self,
+        params: &[Vec<f32>],
+        grads: &mut [Vec<f32>],
+        batch: &Batch<'_>,
+        metric: &Metric,
+        weights: &Weights,
+        codes: Codes,
+    ) -> Terms {
+        let l = &self.layout;
+        let s = &l.sizes;
+        let (d, dz) = (s.d, s.dz);
+        let n = batch.dist_centre.len();
+        assert!(n >= 1, "an empty batch");
+        assert_eq!(params.len(), l.shapes.len(), "parameter count");
+        assert_eq!(grads.len(), l.shapes.len(), "gradient count");
+        for (k, &(r, c)) in l.shapes.iter().enumerate() {
+            assert_eq!(params[k].len(), r * c, "parameter {k} size");
+            assert_eq!(grads[k].len(), r * c, "gradient {k} size");
+        }
+        assert_eq!(batch.x.len(), n * d, "x is n × D");
+        assert_eq!(batch.c.len(), n * s.c, "c is n × C");
+        assert_eq!(batch.eps.len(), n * dz, "eps is n × d_z");
+        assert_eq!(metric.g.len(), dz * dz, "G is d_z × d_z");
+        self.ws.fit(l, n);
+        let ws = &mut self.ws;
+        let p = params;
+
+        // Encoder and reparameterisation.
+        trunk_forward(
+            p,
+            &l.enc,
+            n,
+            batch.x,
+            batch.c,
+            s.c,
+            &mut ws.enc,
+            &mut ws.tmp,
+        );
+        let h_enc = ws.enc.h.last().expect("a layer");
+        dense_forward(h_enc, n, l.mu.fi, &p[l.mu.w], &p[l.mu.b], &mut ws.mu);
+        dense_forward(
+            h_enc,
+            n,
+            l.logvar.fi,
+            &p[l.logvar.w],
+            &p[l.logvar.b],
+            &mut ws.logvar,
+        );
+        for k in 0..n * dz {
+            let sigma = Float::exp(ws.logvar[k] * 0.5);
+            ws.sigma[k] = sigma;
+            ws.z[k] = ws.mu[k] + sigma * batch.eps[k];
+        }
+        if codes == Codes::Sample {
+            for (c, z) in ws.codes.iter_mut().zip(&ws.z) {
+                *c = *z * 1.0;
+            }
+        }
+
+        // Decoder and reconstruction.
+        trunk_forward(p, &l.dec, n, &ws.z, batch.c, s.c, &mut ws.dec, &mut ws.tmp);
+        let h_dec = ws.dec.h.last().expect("a layer");
+        dense_forward(h_dec, n, l.out.fi, &p[l.out.w], &p[l.out.b], &mut ws.x_hat);
+        let mut sq_sum = 0.0f32;
+        for k in 0..n * d {
+            let x_hat = 1.0 / (1.0 + Float::exp(-ws.x_hat[k]));
+            ws.x_hat[k] = x_hat;
+            let diff = x_hat - batch.x[k];
+            ws.diff[k] = diff;
+            sq_sum += Float::powi(diff, 2);
+        }
+        let mse = (sq_sum * 1.0) * (1.0 / (n * d) as f64) as f32;
+        let mut total = mse * weights.recon;
+
+        let code_rows: &[f32] = match codes {
+            Codes::Mu => &ws.mu,
+            Codes::Sample => &ws.codes,
+        };
+        let dz_term = weights.dz.map(|w| {
+            let dist = batch.dist.expect("D_z needs the batch's distances");
+            assert_eq!(dist.len(), n * n, "distances are n × n");
+            let v = pair_forward(code_rows, n, dz, metric, dist, &mut ws.pair);
+            total += v * w;
+            v
+        });
+        let cz_term = weights.cz.map(|w| {
+            let v = centre_forward(code_rows, n, dz, metric, batch.dist_centre, &mut ws.centre);
+            total += v * w;
+            v
+        });
+        let mut kl_sum = 0.0f32;
+        for k in 0..n * dz {
+            let lv = ws.logvar[k];
+            let lv_exp = Float::exp(lv);
+            ws.lv_exp[k] = lv_exp;
+            kl_sum += lv_exp + Float::powi(ws.mu[k], 2) - lv - 1.0;
+        }
+        let kl = (kl_sum * 1.0) * (0.5 / n as f64) as f32;
+        total += kl * weights.kl;
+
+        // Backward, in the reverse of the order the loss recorded its operations.
+        let g_kl_sum = (0.5 / n as f64) as f32 * (weights.kl * 1.0);
+        for k in 0..n * dz {
+            ws.g_mu[k] = (ws.mu[k] + ws.mu[k]) * g_kl_sum;
+            ws.g_lv[k] = -g_kl_sum;
+            ws.g_lv[k] += ws.lv_exp[k] * g_kl_sum;
+        }
+        // The pair terms' gradients go to μ directly, or to the sampled codes first.
+        let code_grads: &mut [f32] = match codes {
+            Codes::Mu => &mut ws.g_mu,
+            Codes::Sample => {
+                ws.g_codes.fill(0.0);
+                &mut ws.g_codes
+            }
+        };
+        let code_rows: &[f32] = match codes {
+            Codes::Mu => &ws.mu,
+            Codes::Sample => &ws.codes,
+        };
+        if let Some(w) = weights.cz {
+            centre_backward(n, dz, metric, w * 1.0, &mut ws.centre, code_grads);
+        }
+        if let Some(w) = weights.dz {
+            pair_backward(code_rows, n, dz, metric, w * 1.0, &mut ws.pair, code_grads);
+        }
+
+        // ∂/∂x̂ of the reconstruction term, through the output sigmoid.
+        let g_sq = (1.0 / (n * d) as f64) as f32 * (weights.recon * 1.0);
+        let g_out = &mut ws.grad_h[..n * d];
+        for ((g, diff), x_hat) in g_out.iter_mut().zip(&ws.diff).zip(&ws.x_hat) {
+            let g_diff = (diff + diff) * (g_sq * 1.0);
+            *g = (x_hat * (1.0 - x_hat)) * (1.0 * g_diff);
+        }
+        let h_dec = ws.dec.h.last().expect("a layer");
+        let fo_last = l.out.fi;
+        let (gw, gb) = pair_mut(grads, l.out.w, l.out.b);
+        let g_h = &mut ws.grad_h2[..n * fo_last];
+        g_h.fill(0.0);
+        dense_backward(h_dec, n, l.out.fi, &p[l.out.w], &*g_out, gw, gb, Some(g_h));
+        std::mem::swap(&mut ws.grad_h, &mut ws.grad_h2);
+        ws.g_z.fill(0.0);
+        trunk_backward(
+            p,
+            grads,
+            &l.dec,
+            n,
+            &ws.z,
+            batch.c,
+            s.c,
+            &mut ws.dec,
+            &mut ws.grad_h,
+            &mut ws.grad_h2,
+            Some(&mut ws.g_z),
+        );
+        if codes == Codes::Sample {
+            for (g, c) in ws.g_z.iter_mut().zip(&ws.g_codes) {
+                *g += 1.0 * *c;
+            }
+        }
+        for k in 0..n * dz {
+            let g_z = ws.g_z[k];
+            ws.g_mu[k] += 1.0 * g_z;
+            let g_sigma = ws.sigma[k] * (batch.eps[k] * (1.0 * g_z));
+            ws.g_lv[k] += 0.5 * g_sigma;
+        }
+
+        // Encoder: log σ², then μ (the reverse of their recording), into the last hidden layer.
+        let h_enc = ws.enc.h.last().expect("a layer");
+        let width = l.mu.fi;
+        let g_h = &mut ws.grad_h[..n * width];
+        g_h.fill(0.0);
+        let (gw, gb) = pair_mut(grads, l.logvar.w, l.logvar.b);
+        dense_backward(
+            h_enc,
+            n,
+            width,
+            &p[l.logvar.w],
+            &ws.g_lv,
+            gw,
+            gb,
+            Some(&mut *g_h),
+        );
+        let (gw, gb) = pair_mut(grads, l.mu.w, l.mu.b);
+        dense_backward(
+            h_enc,
+            n,
+            width,
+            &p[l.mu.w],
+            &ws.g_mu,
+            gw,
+            gb,
+            Some(&mut *g_h),
+        );
+        trunk_backward(
+            p,
+            grads,
+            &l.enc,
+            n,
+            batch.x,
+            batch.c,
+            s.c,
+            &mut ws.enc,
+            &mut ws.grad_h,
+            &mut ws.grad_h2,
+            None,
+        );
+
+        Terms {
+            mse,
+            kl,
+            dz: dz_term,
+            cz: cz_term,
+            total,
+        }
+    }
+}
+
+/// Two distinct gradients, mutably.
+fn pair_mut(v: &mut [Vec<f32>], a: usize, b: usize) -> (&mut [f32], &mut [f32]) {
+    assert!(a < b, "ordered indices");
+    let (lo, hi) = v.split_at_mut(b);
+    (&mut lo[a], &mut hi[0])
+}
+
+/// Forward through a trunk: first layer tanh(x W + b + c W_c), then tanh(h W + b) per layer.
+#[allow(clippy::too_many_arguments)]
+fn trunk_forward(
+    p: &[Vec<f32>],
+    t: &Trunk,
+    n: usize,
+    input: &[f32],
+    cond: &[f32],
+    c: usize,
+    acts: &mut TrunkActs,
+    tmp: &mut [f32],
+) {
+    let f = t.first;
+    let a = &mut acts.s[0];
+    dense_forward(input, n, f.fi, &p[f.w], &p[f.b], a);
+    let cm = &mut tmp[..n * f.fo];
+    matmul(
+        (n, c, f.fo),
+        false,
+        cond,
+        [c, 1],
+        &p[t.cond],
+        [f.fo, 1],
+        cm,
+        [f.fo, 1],
+    );
+    for (a, m) in a.iter_mut().zip(cm.iter()) {
+        *a += *m;
+    }
+    tanh_forward(&mut acts.s[0], &mut acts.h[0]);
+    for (i, layer) in t.hidden.iter().enumerate() {
+        let (before, after) = acts.h.split_at_mut(i + 1);
+        let a = &mut acts.s[i + 1];
+        dense_forward(&before[i], n, layer.fi, &p[layer.w], &p[layer.b], a);
+        tanh_forward(a, &mut after[0]);
+    }
+}
+
+/// Backward through a trunk: `g` holds ∂/∂h of its last layer on entry (n × width); `spare`
+/// is scratch of the same size; `g_input` receives the first layer's input gradient when given.
+#[allow(clippy::too_many_arguments)]
+fn trunk_backward(
+    p: &[Vec<f32>],
+    grads: &mut [Vec<f32>],
+    t: &Trunk,
+    n: usize,
+    input: &[f32],
+    cond: &[f32],
+    c: usize,
+    acts: &mut TrunkActs,
+    g: &mut Vec<f32>,
+    spare: &mut Vec<f32>,
+    g_input: Option<&mut [f32]>,
+) {
+    for (i, layer) in t.hidden.iter().enumerate().rev() {
+        let width = layer.fo;
+        tanh_backward(&acts.s[i + 1], &mut g[..n * width]);
+        let g_prev = &mut spare[..n * layer.fi];
+        g_prev.fill(0.0);
+        let (gw, gb) = pair_mut(grads, layer.w, layer.b);
+        dense_backward(
+            &acts.h[i],
+            n,
+            layer.fi,
+            &p[layer.w],
+            &g[..n * width],
+            gw,
+            gb,
+            Some(g_prev),
+        );
+        std::mem::swap(g, spare);
+    }
+    let f = t.first;
+    let g_a = &mut g[..n * f.fo];
+    tanh_backward(&acts.s[0], g_a);
+    let g_cond = &mut grads[t.cond];
+    g_cond.fill(0.0);
+    matmul(
+        (c, n, f.fo),
+        true,
+        cond,
+        [1, c],
+        g_a,
+        [f.fo, 1],
+        g_cond,
+        [f.fo, 1],
+    );
+    let (gw, gb) = pair_mut(grads, f.w, f.b);
+    dense_backward(input, n, f.fi, &p[f.w], &*g_a, gw, gb, g_input);
+}
+
+/// D_z = mean over ordered pairs (i ≠ j) of (g(m_i, m_j) − d_ij)², g² from one product
+/// `[−2 mG | q | 1] · [m | 1 | q]ᵀ` with q_i = m_iᵀ G m_i, as the app's loss computes it.
+fn pair_forward(
+    m: &[f32],
+    n: usize,
+    dz: usize,
+    metric: &Metric,
+    dist: &[f32],
+    b: &mut PairBuffers,
+) -> f32 {
+    let k2 = dz + 2;
+    matmul(
+        (n, dz, dz),
+        false,
+        m,
+        [dz, 1],
+        &metric.g,
+        [dz, 1],
+        &mut b.mg,
+        [dz, 1],
+    );
+    // prod = mG ⊙ m, then q = prod · 1 (as dfdx's product with a d_z × 1 ones matrix).
+    let prod = &mut b.g_mg; // scratch until the backward reuses it
+    for k in 0..n * dz {
+        prod[k] = b.mg[k] * m[k];
+    }
+    let ones_dz = vec![1.0f32; dz];
+    matmul(
+        (n, dz, 1),
+        false,
+        prod,
+        [dz, 1],
+        &ones_dz,
+        [1, 1],
+        &mut b.q,
+        [1, 1],
+    );
+    // left = [m (−2G) | q·1 | 1], right = [m·1 | 1 | q].
+    let mm2 = &mut b.g_mm2; // scratch until the backward reuses it
+    matmul(
+        (n, dz, dz),
+        false,
+        m,
+        [dz, 1],
+        &metric.minus_2g,
+        [dz, 1],
+        mm2,
+        [dz, 1],
+    );
+    for i in 0..n {
+        let (l, r) = (
+            &mut b.left[i * k2..(i + 1) * k2],
+            &mut b.right[i * k2..(i + 1) * k2],
+        );
+        l[..dz].copy_from_slice(&mm2[i * dz..(i + 1) * dz]);
+        l[dz] = b.q[i] * 1.0;
+        l[dz + 1] = 1.0;
+        for j in 0..dz {
+            r[j] = m[i * dz + j] * 1.0;
+        }
+        r[dz] = 1.0;
+        r[dz + 1] = b.q[i];
+    }
+    matmul(
+        (n, k2, n),
+        false,
+        &b.left,
+        [k2, 1],
+        &b.right,
+        [1, k2],
+        &mut b.g2,
+        [n, 1],
+    );
+    // An element-wise pass that vectorises, then the sum in dfdx's order (one dependent chain).
+    for ((root, dd), (g2, dist)) in b
+        .root
+        .iter_mut()
+        .zip(b.dd.iter_mut())
+        .zip(b.g2.iter().zip(dist))
+    {
+        *root = Float::sqrt(num_traits::clamp(*g2, SQRT_EPS, f32::MAX));
+        *dd = *root - *dist;
+    }
+    let sum =
+        b.dd.iter()
+            .fold(0.0f32, |sum, dd| sum + Float::powi(*dd, 2));
+    let ordered_pairs = (n * (n - 1)).max(1) as f64;
+    (sum * 1.0) * (1.0 / ordered_pairs) as f32
+}
+
+/// The backward of [`pair_forward`] for the upstream gradient `g_term`, added into `g_m`.
+fn pair_backward(
+    m: &[f32],
+    n: usize,
+    dz: usize,
+    metric: &Metric,
+    g_term: f32,
+    b: &mut PairBuffers,
+    g_m: &mut [f32],
+) {
+    let k2 = dz + 2;
+    let ordered_pairs = (n * (n - 1)).max(1) as f64;
+    let g_sum = (1.0 / ordered_pairs) as f32 * g_term;
+    let inputs = b.dd.iter().zip(&b.root).zip(&b.g2);
+    for (g, ((dd, root), g2)) in b.g_g2.iter_mut().zip(inputs) {
+        let g_dd = (dd + dd) * (g_sum * 1.0);
+        let g_root = Float::recip(root + root) * (1.0 * g_dd);
+        let inside = (SQRT_EPS..=f32::MAX).contains(g2);
+        *g = (if inside { 1.0 } else { 0.0 }) * g_root;
+    }
+    b.g_left.fill(0.0);
+    matmul(
+        (n, n, k2),
+        true,
+        &b.g_g2,
+        [n, 1],
+        &b.right,
+        [k2, 1],
+        &mut b.g_left,
+        [k2, 1],
+    );
+    b.g_right.fill(0.0);
+    matmul(
+        (k2, n, n),
+        true,
+        &b.left,
+        [1, k2],
+        &b.g_g2,
+        [n, 1],
+        &mut b.g_right,
+        [1, k2],
+    );
+    // The concatenations hand each block its slice; the copies of m and q add theirs.
+    for i in 0..n {
+        let (gl, gr) = (
+            &b.g_left[i * k2..(i + 1) * k2],
+            &b.g_right[i * k2..(i + 1) * k2],
+        );
+        b.g_q[i] = gr[dz + 1];
+        for j in 0..dz {
+            g_m[i * dz + j] += 1.0 * gr[j];
+            b.g_mm2[i * dz + j] = gl[j];
+        }
+        b.g_q[i] += 1.0 * gl[dz];
+    }
+    matmul(
+        (n, dz, dz),
+        true,
+        &b.g_mm2,
+        [dz, 1],
+        &metric.minus_2g,
+        [1, dz],
+        g_m,
+        [dz, 1],
+    );
+    let ones_dz = vec![1.0f32; dz];
+    b.g_prod.fill(0.0);
+    matmul(
+        (n, 1, dz),
+        true,
+        &b.g_q,
+        [1, 1],
+        &ones_dz,
+        [1, 1],
+        &mut b.g_prod,
+        [dz, 1],
+    );
+    for k in 0..n * dz {
+        b.g_mg[k] = m[k] * b.g_prod[k];
+        g_m[k] += b.mg[k] * b.g_prod[k];
+    }
+    matmul(
+        (n, dz, dz),
+        true,
+        &b.g_mg,
+        [dz, 1],
+        &metric.g,
+        [1, dz],
+        g_m,
+        [dz, 1],
+    );
+}
+
+/// C_z = mean over grasps of (g(m_i, m̄) − ‖x_i − x̄‖)², m̄ the batch's mean code.
+fn centre_forward(
+    m: &[f32],
+    n: usize,
+    dz: usize,
+    metric: &Metric,
+    dist_centre: &[f32],
+    b: &mut CentreBuffers,
+) -> f32 {
+    let inv_n = (1.0 / n as f64) as f32;
+    for j in 0..dz {
+        let mut sum = 0.0f32;
+        for i in 0..n {
+            sum += m[i * dz + j];
+        }
+        b.mean[j] = sum * inv_n;
+    }
+    for i in 0..n {
+        for j in 0..dz {
+            b.diff[i * dz + j] = m[i * dz + j] * 1.0 - b.mean[j];
+        }
+    }
+    matmul(
+        (n, dz, dz),
+        false,
+        &b.diff,
+        [dz, 1],
+        &metric.g,
+        [dz, 1],
+        &mut b.dg,
+        [dz, 1],
+    );
+    let mut sum = 0.0f32;
+    let rows = b.dg.chunks_exact(dz).zip(b.diff.chunks_exact(dz));
+    let outs = b.g2.iter_mut().zip(b.root.iter_mut()).zip(b.e.iter_mut());
+    for (((dg, diff), ((g2, root), e)), dc) in rows.zip(outs).zip(dist_centre) {
+        *g2 = dg.iter().zip(diff).fold(0.0f32, |s, (a, b)| s + a * b);
+        *root = Float::sqrt(num_traits::clamp(*g2, SQRT_EPS, f32::MAX));
+        *e = *root - dc;
+        sum += Float::powi(*e, 2);
+    }
+    (sum * 1.0) * inv_n
+}
+
+/// The backward of [`centre_forward`] for the upstream gradient `g_term`, added into `g_m`.
+fn centre_backward(
+    n: usize,
+    dz: usize,
+    metric: &Metric,
+    g_term: f32,
+    b: &mut CentreBuffers,
+    g_m: &mut [f32],
+) {
+    let inv_n = (1.0 / n as f64) as f32;
+    let g_sum = inv_n * g_term;
+    for i in 0..n {
+        let g_e = (b.e[i] + b.e[i]) * (g_sum * 1.0);
+        let g_root = Float::recip(b.root[i] + b.root[i]) * (1.0 * g_e);
+        let inside = (SQRT_EPS..=f32::MAX).contains(&b.g2[i]);
+        let g_g2 = (if inside { 1.0 } else { 0.0 }) * g_root;
+        for j in 0..dz {
+            let k = i * dz + j;
+            b.g_dg[k] = b.diff[k] * g_g2;
+            b.g_diff[k] = b.dg[k] * g_g2;
+        }
+    }
+    matmul(
+        (n, dz, dz),
+        true,
+        &b.g_dg,
+        [dz, 1],
+        &metric.g,
+        [1, dz],
+        &mut b.g_diff,
+        [dz, 1],
+    );
+    b.g_mean.fill(0.0);
+    for i in 0..n {
+        for j in 0..dz {
+            let g = b.g_diff[i * dz + j];
+            b.g_mean[j] += -g;
+            g_m[i * dz + j] += 1.0 * g;
+        }
+    }
+    for j in 0..dz {
+        let g_sum = inv_n * b.g_mean[j];
+        for i in 0..n {
+            g_m[i * dz + j] += g_sum;
+        }
+    }
+}
