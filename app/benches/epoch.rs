@@ -84,7 +84,8 @@ fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
 /// Matrix-product FLOPs of one epoch as dfdx computes it: every layer's product forward
 /// (2·n·in·out) and its two backward products (input and weight gradients); with the pair
 /// terms also the n × n product of D_z and μG for D_z and C_z. The fused step skips the
-/// gradients nothing uses: of the data x, of the one-hot conditions, of G's constant forms.
+/// gradients nothing uses (of the data x, of the one-hot conditions, of G's constant forms)
+/// and gathers rows of the condition weights instead of multiplying by the one-hot matrix.
 fn epoch_matmul_flops(d: usize, dz: usize, metric: bool, engine: Engine) -> f64 {
     let (n, h, c) = (N as f64, 64.0, 20.0);
     let (d, dz) = (d as f64, dz as f64);
@@ -101,7 +102,7 @@ fn epoch_matmul_flops(d: usize, dz: usize, metric: bool, engine: Engine) -> f64 
         Engine::Fused => {
             let products = |i: f64, o: f64| 2.0 * n * i * o;
             products(d, h)
-                + 2.0 * products(c, h)
+                + 4.0 * products(c, h)
                 + if metric { 3.0 * products(dz, dz) } else { 0.0 }
         }
     };
@@ -231,6 +232,7 @@ fn main() {
     }
     println!(
         "\nMFLOP, GFLOP/s and floor are the fused step's matrix products (it skips dfdx's \
-         gradients of the data, the one-hot conditions and G's constant forms)."
+         gradients of the data, the one-hot conditions and G's constant forms, and gathers \
+         the condition weights' rows)."
     );
 }

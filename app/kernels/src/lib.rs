@@ -708,19 +708,33 @@ fn trunk_forward(
     let f = t.first;
     let a = &mut acts.s[0];
     dense_forward(input, n, f.fi, &p[f.w], &p[f.b], a);
-    let cm = &mut tmp[..n * f.fo];
-    matmul(
-        (n, c, f.fo),
-        false,
-        cond,
-        [c, 1],
-        &p[t.cond],
-        [f.fo, 1],
-        cm,
-        [f.fo, 1],
-    );
-    for (a, m) in a.iter_mut().zip(cm.iter()) {
-        *a += *m;
+    let w_c = &p[t.cond];
+    match one_hot_rows(cond, c) {
+        // c W_c for a one-hot c is a row of W_c: the product's sum has one nonzero term, so
+        // the gathered row is exactly what the product gives (up to the sign of a zero).
+        Some(objects) => {
+            for (row, k) in a.chunks_exact_mut(f.fo).zip(objects) {
+                for (a, w) in row.iter_mut().zip(&w_c[k * f.fo..(k + 1) * f.fo]) {
+                    *a += *w;
+                }
+            }
+        }
+        None => {
+            let cm = &mut tmp[..n * f.fo];
+            matmul(
+                (n, c, f.fo),
+                false,
+                cond,
+                [c, 1],
+                w_c,
+                [f.fo, 1],
+                cm,
+                [f.fo, 1],
+            );
+            for (a, m) in a.iter_mut().zip(cm.iter()) {
+                *a += *m;
+            }
+        }
     }
     tanh_forward(&mut acts.s[0], &mut acts.h[0]);
     for (i, layer) in t.hidden.iter().enumerate() {
@@ -729,6 +743,19 @@ fn trunk_forward(
         dense_forward(&before[i], n, layer.fi, &p[layer.w], &p[layer.b], a);
         tanh_forward(a, &mut after[0]);
     }
+}
+
+/// The column of the 1 in each row of `cond` (n × c), when every row is one-hot.
+fn one_hot_rows(cond: &[f32], c: usize) -> Option<impl Iterator<Item = usize> + '_> {
+    let one_hot = |row: &[f32]| {
+        let ones = row.iter().filter(|v| **v == 1.0).count();
+        let zeros = row.iter().filter(|v| **v == 0.0).count();
+        ones == 1 && zeros == row.len() - 1
+    };
+    cond.chunks_exact(c).all(one_hot).then(|| {
+        cond.chunks_exact(c)
+            .map(|row| row.iter().position(|v| *v == 1.0).unwrap_or(0))
+    })
 }
 
 /// Backward through a trunk: `g` holds ∂/∂h of its last layer on entry (n × width); `spare`
@@ -1056,5 +1083,194 @@ fn centre_backward(
         for i in 0..n {
             g_m[i * dz + j] += g_sum;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic pseudo-random stream (no dependency for a test).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+        fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.next()
+        }
+    }
+
+    struct Problem {
+        sizes: Sizes,
+        params: Vec<Vec<f32>>,
+        x: Vec<f32>,
+        c: Vec<f32>,
+        eps: Vec<f32>,
+        dist: Vec<f32>,
+        dist_centre: Vec<f32>,
+        metric: Metric,
+    }
+
+    /// 7 grasps, D = 3, C = 2, d_z = 2, hidden 5, 4 (one hidden layer per trunk); `soft`
+    /// conditions are not one-hot, which takes the condition product's general path.
+    fn problem(soft: bool) -> Problem {
+        let sizes = Sizes {
+            d: 3,
+            c: 2,
+            dz: 2,
+            hidden: vec![5, 4],
+        };
+        let mut r = Lcg(11);
+        let layout = Layout::new(&sizes);
+        let params = layout
+            .shapes()
+            .iter()
+            .map(|(a, b)| (0..a * b).map(|_| r.range(-0.7, 0.7)).collect())
+            .collect();
+        let n = 7;
+        let x: Vec<f32> = (0..n * 3).map(|_| r.range(0.0, 1.0)).collect();
+        let c = (0..n)
+            .flat_map(|i| match (soft, i % 3 == 0) {
+                (false, true) => [1.0, 0.0],
+                (false, false) => [0.0, 1.0],
+                (true, _) => [0.25, 0.75],
+            })
+            .collect();
+        let eps = (0..n * 2).map(|_| r.range(-1.0, 1.0)).collect();
+        let dist = (0..n * n)
+            .map(|k| {
+                if k / n == k % n {
+                    0.0
+                } else {
+                    r.range(0.1, 1.0)
+                }
+            })
+            .collect();
+        let dist_centre = (0..n).map(|_| r.range(0.1, 0.8)).collect();
+        Problem {
+            sizes,
+            params,
+            x,
+            c,
+            eps,
+            dist,
+            dist_centre,
+            metric: Metric::new(&[1.5, 0.3, 0.3, 0.8]),
+        }
+    }
+
+    const WEIGHTS: Weights = Weights {
+        recon: 3.0,
+        kl: 0.3,
+        dz: Some(0.7),
+        cz: Some(0.5),
+    };
+
+    fn run(p: &Problem, params: &[Vec<f32>], codes: Codes) -> (Terms, Vec<Vec<f32>>) {
+        let mut step = Step::new(&p.sizes);
+        let mut grads: Vec<Vec<f32>> = params.iter().map(|v| vec![0.0; v.len()]).collect();
+        let batch = Batch {
+            x: &p.x,
+            c: &p.c,
+            eps: &p.eps,
+            dist: Some(&p.dist),
+            dist_centre: &p.dist_centre,
+        };
+        let t = step.run(params, &mut grads, &batch, &p.metric, &WEIGHTS, codes);
+        (t, grads)
+    }
+
+    /// Every parameter's gradient against central finite differences of the step's own loss
+    /// (f32, step 3e-3: |fd − grad| ≤ 1e-3 + 1e-2 |grad|), for both pair codes and both paths
+    /// of the condition product; every parameter gets a nonzero gradient.
+    #[test]
+    fn gradients_match_finite_differences() {
+        for (codes, soft) in [
+            (Codes::Mu, false),
+            (Codes::Sample, false),
+            (Codes::Mu, true),
+        ] {
+            let p = problem(soft);
+            let (_, grads) = run(&p, &p.params, codes);
+            let h = 3e-3f32;
+            for (k, g) in grads.iter().enumerate() {
+                assert!(g.iter().any(|v| *v != 0.0), "parameter {k} got no gradient");
+                for (e, an) in g.iter().enumerate() {
+                    let at = |delta: f32| {
+                        let mut q = p.params.clone();
+                        q[k][e] += delta;
+                        f64::from(run(&p, &q, codes).0.total)
+                    };
+                    let fd = (at(h) - at(-h)) / (2.0 * f64::from(h));
+                    let an = f64::from(*an);
+                    assert!(
+                        (fd - an).abs() <= 1e-3 + 1e-2 * an.abs(),
+                        "{codes:?} soft {soft}: parameter {k}[{e}]: fd {fd} vs {an}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The terms by their definitions, recomputed here in f64 from the step's own μ: with
+    /// G = I and ε = 0 (so z = μ), D_z is the mean over ordered pairs of (‖μ_i − μ_j‖ − d_ij)².
+    /// Negative control: the sampled codes with ε ≠ 0 give another D_z.
+    #[test]
+    fn pair_term_matches_its_definition() {
+        let mut p = problem(false);
+        p.metric = Metric::new(&[1.0, 0.0, 0.0, 1.0]);
+        let (t, _) = run(&p, &p.params, Codes::Mu);
+        // μ by hand: the encoder's forward in f64.
+        let l = Layout::new(&p.sizes);
+        let n = 7;
+        let params = &p.params;
+        let dense = |x: &[f64], fi: usize, d: Dense| -> Vec<f64> {
+            (0..n)
+                .flat_map(|i| {
+                    let x = &x[i * fi..(i + 1) * fi];
+                    (0..d.fo).map(move |j| {
+                        f64::from(params[d.b][j])
+                            + (0..fi)
+                                .map(|k| x[k] * f64::from(params[d.w][k * d.fo + j]))
+                                .sum::<f64>()
+                    })
+                })
+                .collect()
+        };
+        let x: Vec<f64> = p.x.iter().map(|v| f64::from(*v)).collect();
+        let mut a = dense(&x, 3, l.enc.first);
+        for i in 0..n {
+            let k = usize::from(i % 3 != 0);
+            for j in 0..5 {
+                a[i * 5 + j] += f64::from(p.params[l.enc.cond][k * 5 + j]);
+            }
+        }
+        let h: Vec<f64> = a.iter().map(|v| v.tanh()).collect();
+        let h: Vec<f64> = dense(&h, 5, l.enc.hidden[0])
+            .iter()
+            .map(|v| v.tanh())
+            .collect();
+        let mu = dense(&h, 4, l.mu);
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    let g = ((mu[2 * i] - mu[2 * j]).powi(2)
+                        + (mu[2 * i + 1] - mu[2 * j + 1]).powi(2))
+                    .sqrt();
+                    sum += (g - f64::from(p.dist[i * n + j])).powi(2);
+                }
+            }
+        }
+        let by_hand = sum / (n * (n - 1)) as f64;
+        let dz = f64::from(t.dz.expect("on"));
+        assert!((dz - by_hand).abs() < 1e-5, "{dz} vs {by_hand}");
+        let (sampled, _) = run(&p, &p.params, Codes::Sample);
+        assert!((f64::from(sampled.dz.expect("on")) - by_hand).abs() > 1e-3);
     }
 }
