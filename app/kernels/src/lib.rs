@@ -23,6 +23,8 @@
 
 use num_traits::Float;
 
+mod exp;
+
 /// Squared distances are clamped to at least this before the square root (as in the app's loss).
 pub const SQRT_EPS: f32 = 1e-10;
 
@@ -153,10 +155,15 @@ fn matmul(
     }
 }
 
+/// `out (n × fo) = x (n × fi) · W`.
+fn product_forward(x: &[f32], n: usize, fi: usize, w: &[f32], fo: usize, out: &mut [f32]) {
+    matmul((n, fi, fo), false, x, [fi, 1], w, [fo, 1], out, [fo, 1]);
+}
+
 /// `out (n × fo) = x (n × fi) · W + b`.
 fn dense_forward(x: &[f32], n: usize, fi: usize, w: &[f32], b: &[f32], out: &mut [f32]) {
     let fo = b.len();
-    matmul((n, fi, fo), false, x, [fi, 1], w, [fo, 1], out, [fo, 1]);
+    product_forward(x, n, fi, w, fo, out);
     for row in out[..n * fo].chunks_exact_mut(fo) {
         for (o, b) in row.iter_mut().zip(b) {
             *o += *b;
@@ -164,26 +171,25 @@ fn dense_forward(x: &[f32], n: usize, fi: usize, w: &[f32], b: &[f32], out: &mut
     }
 }
 
-/// The backward of [`dense_forward`] for the upstream gradient `g` (n × fo): the bias gradient
-/// (column sums, row by row), the weight gradient `xᵀ g`, and `g Wᵀ` added into `gx` when given.
+/// The backward of [`product_forward`] for the upstream gradient `g` (n × fo): the weight
+/// gradient `xᵀ g`, and the input gradient `g Wᵀ` when asked for, written (`false`) or added
+/// into what `gx` holds (`true`). dfdx adds every product into a gradient buffer; where that
+/// buffer is still zero this writes instead, which differs only in the sign of a zero sum.
 #[allow(clippy::too_many_arguments)]
-fn dense_backward(
+fn product_backward(
     x: &[f32],
     n: usize,
     fi: usize,
     w: &[f32],
     g: &[f32],
     gw: &mut [f32],
-    gb: &mut [f32],
-    gx: Option<&mut [f32]>,
+    gx: Option<(&mut [f32], bool)>,
 ) {
-    let fo = gb.len();
-    if let Some(gx) = gx {
-        matmul((n, fo, fi), true, g, [fo, 1], w, [1, fo], gx, [fi, 1]);
+    let fo = gw.len() / fi;
+    if let Some((gx, accumulate)) = gx {
+        matmul((n, fo, fi), accumulate, g, [fo, 1], w, [1, fo], gx, [fi, 1]);
     }
-    bias_backward(g, gb);
-    gw.fill(0.0);
-    matmul((fi, n, fo), true, x, [1, fi], g, [fo, 1], gw, [fo, 1]);
+    matmul((fi, n, fo), false, x, [1, fi], g, [fo, 1], gw, [fo, 1]);
 }
 
 /// Column sums of `g` (rows of `gb.len()`), added row by row as dfdx's broadcast backward does.
@@ -196,15 +202,53 @@ fn bias_backward(g: &[f32], gb: &mut [f32]) {
     }
 }
 
-/// tanh(a) as 2σ(2a) − 1, in place: `s` holds a on entry and σ(2a) on exit, `h` the output.
-/// Three passes rather than one, so the two without the libm call vectorise.
-fn tanh_forward(s: &mut [f32], h: &mut [f32]) {
-    for v in s.iter_mut() {
-        *v = -(*v * 2.0);
+/// What a trunk's first layer adds to `x W + b` before its tanh: the condition's part.
+#[derive(Clone, Copy)]
+enum Extra<'a> {
+    /// Nothing (a hidden layer).
+    Nothing,
+    /// Row `objects[i]` of the condition weights for row i (one-hot conditions).
+    Gathered { w: &'a [f32], objects: &'a [usize] },
+    /// The product c W_c, n × fo.
+    Product(&'a [f32]),
+}
+
+/// tanh(x W + b + extra) as 2σ(2a) − 1: `s` receives σ(2a) (kept for the backward) and `h`
+/// the output. exp(−2a) goes through [`exp::exp_into`], the library's values vectorised.
+#[allow(clippy::too_many_arguments)]
+fn tanh_layer_forward(
+    x: &[f32],
+    n: usize,
+    fi: usize,
+    w: &[f32],
+    b: &[f32],
+    extra: Extra<'_>,
+    s: &mut [f32],
+    h: &mut [f32],
+) {
+    let fo = b.len();
+    product_forward(x, n, fi, w, fo, s);
+    // a = (x W + b) + extra, then t = 2a, stored negated in h for exp(−t).
+    for (i, (row, t)) in s.chunks_exact(fo).zip(h.chunks_exact_mut(fo)).enumerate() {
+        let extra = match extra {
+            Extra::Nothing => None,
+            Extra::Gathered { w, objects } => Some(&w[objects[i] * fo..(objects[i] + 1) * fo]),
+            Extra::Product(m) => Some(&m[i * fo..(i + 1) * fo]),
+        };
+        match extra {
+            None => {
+                for ((t, v), b) in t.iter_mut().zip(row).zip(b) {
+                    *t = -((*v + *b) * 2.0);
+                }
+            }
+            Some(e) => {
+                for (((t, v), b), e) in t.iter_mut().zip(row).zip(b).zip(e) {
+                    *t = -(((*v + *b) + *e) * 2.0);
+                }
+            }
+        }
     }
-    for v in s.iter_mut() {
-        *v = Float::exp(*v);
-    }
+    exp::exp_into(&h[..n * fo], &mut s[..n * fo]);
     for (s, h) in s.iter_mut().zip(h.iter_mut()) {
         let sig = 1.0 / (1.0 + *s);
         *s = sig;
@@ -212,13 +256,19 @@ fn tanh_forward(s: &mut [f32], h: &mut [f32]) {
     }
 }
 
-/// The backward of [`tanh_forward`] in place: `g` holds ∂/∂h on entry and ∂/∂a on exit.
-fn tanh_backward(s: &[f32], g: &mut [f32]) {
-    for (s, g) in s.iter().zip(g.iter_mut()) {
-        let g_u = 1.0 * *g;
-        let g_s = 2.0 * g_u;
-        let g_t = (*s * (1.0 - *s)) * g_s;
-        *g = 2.0 * g_t;
+/// The backward of [`tanh_layer_forward`]'s activation and bias in one pass: `g` holds ∂/∂h
+/// on entry and ∂/∂a on exit; `gb` receives the bias gradient (column sums in row order).
+fn tanh_layer_backward(s: &[f32], g: &mut [f32], gb: &mut [f32]) {
+    let fo = gb.len();
+    gb.fill(0.0);
+    for (s_row, g_row) in s.chunks_exact(fo).zip(g.chunks_exact_mut(fo)) {
+        for ((s, g), b) in s_row.iter().zip(g_row.iter_mut()).zip(gb.iter_mut()) {
+            let g_u = 1.0 * *g;
+            let g_s = 2.0 * g_u;
+            let g_t = (*s * (1.0 - *s)) * g_s;
+            *g = 2.0 * g_t;
+            *b += *g;
+        }
     }
 }
 
@@ -332,6 +382,8 @@ struct Workspace {
     dec: TrunkActs,
     /// n × width scratch (the condition product, then gradients through a trunk).
     tmp: Vec<f32>,
+    /// Each grasp's condition (the column of its one-hot row).
+    objects: Vec<usize>,
     grad_h: Vec<f32>,
     grad_h2: Vec<f32>,
     mu: Vec<f32>,
@@ -366,7 +418,6 @@ struct PairBuffers {
     g_right: Vec<f32>,
     g_mm2: Vec<f32>,
     g_q: Vec<f32>,
-    g_prod: Vec<f32>,
     g_mg: Vec<f32>,
 }
 
@@ -422,7 +473,7 @@ impl Workspace {
         sized(&mut self.diff, n * s.d);
         let k2 = s.dz + 2;
         let p = &mut self.pair;
-        for v in [&mut p.mg, &mut p.g_mm2, &mut p.g_prod, &mut p.g_mg] {
+        for v in [&mut p.mg, &mut p.g_mm2, &mut p.g_mg] {
             sized(v, n * s.dz);
         }
         for v in [&mut p.left, &mut p.right, &mut p.g_left, &mut p.g_right] {
@@ -497,6 +548,8 @@ impl Step {
         let p = params;
 
         // Encoder and reparameterisation.
+        let one_hot = one_hot_rows(batch.c, s.c, &mut ws.objects);
+        let objects = one_hot.then_some(&ws.objects[..]);
         trunk_forward(
             p,
             &l.enc,
@@ -504,6 +557,7 @@ impl Step {
             batch.x,
             batch.c,
             s.c,
+            objects,
             &mut ws.enc,
             &mut ws.tmp,
         );
@@ -517,10 +571,17 @@ impl Step {
             &p[l.logvar.b],
             &mut ws.logvar,
         );
-        for k in 0..n * dz {
-            let sigma = Float::exp(ws.logvar[k] * 0.5);
-            ws.sigma[k] = sigma;
-            ws.z[k] = ws.mu[k] + sigma * batch.eps[k];
+        // σ = exp(log σ² / 2), with log σ² / 2 held in `lv_exp` until the KL term's exp.
+        for (t, lv) in ws.lv_exp.iter_mut().zip(&ws.logvar) {
+            *t = *lv * 0.5;
+        }
+        exp::exp_into(&ws.lv_exp, &mut ws.sigma);
+        for ((z, mu), (sigma, eps)) in
+            ws.z.iter_mut()
+                .zip(&ws.mu)
+                .zip(ws.sigma.iter().zip(batch.eps))
+        {
+            *z = *mu + *sigma * *eps;
         }
         if codes == Codes::Sample {
             for (c, z) in ws.codes.iter_mut().zip(&ws.z) {
@@ -529,16 +590,29 @@ impl Step {
         }
 
         // Decoder and reconstruction.
-        trunk_forward(p, &l.dec, n, &ws.z, batch.c, s.c, &mut ws.dec, &mut ws.tmp);
+        trunk_forward(
+            p,
+            &l.dec,
+            n,
+            &ws.z,
+            batch.c,
+            s.c,
+            objects,
+            &mut ws.dec,
+            &mut ws.tmp,
+        );
         let h_dec = ws.dec.h.last().expect("a layer");
         dense_forward(h_dec, n, l.out.fi, &p[l.out.w], &p[l.out.b], &mut ws.x_hat);
+        // x̂ = σ(o): exp(−o) through the vectorised library exp, with −o held in `diff`.
+        for (t, o) in ws.diff.iter_mut().zip(&ws.x_hat) {
+            *t = -*o;
+        }
+        exp::exp_into(&ws.diff, &mut ws.x_hat);
         let mut sq_sum = 0.0f32;
-        for k in 0..n * d {
-            let x_hat = 1.0 / (1.0 + Float::exp(-ws.x_hat[k]));
-            ws.x_hat[k] = x_hat;
-            let diff = x_hat - batch.x[k];
-            ws.diff[k] = diff;
-            sq_sum += Float::powi(diff, 2);
+        for ((x_hat, diff), x) in ws.x_hat.iter_mut().zip(ws.diff.iter_mut()).zip(batch.x) {
+            *x_hat = 1.0 / (1.0 + *x_hat);
+            *diff = *x_hat - *x;
+            sq_sum += Float::powi(*diff, 2);
         }
         let mse = (sq_sum * 1.0) * (1.0 / (n * d) as f64) as f32;
         let mut total = mse * weights.recon;
@@ -559,12 +633,10 @@ impl Step {
             total += v * w;
             v
         });
+        exp::exp_into(&ws.logvar, &mut ws.lv_exp);
         let mut kl_sum = 0.0f32;
-        for k in 0..n * dz {
-            let lv = ws.logvar[k];
-            let lv_exp = Float::exp(lv);
-            ws.lv_exp[k] = lv_exp;
-            kl_sum += lv_exp + Float::powi(ws.mu[k], 2) - lv - 1.0;
+        for ((lv_exp, lv), mu) in ws.lv_exp.iter().zip(&ws.logvar).zip(&ws.mu) {
+            kl_sum += lv_exp + Float::powi(*mu, 2) - lv - 1.0;
         }
         let kl = (kl_sum * 1.0) * (0.5 / n as f64) as f32;
         total += kl * weights.kl;
@@ -606,10 +678,17 @@ impl Step {
         let fo_last = l.out.fi;
         let (gw, gb) = pair_mut(grads, l.out.w, l.out.b);
         let g_h = &mut ws.grad_h2[..n * fo_last];
-        g_h.fill(0.0);
-        dense_backward(h_dec, n, l.out.fi, &p[l.out.w], &*g_out, gw, gb, Some(g_h));
+        bias_backward(g_out, gb);
+        product_backward(
+            h_dec,
+            n,
+            fo_last,
+            &p[l.out.w],
+            g_out,
+            gw,
+            Some((g_h, false)),
+        );
         std::mem::swap(&mut ws.grad_h, &mut ws.grad_h2);
-        ws.g_z.fill(0.0);
         trunk_backward(
             p,
             grads,
@@ -639,29 +718,14 @@ impl Step {
         let h_enc = ws.enc.h.last().expect("a layer");
         let width = l.mu.fi;
         let g_h = &mut ws.grad_h[..n * width];
-        g_h.fill(0.0);
         let (gw, gb) = pair_mut(grads, l.logvar.w, l.logvar.b);
-        dense_backward(
-            h_enc,
-            n,
-            width,
-            &p[l.logvar.w],
-            &ws.g_lv,
-            gw,
-            gb,
-            Some(&mut *g_h),
-        );
+        bias_backward(&ws.g_lv, gb);
+        let w = &p[l.logvar.w];
+        product_backward(h_enc, n, width, w, &ws.g_lv, gw, Some((&mut *g_h, false)));
         let (gw, gb) = pair_mut(grads, l.mu.w, l.mu.b);
-        dense_backward(
-            h_enc,
-            n,
-            width,
-            &p[l.mu.w],
-            &ws.g_mu,
-            gw,
-            gb,
-            Some(&mut *g_h),
-        );
+        bias_backward(&ws.g_mu, gb);
+        let w = &p[l.mu.w];
+        product_backward(h_enc, n, width, w, &ws.g_mu, gw, Some((&mut *g_h, true)));
         trunk_backward(
             p,
             grads,
@@ -702,23 +766,16 @@ fn trunk_forward(
     input: &[f32],
     cond: &[f32],
     c: usize,
+    objects: Option<&[usize]>,
     acts: &mut TrunkActs,
     tmp: &mut [f32],
 ) {
     let f = t.first;
-    let a = &mut acts.s[0];
-    dense_forward(input, n, f.fi, &p[f.w], &p[f.b], a);
     let w_c = &p[t.cond];
-    match one_hot_rows(cond, c) {
-        // c W_c for a one-hot c is a row of W_c: the product's sum has one nonzero term, so
-        // the gathered row is exactly what the product gives (up to the sign of a zero).
-        Some(objects) => {
-            for (row, k) in a.chunks_exact_mut(f.fo).zip(objects) {
-                for (a, w) in row.iter_mut().zip(&w_c[k * f.fo..(k + 1) * f.fo]) {
-                    *a += *w;
-                }
-            }
-        }
+    // c W_c for a one-hot c is a row of W_c: the product's sum has one nonzero term, so the
+    // gathered row is exactly what the product gives (up to the sign of a zero).
+    let extra = match objects {
+        Some(objects) => Extra::Gathered { w: w_c, objects },
         None => {
             let cm = &mut tmp[..n * f.fo];
             matmul(
@@ -731,31 +788,40 @@ fn trunk_forward(
                 cm,
                 [f.fo, 1],
             );
-            for (a, m) in a.iter_mut().zip(cm.iter()) {
-                *a += *m;
-            }
+            Extra::Product(cm)
         }
-    }
-    tanh_forward(&mut acts.s[0], &mut acts.h[0]);
+    };
+    let (s, h) = (&mut acts.s[0], &mut acts.h[0]);
+    tanh_layer_forward(input, n, f.fi, &p[f.w], &p[f.b], extra, s, h);
     for (i, layer) in t.hidden.iter().enumerate() {
         let (before, after) = acts.h.split_at_mut(i + 1);
-        let a = &mut acts.s[i + 1];
-        dense_forward(&before[i], n, layer.fi, &p[layer.w], &p[layer.b], a);
-        tanh_forward(a, &mut after[0]);
+        let s = &mut acts.s[i + 1];
+        let (w, b) = (&p[layer.w], &p[layer.b]);
+        tanh_layer_forward(
+            &before[i],
+            n,
+            layer.fi,
+            w,
+            b,
+            Extra::Nothing,
+            s,
+            &mut after[0],
+        );
     }
 }
 
-/// The column of the 1 in each row of `cond` (n × c), when every row is one-hot.
-fn one_hot_rows(cond: &[f32], c: usize) -> Option<impl Iterator<Item = usize> + '_> {
-    let one_hot = |row: &[f32]| {
+/// The column of the 1 in each row of `cond` (n × c), into `out`, when every row is one-hot.
+fn one_hot_rows(cond: &[f32], c: usize, out: &mut Vec<usize>) -> bool {
+    out.clear();
+    for row in cond.chunks_exact(c) {
         let ones = row.iter().filter(|v| **v == 1.0).count();
         let zeros = row.iter().filter(|v| **v == 0.0).count();
-        ones == 1 && zeros == row.len() - 1
-    };
-    cond.chunks_exact(c).all(one_hot).then(|| {
-        cond.chunks_exact(c)
-            .map(|row| row.iter().position(|v| *v == 1.0).unwrap_or(0))
-    })
+        match row.iter().position(|v| *v == 1.0) {
+            Some(k) if ones == 1 && zeros == c - 1 => out.push(k),
+            _ => return false,
+        }
+    }
+    true
 }
 
 /// Backward through a trunk: `g` holds ∂/∂h of its last layer on entry (n × width); `spare`
@@ -776,39 +842,45 @@ fn trunk_backward(
 ) {
     for (i, layer) in t.hidden.iter().enumerate().rev() {
         let width = layer.fo;
-        tanh_backward(&acts.s[i + 1], &mut g[..n * width]);
-        let g_prev = &mut spare[..n * layer.fi];
-        g_prev.fill(0.0);
         let (gw, gb) = pair_mut(grads, layer.w, layer.b);
-        dense_backward(
-            &acts.h[i],
+        tanh_layer_backward(&acts.s[i + 1], &mut g[..n * width], gb);
+        let g_prev = &mut spare[..n * layer.fi];
+        let (x, w) = (&acts.h[i], &p[layer.w]);
+        product_backward(
+            x,
             n,
             layer.fi,
-            &p[layer.w],
+            w,
             &g[..n * width],
             gw,
-            gb,
-            Some(g_prev),
+            Some((g_prev, false)),
         );
         std::mem::swap(g, spare);
     }
     let f = t.first;
     let g_a = &mut g[..n * f.fo];
-    tanh_backward(&acts.s[0], g_a);
-    let g_cond = &mut grads[t.cond];
-    g_cond.fill(0.0);
+    tanh_layer_backward(&acts.s[0], g_a, &mut grads[f.b]);
+    let g_a = &*g_a;
     matmul(
         (c, n, f.fo),
-        true,
+        false,
         cond,
         [1, c],
         g_a,
         [f.fo, 1],
-        g_cond,
+        &mut grads[t.cond],
         [f.fo, 1],
     );
-    let (gw, gb) = pair_mut(grads, f.w, f.b);
-    dense_backward(input, n, f.fi, &p[f.w], &*g_a, gw, gb, g_input);
+    let (gw, _) = pair_mut(grads, f.w, f.b);
+    product_backward(
+        input,
+        n,
+        f.fi,
+        &p[f.w],
+        g_a,
+        gw,
+        g_input.map(|g| (g, false)),
+    );
 }
 
 /// D_z = mean over ordered pairs (i ≠ j) of (g(m_i, m_j) − d_ij)², g² from one product
@@ -921,10 +993,9 @@ fn pair_backward(
         let inside = (SQRT_EPS..=f32::MAX).contains(g2);
         *g = (if inside { 1.0 } else { 0.0 }) * g_root;
     }
-    b.g_left.fill(0.0);
     matmul(
         (n, n, k2),
-        true,
+        false,
         &b.g_g2,
         [n, 1],
         &b.right,
@@ -932,10 +1003,9 @@ fn pair_backward(
         &mut b.g_left,
         [k2, 1],
     );
-    b.g_right.fill(0.0);
     matmul(
         (k2, n, n),
-        true,
+        false,
         &b.left,
         [1, k2],
         &b.g_g2,
@@ -966,21 +1036,13 @@ fn pair_backward(
         g_m,
         [dz, 1],
     );
-    let ones_dz = vec![1.0f32; dz];
-    b.g_prod.fill(0.0);
-    matmul(
-        (n, 1, dz),
-        true,
-        &b.g_q,
-        [1, 1],
-        &ones_dz,
-        [1, 1],
-        &mut b.g_prod,
-        [dz, 1],
-    );
-    for k in 0..n * dz {
-        b.g_mg[k] = m[k] * b.g_prod[k];
-        g_m[k] += b.mg[k] * b.g_prod[k];
+    // ∂/∂(mG ⊙ m) is q's gradient broadcast along the row (the product with a 1 × d_z row of
+    // ones, a single term per element), then the element-wise product's two sides.
+    for (i, g_q) in b.g_q.iter().enumerate() {
+        for k in i * dz..(i + 1) * dz {
+            b.g_mg[k] = m[k] * *g_q;
+            g_m[k] += b.mg[k] * *g_q;
+        }
     }
     matmul(
         (n, dz, dz),
