@@ -9,9 +9,12 @@
 //! It is written to give dfdx's numbers bit for bit, not merely close ones: every matrix product
 //! is the call dfdx's CPU kernel makes (`gemm::gemm` with the same operands, strides,
 //! accumulation flag and thread count), every element-wise operation is the same `f32`
-//! expression through the same `num_traits::Float` methods, every reduction adds in dfdx's
+//! expression through the same `num_traits::Float` methods (and `exp` the C library's values,
+//! computed vectorised by its own algorithm: [`exp`]), every reduction adds in dfdx's
 //! order, and a tensor used more than once accumulates its gradient contributions in the order
-//! dfdx's tape replays them (the reverse of recording). The app's tests train with both and
+//! dfdx's tape replays them (the reverse of recording). Two products are not made at all, as
+//! their values are known exactly: one-hot conditions times their weights (a row of the
+//! weights) and a gradient times a row of ones (the gradient, repeated). The app's tests train with both and
 //! compare weights for equality. (Where dfdx adds a contribution into a zeroed gradient buffer,
 //! `0 + g`, this writes `g`: the two differ only in the sign of a zero, which no later
 //! operation here can turn into a different non-zero value.)
