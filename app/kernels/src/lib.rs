@@ -406,9 +406,10 @@ struct Workspace {
     centre: CentreBuffers,
 }
 
-/// Buffers of D_z.
+/// Buffers of D_z, for `n` grasps (0: not yet sized).
 #[derive(Debug, Default)]
 struct PairBuffers {
+    n: usize,
     mg: Vec<f32>,
     q: Vec<f32>,
     left: Vec<f32>,
@@ -438,13 +439,41 @@ struct CentreBuffers {
     g_mean: Vec<f32>,
 }
 
+impl PairBuffers {
+    fn fit(&mut self, dz: usize, n: usize) {
+        self.n = n;
+        let k2 = dz + 2;
+        for v in [&mut self.mg, &mut self.g_mm2, &mut self.g_mg] {
+            sized(v, n * dz);
+        }
+        for v in [
+            &mut self.left,
+            &mut self.right,
+            &mut self.g_left,
+            &mut self.g_right,
+        ] {
+            sized(v, n * k2);
+        }
+        for v in [&mut self.g2, &mut self.root, &mut self.dd, &mut self.g_g2] {
+            sized(v, n * n);
+        }
+        sized(&mut self.q, n);
+        sized(&mut self.g_q, n);
+    }
+}
+
 fn sized(v: &mut Vec<f32>, len: usize) {
     v.clear();
     v.resize(len, 0.0);
 }
 
 impl Workspace {
-    fn fit(&mut self, layout: &Layout, n: usize) {
+    /// Size every buffer for n grasps; D_z's n × n buffers only when `pair` (memory stays
+    /// linear in n without the pair term).
+    fn fit(&mut self, layout: &Layout, n: usize, pair: bool) {
+        if pair && self.pair.n != n {
+            self.pair.fit(layout.sizes.dz, n);
+        }
         if self.n == n && !self.mu.is_empty() {
             return;
         }
@@ -474,19 +503,6 @@ impl Workspace {
         }
         sized(&mut self.x_hat, n * s.d);
         sized(&mut self.diff, n * s.d);
-        let k2 = s.dz + 2;
-        let p = &mut self.pair;
-        for v in [&mut p.mg, &mut p.g_mm2, &mut p.g_mg] {
-            sized(v, n * s.dz);
-        }
-        for v in [&mut p.left, &mut p.right, &mut p.g_left, &mut p.g_right] {
-            sized(v, n * k2);
-        }
-        for v in [&mut p.g2, &mut p.root, &mut p.dd, &mut p.g_g2] {
-            sized(v, n * n);
-        }
-        sized(&mut p.q, n);
-        sized(&mut p.g_q, n);
         let c = &mut self.centre;
         for v in [&mut c.diff, &mut c.dg, &mut c.g_diff, &mut c.g_dg] {
             sized(v, n * s.dz);
@@ -546,7 +562,7 @@ impl Step {
         assert_eq!(batch.c.len(), n * s.c, "c is n × C");
         assert_eq!(batch.eps.len(), n * dz, "eps is n × d_z");
         assert_eq!(metric.g.len(), dz * dz, "G is d_z × d_z");
-        self.ws.fit(l, n);
+        self.ws.fit(l, n, weights.dz.is_some());
         let ws = &mut self.ws;
         let p = params;
 
