@@ -73,10 +73,12 @@ pub fn reconstruction_error(
     })
 }
 
-/// The most grasps one step of the pairwise term D_z covers. Its n × n tensors (distances,
-/// squared geodesics, errors and their gradients, f32) cost ~94 bytes per pair: measured
-/// 0.39 GB more peak memory than the same training without D_z at n = 2048 (20 000 iCub rows:
-/// 625 MB against 231 MB). A larger dataset trains on mini-batches of this size.
+/// The most grasps one step of the pairwise term D_z covers. Its n × n buffers (distances,
+/// squared geodesics, errors and their gradients, f32) cost 20 bytes per pair in the fused
+/// step, ~84 MB at n = 2048 (20 000 iCub rows: 157 MB peak against 130 MB without D_z; dfdx's
+/// tensors took ~94 bytes per pair, 625 MB against 231 MB). A larger dataset trains on
+/// mini-batches of this size (kept when the step got cheaper: it is part of what a model was
+/// trained with).
 pub const PAIR_BATCH_MAX: usize = 2048;
 
 /// `config` with its batch bounded for the pairwise term: a full batch over more than
@@ -93,7 +95,7 @@ fn bounded_batch(
         config.batch = Some(PAIR_BATCH_MAX);
         on_event(&TrainEvent::Warning(format!(
             "D_z compares every pair of a step's grasps: {n} grasps train in mini-batches of \
-             {PAIR_BATCH_MAX} (about 0.4 GB for the pair terms) instead of {} per step",
+             {PAIR_BATCH_MAX} (about 85 MB for the pair terms) instead of {} per step",
             batch.min(n)
         )));
     }
