@@ -71,12 +71,18 @@ fn special(x: f32) -> bool {
 /// [`special`] input, which the callers send to the library).
 #[inline(always)]
 fn main_range(x: f32) -> f32 {
+    main_range_with(&TABLE, x)
+}
+
+/// [`main_range`] with a given table (the tests' negative control changes an entry).
+#[inline(always)]
+fn main_range_with(table: &[u64; 32], x: f32) -> f32 {
     let xd = f64::from(x);
     let kd = INV_LN2_N.mul_add(xd, SHIFT);
     let ki = kd.to_bits();
     let kd = kd - SHIFT;
     let r = INV_LN2_N.mul_add(xd, -kd);
-    let s = f64::from_bits(TABLE[(ki & 31) as usize].wrapping_add(ki << 47));
+    let s = f64::from_bits(table[(ki & 31) as usize].wrapping_add(ki << 47));
     let z = r.mul_add(C0, C1);
     let r2 = r * r;
     let y = r.mul_add(C2, 1.0);
@@ -194,21 +200,10 @@ mod tests {
     fn a_wrong_table_entry_shows() {
         let mut table = TABLE;
         table[7] += 1 << 40;
-        let wrong = |x: f32| {
-            let xd = f64::from(x);
-            let kd = INV_LN2_N.mul_add(xd, SHIFT);
-            let ki = kd.to_bits();
-            let kd = kd - SHIFT;
-            let r = INV_LN2_N.mul_add(xd, -kd);
-            let s = f64::from_bits(table[(ki & 31) as usize].wrapping_add(ki << 47));
-            let z = r.mul_add(C0, C1);
-            let y = r.mul_add(C2, 1.0);
-            (z.mul_add(r * r, y) * s) as f32
-        };
         let differ = (0..88.0f32.to_bits())
             .step_by(6007)
             .map(f32::from_bits)
-            .filter(|x| wrong(*x).to_bits() != Float::exp(*x).to_bits())
+            .filter(|x| main_range_with(&table, *x).to_bits() != Float::exp(*x).to_bits())
             .count();
         assert!(differ > 100, "only {differ} values differ");
     }

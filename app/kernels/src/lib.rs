@@ -410,6 +410,8 @@ struct Workspace {
 #[derive(Debug, Default)]
 struct PairBuffers {
     n: usize,
+    /// d_z × 1 ones: q = (mG ⊙ m) · 1 is the product dfdx makes.
+    ones: Vec<f32>,
     mg: Vec<f32>,
     q: Vec<f32>,
     left: Vec<f32>,
@@ -442,6 +444,7 @@ struct CentreBuffers {
 impl PairBuffers {
     fn fit(&mut self, dz: usize, n: usize) {
         self.n = n;
+        self.ones = vec![1.0; dz];
         let k2 = dz + 2;
         for v in [&mut self.mg, &mut self.g_mm2, &mut self.g_mg] {
             sized(v, n * dz);
@@ -833,10 +836,8 @@ fn trunk_forward(
 fn one_hot_rows(cond: &[f32], c: usize, out: &mut Vec<usize>) -> bool {
     out.clear();
     for row in cond.chunks_exact(c) {
-        let ones = row.iter().filter(|v| **v == 1.0).count();
-        let zeros = row.iter().filter(|v| **v == 0.0).count();
         match row.iter().position(|v| *v == 1.0) {
-            Some(k) if ones == 1 && zeros == c - 1 => out.push(k),
+            Some(k) if row.iter().enumerate().all(|(j, v)| j == k || *v == 0.0) => out.push(k),
             _ => return false,
         }
     }
@@ -928,13 +929,12 @@ fn pair_forward(
     for k in 0..n * dz {
         prod[k] = b.mg[k] * m[k];
     }
-    let ones_dz = vec![1.0f32; dz];
     matmul(
         (n, dz, 1),
         false,
         prod,
         [dz, 1],
-        &ones_dz,
+        &b.ones,
         [1, 1],
         &mut b.q,
         [1, 1],

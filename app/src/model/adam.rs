@@ -34,13 +34,13 @@ impl Adam {
 
     /// One update of every parameter from its gradient (a missing gradient counts as zero).
     pub fn step(&mut self, params: Vec<(String, Param<'_>)>, grads: &mut Gradients<f32, Dev>) {
-        self.begin_step();
+        let bc = self.begin_step();
         for (k, (_, p)) in params.into_iter().enumerate() {
             let (mut values, grad) = match &p {
                 Param::Matrix(t) => (t.as_vec(), grad_of(grads, &**t)),
                 Param::Vector(t) => (t.as_vec(), grad_of(grads, &**t)),
             };
-            self.update(k, &mut values, &grad);
+            self.update(k, bc, &mut values, &grad);
             match p {
                 Param::Matrix(t) => t.copy_from(&values),
                 Param::Vector(t) => t.copy_from(&values),
@@ -50,20 +50,20 @@ impl Adam {
 
     /// The same update on host copies of the parameters, in the same order.
     pub fn step_host(&mut self, params: &mut [Vec<f32>], grads: &[Vec<f32>]) {
-        self.begin_step();
+        let bc = self.begin_step();
         for (k, (values, grad)) in params.iter_mut().zip(grads).enumerate() {
-            self.update(k, values, grad);
+            self.update(k, bc, values, grad);
         }
     }
 
-    fn begin_step(&mut self) {
+    /// Advance the step count; the bias corrections of this step.
+    fn begin_step(&mut self) -> (f32, f32) {
         self.t += 1;
+        (1.0 - self.beta1.powi(self.t), 1.0 - self.beta2.powi(self.t))
     }
 
-    /// Update parameter `k` in place.
-    fn update(&mut self, k: usize, values: &mut [f32], grad: &[f32]) {
-        let bc1 = 1.0 - self.beta1.powi(self.t);
-        let bc2 = 1.0 - self.beta2.powi(self.t);
+    /// Update parameter `k` in place with this step's bias corrections.
+    fn update(&mut self, k: usize, (bc1, bc2): (f32, f32), values: &mut [f32], grad: &[f32]) {
         if self.m.len() <= k {
             self.m.push(vec![0.0; values.len()]);
             self.v.push(vec![0.0; values.len()]);
