@@ -18,7 +18,7 @@
 
 use nalgebra::DMatrix;
 
-use super::paths::{accumulated_smoothness, Decoder};
+use super::decoder::{accumulated_smoothness, Decoder};
 
 /// Where the optimisation starts.
 #[derive(

@@ -10,19 +10,10 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
+pub use super::decoder::{accumulated_smoothness, Decoder, IdentityDecoder, LinearDecoder};
 use super::geodesic::{self, DataRegion, GeodesicInit, GeodesicReport, GeodesicSettings};
-
-/// Maps latent points (rows) to grasps in degrees (rows), for one fixed object condition.
-pub trait Decoder {
-    /// Decode every row of `z`.
-    fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String>;
-
-    /// The vector–Jacobian product at `z`: for `upstream` = ∂L/∂decode(z) (rows, per degree),
-    /// ∂L/∂z (rows). The geodesic's gradient comes through it.
-    fn pullback(&self, z: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String>;
-}
 
 /// The path algorithms.
 #[derive(
@@ -146,13 +137,6 @@ pub enum Outcome {
         /// How many codes it could reach from a.
         explored: usize,
     },
-}
-
-/// Σ of the distances between consecutive rows.
-pub fn accumulated_smoothness(grasps: &DMatrix<f64>) -> f64 {
-    (1..grasps.nrows())
-        .map(|k| (grasps.row(k) - grasps.row(k - 1)).norm())
-        .sum()
 }
 
 fn rows(m: &DMatrix<f64>, idx: &[usize]) -> DMatrix<f64> {
@@ -459,46 +443,10 @@ pub fn direct_distance(p: &Path) -> f64 {
     (p.grasps.row(0) - p.grasps.row(last)).norm()
 }
 
-/// An identity decoder (codes are grasps), for tests and for reasoning about paths.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct IdentityDecoder;
-
-impl Decoder for IdentityDecoder {
-    fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        Ok(z.clone())
-    }
-
-    fn pullback(&self, _: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        Ok(upstream.clone())
-    }
-}
-
-/// A linear decoder `x = A z + b`, for tests.
-#[derive(Debug, Clone)]
-pub struct LinearDecoder {
-    /// D × d_z.
-    pub a: DMatrix<f64>,
-    /// D.
-    pub b: DVector<f64>,
-}
-
-impl Decoder for LinearDecoder {
-    fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        let mut x = z * self.a.transpose();
-        for mut row in x.row_iter_mut() {
-            row += self.b.transpose();
-        }
-        Ok(x)
-    }
-
-    fn pullback(&self, _: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        Ok(upstream * &self.a)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DVector;
 
     /// A 3 × 3 grid of codes (spacing 1) plus a far point; identity decoder.
     fn grid() -> DMatrix<f64> {

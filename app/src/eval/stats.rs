@@ -1,4 +1,6 @@
-//! Small statistics for success counts: Wilson score intervals and Fisher's exact test.
+//! Small statistics: summaries of a sample, Wilson score intervals and Fisher's exact test.
+
+use serde::Serialize;
 
 /// The Wilson score interval (95 %, z = 1.96) of `k` successes out of `n`, as shares.
 pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
@@ -40,6 +42,54 @@ pub fn fisher_exact_two_sided(a: usize, b: usize, c: usize, d: usize) -> f64 {
     total.min(1.0)
 }
 
+/// Summary statistics of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    /// Sample size.
+    pub count: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Standard deviation (n − 1 in the denominator; 0 for one value).
+    pub std: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Statistics of `values`; `None` when empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len();
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let median = if n % 2 == 1 {
+            sorted[n / 2]
+        } else {
+            (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+        };
+        let var = if n > 1 {
+            values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64
+        } else {
+            0.0
+        };
+        Some(Self {
+            count: n,
+            mean,
+            median,
+            std: var.sqrt(),
+            min: sorted[0],
+            max: sorted[n - 1],
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,5 +115,21 @@ mod tests {
         assert!((fisher_exact_two_sided(23, 7, 29, 1) - 0.052_32).abs() < 1e-3);
         // Identical rows: p = 1.
         assert!((fisher_exact_two_sided(5, 5, 5, 5) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn stats_known_values() {
+        let s = Stats::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).expect("stats");
+        assert_eq!(
+            (s.count, s.mean, s.median, s.min, s.max),
+            (8, 5.0, 4.5, 2.0, 9.0)
+        );
+        // Sample variance: Σ(x − 5)² = 32, / 7.
+        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert_eq!(
+            Stats::of(&[3.0]).map(|s| (s.median, s.std)),
+            Some((3.0, 0.0))
+        );
+        assert_eq!(Stats::of(&[]), None);
     }
 }

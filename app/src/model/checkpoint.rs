@@ -17,7 +17,8 @@ use sha2::Digest as _;
 use synergy_hands::HandKind;
 
 use super::cvae::Cvae;
-use super::network::{LossWeights, Sizes};
+use super::loss::LossWeights;
+use super::network::Sizes;
 use super::pca::Pca;
 use super::train::{TrainConfig, TrainOutcome};
 use super::{Encoding, Model};
@@ -110,10 +111,10 @@ pub struct Manifest {
     pub reconstruction_mse_deg2: f64,
     /// Collapse diagnostics on the training data (CVAE only; absent in older manifests).
     #[serde(default)]
-    pub collapse: Option<crate::model::collapse::Collapse>,
+    pub collapse: Option<crate::model::diagnostics::Collapse>,
     /// Silhouette scores of μ on the training data (absent in older manifests).
     #[serde(default)]
-    pub clustering: Option<crate::eval::cluster::Clustering>,
+    pub clustering: Option<crate::model::diagnostics::Clustering>,
     /// SHA-256 (hex) of `weights.safetensors`.
     pub weights_sha256: String,
     /// The workbench version that wrote it.

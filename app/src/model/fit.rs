@@ -6,6 +6,7 @@ use std::path::Path;
 use nalgebra::DMatrix;
 
 use super::checkpoint::{DatasetRecord, Manifest, MetricRecord, TrainedModel, FORMAT};
+use super::diagnostics::{self, Clustering, Collapse};
 use super::metric::{check_or_project, Metric, MetricInput};
 use super::network::Sizes;
 use super::train::{train_cvae, StopHandle, TrainConfig, TrainData, TrainError, TrainEvent};
@@ -59,7 +60,15 @@ pub fn reconstruction_error(
     model: &TrainedModel,
     dataset: &Dataset,
 ) -> Result<ReconstructionError, String> {
-    let x_hat = model.reconstruct_dataset(dataset)?;
+    Ok(reconstruction_error_of(
+        &model.reconstruct_dataset(dataset)?,
+        dataset,
+    ))
+}
+
+/// The reconstruction error of reconstructions `x_hat` (degrees, one row per grasp of
+/// `dataset`), in degrees².
+pub fn reconstruction_error_of(x_hat: &DMatrix<f64>, dataset: &Dataset) -> ReconstructionError {
     let (n, d) = (dataset.len(), dataset.dof());
     let mut per_joint = vec![0.0; d];
     for i in 0..n {
@@ -67,9 +76,40 @@ pub fn reconstruction_error(
             per_joint[j] += (x_hat[(i, j)] - a).powi(2) / n as f64;
         }
     }
-    Ok(ReconstructionError {
+    ReconstructionError {
         mse_deg2: per_joint.iter().sum::<f64>() / d as f64,
         per_joint_deg2: per_joint,
+    }
+}
+
+/// What one encoding and one decoding of a dataset tell of a model.
+#[derive(Debug, Clone)]
+pub struct Diagnosis {
+    /// The dataset's codes.
+    pub encoding: crate::model::Encoding,
+    /// decode(μ, c) against the grasps.
+    pub reconstruction: ReconstructionError,
+    /// Collapse diagnostics (`None` for PCA).
+    pub collapse: Option<Collapse>,
+    /// How μ clusters by object and grasp type.
+    pub clustering: Clustering,
+}
+
+/// Encode `dataset` once, decode its μ once, and derive the reconstruction error, the
+/// collapse diagnostics and the clustering from them.
+pub fn diagnose(model: &TrainedModel, dataset: &Dataset) -> Result<Diagnosis, String> {
+    let encoding = model.encode_dataset(dataset)?;
+    let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
+    let x_hat = model.decode_degrees(&encoding.mu, &objects)?;
+    let reconstruction = reconstruction_error_of(&x_hat, dataset);
+    let collapse =
+        (model.manifest.kind == "cvae").then(|| diagnostics::diagnose(dataset, &encoding, &x_hat));
+    let clustering = Clustering::of(&encoding.mu, dataset.labels());
+    Ok(Diagnosis {
+        encoding,
+        reconstruction,
+        collapse,
+        clustering,
     })
 }
 
@@ -214,16 +254,10 @@ pub fn fit(
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
     let mut trained = TrainedModel { manifest, model };
-    trained.manifest.reconstruction_mse_deg2 = reconstruction_error(&trained, dataset)
-        .map_err(FitError::Model)?
-        .mse_deg2;
-    let encoding = trained.encode_dataset(dataset).map_err(FitError::Model)?;
-    trained.manifest.collapse =
-        crate::model::collapse::diagnose(&trained, dataset, &encoding).map_err(FitError::Model)?;
-    trained.manifest.clustering = Some(crate::eval::cluster::Clustering::of(
-        &encoding.mu,
-        dataset.labels(),
-    ));
+    let d = diagnose(&trained, dataset).map_err(FitError::Model)?;
+    trained.manifest.reconstruction_mse_deg2 = d.reconstruction.mse_deg2;
+    trained.manifest.collapse = d.collapse;
+    trained.manifest.clustering = Some(d.clustering);
     Ok(trained)
 }
 

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::network::LossTerms;
+use super::loss::LossTerms;
 use super::train::TrainEvent;
 use crate::plot::{line_plot, Chart, Series};
 

@@ -7,10 +7,11 @@
 
 pub(crate) mod adam;
 pub mod checkpoint;
-pub mod collapse;
 pub mod cvae;
+pub mod diagnostics;
 pub mod fit;
 pub mod history;
+pub mod loss;
 pub mod metric;
 pub(crate) mod network;
 pub mod pca;
@@ -19,8 +20,9 @@ pub mod train;
 use nalgebra::DMatrix;
 
 pub use cvae::Cvae;
+pub use loss::{LossTerms, LossWeights};
 pub use metric::{Euclidean, Metric, MetricInput};
-pub use network::{LossTerms, LossWeights, Sizes};
+pub use network::Sizes;
 pub use pca::Pca;
 
 /// The latent distribution of a batch of grasps: mean and standard deviation, n × d_z each.

@@ -20,6 +20,8 @@ use dfdx::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::loss::{LossTerms, LossWeights};
+
 pub(crate) type Dev = Cpu;
 pub(crate) type Taped = OwnedTape<f32, Dev>;
 pub(crate) type Mat<T = NoneTape> = Tensor<(usize, usize), f32, Dev, T>;
@@ -296,33 +298,6 @@ impl MetricTensors {
     }
 }
 
-/// The loss weights.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LossWeights {
-    /// Weight of the KL divergence.
-    pub kl: f64,
-    /// Weight of the pairwise geodesic term D_z.
-    pub dz: f64,
-    /// Weight of the centre term C_z.
-    pub cz: f64,
-}
-
-/// The value of each loss term for one evaluation; `None` for a term with weight 0 (it is not
-/// computed).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LossTerms {
-    /// Reconstruction MSE (training scale).
-    pub mse: f64,
-    /// KL divergence to N(0, I), summed over latent dims, mean over grasps.
-    pub kl: f64,
-    /// Mean over pairs of (g(μ_i, μ_j) − ‖x_i − x_j‖)².
-    pub dz: Option<f64>,
-    /// Mean over grasps of (g(μ_i, μ̄) − ‖x_i − x̄‖)².
-    pub cz: Option<f64>,
-    /// The weighted sum that is minimised.
-    pub total: f64,
-}
-
 /// Squared distances are clamped to at least this before the square root, which keeps it
 /// differentiable where a distance is 0 (the diagonal of the pair matrix, whose error then
 /// contributes at most 1e-10 and no gradient).
@@ -337,7 +312,7 @@ pub(crate) fn loss(
     g: &MetricTensors,
     w: &LossWeights,
     recon_factor: f64,
-    pair_codes: super::train::PairCodes,
+    pair_codes: super::loss::PairCodes,
 ) -> (Scalar<Taped>, LossTerms) {
     let x_t = batch.x.clone().leaky_traced();
     let c_enc = batch.c.clone().leaky_traced();
@@ -349,7 +324,7 @@ pub(crate) fn loss(
     let z = mu.retaped::<Taped>() + sigma.exp() * batch.eps.clone();
     // The codes the pair terms measure: μ itself (no extra op, so μ-trained models keep their
     // numbers), or a copy of the sampled z (its tape is shared with μ's).
-    let sampled = (pair_codes == super::train::PairCodes::Sample).then(|| copy(&z));
+    let sampled = (pair_codes == super::loss::PairCodes::Sample).then(|| copy(&z));
     let codes = sampled.as_ref().unwrap_or(&mu);
     let x_hat = net.decode(z, c_dec);
     let mse = (x_hat - batch.x.clone()).square().mean();
@@ -429,7 +404,7 @@ fn centre_term(mu: &Mat<Taped>, g: &MetricTensors, batch: &Batch) -> Scalar<Tape
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::train::PairCodes;
+    use crate::model::loss::PairCodes;
     use rand::SeedableRng;
 
     /// A small random problem: 7 grasps, D = 3, C = 2, d_z = 2, two hidden layers.

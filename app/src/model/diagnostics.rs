@@ -1,5 +1,7 @@
-//! Collapse diagnostics: does decode(μ, c) still tell the grasps of one object apart?
+//! Diagnostics of a trained model's latent space: has it collapsed, and do its codes group the
+//! grasps by a label?
 //!
+//! **Collapse** — does decode(μ, c) still tell the grasps of one object apart?
 //! A CVAE whose encoder means μ squeeze together while σ stays near the prior's 1 decodes
 //! almost one grasp per object: its paths barely move and so look smooth, while they miss the
 //! grasps they should join. Two numbers show it:
@@ -8,11 +10,25 @@
 //!   reconstructions decode(μ_i, c_i) keep: near 0 when collapsed;
 //! - per latent dimension, the spread (standard deviation over grasps) of μ against the mean
 //!   σ: a dimension with spread ≪ σ carries nothing the decoder can use.
+//!
+//! **Clustering** — whether a model's latent codes group grasps by a label: the silhouette
+//! score of μ.
+//!
+//! For code i with label L, a(i) is the mean Euclidean distance to the other codes labelled L
+//! and b(i) the smallest mean distance to the codes of another label; s(i) = (b − a) / max(a,
+//! b), and 0 for a label held by one code alone. The score is the mean of s(i): near 1 for
+//! tight, separate groups, near 0 for overlapping ones, negative when codes sit closer to
+//! another group than to their own (Rousseeuw 1987).
+//!
+//! Both are pure statistics of codes and reconstructions: the caller encodes and decodes once.
 
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::Dataset;
-use crate::model::checkpoint::TrainedModel;
+use crate::model::Encoding;
 
 /// A model whose reconstructions keep less than this share of the within-object variance is
 /// flagged as collapsed.
@@ -97,18 +113,9 @@ pub fn variance_kept(
     within_object_scatter(recon, groups) / base
 }
 
-/// Diagnose `model` on `dataset`, whose codes are `enc` (`model.encode_dataset(dataset)`);
-/// `None` for a PCA model.
-pub fn diagnose(
-    model: &TrainedModel,
-    dataset: &Dataset,
-    enc: &crate::model::Encoding,
-) -> Result<Option<Collapse>, String> {
-    if model.manifest.kind != "cvae" {
-        return Ok(None);
-    }
-    let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
-    let recon = model.decode_degrees(&enc.mu, &objects)?;
+/// Diagnose a CVAE on `dataset`, whose codes are `enc` (the model's `encode_dataset`) and
+/// whose reconstructions decode(μ, c) in degrees are `recon`, one row per grasp.
+pub fn diagnose(dataset: &Dataset, enc: &Encoding, recon: &DMatrix<f64>) -> Collapse {
     let groups: Vec<Vec<usize>> = dataset.grasps_by_object().into_values().collect();
     let kept = variance_kept(
         &|i| dataset.grasp(i).to_vec(),
@@ -127,11 +134,93 @@ pub fn diagnose(
             }
         })
         .collect();
-    Ok(Some(Collapse {
+    Collapse {
         variance_kept: kept,
         latent,
         collapsed: kept < COLLAPSE_THRESHOLD,
-    }))
+    }
+}
+
+/// The silhouette score of the rows of `points` grouped by `labels`; `None` with fewer than
+/// two labels.
+pub fn silhouette(points: &DMatrix<f64>, labels: &[u8]) -> Option<f64> {
+    let n = points.nrows();
+    let mut groups: BTreeMap<u8, Vec<usize>> = BTreeMap::new();
+    for (i, &l) in labels.iter().enumerate().take(n) {
+        groups.entry(l).or_default().push(i);
+    }
+    if groups.len() < 2 || n == 0 {
+        return None;
+    }
+    // Row-major copy: distances without a temporary vector each (N² of them at N = 20k).
+    let dz = points.ncols();
+    let rows: Vec<f64> = (0..n)
+        .flat_map(|i| (0..dz).map(move |k| points[(i, k)]))
+        .collect();
+    let dist = |i: usize, j: usize| {
+        let (a, b) = (&rows[i * dz..(i + 1) * dz], &rows[j * dz..(j + 1) * dz]);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut total = 0.0;
+    for i in 0..n {
+        let own = &groups[&labels[i]];
+        if own.len() < 2 {
+            continue;
+        }
+        let mean_to = |g: &[usize]| {
+            let (sum, count) = g
+                .iter()
+                .filter(|&&j| j != i)
+                .fold((0.0, 0usize), |(s, c), &j| (s + dist(i, j), c + 1));
+            sum / count.max(1) as f64
+        };
+        let a = mean_to(own);
+        let b = groups
+            .iter()
+            .filter(|(l, _)| **l != labels[i])
+            .map(|(_, g)| mean_to(g))
+            .fold(f64::INFINITY, f64::min);
+        let m = a.max(b);
+        if m > 0.0 {
+            total += (b - a) / m;
+        }
+    }
+    Some(total / n as f64)
+}
+
+/// How the codes μ of a dataset cluster.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Clustering {
+    /// Silhouette of μ grouped by object.
+    pub by_object: Option<f64>,
+    /// Silhouette of μ grouped by grasp type.
+    pub by_grasp_type: Option<f64>,
+}
+
+impl Clustering {
+    /// The clustering of codes `mu` of a dataset with these labels.
+    pub fn of(mu: &DMatrix<f64>, labels: &[crate::dataset::Label]) -> Self {
+        let objects: Vec<u8> = labels.iter().map(|l| l.object).collect();
+        let grasps: Vec<u8> = labels.iter().map(|l| l.grasp).collect();
+        Self {
+            by_object: silhouette(mu, &objects),
+            by_grasp_type: silhouette(mu, &grasps),
+        }
+    }
+
+    /// "silhouette of μ: by object 0.12, by grasp type −0.03".
+    pub fn text(&self) -> String {
+        let f = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.3}"));
+        format!(
+            "silhouette of μ (1 = tight separate groups, 0 = none): by object {}, by grasp type {}",
+            f(self.by_object),
+            f(self.by_grasp_type)
+        )
+    }
 }
 
 #[cfg(test)]
@@ -157,5 +246,28 @@ mod tests {
             variance_kept(&|i| vec![data[i]], &|i| vec![data[i]], &groups),
             1.0
         );
+    }
+
+    #[test]
+    fn silhouette_known_values() {
+        // Points 0, 1 (label 1) and 4, 6 (label 2) on a line, computed by hand:
+        // s(0) = (5 − 1)/5 = 0.8, s(1) = (4 − 1)/4 = 0.75, s(4) = (3.5 − 2)/3.5 = 3/7,
+        // s(6) = (5.5 − 2)/5.5 = 7/11; mean 0.6538...
+        let p = DMatrix::from_column_slice(4, 1, &[0.0, 1.0, 4.0, 6.0]);
+        let s = silhouette(&p, &[1, 1, 2, 2]).expect("two labels");
+        let expected = (0.8 + 0.75 + 3.0 / 7.0 + 7.0 / 11.0) / 4.0;
+        assert!((s - expected).abs() < 1e-12, "{s} vs {expected}");
+        // Swapping the labels across the groups makes every point closer to the other group.
+        assert!(silhouette(&p, &[1, 2, 1, 2]).expect("two labels") < 0.0);
+        // One label: no score.
+        assert_eq!(silhouette(&p, &[1, 1, 1, 1]), None);
+        // A label held by one point alone contributes 0 (label 3 on the point at 6).
+        let s = silhouette(
+            &DMatrix::from_column_slice(3, 1, &[0.0, 1.0, 6.0]),
+            &[1, 1, 3],
+        )
+        .expect("two labels");
+        // s(0) = (6 − 1)/6, s(1) = (5 − 1)/5, s(6) = 0.
+        assert!((s - (5.0 / 6.0 + 0.8) / 3.0).abs() < 1e-12, "{s}");
     }
 }

@@ -1,0 +1,118 @@
+//! Many regrasps replayed at once: one scene per object, the objects' groups in parallel.
+
+use std::collections::BTreeMap;
+
+use synergy_hands::grasp::GraspScene;
+use synergy_hands::judge::Verdict;
+
+use super::replay::{held_goal, verdict, Task};
+use crate::dataset::Dataset;
+
+/// One pair replayed in simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulatedPair {
+    /// Start grasp.
+    pub a: usize,
+    /// Goal grasp.
+    pub b: usize,
+    /// How the replay ended and what it measured; `None` when the algorithm found no path.
+    pub verdict: Option<Verdict>,
+    /// The joint targets replayed (degrees; empty when there was no path).
+    pub targets: Vec<Vec<f64>>,
+}
+
+impl SimulatedPair {
+    /// Whether the regrasp succeeded.
+    pub fn success(&self) -> bool {
+        self.verdict.as_ref().is_some_and(|v| v.outcome.success())
+    }
+
+    /// One line saying how it ended.
+    pub fn outcome_text(&self) -> String {
+        match &self.verdict {
+            Some(v) => v.outcome.to_string(),
+            None => "failure: unreachable (the algorithm found no path)".into(),
+        }
+    }
+
+    /// The machine-readable reason (`unreachable` when there was no path).
+    pub fn reason(&self) -> &'static str {
+        self.verdict
+            .as_ref()
+            .map_or("unreachable", |v| v.outcome.reason())
+    }
+}
+
+/// Replay one pair's joint targets from grasp `a` toward grasp `b`, reusing one scene per
+/// object.
+pub fn simulate_targets(
+    dataset: &Dataset,
+    scenes: &mut BTreeMap<u8, GraspScene>,
+    task: Task,
+    targets: Vec<Vec<f64>>,
+) -> Result<SimulatedPair, String> {
+    let poses = dataset
+        .poses()
+        .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
+    let object = dataset.labels()[task.start].object;
+    let scene = match scenes.entry(object) {
+        std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::btree_map::Entry::Vacant(e) => {
+            let o = synergy_hands::object(object).ok_or("unknown object")?;
+            e.insert(GraspScene::new(dataset.hand(), o)?)
+        }
+    };
+    let replay = scene.replay(dataset.grasp(task.start), &poses[task.start], &targets);
+    let held = held_goal(dataset, scene, task.goal)?;
+    Ok(SimulatedPair {
+        a: task.start,
+        b: task.goal,
+        verdict: Some(verdict(dataset, task, &targets, &replay, &held)),
+        targets,
+    })
+}
+
+/// A regrasp to replay and its joint targets (`None`: the algorithm found no path).
+pub type SimulationTask = (Task, Option<Vec<Vec<f64>>>);
+
+/// Replay every task's targets (`None`: the algorithm found no path, a failure with no
+/// verdict), in the order given. Tasks run in parallel, one group per object, each group with
+/// its own scene; a replay starts from a reset state, so the numbers are those of one scene
+/// replaying them one after another.
+pub fn simulate_all(
+    dataset: &Dataset,
+    tasks: Vec<SimulationTask>,
+) -> Result<Vec<SimulatedPair>, String> {
+    use rayon::prelude::*;
+    let mut groups: BTreeMap<u8, Vec<(usize, SimulationTask)>> = BTreeMap::new();
+    for (i, task) in tasks.into_iter().enumerate() {
+        let object = dataset.labels()[task.0.start].object;
+        groups.entry(object).or_default().push((i, task));
+    }
+    let done: Vec<Vec<(usize, SimulatedPair)>> = groups
+        .into_values()
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|group| {
+            let mut scenes: BTreeMap<u8, GraspScene> = BTreeMap::new();
+            group
+                .into_iter()
+                .map(|(i, (task, targets))| {
+                    let pair = match targets {
+                        Some(t) => simulate_targets(dataset, &mut scenes, task, t)?,
+                        None => SimulatedPair {
+                            a: task.start,
+                            b: task.goal,
+                            verdict: None,
+                            targets: Vec::new(),
+                        },
+                    };
+                    Ok((i, pair))
+                })
+                .collect::<Result<Vec<_>, String>>()
+        })
+        .collect::<Result<_, String>>()?;
+    let mut all: Vec<(usize, SimulatedPair)> = done.into_iter().flatten().collect();
+    all.sort_by_key(|(i, _)| *i);
+    Ok(all.into_iter().map(|(_, p)| p).collect())
+}

@@ -1,0 +1,26 @@
+//! Sweeps: the thesis' grid of experiments, hands × models × latent sizes × KL weights, each
+//! cell trained, evaluated and written to its own folder.
+//!
+//! Cells run in parallel on worker threads (each training on its own single thread). A cell
+//! is finished once its `cell.json` says so; that file is written last and atomically, so a
+//! sweep stopped at any point resumes by skipping finished cells, and re-runs failed or
+//! half-done ones. A failing cell records its error and the sweep goes on.
+//!
+//! Charter: a sweep is a plan ([`plan`]) run cell by cell ([`run`]) into a folder whose
+//! results ([`results`]) and report ([`report`]) are written by this module alone, so the CLI,
+//! the study and tests that start a sweep from the library produce the same folder. It uses
+//! `model` and `eval`; it knows nothing of the CLI or the TUI. Invariant: a cell's key
+//! ([`cell_key`]) changes whenever anything its result depends on changes, and only then.
+
+pub mod plan;
+pub mod report;
+pub mod results;
+pub mod run;
+
+pub use plan::{cell_folder, cell_key, cells, planned_cells, Cell, ModelSpec, Shard, SweepPlan};
+pub use report::{figure_cells, figure_csv, figure_series, grid_of, write_report};
+pub use results::{
+    finished, over_seeds, read_results, results_csv, CellResult, OverSeeds, SimulationTally,
+    CELL_FILE,
+};
+pub use run::run;

@@ -1,0 +1,284 @@
+//! What a sweep's cells recorded ([`CellResult`]), how a finished cell is recognised, and the
+//! results table.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::plan::{Cell, ModelSpec};
+use crate::eval::paths::Algorithm;
+
+/// A value over a cell's training seeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OverSeeds {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one seed).
+    pub std: f64,
+    /// Seeds with a value.
+    pub n: usize,
+}
+
+impl OverSeeds {
+    /// The statistics of `values`; `None` when empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        crate::eval::Stats::of(values).map(|s| Self {
+            mean: s.mean,
+            std: s.std,
+            n: s.count,
+        })
+    }
+
+    /// "12.34" for one seed, "12.34 ± 0.56" for several.
+    pub fn text(&self) -> String {
+        let num = |x: f64| {
+            if x.fract() == 0.0 && x.abs() < 100.0 {
+                format!("{x}")
+            } else {
+                format!("{x:.2}")
+            }
+        };
+        if self.n > 1 {
+            format!("{} ± {}", num(self.mean), num(self.std))
+        } else {
+            num(self.mean)
+        }
+    }
+}
+
+/// `value` over the seeds of the cell (hand, model, dz, kl).
+pub fn over_seeds(
+    results: &[CellResult],
+    (hand, model, dz, kl): (&str, &ModelSpec, usize, f64),
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> Option<OverSeeds> {
+    let values: Vec<f64> = results
+        .iter()
+        .filter(|r| r.cell.same_but_seed(hand, model, dz, kl))
+        .filter_map(value)
+        .collect();
+    OverSeeds::of(&values)
+}
+
+/// What a finished (or failed) cell recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// The cell.
+    pub cell: Cell,
+    /// `None` when it succeeded, else the error.
+    pub error: Option<String>,
+    /// The cell's key ([`cell_key`]).
+    #[serde(default)]
+    pub key: String,
+    /// The dataset file it was trained and evaluated on.
+    #[serde(default)]
+    pub dataset: String,
+    /// Reconstruction MSE, degrees².
+    pub reconstruction_mse_deg2: Option<f64>,
+    /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
+    pub smoothness_mean: BTreeMap<String, f64>,
+    /// Share of the evaluated pairs whose decoded interpolation path succeeds in simulation
+    /// (percent), when the sweep simulates.
+    #[serde(default)]
+    pub simulation_success_pct: Option<f64>,
+    /// Pairs evaluated.
+    #[serde(default)]
+    pub pairs: usize,
+    /// Per algorithm: pairs it could not reach (left out of its means).
+    #[serde(default)]
+    pub unreachable: BTreeMap<String, usize>,
+    /// Per algorithm: reached pairs whose decoded ends miss the recorded grasps by more than
+    /// the goal tolerance.
+    #[serde(default)]
+    pub off_target: BTreeMap<String, usize>,
+    /// Per algorithm: mean accumulated smoothness over on-target pairs only (what rankings
+    /// use).
+    #[serde(default)]
+    pub smoothness_on_target_mean: BTreeMap<String, f64>,
+    /// Per algorithm: mean end-to-end smoothness (recorded start → path → recorded goal).
+    #[serde(default)]
+    pub end_to_end_mean: BTreeMap<String, f64>,
+    /// Share of the within-object variance decode(μ, c) keeps (CVAE cells).
+    #[serde(default)]
+    pub variance_kept: Option<f64>,
+    /// Whether the model is flagged as collapsed (CVAE cells).
+    #[serde(default)]
+    pub collapsed: Option<bool>,
+    /// Simulated regrasps of the interpolation paths: successes and failures by reason, when
+    /// the sweep simulates.
+    #[serde(default)]
+    pub simulation: Option<SimulationTally>,
+    /// The same for the geodesic paths.
+    #[serde(default)]
+    pub geodesic_simulation: Option<SimulationTally>,
+    /// Silhouette of μ by object.
+    #[serde(default)]
+    pub silhouette_object: Option<f64>,
+    /// Silhouette of μ by grasp type.
+    #[serde(default)]
+    pub silhouette_grasp_type: Option<f64>,
+    /// Epochs the CVAE trained (CVAE cells).
+    #[serde(default)]
+    pub epochs_run: Option<usize>,
+    /// Whether its training converged, i.e. stopped on a loss plateau before the epoch cap
+    /// (CVAE cells).
+    #[serde(default)]
+    pub converged: Option<bool>,
+    /// Why and how the metric's G was projected to a positive definite one, if it was (the
+    /// model then trained with a G the metric did not give).
+    #[serde(default)]
+    pub metric_projection: Option<String>,
+    /// Seconds the cell took.
+    pub seconds: f64,
+}
+
+impl CellResult {
+    /// A result with no numbers yet (for failures and runs outside sweeps).
+    pub fn empty(cell: Cell) -> Self {
+        Self {
+            cell,
+            error: None,
+            key: String::new(),
+            dataset: String::new(),
+            reconstruction_mse_deg2: None,
+            smoothness_mean: BTreeMap::new(),
+            simulation_success_pct: None,
+            pairs: 0,
+            unreachable: BTreeMap::new(),
+            off_target: BTreeMap::new(),
+            smoothness_on_target_mean: BTreeMap::new(),
+            end_to_end_mean: BTreeMap::new(),
+            variance_kept: None,
+            collapsed: None,
+            simulation: None,
+            geodesic_simulation: None,
+            silhouette_object: None,
+            silhouette_grasp_type: None,
+            epochs_run: None,
+            converged: None,
+            metric_projection: None,
+            seconds: 0.0,
+        }
+    }
+}
+
+/// A cell's simulated regrasps.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimulationTally {
+    /// Pairs replayed (unreachable ones included, as failures).
+    pub pairs: usize,
+    /// Successful regrasps.
+    pub successes: usize,
+    /// Failures by reason (`goal-missed`, `contact-lost`, …).
+    pub failures: BTreeMap<String, usize>,
+}
+
+impl SimulationTally {
+    /// Successes as a percentage of the pairs (0 with none).
+    pub fn percent(&self) -> f64 {
+        100.0 * self.successes as f64 / self.pairs.max(1) as f64
+    }
+}
+
+/// The file that marks a cell finished.
+pub const CELL_FILE: &str = "cell.json";
+
+/// A finished cell's result, if its folder has one that succeeded under `key`.
+pub fn finished(dir: &Path, key: &str) -> Option<CellResult> {
+    let text = std::fs::read_to_string(dir.join(CELL_FILE)).ok()?;
+    serde_json::from_str::<CellResult>(&text)
+        .ok()
+        .filter(|r| r.error.is_none() && r.key == key)
+}
+
+/// The results a sweep folder holds (its `results.json`).
+pub fn read_results(out: &Path) -> Result<Vec<CellResult>, String> {
+    let path = out.join("results.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("{}: cannot read the sweep results: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a sweep results file: {e}", path.display()))
+}
+
+/// The results table: one row per cell.
+pub fn results_csv(results: &[CellResult]) -> String {
+    let mut s = String::from(
+        "hand,dataset,model,dz,kl,seed,status,epochs_run,converged,reconstruction_mse_deg2,variance_kept,collapsed,silhouette_object,silhouette_grasp_type,pairs",
+    );
+    for prefix in [
+        "smoothness",
+        "smoothness_on_target",
+        "end_to_end",
+        "unreachable",
+        "off_target",
+    ] {
+        for a in Algorithm::ALL {
+            s.push_str(&format!(",{prefix}_{}", a.id()));
+        }
+    }
+    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,geodesic_simulation_successes,geodesic_simulation_failures,seconds,error\n");
+    let opt = |v: Option<String>| v.unwrap_or_default();
+    for r in results {
+        let c = &r.cell;
+        let status = if r.error.is_some() { "failed" } else { "done" };
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{status},{},{},{},{},{},{},{},{}",
+            c.hand,
+            r.dataset.replace([',', '\n'], ";"),
+            c.model.id(),
+            c.dz,
+            c.kl,
+            c.seed,
+            opt(r.epochs_run.map(|v| v.to_string())),
+            opt(r.converged.map(|v| v.to_string())),
+            opt(r.reconstruction_mse_deg2.map(|v| v.to_string())),
+            opt(r.variance_kept.map(|v| v.to_string())),
+            opt(r.collapsed.map(|v| v.to_string())),
+            opt(r.silhouette_object.map(|v| v.to_string())),
+            opt(r.silhouette_grasp_type.map(|v| v.to_string())),
+            r.pairs
+        ));
+        for map in [
+            &r.smoothness_mean,
+            &r.smoothness_on_target_mean,
+            &r.end_to_end_mean,
+        ] {
+            for a in Algorithm::ALL {
+                s.push(',');
+                if let Some(v) = map.get(a.id()) {
+                    s.push_str(&v.to_string());
+                }
+            }
+        }
+        for map in [&r.unreachable, &r.off_target] {
+            for a in Algorithm::ALL {
+                s.push(',');
+                if let Some(v) = map.get(a.id()) {
+                    s.push_str(&v.to_string());
+                }
+            }
+        }
+        let err = r.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
+        let sim = opt(r.simulation_success_pct.map(|v| v.to_string()));
+        let tally = |t: &Option<SimulationTally>| match t {
+            Some(t) => format!(
+                "{},{}",
+                t.successes,
+                t.failures
+                    .iter()
+                    .map(|(k, v)| format!("{v} {k}"))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+            None => ",".to_string(),
+        };
+        s.push_str(&format!(
+            ",{sim},{},{},{:.3},{err}\n",
+            tally(&r.simulation),
+            tally(&r.geodesic_simulation),
+            r.seconds
+        ));
+    }
+    s
+}
