@@ -7,7 +7,9 @@
 //! - [`model`]: synergy models (CVAE on dfdx, PCA), the loss and its metric, training,
 //!   checkpoints;
 //! - [`eval`]: regrasp paths (naive neighbours, A*, interpolation), smoothness, evaluation;
+//! - [`training`]: train → save → evaluate, the one pipeline of `train`, the TUI and sweeps;
 //! - [`sweep`]: grids of models × latent sizes × KL weights, resumable and parallel;
+//! - [`study`]: the thesis' chapter 5 as two sweeps and a table of findings;
 //! - [`codes`]: latent codes as CSV;
 //! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
 //! - [`log`]: the log file behind one-line messages;
@@ -31,4 +33,5 @@ pub mod regrasp;
 pub mod sequence;
 pub mod study;
 pub mod sweep;
+pub mod training;
 pub mod tui;

@@ -16,8 +16,8 @@ use crate::dataset::{self, Dataset};
 use crate::model::checkpoint::{TrainedModel, MANIFEST_FILE};
 use crate::model::fit::{self, ModelKind};
 use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
-use crate::model::{Euclidean, LossTerms, LossWeights, Metric};
-use crate::plugins::{self, PluginMetric};
+use crate::model::{LossTerms, LossWeights, Metric};
+use crate::plugins::{self};
 
 /// `synergy train` arguments.
 #[derive(Debug, Args)]
@@ -113,80 +113,33 @@ pub(super) struct LossArgs {
     pub(super) pair_codes: crate::model::train::PairCodes,
 }
 
-/// The built-in metric or a plugin by name. Plugins that fail to load are reported one line
-/// each when the wanted one is not found.
+/// The built-in metric or a plugin by name; notes and warnings of the search go to stderr.
 pub(super) fn metric_by_name(
     name: &str,
     params: &[String],
     dirs: &[PathBuf],
 ) -> anyhow::Result<Box<dyn Metric>> {
-    if name == "euclidean" {
-        if let Some(p) = params.first() {
-            bail!("metric 'euclidean' takes no parameters, got --metric-param {p}");
-        }
-        return Ok(Box::new(Euclidean));
-    }
-    metric_from(&plugins::discover(dirs), name, params)
+    Ok(shown(plugins::metric_by_name(name, params, dirs))?.metric)
 }
 
-/// A plugin metric by name from a discovery already made.
-fn metric_from(
-    found: &plugins::Discovery,
-    name: &str,
-    params: &[String],
-) -> anyhow::Result<Box<dyn Metric>> {
-    match found.find(name) {
-        Some(plugin) => {
-            for (file, _) in found.shadowed.iter().filter(|(_, n)| n == name) {
-                eprintln!(
-                    "note: {} also provides '{name}'; the one in {} is used (it comes first in the plugin search path)",
-                    file.display(),
-                    plugin.path.display()
-                );
+/// A resolved metric with its notes printed, or the error with its warnings printed first.
+pub(super) fn shown(
+    r: Result<plugins::Resolved, plugins::ResolveError>,
+) -> anyhow::Result<plugins::Resolved> {
+    match r {
+        Ok(r) => {
+            for n in &r.notes {
+                eprintln!("{n}");
             }
-            Ok(Box::new(
-                PluginMetric::new(plugin, params)
-                    .map_err(|e| anyhow::anyhow!("metric '{name}': {e}"))?,
-            ))
+            Ok(r)
         }
-        None => {
-            for f in &found.failures {
-                eprintln!("warning: {f}");
+        Err(e) => {
+            for w in &e.warnings {
+                eprintln!("{w}");
             }
-            let names: Vec<&str> = found.plugins.iter().map(|p| p.name.as_str()).collect();
-            bail!(
-                "unknown metric '{name}': the built-in metric is 'euclidean'; plugins found: {}",
-                if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(", ")
-                }
-            )
+            Err(anyhow::Error::msg(e.message))
         }
     }
-}
-
-/// A metric by name, given only the `NAME=VALUE` parameters it declares (a sweep applies one
-/// list to every metric column); also returns which of `given` it took.
-pub(super) fn metric_taking_declared(
-    found: &plugins::Discovery,
-    name: &str,
-    given: &[String],
-) -> anyhow::Result<(Box<dyn Metric>, Vec<String>)> {
-    let param_name = |arg: &String| arg.split_once('=').map(|(n, _)| n.trim().to_string());
-    if name == "euclidean" {
-        return Ok((Box::new(Euclidean), Vec::new()));
-    }
-    let declared: Vec<String> = found
-        .find(name)
-        .map(|p| p.params.iter().map(|s| s.name.to_string()).collect())
-        .unwrap_or_default();
-    let taken: Vec<String> = given
-        .iter()
-        .filter(|a| param_name(a).is_some_and(|n| declared.contains(&n)))
-        .cloned()
-        .collect();
-    Ok((metric_from(found, name, &taken)?, taken))
 }
 
 /// Whether `out` may receive a model: new, empty, or (with `--force`) a model folder. Any
@@ -266,18 +219,24 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         &stop,
         args.strict,
     );
+    let request = crate::training::FitRequest {
+        dataset: ds_ref,
+        file,
+        kind,
+        config: config_ref,
+        metric: metric_ref,
+        strict,
+        out: &args.out,
+        lock: crate::training::FolderLock::HeldByCaller,
+        evaluate: None,
+    };
     let result = std::thread::scope(|scope| {
         // The worker owns the sender: when it returns, the channel closes and the loop ends.
         let worker = scope.spawn(move || {
-            let mut history = crate::model::history::LossHistory::default();
             let mut send = |e: &TrainEvent| {
-                history.record(e);
                 let _ = tx.send(e.clone());
             };
-            fit::fit(
-                ds_ref, file, kind, config_ref, metric_ref, strict, &mut send, stop_ref,
-            )
-            .map(|m| (m, history))
+            crate::training::train_and_save(&request, &mut send, &|_| {}, stop_ref)
         });
         let mut progress = Progress::new(!args.quiet && kind == ModelKind::Cvae);
         while let Ok(event) = rx.recv() {
@@ -286,23 +245,19 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         progress.finish();
         worker.join()
     });
-    let (mut trained, history) = match result {
-        Ok(r) => r?,
+    let saved = match result {
+        Ok(Ok(saved)) => saved,
+        Ok(Err(crate::training::JobError::Save(e))) => {
+            return Err(anyhow::Error::msg(e))
+                .with_context(|| format!("saving the model to {}", args.out.display()));
+        }
+        Ok(Err(e)) => return Err(e.into()),
         Err(_) => bail!("the training thread panicked"),
     };
-    // The model folder is replaced as a whole: a kill leaves the old model or the new one.
-    let mut warning = None;
-    crate::folder::replace_folder(&args.out, |stage| {
-        trained.save(stage)?;
-        crate::folder::fault_point("train-saved");
-        warning = history.write(stage)?;
-        Ok(())
-    })
-    .map_err(anyhow::Error::msg)
-    .with_context(|| format!("saving the model to {}", args.out.display()))?;
-    if let Some(warning) = warning {
+    for warning in &saved.warnings {
         eprintln!("warning: {warning}");
     }
+    let trained = saved.model;
     let variance = data_variance_deg2(&ds);
     let m = &trained.manifest;
     if args.json {

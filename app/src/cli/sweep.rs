@@ -1,21 +1,19 @@
 //! `synergy sweep`: train and evaluate the grid of the thesis, resumably and in parallel.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{bail, Context as _};
 use clap::Args;
 
 use super::table::Table;
-use super::{model::metric_taking_declared, LoadArgs, Status};
-use crate::dataset;
+use super::{LoadArgs, Status};
 use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
 use crate::eval::EvalSettings;
 use crate::model::train::TrainConfig;
-use crate::model::{LossWeights, Metric};
-use crate::sweep::{self, CellResult, ModelSpec, SweepPlan};
+use crate::model::LossWeights;
+use crate::sweep::spec::defaults;
+use crate::sweep::{self, CellResult, ModelSpec, SweepError, SweepObserver, SweepSpec};
 
 /// `synergy sweep` arguments.
 #[derive(Debug, Args)]
@@ -29,30 +27,30 @@ pub(super) struct SweepArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "pca,original,metric1-object-spread,metric2-closest-grasps,metric3-nearest-neighbour"
+        default_value = defaults::MODELS
     )]
     models: Vec<String>,
     /// Latent sizes: a range `2..=9` (or `2..9`, also inclusive) or a list `2,3,5`.
-    #[arg(long, default_value = "2..=9")]
+    #[arg(long, default_value = defaults::DZ)]
     dz: String,
     /// KL weights, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "0.001")]
     kl: Vec<f64>,
     /// D_z weight of metric models.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = defaults::W_DZ)]
     w_dz: f64,
     /// C_z weight of metric models.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = defaults::W_CZ)]
     w_cz: f64,
     /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). The plain
     /// CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and ~3800 (Shadow) under the
     /// mean reconstruction, but only at ~4500 and ~6300 under the default sum, so many cells hit
     /// this cap; each result row records it (docs/results/convergence.md).
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = defaults::EPOCHS)]
     epochs: usize,
     /// Stop a cell's training when its total loss has not improved by --min-gain for this
     /// many epochs (0: always run --epochs).
-    #[arg(long, value_name = "EPOCHS", default_value_t = 200)]
+    #[arg(long, value_name = "EPOCHS", default_value_t = defaults::EARLY_STOP)]
     early_stop: usize,
     #[command(flatten)]
     loss: super::model::LossArgs,
@@ -60,10 +58,10 @@ pub(super) struct SweepArgs {
     #[arg(long, value_name = "REL", default_value_t = crate::model::train::DEFAULT_MIN_GAIN)]
     min_gain: f64,
     /// Adam learning rate.
-    #[arg(long, default_value_t = 3e-3)]
+    #[arg(long, default_value_t = defaults::LR)]
     lr: f64,
     /// Hidden widths.
-    #[arg(long, default_value = "64,64", value_delimiter = ',')]
+    #[arg(long, default_value = defaults::HIDDEN, value_delimiter = ',')]
     hidden: Vec<usize>,
     /// Seed of training (one seed; see --seeds).
     #[arg(long, default_value_t = 0, conflicts_with = "seeds")]
@@ -77,15 +75,15 @@ pub(super) struct SweepArgs {
     #[arg(long, default_value_t = 0)]
     pair_seed: u64,
     /// Same-object pairs per evaluation.
-    #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
+    #[arg(long, default_value_t = defaults::PAIRS, value_parser = super::pair_count)]
     pairs: usize,
     /// Interpolation and geodesic points.
-    #[arg(long, default_value_t = 9, value_parser = super::path_steps)]
+    #[arg(long, default_value_t = defaults::STEPS, value_parser = super::path_steps)]
     steps: usize,
     #[command(flatten)]
     geodesic: super::GeodesicArgs,
     /// A* neighbours.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = defaults::K)]
     k: usize,
     /// Cells run at once (default: the number of cores).
     #[arg(long)]
@@ -113,130 +111,91 @@ pub(super) struct SweepArgs {
     goal_tolerance: f64,
 }
 
-fn parse_dz(s: &str) -> anyhow::Result<Vec<usize>> {
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<usize>()
-            .with_context(|| format!("--dz '{s}': '{v}' is not a latent size"))
-    };
-    let list: Vec<usize> = if let Some((a, b)) = s.split_once("..") {
-        let (a, b) = (parse(a)?, parse(b.trim_start_matches('='))?);
-        (a..=b).collect()
-    } else {
-        s.split(',').map(parse).collect::<Result<_, _>>()?
-    };
-    if list.is_empty() || list.contains(&0) {
-        bail!("--dz '{s}': expected latent sizes of at least 1");
+impl SweepArgs {
+    /// The library request these flags make.
+    pub(super) fn spec(&self) -> anyhow::Result<SweepSpec> {
+        let dzs = sweep::spec::parse_latent_sizes(&self.dz).map_err(anyhow::Error::msg)?;
+        let train = TrainConfig {
+            dz: dzs[0],
+            hidden: self.hidden.clone(),
+            epochs: self.epochs,
+            lr: self.lr,
+            batch: None,
+            weights: LossWeights {
+                kl: self.kl[0],
+                dz: 0.0,
+                cz: 0.0,
+            },
+            seed: self.seed,
+            early_stop: (self.early_stop > 0).then_some(self.early_stop),
+            min_gain: self.min_gain,
+            metric_scale: self.loss.metric_scale,
+            reconstruction: self.loss.reconstruction,
+            pair_codes: self.loss.pair_codes,
+        };
+        Ok(SweepSpec {
+            data: self.data.clone(),
+            load: self.load.options()?,
+            models: self.models.iter().map(|m| ModelSpec::parse(m)).collect(),
+            dzs,
+            kls: self.kl.clone(),
+            seeds: if self.seeds.is_empty() {
+                vec![self.seed]
+            } else {
+                self.seeds.clone()
+            },
+            train,
+            metric_weights: (self.w_dz, self.w_cz),
+            eval: EvalSettings {
+                pairs: self.pairs,
+                seed: self.pair_seed,
+                algorithms: Algorithm::ALL.to_vec(),
+                paths: PathSettings {
+                    k: self.k,
+                    cost: EdgeCost::Distance,
+                    steps: self.steps,
+                    geodesic: self.geodesic.settings(),
+                },
+                tolerance_deg: self.goal_tolerance,
+            },
+            jobs: self
+                .jobs
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+            simulate: self.simulate,
+            shard: self.shard,
+            plugin_dirs: self.plugin_dirs.clone(),
+            metric_params: self.metric_params.clone(),
+            out: self.out.clone(),
+        })
     }
-    Ok(list)
 }
 
-pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let dzs = parse_dz(&args.dz)?;
-    let mut loaded = Vec::new();
-    for file in &args.data {
-        let Some(d) = args.load.load(file)? else {
-            return Ok(Status::Failed);
-        };
-        loaded.push((file.clone(), d));
+/// A sweep's progress on stderr: its size and folder, then one line per cell.
+pub(super) struct Progress;
+
+impl SweepObserver for Progress {
+    fn note(&self, text: &str) {
+        eprintln!("{text}");
     }
-    let models: Vec<ModelSpec> = args.models.iter().map(|m| ModelSpec::parse(m)).collect();
-    if let Some(bad) = args.metric_params.iter().find(|p| !p.contains('=')) {
-        bail!("--metric-param '{bad}': expected NAME=VALUE");
-    }
-    let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
-    let mut taken = Vec::new();
-    // One discovery for every metric column (each plugin is described by a worker once).
-    let found = if models.iter().any(|m| matches!(m, ModelSpec::Metric(_))) {
-        crate::plugins::discover(&args.plugin_dirs)
-    } else {
-        crate::plugins::Discovery::default()
-    };
-    for m in &models {
-        if let ModelSpec::Metric(name) = m {
-            let (metric, used) = metric_taking_declared(&found, name, &args.metric_params)?;
-            metrics.insert(name.clone(), metric);
-            taken.extend(used);
+
+    fn start(&self, spec: &SweepSpec, planned: usize, all: usize) {
+        match spec.shard {
+            Some(s) => eprintln!(
+                "sweep: shard {}/{}: {planned} of {all} cells on {} workers into {}",
+                s.index,
+                s.count,
+                spec.jobs,
+                spec.out.display()
+            ),
+            None => eprintln!(
+                "sweep: {planned} cells on {} workers into {}",
+                spec.jobs,
+                spec.out.display()
+            ),
         }
     }
-    if let Some(unused) = args.metric_params.iter().find(|p| !taken.contains(p)) {
-        let columns: Vec<&str> = metrics.keys().map(String::as_str).collect();
-        bail!(
-            "--metric-param '{unused}': no metric column takes it (metric columns: {})",
-            if columns.is_empty() {
-                "none".to_string()
-            } else {
-                columns.join(", ")
-            }
-        );
-    }
-    let train = TrainConfig {
-        dz: dzs[0],
-        hidden: args.hidden.clone(),
-        epochs: args.epochs,
-        lr: args.lr,
-        batch: None,
-        weights: LossWeights {
-            kl: args.kl[0],
-            dz: 0.0,
-            cz: 0.0,
-        },
-        seed: args.seed,
-        early_stop: (args.early_stop > 0).then_some(args.early_stop),
-        min_gain: args.min_gain,
-        metric_scale: args.loss.metric_scale,
-        reconstruction: args.loss.reconstruction,
-        pair_codes: args.loss.pair_codes,
-    };
-    train.check().map_err(anyhow::Error::msg)?;
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let plan = SweepPlan {
-        datasets: loaded.iter().map(|(f, d)| (f.clone(), d)).collect(),
-        models,
-        dzs,
-        kls: args.kl.clone(),
-        seeds: if args.seeds.is_empty() {
-            vec![args.seed]
-        } else {
-            args.seeds.clone()
-        },
-        train,
-        metric_weights: (args.w_dz, args.w_cz),
-        eval: EvalSettings {
-            pairs: args.pairs,
-            seed: args.pair_seed,
-            algorithms: Algorithm::ALL.to_vec(),
-            paths: PathSettings {
-                k: args.k,
-                cost: EdgeCost::Distance,
-                steps: args.steps,
-                geodesic: args.geodesic.settings(),
-            },
-            tolerance_deg: args.goal_tolerance,
-        },
-        metrics,
-        jobs,
-        simulate: args.simulate,
-        shard: args.shard,
-    };
-    let started = Instant::now();
-    let total = sweep::planned_cells(&plan).len();
-    match plan.shard {
-        Some(s) => eprintln!(
-            "sweep: shard {}/{}: {total} of {} cells on {jobs} workers into {}",
-            s.index,
-            s.count,
-            sweep::cells(&plan).len(),
-            args.out.display()
-        ),
-        None => eprintln!(
-            "sweep: {total} cells on {jobs} workers into {}",
-            args.out.display()
-        ),
-    }
-    let results = sweep::run(&plan, &args.out, &|n, total, r, skipped| {
+
+    fn cell(&self, n: usize, total: usize, r: &CellResult, skipped: bool) {
         let c = &r.cell;
         let what = match (&r.error, skipped) {
             (_, true) => "already done".to_string(),
@@ -276,23 +235,38 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
             c.kl,
             c.seed
         );
-    })
-    .map_err(anyhow::Error::msg)?;
-    write_tables(&args.out, &results, &plan)?;
-    sweep::write_report(&args.out, &results).map_err(anyhow::Error::msg)?;
+    }
+}
+
+/// Run a sweep request, print its tables; a dataset with problems prints them and fails.
+pub(super) fn run_spec(spec: &SweepSpec, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let started = Instant::now();
+    let results = match sweep::execute(spec, &Progress) {
+        Ok(r) => r,
+        Err(SweepError::Dataset(problems)) => {
+            eprintln!("{problems}");
+            return Ok(Status::Failed);
+        }
+        Err(e) => return Err(anyhow::Error::msg(e.to_string())),
+    };
     let failed = results.iter().filter(|r| r.error.is_some()).count();
     print_tables(&results, out)?;
     writeln!(
         out,
-        "\n{total} cells ({failed} failed) in {:.1} s; tables, plots and report.md in {}",
+        "\n{} cells ({failed} failed) in {:.1} s; tables, plots and report.md in {}",
+        results.len(),
         started.elapsed().as_secs_f64(),
-        args.out.display()
+        spec.out.display()
     )?;
     Ok(if failed > 0 {
         Status::Failed
     } else {
         Status::Done
     })
+}
+
+pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    run_spec(&args.spec()?, out)
 }
 
 /// `synergy report DIR`: print a sweep's tables and (re)write its report.md and plots; with
@@ -303,7 +277,13 @@ pub(super) fn report(
     out: &mut dyn Write,
 ) -> anyhow::Result<Status> {
     if !merge.is_empty() {
-        merge_shards(dir, merge)?;
+        let m = sweep::merge_shards(dir, merge).map_err(anyhow::Error::msg)?;
+        eprintln!(
+            "report: {} cells from {} shard folder(s) merged into {}",
+            m.cells,
+            m.shards,
+            dir.display()
+        );
     }
     let results = sweep::read_results(dir).map_err(anyhow::Error::msg)?;
     print_tables(&results, out)?;
@@ -312,91 +292,9 @@ pub(super) fn report(
     Ok(Status::Done)
 }
 
-/// Join shard folders into `dir`: every cell once (by key; a key in two shards is the same
-/// cell, kept once), in table order as the shards ran them, with the results, the figure CSVs
-/// and the test pairs (which every shard draws alike).
-fn merge_shards(dir: &std::path::Path, shards: &[std::path::PathBuf]) -> anyhow::Result<()> {
-    let mut results: Vec<CellResult> = Vec::new();
-    for s in shards {
-        for r in sweep::read_results(s).map_err(anyhow::Error::msg)? {
-            if !results.iter().any(|x| x.key == r.key) {
-                results.push(r);
-            }
-        }
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let put = |name: String, text: String| {
-        dataset::write_atomically(&dir.join(&name), text.as_bytes())
-            .with_context(|| format!("cannot write {name}"))
-    };
-    put("results.csv".into(), sweep::results_csv(&results))?;
-    put(
-        "results.json".into(),
-        serde_json::to_string_pretty(&results)?,
-    )?;
-    let (hands, kls) = hands_and_kls(&results);
-    for hand in &hands {
-        write_figure_csvs(&put, &results, hand, &kls)?;
-    }
-    for s in shards {
-        for e in std::fs::read_dir(s).with_context(|| format!("cannot read {}", s.display()))? {
-            let e = e?;
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with("pairs_") && name.ends_with(".csv") && !dir.join(&name).exists() {
-                put(name, std::fs::read_to_string(e.path())?)?;
-            }
-        }
-    }
-    eprintln!(
-        "report: {} cells from {} shard folder(s) merged into {}",
-        results.len(),
-        shards.len(),
-        dir.display()
-    );
-    Ok(())
-}
-
-/// The hands of the results, and the KL weights of their CVAE cells, in first-seen order.
-fn hands_and_kls(results: &[CellResult]) -> (Vec<String>, Vec<f64>) {
-    let mut hands: Vec<String> = Vec::new();
-    let mut kls: Vec<f64> = Vec::new();
-    for r in results {
-        if !hands.contains(&r.cell.hand) {
-            hands.push(r.cell.hand.clone());
-        }
-        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
-            kls.push(r.cell.kl);
-        }
-    }
-    (hands, kls)
-}
-
-/// A hand's figure tables per KL weight: reconstruction and each algorithm's smoothness.
-fn write_figure_csvs(
-    put: &dyn Fn(String, String) -> anyhow::Result<()>,
-    results: &[CellResult],
-    hand: &str,
-    kls: &[f64],
-) -> anyhow::Result<()> {
-    for &kl in kls {
-        put(
-            format!("reconstruction_{hand}_kl{kl}.csv"),
-            sweep::figure_csv(results, hand, kl, &|r| r.reconstruction_mse_deg2),
-        )?;
-        for a in Algorithm::ALL {
-            let id = a.id().to_string();
-            put(
-                format!("smoothness_{hand}_{id}_kl{kl}.csv"),
-                sweep::figure_csv(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
-            )?;
-        }
-    }
-    Ok(())
-}
-
 /// Every figure's table, per hand and KL weight.
 fn print_tables(results: &[CellResult], out: &mut dyn Write) -> anyhow::Result<()> {
-    let (hands, kls) = hands_and_kls(results);
+    let (hands, kls) = sweep::hands_and_kls(results);
     for hand in &hands {
         for &kl in &kls {
             writeln!(out, "\n{hand}, KL weight {kl}: reconstruction MSE (deg²)")?;
@@ -449,36 +347,26 @@ fn figure_table(
     t.to_string()
 }
 
-fn write_tables(
-    out: &std::path::Path,
-    results: &[CellResult],
-    plan: &SweepPlan<'_>,
-) -> anyhow::Result<()> {
-    let put = |name: String, text: String| {
-        dataset::write_atomically(&out.join(&name), text.as_bytes())
-            .with_context(|| format!("cannot write {name}"))
-    };
-    put("results.csv".into(), sweep::results_csv(results))?;
-    put(
-        "results.json".into(),
-        serde_json::to_string_pretty(results)?,
-    )?;
-    for (file, ds) in &plan.datasets {
-        let hand = ds.hand().id();
-        let mut pairs = format!(
-            "# test pairs of {} (seed {}), 0-based grasp indices\na,b,object\n",
-            file.display(),
-            plan.eval.seed
-        );
-        for (a, b) in dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed) {
-            pairs.push_str(&format!("{a},{b},{}\n", ds.labels()[a].object));
-        }
-        // Named by the dataset, not the hand: two datasets of one hand have their own pairs.
-        let stem = file
-            .file_stem()
-            .map_or_else(|| hand.into(), |s| s.to_string_lossy());
-        put(format!("pairs_{stem}.csv"), pairs)?;
-        write_figure_csvs(&put, results, hand, &plan.kls)?;
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Line {
+        #[command(flatten)]
+        args: SweepArgs,
     }
-    Ok(())
+
+    /// The flags' defaults are the library's: a sweep asked for with only --data and --out
+    /// is `SweepSpec::new`, whichever side makes it.
+    #[test]
+    fn the_flags_default_to_the_library_request() {
+        let args = Line::try_parse_from(["sweep", "--data", "a.csv", "--out", "o", "--jobs", "3"])
+            .expect("parses")
+            .args;
+        let mut expected = SweepSpec::new(vec![PathBuf::from("a.csv")], PathBuf::from("o"));
+        expected.jobs = 3;
+        assert_eq!(args.spec().expect("a request"), expected);
+    }
 }

@@ -6,17 +6,22 @@
 //! sweep stopped at any point resumes by skipping finished cells, and re-runs failed or
 //! half-done ones. A failing cell records its error and the sweep goes on.
 //!
-//! Charter: a sweep is a plan ([`plan`]) run cell by cell ([`run`]) into a folder whose
-//! results ([`results`]) and report ([`report`]) are written by this module alone, so the CLI,
+//! Charter: a sweep is a request ([`spec`]) made a plan ([`plan`]) and run cell by cell
+//! ([`run`]) into a folder whose results ([`results`]), tables ([`tables`]) and report
+//! ([`report`]) are written by this module alone (shards joined by [`merge`]), so the CLI,
 //! the study and tests that start a sweep from the library produce the same folder. It uses
 //! `model` and `eval`; it knows nothing of the CLI or the TUI. Invariant: a cell's key
 //! ([`cell_key`]) changes whenever anything its result depends on changes, and only then.
 
+pub mod merge;
 pub mod plan;
 pub mod report;
 pub mod results;
 pub mod run;
+pub mod spec;
+pub mod tables;
 
+pub use merge::{merge_shards, Merged};
 pub use plan::{cell_folder, cell_key, cells, planned_cells, Cell, ModelSpec, Shard, SweepPlan};
 pub use report::{figure_cells, figure_csv, figure_series, grid_of, write_report};
 pub use results::{
@@ -24,3 +29,5 @@ pub use results::{
     CELL_FILE,
 };
 pub use run::run;
+pub use spec::{execute, SweepError, SweepObserver, SweepSpec};
+pub use tables::hands_and_kls;

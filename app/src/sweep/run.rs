@@ -12,7 +12,7 @@ use super::results::{finished, CellResult, SimulationTally, CELL_FILE};
 use crate::dataset::Dataset;
 use crate::eval::evaluate;
 use crate::eval::paths::Algorithm;
-use crate::model::fit::{fit, ModelKind};
+use crate::model::fit::ModelKind;
 use crate::model::train::StopHandle;
 use crate::model::{Euclidean, LossWeights, Metric};
 
@@ -56,18 +56,27 @@ fn run_cell(
         }
     };
     config.weights = weights;
-    let mut model = fit(
-        ds,
-        file,
-        kind,
-        &config,
-        metric,
-        false,
+    // The cell's model folder holds what `synergy train` writes; the sweep's folder lock
+    // covers it.
+    let model_dir = dir.join("model");
+    let saved = crate::training::train_and_save(
+        &crate::training::FitRequest {
+            dataset: ds,
+            file,
+            kind,
+            config: &config,
+            metric,
+            strict: false,
+            out: &model_dir,
+            lock: crate::training::FolderLock::HeldByCaller,
+            evaluate: None,
+        },
         &mut |_| {},
+        &|_| {},
         &StopHandle::default(),
     )
     .map_err(|e| e.to_string())?;
-    crate::folder::replace_folder(&dir.join("model"), |stage| model.save(stage))?;
+    let model = saved.model;
     crate::folder::fault_point("sweep-cell-model");
     let ev = evaluate(&model, ds, &plan.eval)?;
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;

@@ -14,7 +14,7 @@ use synergy_hands::render::Frame;
 use super::workbench::Run;
 use crate::dataset::Dataset;
 use crate::eval::{evaluate, EvalSettings};
-use crate::model::fit::{fit, ModelKind};
+use crate::model::fit::ModelKind;
 use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
 use crate::model::Metric;
 
@@ -214,36 +214,32 @@ pub struct TrainRequest {
 /// Train, save, evaluate and encode: the same steps as `synergy train` then `synergy eval`.
 pub fn train(req: TrainRequest, tx: &Sender<Message>, stop: &StopHandle) -> Result<Output, String> {
     let started = Instant::now();
-    let mut history = crate::model::history::LossHistory::default();
-    let mut send = |e: &TrainEvent| {
-        history.record(e);
-        let _ = tx.send(Message::Train(e.clone()));
-    };
-    let mut trained = fit(
-        &req.data,
-        &req.file,
-        req.kind,
-        &req.config,
-        req.metric.as_ref(),
-        false,
-        &mut send,
+    let settings = EvalSettings::default();
+    let saved = crate::training::train_and_save(
+        &crate::training::FitRequest {
+            dataset: &req.data,
+            file: &req.file,
+            kind: req.kind,
+            config: &req.config,
+            metric: req.metric.as_ref(),
+            strict: false,
+            out: &req.dir,
+            lock: crate::training::FolderLock::Take,
+            evaluate: Some(&settings),
+        },
+        &mut |e: &TrainEvent| {
+            let _ = tx.send(Message::Train(e.clone()));
+        },
+        &|phase| {
+            let _ = tx.send(Message::Phase(phase.to_string()));
+        },
         stop,
     )
     .map_err(|e| e.to_string())?;
-    let _ = tx.send(Message::Phase("saving".into()));
-    let _lock = crate::folder::FolderLock::acquire(&req.dir)?;
-    let mut warning = None;
-    crate::folder::replace_folder(&req.dir, |stage| {
-        trained.save(stage)?;
-        warning = history.write(stage)?;
-        Ok(())
-    })?;
-    if let Some(warning) = warning {
+    for warning in saved.warnings {
         let _ = tx.send(Message::Train(TrainEvent::Warning(warning)));
     }
-    let _ = tx.send(Message::Phase("evaluating 30 same-object pairs".into()));
-    let evaluation = evaluate(&trained, &req.data, &EvalSettings::default())?;
-    crate::eval::write_files(&req.dir.join("eval"), &evaluation, &req.data)?;
+    let (trained, evaluation) = (saved.model, saved.evaluation.ok_or("no evaluation")?);
     let codes: DMatrix<f64> = trained.encode_dataset(&req.data)?.mu;
     Ok(Output::Run(Box::new(Run {
         id: req.id,

@@ -1,6 +1,5 @@
-//! The thesis' chapter 5 as one study: the main grid (PCA, Original, metrics 1–3 × d_z × seeds,
-//! simulated), the KL study (metric 3 × w_KL 1, 5, 10, 15), and a table that holds each of the
-//! thesis' findings against our numbers: reproduced yes, no or partly.
+//! The table that holds each of the thesis' findings against the study's numbers: reproduced
+//! yes, no or partly.
 //!
 //! Every verdict is computed from the results, never written by hand. Smoothness comparisons use
 //! the on-target means (paths whose decoded ends are within the goal tolerance of the recorded

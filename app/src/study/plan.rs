@@ -1,0 +1,174 @@
+//! The study as a request: its settings, the two sweeps they make, and the run that writes
+//! `grid/`, `kl/` and `report.md` into one folder.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::findings::{findings, findings_markdown, Finding};
+use crate::sweep::spec::{latent_sizes_text, parse_latent_sizes};
+use crate::sweep::{execute, read_results, ModelSpec, Shard, SweepError, SweepObserver, SweepSpec};
+
+/// The main grid's model columns.
+pub const GRID_MODELS: &str =
+    "pca,original,metric1-object-spread,metric2-closest-grasps,metric3-nearest-neighbour";
+/// The KL study's model column.
+pub const KL_MODEL: &str = "metric3-nearest-neighbour";
+
+/// Everything a study is run from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyPlan {
+    /// One dataset per hand (the bundled ones when empty).
+    pub data: Vec<PathBuf>,
+    /// The study folder.
+    pub out: PathBuf,
+    /// Training seeds of every CVAE cell.
+    pub seeds: Vec<u64>,
+    /// Latent sizes.
+    pub dzs: Vec<usize>,
+    /// The KL weights of the KL study.
+    pub kls: Vec<f64>,
+    /// Epoch cap per cell (the sweep's default when `None`).
+    pub epochs: Option<usize>,
+    /// Same-object test pairs per cell.
+    pub pairs: usize,
+    /// Cells run at once (the number of cores when `None`).
+    pub jobs: Option<usize>,
+    /// Extra plugin folders.
+    pub plugin_dirs: Vec<PathBuf>,
+    /// Run only this slice of each part's cells.
+    pub shard: Option<Shard>,
+}
+
+impl StudyPlan {
+    /// `synergy study --out OUT` with every other flag at its default.
+    pub fn new(out: PathBuf) -> Self {
+        Self {
+            data: Vec::new(),
+            out,
+            seeds: vec![0, 1, 2],
+            dzs: parse_latent_sizes("2..=9").unwrap_or_default(),
+            kls: vec![1.0, 5.0, 10.0, 15.0],
+            epochs: None,
+            pairs: 30,
+            jobs: None,
+            plugin_dirs: Vec::new(),
+            shard: None,
+        }
+    }
+
+    /// The datasets: those given, else both bundled ones, named relative to the current
+    /// folder when run from the repository (so the shipped results name `data/icub.csv`, not
+    /// this machine's absolute path).
+    pub fn datasets(&self) -> Vec<PathBuf> {
+        if !self.data.is_empty() {
+            return self.data.clone();
+        }
+        let cwd = std::env::current_dir().unwrap_or_default();
+        [
+            synergy_hands::HandKind::ICub,
+            synergy_hands::HandKind::Shadow,
+        ]
+        .into_iter()
+        .map(|h| {
+            let file = crate::dataset::bundled(h);
+            let file = std::fs::canonicalize(&file).unwrap_or(file);
+            file.strip_prefix(&cwd).map(PathBuf::from).unwrap_or(file)
+        })
+        .collect()
+    }
+
+    /// The settings both parts share, as a sweep request into `out`.
+    fn common(&self, out: PathBuf) -> SweepSpec {
+        let mut s = SweepSpec::new(self.datasets(), out);
+        s.seeds = self.seeds.clone();
+        s.dzs = self.dzs.clone();
+        s.eval.pairs = self.pairs;
+        if let Some(e) = self.epochs {
+            s.train.epochs = e;
+        }
+        if let Some(j) = self.jobs {
+            s.jobs = j;
+        }
+        s.plugin_dirs = self.plugin_dirs.clone();
+        s.shard = self.shard;
+        s
+    }
+
+    /// The main grid: every model column, simulated for Table 5.1.
+    pub fn grid(&self) -> SweepSpec {
+        let mut s = self.common(self.out.join("grid"));
+        s.models = GRID_MODELS.split(',').map(ModelSpec::parse).collect();
+        s.simulate = true;
+        s
+    }
+
+    /// The KL study: metric 3 at each KL weight.
+    pub fn kl_study(&self) -> SweepSpec {
+        let mut s = self.common(self.out.join("kl"));
+        s.models = vec![ModelSpec::parse(KL_MODEL)];
+        s.kls = self.kls.clone();
+        s
+    }
+}
+
+/// What a study run produced.
+#[derive(Debug, Clone)]
+pub struct StudyOutcome {
+    /// The findings table's rows.
+    pub findings: Vec<Finding>,
+    /// The findings as Markdown.
+    pub table: String,
+    /// Whether some cell failed (its error is in its part's results).
+    pub failed: bool,
+}
+
+/// Run both parts (each a resumable sweep) and write `report.md`; `observer` hears each
+/// part's cells, `on_part` names the part before it starts.
+pub fn run(
+    plan: &StudyPlan,
+    on_part: &dyn Fn(&str),
+    observer: &dyn SweepObserver,
+) -> Result<StudyOutcome, SweepError> {
+    let mut failed = false;
+    let mut times = Vec::new();
+    let parts = [("grid", plan.grid()), ("KL study", plan.kl_study())];
+    for (name, spec) in &parts {
+        on_part(name);
+        let t = Instant::now();
+        let results = execute(spec, observer)?;
+        failed |= results.iter().any(|r| r.error.is_some());
+        times.push((*name, t.elapsed().as_secs_f64()));
+    }
+    let grid = read_results(&parts[0].1.out).map_err(SweepError::Run)?;
+    let kl = read_results(&parts[1].1.out).map_err(SweepError::Run)?;
+    let found = findings(&grid, &kl);
+    let table = findings_markdown(&found);
+    let mut md = String::from("# Study: thesis chapter 5 on the bundled hands\n\n");
+    md.push_str(&format!(
+        "Made by `synergy study --out {}` (seeds {:?}, d_z {}, {} pairs per cell). The main grid — PCA, Original and metrics 1–3, simulated for Table 5.1 — is in [`grid/report.md`](grid/report.md) ({} cells); the KL study — metric 3 × w_KL {:?} — in [`kl/report.md`](kl/report.md) ({} cells). Compute time, summed over cells (one core each): grid {:.1} min, KL study {:.1} min; this invocation took {} (cells already done are reused).\n\n",
+        plan.out.display(),
+        plan.seeds,
+        latent_sizes_text(&plan.dzs),
+        plan.pairs,
+        grid.len(),
+        plan.kls,
+        kl.len(),
+        grid.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
+        kl.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
+        times
+            .iter()
+            .map(|(n, s)| format!("{n} {:.1} min", s / 60.0))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    md.push_str("## Findings\n\nEach verdict is computed from the results (`app/src/study/findings.rs`): smoothness compares on-target means over latent sizes and seeds, collapsed cells left out; success counts use the goal-aware criterion.\n\n");
+    md.push_str(&table);
+    let report = plan.out.join("report.md");
+    crate::dataset::write_atomically(&report, md.as_bytes())
+        .map_err(|e| SweepError::Run(format!("cannot write {}: {e}", report.display())))?;
+    Ok(StudyOutcome {
+        findings: found,
+        table,
+        failed,
+    })
+}

@@ -1,0 +1,389 @@
+//! A sweep as one typed request ([`SweepSpec`]): what `synergy sweep` takes, with its defaults,
+//! turned into a folder by [`execute`] (datasets read, metrics resolved, cells run, tables and
+//! report written). The CLI, the study and tests call the same function, so the same request
+//! gives the same folder whoever makes it.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use super::plan::{cells, planned_cells, ModelSpec, Shard, SweepPlan};
+use super::results::CellResult;
+use super::tables::write_tables;
+use crate::dataset::{Dataset, LoadOptions};
+use crate::eval::geodesic::GeodesicSettings;
+use crate::eval::paths::{Algorithm, EdgeCost, PathSettings};
+use crate::eval::EvalSettings;
+use crate::model::train::TrainConfig;
+use crate::model::{LossWeights, Metric};
+
+/// The defaults of `synergy sweep` (and so of the study), in one place for the CLI's flags
+/// and the library's requests.
+pub mod defaults {
+    /// Model columns.
+    pub const MODELS: &str =
+        "pca,original,metric1-object-spread,metric2-closest-grasps,metric3-nearest-neighbour";
+    /// Latent sizes.
+    pub const DZ: &str = "2..=9";
+    /// KL weight.
+    pub const KL: f64 = 0.001;
+    /// D_z and C_z weights of metric models.
+    pub const W_DZ: f64 = 1.0;
+    /// See [`W_DZ`].
+    pub const W_CZ: f64 = 1.0;
+    /// The epoch cap per cell.
+    pub const EPOCHS: usize = 4000;
+    /// Early-stop patience (epochs).
+    pub const EARLY_STOP: usize = 200;
+    /// Adam learning rate.
+    pub const LR: f64 = 3e-3;
+    /// Hidden widths.
+    pub const HIDDEN: &str = "64,64";
+    /// Same-object test pairs per cell.
+    pub const PAIRS: usize = 30;
+    /// Interpolation and geodesic points.
+    pub const STEPS: usize = 9;
+    /// A* neighbours.
+    pub const K: usize = 8;
+}
+
+/// Everything a sweep is run from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSpec {
+    /// One dataset file per hand.
+    pub data: Vec<PathBuf>,
+    /// How the datasets are read.
+    pub load: LoadOptions,
+    /// Model columns.
+    pub models: Vec<ModelSpec>,
+    /// Latent sizes.
+    pub dzs: Vec<usize>,
+    /// KL weights.
+    pub kls: Vec<f64>,
+    /// Training seeds of every CVAE cell.
+    pub seeds: Vec<u64>,
+    /// Training settings (d_z, seed and weights are set per cell).
+    pub train: TrainConfig,
+    /// D_z and C_z weights of metric models.
+    pub metric_weights: (f64, f64),
+    /// Evaluation settings.
+    pub eval: EvalSettings,
+    /// Cells run at once.
+    pub jobs: usize,
+    /// Replay interpolation and geodesic paths in MuJoCo.
+    pub simulate: bool,
+    /// Run only this slice of the cells.
+    pub shard: Option<Shard>,
+    /// Extra plugin folders.
+    pub plugin_dirs: Vec<PathBuf>,
+    /// `NAME=VALUE` parameters, given to every metric column that declares them.
+    pub metric_params: Vec<String>,
+    /// The sweep folder.
+    pub out: PathBuf,
+}
+
+impl SweepSpec {
+    /// `synergy sweep --data … --out OUT` with every other flag at its default.
+    pub fn new(data: Vec<PathBuf>, out: PathBuf) -> Self {
+        let train = TrainConfig {
+            dz: 2,
+            hidden: parse_list(defaults::HIDDEN),
+            epochs: defaults::EPOCHS,
+            lr: defaults::LR,
+            batch: None,
+            weights: LossWeights {
+                kl: defaults::KL,
+                dz: 0.0,
+                cz: 0.0,
+            },
+            seed: 0,
+            early_stop: Some(defaults::EARLY_STOP),
+            ..TrainConfig::default()
+        };
+        Self {
+            data,
+            load: LoadOptions::default(),
+            models: defaults::MODELS.split(',').map(ModelSpec::parse).collect(),
+            dzs: parse_latent_sizes(defaults::DZ).unwrap_or_default(),
+            kls: vec![defaults::KL],
+            seeds: vec![0],
+            train,
+            metric_weights: (defaults::W_DZ, defaults::W_CZ),
+            eval: EvalSettings {
+                pairs: defaults::PAIRS,
+                seed: 0,
+                algorithms: Algorithm::ALL.to_vec(),
+                paths: PathSettings {
+                    k: defaults::K,
+                    cost: EdgeCost::Distance,
+                    steps: defaults::STEPS,
+                    geodesic: GeodesicSettings::default(),
+                },
+                tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
+            },
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            simulate: false,
+            shard: None,
+            plugin_dirs: Vec::new(),
+            metric_params: Vec::new(),
+            out,
+        }
+    }
+}
+
+impl SweepSpec {
+    /// The plan of this request on its read datasets (in `data`'s order) and resolved
+    /// metrics; refuses training settings that cannot train.
+    pub fn plan<'a>(
+        &self,
+        datasets: &'a [(PathBuf, Dataset)],
+        metrics: BTreeMap<String, Box<dyn Metric>>,
+    ) -> Result<SweepPlan<'a>, String> {
+        let mut train = self.train.clone();
+        if let Some(&dz) = self.dzs.first() {
+            train.dz = dz;
+        }
+        if let Some(&kl) = self.kls.first() {
+            train.weights.kl = kl;
+        }
+        train.check()?;
+        Ok(SweepPlan {
+            datasets: datasets.iter().map(|(f, d)| (f.clone(), d)).collect(),
+            models: self.models.clone(),
+            dzs: self.dzs.clone(),
+            kls: self.kls.clone(),
+            seeds: self.seeds.clone(),
+            train,
+            metric_weights: self.metric_weights,
+            eval: self.eval.clone(),
+            metrics,
+            jobs: self.jobs,
+            simulate: self.simulate,
+            shard: self.shard,
+        })
+    }
+}
+
+fn parse_list(s: &str) -> Vec<usize> {
+    s.split(',').filter_map(|v| v.trim().parse().ok()).collect()
+}
+
+/// Latent sizes from `2..=9` (or `2..9`, also inclusive) or a list `2,3,5`.
+pub fn parse_latent_sizes(s: &str) -> Result<Vec<usize>, String> {
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("--dz '{s}': '{v}' is not a latent size"))
+    };
+    let list: Vec<usize> = if let Some((a, b)) = s.split_once("..") {
+        let (a, b) = (parse(a)?, parse(b.trim_start_matches('='))?);
+        (a..=b).collect()
+    } else {
+        s.split(',').map(parse).collect::<Result<_, _>>()?
+    };
+    if list.is_empty() || list.contains(&0) {
+        return Err(format!("--dz '{s}': expected latent sizes of at least 1"));
+    }
+    Ok(list)
+}
+
+/// Latent sizes as `a..=b` when they run without a gap, else a comma list.
+pub fn latent_sizes_text(dzs: &[usize]) -> String {
+    match (dzs.first(), dzs.last()) {
+        (Some(&a), Some(&b)) if dzs.len() > 1 && dzs.windows(2).all(|w| w[1] == w[0] + 1) => {
+            format!("{a}..={b}")
+        }
+        _ => dzs
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(","),
+    }
+}
+
+/// Why a sweep did not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// A dataset has problems (all of them, with file and line).
+    #[error("{0}")]
+    Dataset(String),
+    /// The request cannot be run as given (a metric, a parameter, a setting).
+    #[error("{0}")]
+    Request(String),
+    /// Running or writing the sweep failed.
+    #[error("{0}")]
+    Run(String),
+}
+
+/// What a sweep tells its caller as it goes.
+pub trait SweepObserver: Sync {
+    /// Something to say that does not stop the sweep (a shadowed plugin, a failed library).
+    fn note(&self, _text: &str) {}
+    /// The cells of `spec` are known: `planned` of `all` (a shard runs fewer).
+    fn start(&self, _spec: &SweepSpec, _planned: usize, _all: usize) {}
+    /// Cell `n` of `total` ended (`skipped`: it was already done).
+    fn cell(&self, _n: usize, _total: usize, _result: &CellResult, _skipped: bool) {}
+}
+
+/// An observer that hears nothing.
+pub struct Quiet;
+
+impl SweepObserver for Quiet {}
+
+/// The metric of each metric column: one plugin discovery for all, each metric given only the
+/// parameters it declares; a parameter no column takes is refused.
+fn resolve_metrics(
+    spec: &SweepSpec,
+    observer: &dyn SweepObserver,
+) -> Result<BTreeMap<String, Box<dyn Metric>>, SweepError> {
+    if let Some(bad) = spec.metric_params.iter().find(|p| !p.contains('=')) {
+        return Err(SweepError::Request(format!(
+            "--metric-param '{bad}': expected NAME=VALUE"
+        )));
+    }
+    let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
+    let mut taken = Vec::new();
+    let found = if spec
+        .models
+        .iter()
+        .any(|m| matches!(m, ModelSpec::Metric(_)))
+    {
+        crate::plugins::discover(&spec.plugin_dirs)
+    } else {
+        crate::plugins::Discovery::default()
+    };
+    for m in &spec.models {
+        if let ModelSpec::Metric(name) = m {
+            let resolved =
+                crate::plugins::metric_taking_declared(&found, name, &spec.metric_params).map_err(
+                    |e| {
+                        for w in &e.warnings {
+                            observer.note(w);
+                        }
+                        SweepError::Request(e.message)
+                    },
+                )?;
+            for note in &resolved.notes {
+                observer.note(note);
+            }
+            metrics.insert(name.clone(), resolved.metric);
+            taken.extend(resolved.taken);
+        }
+    }
+    if let Some(unused) = spec.metric_params.iter().find(|p| !taken.contains(p)) {
+        let columns: Vec<&str> = metrics.keys().map(String::as_str).collect();
+        return Err(SweepError::Request(format!(
+            "--metric-param '{unused}': no metric column takes it (metric columns: {})",
+            if columns.is_empty() {
+                "none".to_string()
+            } else {
+                columns.join(", ")
+            }
+        )));
+    }
+    Ok(metrics)
+}
+
+/// Run the sweep `spec` asks for into `spec.out`: every unfinished cell, then `results.csv`,
+/// `results.json`, the test pairs, the figure tables and `report.md` with its plots. Returns
+/// every planned cell's result in table order (failed cells carry their error).
+pub fn execute(
+    spec: &SweepSpec,
+    observer: &dyn SweepObserver,
+) -> Result<Vec<CellResult>, SweepError> {
+    let mut loaded: Vec<(PathBuf, Dataset)> = Vec::new();
+    for file in &spec.data {
+        let ds = crate::dataset::load(file, &spec.load)
+            .map_err(|e| SweepError::Dataset(e.to_string()))?;
+        loaded.push((file.clone(), ds));
+    }
+    let metrics = resolve_metrics(spec, observer)?;
+    let plan = spec.plan(&loaded, metrics).map_err(SweepError::Request)?;
+    observer.start(spec, planned_cells(&plan).len(), cells(&plan).len());
+    let results = super::run::run(&plan, &spec.out, &|n, total, r, skipped| {
+        observer.cell(n, total, r, skipped)
+    })
+    .map_err(SweepError::Run)?;
+    write_tables(&spec.out, &results, &plan).map_err(SweepError::Run)?;
+    super::report::write_report(&spec.out, &results).map_err(SweepError::Run)?;
+    Ok(results)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pinned before the code around it moved: the keys of the shipped study's PCA and
+    /// Original cells (`docs/results/study/grid/results.json`), computed from the study's
+    /// plan as the library makes it. A change here makes every earlier sweep cell stale.
+    #[test]
+    fn cell_keys_of_the_shipped_study_are_pinned() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut spec = crate::study::StudyPlan::new(PathBuf::from("study")).grid();
+        spec.data = vec![root.join("data/icub.csv")];
+        let loaded: Vec<(PathBuf, Dataset)> = spec
+            .data
+            .iter()
+            .map(|f| {
+                (
+                    f.clone(),
+                    crate::dataset::load(f, &spec.load).expect("bundled data"),
+                )
+            })
+            .collect();
+        let plan = spec.plan(&loaded, BTreeMap::new()).expect("a plan");
+        let key = |model: ModelSpec, dz: usize, seed: u64| {
+            let cell = super::super::plan::Cell {
+                hand: "icub".into(),
+                model,
+                dz,
+                kl: 0.001,
+                seed,
+            };
+            super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
+        };
+        assert_eq!(
+            key(ModelSpec::Pca, 2, 0),
+            "b7aab6ff3370ffa3b53112595962a7a699998509aa209e12357aa7eb25ee1d68"
+        );
+        assert_eq!(key(ModelSpec::Original, 2, 1)[..16], *"2dfce51fbb0e276f");
+        assert_eq!(key(ModelSpec::Original, 3, 0)[..16], *"f1c57b85936c2ebd");
+        // Negative control: another pair seed is another key.
+        let mut other = spec.clone();
+        other.eval.seed = 1;
+        let plan = other.plan(&loaded, BTreeMap::new()).expect("a plan");
+        let cell = super::super::plan::Cell {
+            hand: "icub".into(),
+            model: ModelSpec::Pca,
+            dz: 2,
+            kl: 0.001,
+            seed: 0,
+        };
+        assert_ne!(
+            super::super::plan::cell_key(&plan, &loaded[0].1, &cell)[..16],
+            *"b7aab6ff3370ffa3"
+        );
+    }
+
+    #[test]
+    fn latent_sizes_parse_and_print() {
+        assert_eq!(parse_latent_sizes("2..=4"), Ok(vec![2, 3, 4]));
+        assert_eq!(parse_latent_sizes("2..4"), Ok(vec![2, 3, 4]));
+        assert_eq!(parse_latent_sizes("3,5"), Ok(vec![3, 5]));
+        assert_eq!(
+            parse_latent_sizes("5..2"),
+            Err("--dz '5..2': expected latent sizes of at least 1".into())
+        );
+        assert_eq!(
+            parse_latent_sizes("0,3"),
+            Err("--dz '0,3': expected latent sizes of at least 1".into())
+        );
+        assert_eq!(
+            parse_latent_sizes("a"),
+            Err("--dz 'a': 'a' is not a latent size".into())
+        );
+        assert_eq!(latent_sizes_text(&[2, 3, 4, 5, 6, 7, 8, 9]), "2..=9");
+        assert_eq!(latent_sizes_text(&[3, 5]), "3,5");
+        assert_eq!(latent_sizes_text(&[3]), "3");
+    }
+}

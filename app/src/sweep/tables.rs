@@ -1,0 +1,97 @@
+//! The tables a sweep folder holds beside its cells: `results.csv`, `results.json`, each
+//! dataset's test pairs and every figure's CSV. Written by a sweep and by a merge of shards.
+
+use std::path::Path;
+
+use super::plan::{ModelSpec, SweepPlan};
+use super::report::figure_csv;
+use super::results::{results_csv, CellResult};
+use crate::eval::paths::Algorithm;
+
+/// Writes one named file of the folder.
+pub(crate) type Put<'a> = dyn Fn(String, String) -> Result<(), String> + 'a;
+
+/// A writer of files into `dir`, each written whole (temporary sibling and rename).
+pub(crate) fn writer(dir: &Path) -> impl Fn(String, String) -> Result<(), String> + '_ {
+    move |name: String, text: String| {
+        crate::dataset::write_atomically(&dir.join(&name), text.as_bytes())
+            .map_err(|e| format!("cannot write {name}: {e}"))
+    }
+}
+
+/// The hands of the results, and the KL weights of their CVAE cells, in first-seen order.
+pub fn hands_and_kls(results: &[CellResult]) -> (Vec<String>, Vec<f64>) {
+    let mut hands: Vec<String> = Vec::new();
+    let mut kls: Vec<f64> = Vec::new();
+    for r in results {
+        if !hands.contains(&r.cell.hand) {
+            hands.push(r.cell.hand.clone());
+        }
+        if r.cell.model != ModelSpec::Pca && !kls.contains(&r.cell.kl) {
+            kls.push(r.cell.kl);
+        }
+    }
+    (hands, kls)
+}
+
+/// `results.csv` and `results.json`.
+pub(crate) fn write_results(put: &Put<'_>, results: &[CellResult]) -> Result<(), String> {
+    put("results.csv".into(), results_csv(results))?;
+    put(
+        "results.json".into(),
+        serde_json::to_string_pretty(results).map_err(|e| e.to_string())?,
+    )
+}
+
+/// A hand's figure tables per KL weight: reconstruction and each algorithm's smoothness.
+pub(crate) fn write_figure_csvs(
+    put: &Put<'_>,
+    results: &[CellResult],
+    hand: &str,
+    kls: &[f64],
+) -> Result<(), String> {
+    for &kl in kls {
+        put(
+            format!("reconstruction_{hand}_kl{kl}.csv"),
+            figure_csv(results, hand, kl, &|r| r.reconstruction_mse_deg2),
+        )?;
+        for a in Algorithm::ALL {
+            let id = a.id().to_string();
+            put(
+                format!("smoothness_{hand}_{id}_kl{kl}.csv"),
+                figure_csv(results, hand, kl, &|r| r.smoothness_mean.get(&id).copied()),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Every table of a finished sweep of `plan` into `out`.
+pub(crate) fn write_tables(
+    out: &Path,
+    results: &[CellResult],
+    plan: &SweepPlan<'_>,
+) -> Result<(), String> {
+    let put = writer(out);
+    write_results(&put, results)?;
+    for (file, ds) in &plan.datasets {
+        let hand = ds.hand().id();
+        let mut pairs = format!(
+            "# test pairs of {} (seed {}), 0-based grasp indices\na,b,object\n",
+            file.display(),
+            plan.eval.seed
+        );
+        for (a, b) in
+            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed)
+        {
+            pairs.push_str(&format!("{a},{b},{}\n", ds.labels()[a].object));
+        }
+        // Named by the dataset, not the hand: two datasets of one hand have their own pairs.
+        let stem = file
+            .file_stem()
+            .map_or_else(|| hand.into(), |s| s.to_string_lossy());
+        put(format!("pairs_{stem}.csv"), pairs)?;
+        write_figure_csvs(&put, results, hand, &plan.kls)?;
+    }
+    Ok(())
+}
