@@ -14,6 +14,7 @@
 //! - [`plugins`]: the metric-plugin host (discovery, loading through the stable ABI);
 //! - [`log`]: the log file behind one-line messages;
 //! - [`regrasp`]: regrasps replayed in MuJoCo and rendered to PNG;
+//! - [`runs`]: the model and sweep folders under some roots, and exports beside them;
 //! - [`cli`]: the command line, a thin layer that parses arguments and prints results;
 //! - [`tui`]: the terminal workbench, screens over the same library calls.
 //!
@@ -30,6 +31,7 @@ pub mod model;
 pub mod plot;
 pub mod plugins;
 pub mod regrasp;
+pub mod runs;
 pub mod sequence;
 pub mod study;
 pub mod sweep;

@@ -514,3 +514,130 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
         stderr(&o)
     );
 }
+
+/// Every file under `root`, by path relative to it, with wall times zeroed: JSON `"seconds"`
+/// fields and the `seconds` column of `results.csv` are the only things two runs of one plan
+/// may differ in.
+fn folder_contents(root: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut std::collections::BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).expect("readable").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+                continue;
+            }
+            let name = p
+                .strip_prefix(root)
+                .expect("under root")
+                .to_string_lossy()
+                .into_owned();
+            let bytes = std::fs::read(&p).expect("readable");
+            let bytes = if name.ends_with(".json") {
+                let seconds = regex_lite_seconds(&String::from_utf8_lossy(&bytes));
+                seconds.into_bytes()
+            } else if name == "results.csv" {
+                let text = String::from_utf8_lossy(&bytes).into_owned();
+                let mut lines = text.lines();
+                let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+                let col = header
+                    .iter()
+                    .position(|h| *h == "seconds")
+                    .expect("seconds");
+                let mut out = header.join(",");
+                for l in lines {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f[col] = "0";
+                    out.push('\n');
+                    out.push_str(&f.join(","));
+                }
+                out.into_bytes()
+            } else {
+                bytes
+            };
+            out.insert(name, bytes);
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(root, root, &mut out);
+    out
+}
+
+/// `"seconds": <number>` → `"seconds": 0`.
+fn regex_lite_seconds(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("\"seconds\": ") {
+        let (head, tail) = rest.split_at(i + "\"seconds\": ".len());
+        out.push_str(head);
+        let end = tail
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+')))
+            .unwrap_or(tail.len());
+        out.push('0');
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// One home for a sweep's folder: `synergy sweep` and `synergy::sweep::execute` called from
+/// the library give the same files for the same plan (wall times aside), and a cell's model
+/// folder holds what `synergy train` writes (the model and its loss history).
+#[test]
+fn the_cli_and_the_library_write_the_same_sweep_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (cli_out, lib_out) = (dir.path().join("cli"), dir.path().join("lib"));
+    let data = fixture("icub.csv");
+    let out = synergy([
+        "sweep",
+        "--data",
+        s(&data),
+        "--models",
+        "pca,original",
+        "--dz",
+        "2,3",
+        "--epochs",
+        "30",
+        "--pairs",
+        "4",
+        "--jobs",
+        "2",
+        "--out",
+        s(&cli_out),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut spec = synergy::sweep::SweepSpec::new(vec![data.clone()], lib_out.clone());
+    spec.models = vec![
+        synergy::sweep::ModelSpec::Pca,
+        synergy::sweep::ModelSpec::Original,
+    ];
+    spec.dzs = vec![2, 3];
+    spec.train.epochs = 30;
+    spec.eval.pairs = 4;
+    spec.jobs = 2;
+    let results = synergy::sweep::execute(&spec, &synergy::sweep::spec::Quiet).expect("runs");
+    assert_eq!(results.len(), 4);
+    let (a, b) = (folder_contents(&cli_out), folder_contents(&lib_out));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the same files"
+    );
+    for (name, bytes) in &a {
+        assert!(bytes == &b[name], "{name} differs");
+    }
+    // The model folders hold the model and, for the CVAE, its loss history.
+    let cvae = cell_dir(&cli_out, "icub-original-dz2-kl0.001-s0").join("model");
+    for f in [
+        "manifest.json",
+        "weights.safetensors",
+        "loss.csv",
+        "loss.png",
+    ] {
+        assert!(cvae.join(f).is_file(), "{f} missing in {}", cvae.display());
+    }
+    // Negative control: another plan (another pair count) is another folder.
+    spec.eval.pairs = 5;
+    spec.out = dir.path().join("other");
+    synergy::sweep::execute(&spec, &synergy::sweep::spec::Quiet).expect("runs");
+    assert_ne!(folder_contents(&spec.out), a);
+}

@@ -35,12 +35,15 @@ pub struct ModelDecoder<'a> {
 
 impl Decoder for ModelDecoder<'_> {
     fn decode(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        self.model.decode_degrees(z, &vec![self.object; z.nrows()])
+        Ok(self
+            .model
+            .decode_degrees(z, &vec![self.object; z.nrows()])?)
     }
 
     fn pullback(&self, z: &DMatrix<f64>, upstream: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-        self.model
-            .decode_degrees_pullback(z, &vec![self.object; z.nrows()], upstream)
+        Ok(self
+            .model
+            .decode_degrees_pullback(z, &vec![self.object; z.nrows()], upstream)?)
     }
 }
 

@@ -137,46 +137,88 @@ fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// Why a trained model could not be used on some input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum UseError {
+    /// The manifest names a hand this build does not know.
+    #[error("{0}")]
+    UnknownHand(String),
+    /// The dataset is of another hand or joint order.
+    #[error("the model is for the {model_hand} hand ({model_joints} joints) but the dataset is {data_hand} ({data_joints} joints)")]
+    OtherHand {
+        /// The model's hand.
+        model_hand: String,
+        /// Its joint count.
+        model_joints: usize,
+        /// The dataset's hand.
+        data_hand: String,
+        /// Its joint count.
+        data_joints: usize,
+    },
+    /// A gradient with the wrong number of columns.
+    #[error("gradient has {found} columns, the hand {joints} joints")]
+    GradientColumns {
+        /// Columns given.
+        found: usize,
+        /// Joints of the hand.
+        joints: usize,
+    },
+    /// The model refused its input.
+    #[error(transparent)]
+    Model(#[from] super::ModelError),
+}
+
+/// Callers whose own errors are still text take this one as its message.
+impl From<UseError> for String {
+    fn from(e: UseError) -> Self {
+        e.to_string()
+    }
+}
+
 impl TrainedModel {
     /// The hand.
-    pub fn hand(&self) -> Result<HandKind, String> {
+    pub fn hand(&self) -> Result<HandKind, UseError> {
         self.manifest
             .hand
             .parse()
-            .map_err(|e: synergy_hands::UnknownHand| e.to_string())
+            .map_err(|e: synergy_hands::UnknownHand| UseError::UnknownHand(e.to_string()))
     }
 
     /// The training scale.
-    pub fn scaler(&self) -> Result<Scaler, String> {
+    pub fn scaler(&self) -> Result<Scaler, UseError> {
         Ok(Scaler::for_hand(self.hand()?.spec()))
     }
 
     /// Refuse a dataset of another hand or joint order.
-    pub fn check_dataset(&self, dataset: &Dataset) -> Result<(), String> {
+    pub fn check_dataset(&self, dataset: &Dataset) -> Result<(), UseError> {
         let joints: Vec<&str> = dataset.spec().joint_names().collect();
         if dataset.hand().id() != self.manifest.hand || joints != self.manifest.joints {
-            return Err(format!(
-                "the model is for the {} hand ({} joints) but the dataset is {} ({} joints)",
-                self.manifest.hand,
-                self.manifest.joints.len(),
-                dataset.hand().id(),
-                joints.len()
-            ));
+            return Err(UseError::OtherHand {
+                model_hand: self.manifest.hand.clone(),
+                model_joints: self.manifest.joints.len(),
+                data_hand: dataset.hand().id().to_string(),
+                data_joints: joints.len(),
+            });
         }
         Ok(())
     }
 
     /// Codes of every grasp of a dataset.
-    pub fn encode_dataset(&self, dataset: &Dataset) -> Result<Encoding, String> {
+    pub fn encode_dataset(&self, dataset: &Dataset) -> Result<Encoding, UseError> {
         self.check_dataset(dataset)?;
         let x = self.scaler()?.scale_dataset(dataset);
         let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
-        self.model.encode(&x, &objects).map_err(|e| e.to_string())
+        Ok(self.model.encode(&x, &objects)?)
     }
 
     /// Grasps in degrees (n × D) for codes (n × d_z) of `objects`.
-    pub fn decode_degrees(&self, z: &DMatrix<f64>, objects: &[u8]) -> Result<DMatrix<f64>, String> {
-        let unit = self.model.decode(z, objects).map_err(|e| e.to_string())?;
+    pub fn decode_degrees(
+        &self,
+        z: &DMatrix<f64>,
+        objects: &[u8],
+    ) -> Result<DMatrix<f64>, UseError> {
+        let unit = self.model.decode(z, objects)?;
         let scaler = self.scaler()?;
         Ok(DMatrix::from_fn(unit.nrows(), unit.ncols(), |i, j| {
             scaler.min_deg()[j] + unit[(i, j)] * scaler.span_deg()[j]
@@ -191,26 +233,23 @@ impl TrainedModel {
         z: &DMatrix<f64>,
         objects: &[u8],
         upstream: &DMatrix<f64>,
-    ) -> Result<DMatrix<f64>, String> {
+    ) -> Result<DMatrix<f64>, UseError> {
         let scaler = self.scaler()?;
         let span = scaler.span_deg();
         if upstream.ncols() != span.len() {
-            return Err(format!(
-                "gradient has {} columns, the hand {} joints",
-                upstream.ncols(),
-                span.len()
-            ));
+            return Err(UseError::GradientColumns {
+                found: upstream.ncols(),
+                joints: span.len(),
+            });
         }
         let unit = DMatrix::from_fn(upstream.nrows(), upstream.ncols(), |i, j| {
             upstream[(i, j)] * span[j]
         });
-        self.model
-            .decode_pullback(z, objects, &unit)
-            .map_err(|e| e.to_string())
+        Ok(self.model.decode_pullback(z, objects, &unit)?)
     }
 
     /// decode(μ(x, c), c) of every grasp, in degrees.
-    pub fn reconstruct_dataset(&self, dataset: &Dataset) -> Result<DMatrix<f64>, String> {
+    pub fn reconstruct_dataset(&self, dataset: &Dataset) -> Result<DMatrix<f64>, UseError> {
         let e = self.encode_dataset(dataset)?;
         let objects: Vec<u8> = dataset.labels().iter().map(|l| l.object).collect();
         self.decode_degrees(&e.mu, &objects)
@@ -401,6 +440,60 @@ mod tests {
     use crate::model::fit::{fit, ModelKind};
     use crate::model::train::StopHandle;
     use crate::model::Euclidean;
+
+    /// Each refusal of a model's use, with its message; the negative control is the same
+    /// call on fitting input.
+    #[test]
+    fn a_model_refuses_another_hand_and_a_gradient_of_the_wrong_width() {
+        let fixture = |name: &str| {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../tests/fixtures")
+                .join(name);
+            (
+                csv::read(&path, &LoadOptions::default()).expect("fixture"),
+                path,
+            )
+        };
+        let ((icub, file), (shadow, _)) = (fixture("icub.csv"), fixture("shadow.csv"));
+        let config = TrainConfig {
+            dz: 2,
+            ..TrainConfig::default()
+        };
+        let stop = StopHandle::default();
+        let model = fit(
+            &icub,
+            &file,
+            ModelKind::Pca,
+            &config,
+            &Euclidean,
+            false,
+            &mut |_| {},
+            &stop,
+        )
+        .expect("fits");
+        assert_eq!(model.check_dataset(&icub), Ok(()));
+        assert_eq!(
+            model.check_dataset(&shadow).map_err(|e| e.to_string()),
+            Err(format!(
+                "the model is for the icub hand (9 joints) but the dataset is shadow ({} joints)",
+                shadow.dof()
+            ))
+        );
+        let z = DMatrix::zeros(1, 2);
+        assert!(model
+            .decode_degrees_pullback(&z, &[1], &DMatrix::zeros(1, 9))
+            .is_ok());
+        assert_eq!(
+            model.decode_degrees_pullback(&z, &[1], &DMatrix::zeros(1, 4)),
+            Err(UseError::GradientColumns {
+                found: 4,
+                joints: 9
+            })
+        );
+        let mut renamed = model.clone();
+        renamed.manifest.hand = "robot".into();
+        assert!(matches!(renamed.hand(), Err(UseError::UnknownHand(_))));
+    }
 
     #[test]
     fn save_then_load_reconstructs_identically() {

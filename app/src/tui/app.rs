@@ -14,6 +14,7 @@ use ratatui::Frame;
 pub use super::action::{Action, KeyHelp, Work};
 use super::jobs::{Job, Kind, Message, Output};
 use super::keys::is_interrupt;
+use super::screen::Screen;
 use super::screens::{
     dataset::DatasetScreen, latent::LatentScreen, metrics::MetricsScreen, regrasp::RegraspScreen,
     results::ResultsScreen, train::TrainScreen,
@@ -280,14 +281,8 @@ impl App {
             _ => {}
         }
         let job = self.job.as_ref().map(|j| j.kind);
-        let action = match self.tab {
-            Tab::Dataset => self.dataset.handle_key(key, &mut self.wb),
-            Tab::Metrics => self.metrics.handle_key(key, &mut self.wb),
-            Tab::Train => self.train.handle_key(key, &mut self.wb, job),
-            Tab::Results => self.results.handle_key(key, &mut self.wb),
-            Tab::Latent => self.latent.handle_key(key, &mut self.wb),
-            Tab::Regrasp => self.regrasp.handle_key(key, &mut self.wb, job),
-        };
+        let (screen, wb, _) = self.current();
+        let action = screen.handle_key(key, wb, job);
         self.apply(action);
     }
 
@@ -318,14 +313,8 @@ impl App {
                 InputResult::Cancel => self.info("cancelled"),
                 InputResult::Submit => {
                     let value = input.submitted();
-                    let action = match self.tab {
-                        Tab::Dataset => self.dataset.on_prompt(id, &value, &mut self.wb),
-                        Tab::Metrics => self.metrics.on_prompt(id, &value, &mut self.wb),
-                        Tab::Train => self.train.on_prompt(id, &value, &mut self.wb),
-                        Tab::Results => self.results.on_prompt(id, &value, &mut self.wb),
-                        Tab::Latent => self.latent.on_prompt(id, &value, &mut self.wb),
-                        Tab::Regrasp => self.regrasp.on_prompt(id, &value, &mut self.wb),
-                    };
+                    let (screen, wb, _) = self.current();
+                    let action = screen.on_prompt(id, &value, wb);
                     // A refused value keeps the prompt open with the text, to be mended; the
                     // reason shows in the status line below it (Esc gives up).
                     if let Action::Error(e) = action {
@@ -516,15 +505,8 @@ impl App {
         .areas(area);
         self.draw_key_bar(f, key_bar);
         self.draw_tabs(f, tabs);
-        let job = self.job.as_ref();
-        match self.tab {
-            Tab::Dataset => self.dataset.draw(f, body, &self.wb),
-            Tab::Metrics => self.metrics.draw(f, body, &mut self.wb),
-            Tab::Train => self.train.draw(f, body, &self.wb, job),
-            Tab::Results => self.results.draw(f, body, &self.wb),
-            Tab::Latent => self.latent.draw(f, body, &self.wb),
-            Tab::Regrasp => self.regrasp.draw(f, body, &self.wb, job),
-        }
+        let (screen, wb, job) = self.current();
+        screen.draw(f, body, wb, job);
         self.draw_status(f, status);
         match &self.popup {
             None => {}
@@ -602,19 +584,26 @@ impl App {
     }
 
     /// The current screen's keys.
-    fn screen_keys(&self) -> KeyHelp {
-        match self.tab {
-            Tab::Dataset => DatasetScreen::KEYS,
-            Tab::Metrics => MetricsScreen::KEYS,
-            Tab::Train => TrainScreen::KEYS,
-            Tab::Results => ResultsScreen::KEYS,
-            Tab::Latent => LatentScreen::KEYS,
-            Tab::Regrasp => RegraspScreen::KEYS,
-        }
+    fn screen_keys(&mut self) -> KeyHelp {
+        self.current().0.keys()
+    }
+
+    /// The current tab's screen with the workbench and the running job: the one place the
+    /// app chooses a screen.
+    fn current(&mut self) -> (&mut dyn Screen, &mut Workbench, Option<&Job>) {
+        let screen: &mut dyn Screen = match self.tab {
+            Tab::Dataset => &mut self.dataset,
+            Tab::Metrics => &mut self.metrics,
+            Tab::Train => &mut self.train,
+            Tab::Results => &mut self.results,
+            Tab::Latent => &mut self.latent,
+            Tab::Regrasp => &mut self.regrasp,
+        };
+        (screen, &mut self.wb, self.job.as_ref())
     }
 
     /// The key bar: the screen's keys in a word or two each, as many as fit, then `? keys`.
-    fn draw_key_bar(&self, f: &mut Frame, area: Rect) {
+    fn draw_key_bar(&mut self, f: &mut Frame, area: Rect) {
         let width = usize::from(area.width);
         let end = "? all keys";
         let mut spans: Vec<Span> = Vec::new();
@@ -678,7 +667,7 @@ impl App {
         spans
     }
 
-    fn draw_help(&self, f: &mut Frame, area: Rect) {
+    fn draw_help(&mut self, f: &mut Frame, area: Rect) {
         let keys = self.screen_keys();
         let mut lines = vec![Line::from(format!("{} screen", self.tab.title()).bold())];
         let row =

@@ -68,15 +68,7 @@ pub struct Run {
     pub seconds: f64,
 }
 
-/// The N of a run folder named `run-N-…` (the folder is the run's identity).
-pub fn run_number(folder_name: &str) -> Option<usize> {
-    folder_name
-        .strip_prefix("run-")?
-        .split('-')
-        .next()?
-        .parse()
-        .ok()
-}
+pub use crate::runs::run_number;
 
 impl Run {
     /// The model column of the results tables: `pca`, `original` (no metric terms), or the

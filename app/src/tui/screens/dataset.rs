@@ -336,3 +336,32 @@ impl DatasetScreen {
         self.areas.set([objects, types, right, errs]);
     }
 }
+
+impl crate::tui::screen::Screen for DatasetScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
+    }
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        _job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        DatasetScreen::handle_key(self, key, wb)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        DatasetScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        _job: Option<&crate::tui::jobs::Job>,
+    ) {
+        DatasetScreen::draw(self, f, area, wb)
+    }
+}

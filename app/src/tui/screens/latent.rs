@@ -420,3 +420,32 @@ fn pick(wb: &mut Workbench, a: usize, b: usize) -> Action {
         Err(e) => Action::Error(e),
     }
 }
+
+impl crate::tui::screen::Screen for LatentScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
+    }
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        _job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        LatentScreen::handle_key(self, key, wb)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        LatentScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        _job: Option<&crate::tui::jobs::Job>,
+    ) {
+        LatentScreen::draw(self, f, area, wb)
+    }
+}

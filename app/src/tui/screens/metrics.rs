@@ -458,3 +458,32 @@ impl MetricsScreen {
         );
     }
 }
+
+impl crate::tui::screen::Screen for MetricsScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
+    }
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        _job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        MetricsScreen::handle_key(self, key, wb)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        MetricsScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        _job: Option<&crate::tui::jobs::Job>,
+    ) {
+        MetricsScreen::draw(self, f, area, wb)
+    }
+}

@@ -394,6 +394,35 @@ fn runs_of(values: impl Iterator<Item = usize>) -> String {
         .join(" ")
 }
 
+impl crate::tui::screen::Screen for RegraspScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
+    }
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        RegraspScreen::handle_key(self, key, wb, job)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        RegraspScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        job: Option<&crate::tui::jobs::Job>,
+    ) {
+        RegraspScreen::draw(self, f, area, wb, job)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::runs_of;

@@ -198,15 +198,7 @@ impl TrainScreen {
         };
         // One run number per output folder, never reused across sessions: after the highest
         // `run-N-…` already there (and this session's), so the number on screen is the folder's.
-        let taken = std::fs::read_dir(&wb.out_dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter_map(|e| crate::tui::workbench::run_number(&e.file_name().to_string_lossy()))
-            .chain(wb.runs.iter().map(|r| r.id))
-            .max()
-            .unwrap_or(0);
-        let id = taken + 1;
+        let id = crate::runs::next_run_number(&wb.out_dir, wb.runs.iter().map(|r| r.id));
         let dir = wb.out_dir.join(format!("run-{id}-{name}-dz{}", config.dz));
         let label = format!("training run {id} ({name}, d_z = {})", config.dz);
         self.series = Default::default();
@@ -441,5 +433,34 @@ impl TrainScreen {
                 .y_axis(Axis::default().bounds([lo, hi]).labels(ylabels)),
             area,
         );
+    }
+}
+
+impl crate::tui::screen::Screen for TrainScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
+    }
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        TrainScreen::handle_key(self, key, wb, job)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        TrainScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        job: Option<&crate::tui::jobs::Job>,
+    ) {
+        TrainScreen::draw(self, f, area, wb, job)
     }
 }

@@ -1,54 +1,30 @@
-//! The Results screen: reconstruction and smoothness of every run of the session and of an
-//! opened sweep, sortable by any column, with a chart of one column against d_z (a line per
-//! model and hand), and export to CSV.
+//! The Results screen's state, keys and prompts, and the layout it draws into.
 
 use std::path::{Path, PathBuf};
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::{Style, Stylize};
-use ratatui::symbols::Marker;
-use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Row, Table, TableState};
+use ratatui::style::Stylize;
+use ratatui::widgets::{Block, Row, Table, TableState};
 use ratatui::Frame;
 
-use crate::eval::paths::Algorithm;
 use crate::sweep::CellResult;
 use crate::tui::action::{Action, KeyHelp};
-use crate::tui::widgets::{
-    colour, draw_legend, highlight, short_model, short_path, split_for_legend,
-};
+use crate::tui::widgets::{highlight, short_path};
 use crate::tui::workbench::Workbench;
+
+use super::browser::{browse, Found};
+use super::columns::{text, value, ResultRow, COLUMNS, WIDTHS};
 
 const EXPORT: u8 = 0;
 const OPEN_SWEEP: u8 = 1;
 const FILTER: u8 = 2;
 const OPEN_RUN: u8 = 3;
 
-/// Column headers; from index 3 on, the columns are numbers that can be charted.
-const COLUMNS: [&str; 14] = [
-    "source",
-    "hand",
-    "model",
-    "d_z",
-    "w_KL",
-    "MSE°²",
-    "real-nb",
-    "latent-nb",
-    "A*",
-    "interp",
-    "geodesic",
-    "sim %",
-    "geo sim %",
-    "kept %",
-];
-const FIRST_VALUE: usize = 5;
-/// Each column's width: its longest header or value (`m3-nearest-neighbour`, `99.9 collapsed`).
-const WIDTHS: [usize; 14] = [6, 6, 20, 4, 6, 7, 8, 9, 7, 7, 8, 6, 9, 14];
-
 /// Results screen state.
 #[derive(Default)]
 pub struct ResultsScreen {
-    column: usize,
+    pub(super) column: usize,
     descending: bool,
     sorted_by: Option<usize>,
     table: TableState,
@@ -60,117 +36,6 @@ pub struct ResultsScreen {
     table_area: Rect,
     /// The run browser, when open (`b`): what it found, and the chosen entry.
     browser: Option<(Vec<Found>, usize)>,
-}
-
-/// A folder the run browser found.
-struct Found {
-    dir: PathBuf,
-    /// A model folder (`manifest.json`), else a sweep (`results.json`).
-    run: bool,
-    /// One line from its manifest or results.
-    summary: String,
-}
-
-/// Model and sweep folders directly under `roots` (and the roots themselves), newest first,
-/// each with a summary line read from its manifest or its results; unreadable ones say why.
-fn browse(roots: &[PathBuf]) -> Vec<Found> {
-    let mut dirs: Vec<(std::time::SystemTime, PathBuf)> = Vec::new();
-    for root in roots {
-        let children = std::fs::read_dir(root)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .map(|e| e.path());
-        for d in std::iter::once(root.clone()).chain(children) {
-            if d.join("manifest.json").is_file() || d.join("results.json").is_file() {
-                let when = std::fs::metadata(&d)
-                    .and_then(|m| m.modified())
-                    .unwrap_or(std::time::UNIX_EPOCH);
-                if !dirs.iter().any(|(_, x)| *x == d) {
-                    dirs.push((when, d));
-                }
-            }
-        }
-    }
-    dirs.sort_by(|a, b| b.0.cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
-    dirs.into_iter()
-        .map(|(_, dir)| {
-            let run = dir.join("manifest.json").is_file();
-            let summary = if run {
-                std::fs::read_to_string(dir.join("manifest.json"))
-                    .map_err(|e| e.to_string())
-                    .and_then(|t| {
-                        serde_json::from_str::<crate::model::checkpoint::Manifest>(&t)
-                            .map_err(|e| format!("not a model manifest: {e}"))
-                    })
-                    .map_or_else(
-                        |e| format!("unreadable: {e}"),
-                        |m| {
-                            let metric = m.metric.as_ref().map_or("", |r| r.name.as_str());
-                            format!(
-                                "{} {} d_z {} {} · MSE {:.2}°² · N {}",
-                                m.kind,
-                                m.hand,
-                                m.sizes.dz,
-                                short_model(metric),
-                                m.reconstruction_mse_deg2,
-                                m.dataset.n
-                            )
-                        },
-                    )
-            } else {
-                crate::sweep::read_results(&dir).map_or_else(
-                    |e| format!("unreadable: {e}"),
-                    |r| format!("sweep of {} cells", r.len()),
-                )
-            };
-            Found { dir, run, summary }
-        })
-        .collect()
-}
-
-/// One table row: where it came from and its numbers.
-struct ResultRow<'a> {
-    source: String,
-    /// The session run it shows (index into `Workbench::runs`), for sweep cells `None`.
-    run: Option<usize>,
-    cell: &'a CellResult,
-}
-
-fn value(r: &CellResult, column: usize) -> Option<f64> {
-    match column {
-        3 => Some(r.cell.dz as f64),
-        4 => Some(r.cell.kl),
-        5 => r.reconstruction_mse_deg2,
-        6..=10 => r
-            .smoothness_mean
-            .get(Algorithm::ALL[column - 6].id())
-            .copied(),
-        11 => r.simulation_success_pct,
-        12 => r
-            .geodesic_simulation
-            .as_ref()
-            .map(crate::sweep::SimulationTally::percent),
-        13 => r.variance_kept.map(|v| 100.0 * v),
-        _ => None,
-    }
-}
-
-fn text(r: &ResultRow<'_>, column: usize) -> String {
-    match column {
-        0 => r.source.clone(),
-        1 => r.cell.cell.hand.clone(),
-        2 => short_model(r.cell.cell.model.id()),
-        3 => r.cell.cell.dz.to_string(),
-        4 => r.cell.cell.kl.to_string(),
-        // The within-object variance decode(μ) keeps, and the collapse flag in words.
-        13 => match (value(r.cell, column), r.cell.collapsed) {
-            (Some(v), Some(true)) => format!("{v:.1} collapsed"),
-            (Some(v), _) => format!("{v:.1}"),
-            (None, _) => "—".into(),
-        },
-        _ => value(r.cell, column).map_or("—".into(), |v| format!("{v:.2}")),
-    }
 }
 
 impl ResultsScreen {
@@ -395,26 +260,22 @@ impl ResultsScreen {
                 for (r, line) in rows.iter().zip(lines) {
                     csv.push_str(&format!("{},{line}\n", r.source));
                 }
-                if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-                    if let Err(e) = std::fs::create_dir_all(parent) {
-                        return Action::Error(format!("cannot create {}: {e}", parent.display()));
-                    }
-                }
                 // Never overwrite: an existing file keeps its content and the export takes the
                 // next free name (`out-2.csv`, …), which the status line names.
-                let target = free_name(&path);
-                let note = if target == path {
-                    String::new()
-                } else {
-                    format!(" ({} exists and was kept)", path.display())
-                };
-                match crate::dataset::write_atomically(&target, csv.as_bytes()) {
-                    Ok(()) => Action::Info(format!(
-                        "wrote {} rows to {}{note}",
-                        rows.len(),
-                        target.display()
-                    )),
-                    Err(e) => Action::Error(format!("cannot write {}: {e}", target.display())),
+                match crate::runs::export_without_overwriting(&path, &csv) {
+                    Ok(target) => {
+                        let note = if target == path {
+                            String::new()
+                        } else {
+                            format!(" ({} exists and was kept)", path.display())
+                        };
+                        Action::Info(format!(
+                            "wrote {} rows to {}{note}",
+                            rows.len(),
+                            target.display()
+                        ))
+                    }
+                    Err(e) => Action::Error(e),
                 }
             }
             OPEN_RUN if value.trim().is_empty() => Action::Info("no folder given".into()),
@@ -587,215 +448,33 @@ impl ResultsScreen {
         self.draw_details(f, details, wb, selected);
         self.draw_chart(f, chart, &rows);
     }
-
-    /// The selected row in full: a run's statistics per algorithm, or a sweep cell's record.
-    fn draw_details(&self, f: &mut Frame, area: Rect, wb: &Workbench, row: Option<&ResultRow<'_>>) {
-        let block = Block::bordered();
-        let Some(row) = row else {
-            f.render_widget(
-                ratatui::widgets::Paragraph::new("j/k selects a row to see it in full")
-                    .dark_gray()
-                    .block(block.title(" Selected ")),
-                area,
-            );
-            return;
-        };
-        match row.run.map(|i| &wb.runs[i]) {
-            Some(run) => {
-                let ev = &run.evaluation;
-                let rows: Vec<Row> = ev
-                    .smoothness
-                    .iter()
-                    .map(|(alg, st)| {
-                        let u = ev.unreachable.get(alg).copied().unwrap_or(0);
-                        let mut cells = vec![alg.id().to_string()];
-                        match st {
-                            Some(st) => cells.extend(
-                                [st.mean, st.median, st.std, st.min, st.max]
-                                    .iter()
-                                    .map(|v| format!("{v:.2}")),
-                            ),
-                            None => cells.extend(std::iter::repeat_n("—".to_string(), 5)),
-                        }
-                        cells.push(u.to_string());
-                        Row::new(cells)
-                    })
-                    .collect();
-                f.render_widget(
-                    Table::new(
-                        rows,
-                        [
-                            Constraint::Length(17),
-                            Constraint::Length(6),
-                            Constraint::Length(6),
-                            Constraint::Length(6),
-                            Constraint::Length(6),
-                            Constraint::Length(6),
-                            Constraint::Length(4),
-                        ],
-                    )
-                    .header(
-                        Row::new(vec![
-                            "algorithm",
-                            "mean",
-                            "median",
-                            "std",
-                            "min",
-                            "max",
-                            "unr.",
-                        ])
-                        .bold(),
-                    )
-                    .block(block.title(format!(
-                        " {} · MSE {:.2}°² · {} ",
-                        row.source,
-                        ev.reconstruction.mse_deg2,
-                        short_path(&run.dir)
-                    ))),
-                    area,
-                );
-            }
-            None => {
-                let c = row.cell;
-                let mut lines = vec![ratatui::text::Line::from(format!(
-                    "cell {} · {:.1} s",
-                    c.cell.id(),
-                    c.seconds
-                ))];
-                if let Some(e) = &c.error {
-                    lines.push(ratatui::text::Line::from(
-                        format!("failed: {e}").light_red(),
-                    ));
-                }
-                for (alg, v) in &c.smoothness_mean {
-                    lines.push(ratatui::text::Line::from(format!("{alg:<18} mean {v:.2}°")));
-                }
-                if let Some(p) = c.simulation_success_pct {
-                    lines.push(ratatui::text::Line::from(format!(
-                        "simulated regrasps held: {p:.0}%"
-                    )));
-                }
-                f.render_widget(
-                    ratatui::widgets::Paragraph::new(lines).block(block.title(" Sweep cell ")),
-                    area,
-                );
-            }
-        }
-    }
-
-    fn draw_chart(&self, f: &mut Frame, area: Rect, rows: &[ResultRow<'_>]) {
-        let col = if self.column >= FIRST_VALUE {
-            self.column
-        } else {
-            FIRST_VALUE
-        };
-        // One series per (hand, model), points sorted by d_z.
-        let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-        for r in rows {
-            let Some(v) = value(r.cell, col) else {
-                continue;
-            };
-            let name = format!(
-                "{} {}",
-                r.cell.cell.hand,
-                short_model(r.cell.cell.model.id())
-            );
-            let point = (r.cell.cell.dz as f64, v);
-            match series.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, pts)) => pts.push(point),
-                None => series.push((name, vec![point])),
-            }
-        }
-        for (_, pts) in &mut series {
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        }
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (_, y) in series.iter().flat_map(|(_, p)| p) {
-            lo = lo.min(*y);
-            hi = hi.max(*y);
-        }
-        if !lo.is_finite() {
-            (lo, hi) = (0.0, 1.0);
-        }
-        let dzs = rows.iter().map(|r| r.cell.cell.dz);
-        let (dz_lo, dz_hi) = (
-            dzs.clone().min().unwrap_or(2).min(2),
-            dzs.max().unwrap_or(9).max(9),
-        );
-        let pad = ((hi - lo) * 0.05).max(1e-9);
-        // Errors, smoothness and rates are never negative: keep the axis from dipping below 0.
-        let (lo, hi) = (
-            if lo >= 0.0 {
-                (lo - pad).max(0.0)
-            } else {
-                lo - pad
-            },
-            hi + pad,
-        );
-        let entries: Vec<(String, ratatui::style::Color)> = series
-            .iter()
-            .enumerate()
-            .map(|(k, (name, _))| (name.clone(), colour(k)))
-            .collect();
-        let (area, legend) = split_for_legend(area, &entries, 30);
-        if let Some(l) = legend {
-            draw_legend(f, l, &entries, "━");
-        }
-        let datasets: Vec<Dataset> = series
-            .iter()
-            .enumerate()
-            .map(|(k, (_, pts))| {
-                Dataset::default()
-                    .marker(Marker::Braille)
-                    .graph_type(if pts.len() > 1 {
-                        GraphType::Line
-                    } else {
-                        GraphType::Scatter
-                    })
-                    .style(Style::default().fg(colour(k)))
-                    .data(pts)
-            })
-            .collect();
-        f.render_widget(
-            Chart::new(datasets)
-                .block(Block::bordered().title(format!(
-                    " {} against d_z (choose the column with h/l) ",
-                    COLUMNS[col]
-                )))
-                .x_axis(
-                    Axis::default()
-                        .bounds([dz_lo as f64 - 0.5, dz_hi as f64 + 0.5])
-                        .labels(if dz_hi - dz_lo <= 10 {
-                            (dz_lo..=dz_hi).map(|d| d.to_string()).collect::<Vec<_>>()
-                        } else {
-                            vec![dz_lo.to_string(), dz_hi.to_string()]
-                        }),
-                )
-                .y_axis(
-                    Axis::default()
-                        .bounds([lo, hi])
-                        .labels(vec![format!("{lo:.1}"), format!("{hi:.1}")]),
-                ),
-            area,
-        );
-    }
 }
 
-/// `path` if it is free, else the first free `stem-N.ext` beside it.
-fn free_name(path: &std::path::Path) -> PathBuf {
-    if !path.exists() {
-        return path.to_path_buf();
+impl crate::tui::screen::Screen for ResultsScreen {
+    fn keys(&self) -> KeyHelp {
+        Self::KEYS
     }
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    (2..)
-        .map(|k| path.with_file_name(format!("{stem}-{k}{ext}")))
-        .find(|p| !p.exists())
-        .unwrap_or_else(|| path.to_path_buf())
+
+    fn handle_key(
+        &mut self,
+        key: KeyEvent,
+        wb: &mut Workbench,
+        _job: Option<crate::tui::jobs::Kind>,
+    ) -> Action {
+        ResultsScreen::handle_key(self, key, wb)
+    }
+
+    fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
+        ResultsScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn draw(
+        &mut self,
+        f: &mut Frame,
+        area: Rect,
+        wb: &mut Workbench,
+        _job: Option<&crate::tui::jobs::Job>,
+    ) {
+        ResultsScreen::draw(self, f, area, wb)
+    }
 }

@@ -1,0 +1,89 @@
+//! From parsed arguments to a command's run, and from its outcome to the exit code.
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use super::args::{Cli, Command, ModelCommand};
+use super::{data, eval, hands, model, plugins, render, simulate, study, sweep, tui};
+
+/// What a finished command reports to `main`.
+pub(crate) enum Status {
+    /// It did its job.
+    Done,
+    /// It ran but found the input invalid or the job failed; the reasons are printed.
+    Failed,
+}
+
+/// The CLI's definition (clap), for documentation checks.
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
+}
+
+/// Parse the process arguments and run; the process' exit code.
+pub fn main() -> ExitCode {
+    // A plugin worker answers its request and exits; nothing else of the CLI runs.
+    let mut args = std::env::args_os().skip(1);
+    if args
+        .next()
+        .is_some_and(|a| a == crate::plugins::worker::WORKER_COMMAND)
+    {
+        return match args.next() {
+            Some(file) => crate::plugins::worker::serve(std::path::Path::new(&file)),
+            None => ExitCode::from(2),
+        };
+    }
+    let cli = Cli::parse();
+    crate::plugins::worker::set_timeout(std::time::Duration::from_secs_f64(cli.plugin_timeout));
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match run(cli, &mut out) {
+        Ok(Status::Done) => ExitCode::SUCCESS,
+        Ok(Status::Failed) => ExitCode::from(1),
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            let _ = out.flush();
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<std::io::Error>()
+        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+}
+
+fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let Some(command) = cli.command else {
+        return tui::run(tui::TuiArgs::default_interactive(), out);
+    };
+    match command {
+        Command::Tui(args) => tui::run(args, out),
+        Command::Data(cmd) => data::run(cmd, out),
+        Command::Hands(cmd) => hands::run(cmd, out),
+        Command::Train(args) => model::train(args, out),
+        Command::Encode(args) => model::encode(args, out),
+        Command::Decode(args) => model::decode(args, out),
+        Command::Reconstruct(args) => model::reconstruct(args, out),
+        Command::Model(ModelCommand::Info { dir, json }) => model::info(&dir, json, out),
+        Command::Plugins(cmd) => plugins::run(cmd, out),
+        Command::Eval(args) => eval::run(args, out),
+        Command::Sweep(args) => sweep::run(args, out),
+        Command::Study(args) => study::run(args, out),
+        Command::Render(args) => render::run(args, out),
+        Command::Report { dir, merge } => sweep::report(&dir, &merge, out),
+        Command::Simulate(args) => simulate::run(args, out),
+        Command::PluginWorker { file } => {
+            // Reached only through clap when arguments were odd; the fast path is in `main`.
+            Ok(
+                if crate::plugins::worker::serve(&file) == ExitCode::SUCCESS {
+                    Status::Done
+                } else {
+                    Status::Failed
+                },
+            )
+        }
+    }
+}
