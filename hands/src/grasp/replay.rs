@@ -1,0 +1,174 @@
+//! A regrasp replayed in a scene: from a recorded grasp through joint targets, with what each
+//! step observed.
+
+use std::sync::Arc;
+
+use mujoco_rs::prelude::{MjData, MjModel};
+
+use super::preshape::*;
+use super::scene::*;
+
+/// Object displacement that counts as dropped (metres).
+pub const DROP_M: f64 = 0.05;
+
+/// Simulation steps of settling per control step (0.2 s).
+pub const SETTLE_STEPS: usize = 100;
+
+/// One control step of a replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayStep {
+    /// Fewest fingers touching the object during the step.
+    pub min_fingers: usize,
+    /// Fingers touching it at the end of the step.
+    pub fingers: usize,
+    /// Object displacement from the start at the end of the step (metres).
+    pub drift: f64,
+    /// Deepest interpenetration of the object with the hand seen during the step (metres).
+    pub penetration: f64,
+    /// Whether MuJoCo found the physics diverging during the step and reset the state
+    /// (its bad-acceleration warning): the step's other numbers then measure nothing.
+    pub unstable: bool,
+}
+
+/// Everything a replay observed; [`crate::judge::judge`] decides whether it succeeded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    /// One record per control step (target).
+    pub steps: Vec<ReplayStep>,
+    /// The object's recorded pose the replay started from (palm frame).
+    pub start_pose: [f64; 7],
+    /// The hand's executed posture at the end, after the final hold test (dataset joints,
+    /// degrees).
+    pub end_posture: Vec<f64>,
+    /// The object's pose after the last step, before the final hold test (palm frame).
+    pub end_pose: [f64; 7],
+    /// The hold test run from the final state, squeezing the last target.
+    pub hold: Hold,
+}
+
+impl GraspScene {
+    /// Replay a regrasp: start from a recorded grasp (posture and object pose), then drive the
+    /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
+    /// with the object's weight pulling it down (-z) throughout.
+    pub fn replay(&mut self, start: &[f64], pose: &[f64; 7], targets: &[Vec<f64>]) -> Replay {
+        self.replay_observed(start, pose, targets, &mut |_| {})
+    }
+
+    /// [`GraspScene::replay`], rendering a frame at the start and after every control step.
+    pub fn replay_frames(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        renderer: &mut crate::render::Renderer,
+    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
+        self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| {})
+    }
+
+    /// [`GraspScene::replay_frames`], calling `on_frame(done, total)` after every frame so
+    /// that a long render can show its progress (`total` is `targets.len() + 1`).
+    pub fn replay_frames_with_progress(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        renderer: &mut crate::render::Renderer,
+        on_frame: &mut dyn FnMut(usize, usize),
+    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
+        let mut frames = Vec::new();
+        let mut failure = None;
+        let total = targets.len() + 1;
+        let replay = self.replay_observed(start, pose, targets, &mut |data| {
+            match renderer.render_data(data) {
+                Ok(f) => frames.push(f),
+                Err(e) => failure = Some(e),
+            }
+            on_frame(frames.len(), total);
+        });
+        match failure {
+            Some(e) => Err(e),
+            None => Ok((replay, frames)),
+        }
+    }
+
+    /// The posture the hand settles in when it holds the recorded grasp (`degrees`, object at
+    /// `pose`) as a replay ends: re-simulated with the squeeze rule, then through the hold test
+    /// ([`GraspScene::resimulate`]). Joints the object does not block close past the recorded
+    /// angle, so this, not the recorded grasp, is what a replay that reached the grasp ends in.
+    pub fn held_posture(&mut self, degrees: &[f64], pose: &[f64; 7]) -> Vec<f64> {
+        self.resimulate(degrees, pose);
+        self.posture()
+    }
+
+    /// How many times MuJoCo has reset this state for diverging accelerations
+    /// (`mjWARN_BADQACC`) since the last reset of the data.
+    pub(super) fn instability_resets(&self) -> i32 {
+        self.data.ffi().warning[mujoco_rs::mujoco_c::mjtWarning::mjWARN_BADQACC as usize].number
+    }
+
+    /// Deepest interpenetration of the object with anything (metres, 0 when none).
+    pub(super) fn object_penetration(&self) -> f64 {
+        let bodyid = self.model.geom_bodyid();
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| {
+                bodyid[c.geom[0] as usize] as usize == self.object_body
+                    || bodyid[c.geom[1] as usize] as usize == self.object_body
+            })
+            .map(|c| -c.dist)
+            .fold(0.0, f64::max)
+    }
+
+    pub(super) fn replay_observed(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>),
+    ) -> Replay {
+        self.set_state(start, pose);
+        self.set_targets(&squeeze_targets(self.hand, start));
+        self.step(50);
+        let origin = self.object_pos();
+        let weight = self.mass * 9.81;
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
+        observe(&mut self.data);
+        let mut steps = Vec::with_capacity(targets.len());
+        for t in targets {
+            self.set_targets(&squeeze_targets(self.hand, t));
+            let mut min_fingers = usize::MAX;
+            let mut penetration: f64 = 0.0;
+            let resets = self.instability_resets();
+            for _ in 0..SETTLE_STEPS / 10 {
+                self.step(10);
+                min_fingers = min_fingers.min(self.finger_contacts());
+                penetration = penetration.max(self.object_penetration());
+            }
+            let p = self.object_pos();
+            let drift = ((p[0] - origin[0]).powi(2)
+                + (p[1] - origin[1]).powi(2)
+                + (p[2] - origin[2]).powi(2))
+            .sqrt();
+            steps.push(ReplayStep {
+                min_fingers,
+                fingers: self.finger_contacts(),
+                drift,
+                penetration,
+                unstable: self.instability_resets() > resets,
+            });
+            observe(&mut self.data);
+        }
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
+        let end_pose = self.object_pose();
+        let hold = self.hold_test();
+        let end_posture = self.posture();
+        Replay {
+            steps,
+            start_pose: *pose,
+            end_posture,
+            end_pose,
+            hold,
+        }
+    }
+}

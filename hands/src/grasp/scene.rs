@@ -1,0 +1,454 @@
+//! A compiled hand + object scene ([`GraspScene`]), its state, its hold test and its frames.
+
+use std::sync::Arc;
+
+use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+
+use crate::catalogue::Object;
+use crate::mjcf::{scene_with_object, Quality};
+use crate::spec::HandKind;
+
+use super::preshape::*;
+
+/// A compiled hand + object scene with the ids the tests need.
+pub struct GraspScene {
+    pub(super) hand: HandKind,
+    pub(super) object_id: u8,
+    pub(super) model: Arc<MjModel>,
+    pub(super) data: MjData<Arc<MjModel>>,
+    pub(super) object_body: usize,
+    pub(super) object_qpos: usize,
+    pub(super) object_qvel: usize,
+    pub(super) mass: f64,
+    pub(super) centre: [f64; 3],
+    pub(super) palm: [f64; 3],
+    /// Joint qpos address of each physical hand joint, by name order of the hand's joints.
+    pub(super) joint_adr: Vec<(&'static str, usize)>,
+    /// Actuator index per dataset joint; none where a joint follows another (the Shadow
+    /// hand's distal joints, coupled by tendon).
+    pub(super) actuators: Vec<Option<usize>>,
+    /// Actuators held at 0 (the Shadow hand's wrist and little-finger metacarpal).
+    pub(super) held: Vec<usize>,
+    pub(super) finger_bodies: Vec<(usize, usize)>,
+}
+
+/// The outcome of a hold test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hold {
+    /// Fingers touching the object at the end.
+    pub fingers: usize,
+    /// Largest object displacement from the start of the test (metres).
+    pub drift: f64,
+}
+
+impl Hold {
+    /// Whether the object counts as held.
+    pub fn held(&self) -> bool {
+        self.fingers >= 2 && self.drift < MAX_DRIFT_M
+    }
+}
+
+impl GraspScene {
+    /// The scene of `hand` with catalogue object `object`, at the rendering quality the
+    /// simulations use ([`Quality::Fast`]; physics does not depend on it).
+    pub fn new(hand: HandKind, object: &Object) -> Result<Self, String> {
+        Self::with_quality(hand, object, Quality::Fast)
+    }
+
+    /// [`GraspScene::new`] with the scene's rendering quality chosen, for frames.
+    pub fn with_quality(hand: HandKind, object: &Object, quality: Quality) -> Result<Self, String> {
+        let (geom, _, mass) = object_geom(object, hand);
+        let [r, g, b] = object.colour();
+        // The contact softness of MuJoCo Menagerie's hands, so grasps hold without jitter: our
+        // iCub scene gives it to every geom by default; on the Shadow model, whose files we
+        // leave as published, the object brings it (solmix makes its values win the mix).
+        let softness = match hand {
+            HandKind::Shadow => r#" solref="0.005 1" solimp="0.5 0.99 0.0001" solmix="1000""#,
+            HandKind::ICub => "",
+        };
+        let body = format!(
+            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"{softness}/></body>"#
+        );
+        let xml = scene_with_object(hand, quality, &body).map_err(|e| e.to_string())?;
+        let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("{e:?}"))?);
+        let data = MjData::new(Arc::clone(&model));
+        let id = |t: MjtObjBase, n: &str| {
+            model
+                .name_to_id(t, n)
+                .ok_or_else(|| format!("no {n} in the scene"))
+        };
+        let object_body = id(MjtObjBase::mjOBJ_BODY, "object")?;
+        let oj = id(MjtObjBase::mjOBJ_JOINT, "object")?;
+        let object_qpos = model.jnt_qposadr()[oj] as usize;
+        let object_qvel = model.jnt_dofadr()[oj] as usize;
+        let names: Vec<&'static str> = match hand {
+            HandKind::Shadow => crate::openai_shadow::JOINTS
+                .iter()
+                .map(|m| m.model_joint)
+                .chain(crate::openai_shadow::HELD)
+                .collect(),
+            HandKind::ICub => crate::icub::COUPLED_JOINTS
+                .iter()
+                .filter(|j| j.axis.is_some())
+                .map(|j| j.name)
+                .collect(),
+        };
+        let mut joint_adr = Vec::new();
+        for n in names {
+            joint_adr.push((
+                n,
+                model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, n)?] as usize,
+            ));
+        }
+        let mut actuators = Vec::new();
+        let mut held = Vec::new();
+        match hand {
+            HandKind::Shadow => {
+                for m in &crate::openai_shadow::JOINTS {
+                    actuators.push(model.name_to_id(
+                        MjtObjBase::mjOBJ_ACTUATOR,
+                        &crate::openai_shadow::actuator_name(m.model_joint),
+                    ));
+                }
+                for h in crate::openai_shadow::HELD {
+                    held.push(id(
+                        MjtObjBase::mjOBJ_ACTUATOR,
+                        &crate::openai_shadow::actuator_name(h),
+                    )?);
+                }
+            }
+            HandKind::ICub => {
+                for n in hand.spec().joint_names() {
+                    actuators.push(Some(id(MjtObjBase::mjOBJ_ACTUATOR, n)?));
+                }
+            }
+        }
+        // Each finger's bodies (for counting finger contacts): body id → finger index.
+        let mut finger_bodies = Vec::new();
+        let prefixes: &[&str] = match hand {
+            HandKind::Shadow => &[
+                "robot0:ff",
+                "robot0:mf",
+                "robot0:rf",
+                "robot0:lf",
+                "robot0:th",
+            ],
+            HandKind::ICub => &["thumb", "index", "middle", "ring", "little"],
+        };
+        for b in 0..model.ffi().nbody as usize {
+            let Some(name) = body_name(&model, b) else {
+                continue;
+            };
+            let lower = name.to_ascii_lowercase();
+            if let Some(f) = prefixes
+                .iter()
+                .position(|p| lower.starts_with(&p.to_ascii_lowercase()))
+            {
+                finger_bodies.push((b, f));
+            }
+        }
+        let (centre, palm) = placement(hand);
+        Ok(Self {
+            hand,
+            object_id: object.id,
+            model,
+            data,
+            object_body,
+            object_qpos,
+            object_qvel,
+            mass,
+            centre,
+            palm,
+            joint_adr,
+            actuators,
+            held,
+            finger_bodies,
+        })
+    }
+
+    /// The catalogue id of the scene's object.
+    pub fn object_id(&self) -> u8 {
+        self.object_id
+    }
+
+    pub(super) fn object_pos(&self) -> [f64; 3] {
+        let q = self.data.qpos();
+        [
+            q[self.object_qpos],
+            q[self.object_qpos + 1],
+            q[self.object_qpos + 2],
+        ]
+    }
+
+    /// Put the hand at `degrees` (dataset joints) with the object at `pose` (palm frame:
+    /// position, then unit quaternion w x y z), everything at rest.
+    pub fn set_state(&mut self, degrees: &[f64], pose: &[f64; 7]) {
+        self.data.reset();
+        let joints = self.physical_radians(degrees);
+        for (k, (_, adr)) in self.joint_adr.iter().enumerate() {
+            self.data.qpos_mut()[*adr] = joints[k];
+        }
+        let a = self.object_qpos;
+        let q = &mut self.data.qpos_mut()[a..a + 7];
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = if i < 3 {
+                self.palm[i] + pose[i]
+            } else {
+                pose[i]
+            };
+        }
+        self.set_targets(degrees);
+        self.data.forward();
+    }
+
+    /// Dataset joints → physical joint angles in `joint_adr` order (radians).
+    pub(super) fn physical_radians(&self, degrees: &[f64]) -> Vec<f64> {
+        match self.hand {
+            HandKind::Shadow => shadow_model_radians(degrees),
+            HandKind::ICub => crate::icub::moving_joint_angles(degrees)
+                .into_iter()
+                .map(|(_, a)| a.to_radians())
+                .collect(),
+        }
+    }
+
+    /// Actuator targets for dataset joints (degrees). iCub actuators drive leader joints: the
+    /// axis value goes through the coupling's gain.
+    pub(super) fn set_targets(&mut self, degrees: &[f64]) {
+        let targets: Vec<f64> = match self.hand {
+            // Onto the model's coupling and ranges; the distal joints have no actuator.
+            HandKind::Shadow => shadow_model_radians(degrees),
+            HandKind::ICub => {
+                let gains = [1.0 / 3.0, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0 / 3.0];
+                let offsets = [-20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+                (0..9)
+                    .map(|i| (gains[i] * degrees[i] + offsets[i]).to_radians())
+                    .collect()
+            }
+        };
+        for (k, a) in self.actuators.clone().into_iter().enumerate() {
+            if let Some(a) = a {
+                self.data.ctrl_mut()[a] = targets[k];
+            }
+        }
+        for a in self.held.clone() {
+            self.data.ctrl_mut()[a] = 0.0;
+        }
+    }
+
+    /// The hand's current posture as dataset joints (degrees, clamped to the ranges).
+    pub fn posture(&self) -> Vec<f64> {
+        let q = |name: &str| -> f64 {
+            self.joint_adr
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(0.0, |(_, a)| self.data.qpos()[*a].to_degrees())
+        };
+        let raw: Vec<f64> = match self.hand {
+            HandKind::Shadow => crate::openai_shadow::from_model(|name| Some(q(name).to_radians()))
+                .expect("every mapped joint is in the scene"),
+            HandKind::ICub => vec![
+                3.0 * (20.0 + q("index_0")),
+                q("thumb_0"),
+                q("thumb_1"),
+                q("thumb_2") + q("thumb_3"),
+                q("index_1"),
+                q("index_2") + q("index_3"),
+                q("middle_1"),
+                q("middle_2") + q("middle_3"),
+                q("ring_1") + q("ring_2") + q("ring_3"),
+            ],
+        };
+        raw.iter()
+            .zip(self.hand.spec().joints)
+            .map(|(v, j)| v.clamp(j.min_deg, j.max_deg))
+            .collect()
+    }
+
+    /// The object's pose in the palm frame (position, quaternion w x y z).
+    pub fn object_pose(&self) -> [f64; 7] {
+        let q = self.data.qpos();
+        let a = self.object_qpos;
+        [
+            q[a] - self.palm[0],
+            q[a + 1] - self.palm[1],
+            q[a + 2] - self.palm[2],
+            q[a + 3],
+            q[a + 4],
+            q[a + 5],
+            q[a + 6],
+        ]
+    }
+
+    /// Distinct fingers touching the object.
+    pub fn finger_contacts(&self) -> usize {
+        let mut fingers = [false; 5];
+        let bodyid = self.model.geom_bodyid();
+        for c in self.data.contact() {
+            let (b1, b2) = (
+                bodyid[c.geom[0] as usize] as usize,
+                bodyid[c.geom[1] as usize] as usize,
+            );
+            let other = if b1 == self.object_body {
+                b2
+            } else if b2 == self.object_body {
+                b1
+            } else {
+                continue;
+            };
+            if let Some((_, f)) = self.finger_bodies.iter().find(|(b, _)| *b == other) {
+                fingers[*f] = true;
+            }
+        }
+        fingers.iter().filter(|f| **f).count()
+    }
+
+    pub(super) fn step(&mut self, n: usize) {
+        for _ in 0..n {
+            self.data.step();
+        }
+    }
+
+    /// The hold test from the current state.
+    pub fn hold_test(&mut self) -> Hold {
+        let start = self.object_pos();
+        let weight = self.mass * 9.81;
+        let mut drift: f64 = 0.0;
+        for dir in [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ] {
+            let b = self.object_body;
+            self.data.xfrc_applied_mut()[b] = [
+                dir[0] * weight,
+                dir[1] * weight,
+                dir[2] * weight,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            for _ in 0..5 {
+                self.step(25);
+                let p = self.object_pos();
+                drift = drift.max(
+                    ((p[0] - start[0]).powi(2)
+                        + (p[1] - start[1]).powi(2)
+                        + (p[2] - start[2]).powi(2))
+                    .sqrt(),
+                );
+            }
+        }
+        self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
+        self.step(25);
+        Hold {
+            fingers: self.finger_contacts(),
+            drift,
+        }
+    }
+
+    /// One attempt: close from the open to the closed pre-shape around the object placed at
+    /// `offset` (metres, from the placement point) with orientation `quat`; then the hold test.
+    /// The recorded posture and pose, or `None`.
+    pub(super) fn attempt(
+        &mut self,
+        closed: &[f64],
+        offset: [f64; 3],
+        quat: [f64; 4],
+        half_depth: f64,
+    ) -> Option<(Vec<f64>, [f64; 7])> {
+        let spec = self.hand.spec();
+        let deg = |fr: &[f64]| -> Vec<f64> {
+            fr.iter()
+                .zip(spec.joints)
+                .map(|(f, j)| j.min_deg + f * j.span_deg())
+                .collect()
+        };
+        let open = deg(&open_preshape(self.hand, closed));
+        let closed = deg(closed);
+        let mut pose = [0.0; 7];
+        for (i, p) in pose.iter_mut().take(3).enumerate() {
+            *p = self.centre[i] - self.palm[i] + offset[i];
+        }
+        pose[1] -= half_depth + 0.004;
+        pose[3..].copy_from_slice(&quat);
+        self.set_state(&open, &pose);
+        // Close over 0.4 s with the object pinned, then let it settle free for 0.2 s.
+        let pinned: Vec<f64> = self.data.qpos()[self.object_qpos..self.object_qpos + 7].to_vec();
+        for k in 1..=200 {
+            let t = k as f64 / 200.0;
+            let target: Vec<f64> = open
+                .iter()
+                .zip(&closed)
+                .map(|(o, c)| o + t.min(1.0) * (c - o))
+                .collect();
+            self.set_targets(&target);
+            self.data.step();
+            self.data.qpos_mut()[self.object_qpos..self.object_qpos + 7].copy_from_slice(&pinned);
+            for v in &mut self.data.qvel_mut()[self.object_qvel..self.object_qvel + 6] {
+                *v = 0.0;
+            }
+        }
+        self.step(100);
+        if self.finger_contacts() < 2 {
+            return None;
+        }
+        let posture = self.posture();
+        let pose = self.object_pose();
+        // Keep it only if it also holds when re-simulated from the recorded state alone.
+        self.set_state(&posture, &pose);
+        self.set_targets(&squeeze_targets(self.hand, &posture));
+        self.step(50);
+        self.hold_test().held().then_some((posture, pose))
+    }
+
+    /// Re-simulate a recorded grasp (posture, pose) with the squeeze rule and run the hold test.
+    pub fn resimulate(&mut self, posture: &[f64], pose: &[f64; 7]) -> Hold {
+        self.set_state(posture, pose);
+        self.set_targets(&squeeze_targets(self.hand, posture));
+        self.step(50);
+        self.hold_test()
+    }
+}
+
+impl GraspScene {
+    /// A renderer for this scene.
+    pub fn renderer(
+        &self,
+        width: u32,
+        height: u32,
+    ) -> Result<crate::render::Renderer, crate::render::RenderError> {
+        crate::render::Renderer::for_model(&self.model, width, height)
+    }
+
+    /// Render the current state (hand and object).
+    pub fn frame(
+        &mut self,
+        r: &mut crate::render::Renderer,
+    ) -> Result<crate::render::Frame, crate::render::RenderError> {
+        r.render_data(&mut self.data)
+    }
+}
+
+/// A Shadow dataset posture as the model's joint angles (radians) in
+/// [`crate::openai_shadow::JOINTS`] order, then the held joints.
+pub(super) fn shadow_model_radians(degrees: &[f64]) -> Vec<f64> {
+    crate::openai_shadow::to_model(degrees)
+        .map(|m| m.joints.into_iter().map(|(_, r)| r).collect())
+        .expect("a Shadow posture has the hand's 21 angles (checked where it is read)")
+}
+
+pub(super) fn body_name(model: &MjModel, id: usize) -> Option<String> {
+    let adr = *model.name_bodyadr().get(id)? as usize;
+    let names = model.names();
+    let bytes: Vec<u8> = names[adr..]
+        .iter()
+        .take_while(|c| **c != 0)
+        .map(|c| *c as u8)
+        .collect();
+    String::from_utf8(bytes).ok()
+}
