@@ -457,7 +457,7 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
     let o = synergy(["report", s(&merged), "--merge", s(&a), s(&b), s(&b)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("4 cells from 3 shard folder(s) merged"),
+        stderr(&o).contains("4 of the plan's 4 cells from 3 shard folder(s) merged"),
         "{}",
         stderr(&o)
     );
@@ -502,7 +502,7 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("cannot read the sweep results"),
+        stderr(&o).contains("cannot read the sweep's plan"),
         "{}",
         stderr(&o)
     );
@@ -516,8 +516,8 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
 }
 
 /// Every file under `root`, by path relative to it, with wall times zeroed: JSON `"seconds"`
-/// fields and the `seconds` column of `results.csv` are the only things two runs of one plan
-/// may differ in.
+/// fields (and the file records that hash them) and the `seconds` column of `results.csv`
+/// are the only things two runs of one plan may differ in.
 fn folder_contents(root: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
     fn walk(root: &Path, dir: &Path, out: &mut std::collections::BTreeMap<String, Vec<u8>>) {
         for e in std::fs::read_dir(dir).expect("readable").flatten() {
@@ -533,8 +533,9 @@ fn folder_contents(root: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
                 .into_owned();
             let bytes = std::fs::read(&p).expect("readable");
             let bytes = if name.ends_with(".json") {
-                let seconds = regex_lite_seconds(&String::from_utf8_lossy(&bytes));
-                seconds.into_bytes()
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).expect("JSON");
+                without_wall_times(&mut v);
+                serde_json::to_vec(&v).expect("JSON")
             } else if name == "results.csv" {
                 let text = String::from_utf8_lossy(&bytes).into_owned();
                 let mut lines = text.lines();
@@ -562,21 +563,23 @@ fn folder_contents(root: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
     out
 }
 
-/// `"seconds": <number>` → `"seconds": 0`.
-fn regex_lite_seconds(text: &str) -> String {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(i) = rest.find("\"seconds\": ") {
-        let (head, tail) = rest.split_at(i + "\"seconds\": ".len());
-        out.push_str(head);
-        let end = tail
-            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+')))
-            .unwrap_or(tail.len());
-        out.push('0');
-        rest = &tail[end..];
+/// Wall times zeroed (`seconds`), and a cell's records of its files dropped: they hash
+/// files that hold wall times.
+fn without_wall_times(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.remove("files");
+            for (k, x) in m.iter_mut() {
+                if k == "seconds" {
+                    *x = serde_json::json!(0);
+                } else {
+                    without_wall_times(x);
+                }
+            }
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(without_wall_times),
+        _ => {}
     }
-    out.push_str(rest);
-    out
 }
 
 /// One home for a sweep's folder: `synergy sweep` and `synergy::sweep::execute` called from
@@ -640,4 +643,205 @@ fn the_cli_and_the_library_write_the_same_sweep_folder() {
     spec.out = dir.path().join("other");
     synergy::sweep::execute(&spec, &synergy::sweep::spec::Quiet).expect("runs");
     assert_ne!(folder_contents(&spec.out), a);
+}
+
+/// A small sweep of the iCub fixture into `out` with extra flags (20 epochs unless they say
+/// otherwise); its stderr.
+fn small_sweep(out: &Path, extra: &[&str]) -> String {
+    let icub = fixture("icub.csv");
+    let mut args = vec![
+        "sweep",
+        "--data",
+        s(&icub),
+        "--models",
+        "pca,original",
+        "--dz",
+        "2",
+        "--pairs",
+        "4",
+        "--jobs",
+        "1",
+        "--out",
+        s(out),
+    ];
+    if !extra.contains(&"--epochs") {
+        args.extend(["--epochs", "20"]);
+    }
+    args.extend_from_slice(extra);
+    let o = synergy(args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    stderr(&o)
+}
+
+/// `report --merge` merges only slices of one plan: a slice of another command line, a missing
+/// slice, a cell with two different results and a crafted name are refused, each named; a
+/// partial merge is allowed on request and says so in its report.
+#[test]
+fn a_merge_checks_what_it_merges() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |n: &str| dir.path().join(n);
+    small_sweep(&p("s1"), &["--shard", "1/2"]);
+    small_sweep(&p("s2"), &["--shard", "2/2"]);
+    small_sweep(&p("s2-epochs"), &["--shard", "2/2", "--epochs", "21"]);
+    let merge = |into: &str, shards: &[&str], extra: &[&str]| {
+        let mut args = vec![
+            "report".to_string(),
+            s(&p(into)).to_string(),
+            "--merge".into(),
+        ];
+        args.extend(shards.iter().map(|x| s(&p(x)).to_string()));
+        args.extend(extra.iter().map(|x| x.to_string()));
+        synergy(args)
+    };
+    // Negative control: the two slices of one plan merge.
+    let o = merge("whole", &["s1", "s2"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!std::fs::read_to_string(p("whole/report.md"))
+        .expect("report")
+        .contains("Partial merge"));
+    // Another command line: refused, naming the setting.
+    let o = merge("m1", &["s1", "s2-epochs"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is a slice of another sweep"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).contains("train.epochs: 20 → 21"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!p("m1").exists(), "nothing written");
+    // A missing slice: refused, naming it; with --allow-partial, merged and said.
+    let o = merge("m2", &["s1"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 of the plan's 2 cells are missing: shard(s) 2/2 not given"),
+        "{}",
+        stderr(&o)
+    );
+    let o = merge("m2", &["s1"], &["--allow-partial"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("partial merge: 1 cells missing"),
+        "{}",
+        stderr(&o)
+    );
+    let report = std::fs::read_to_string(p("m2/report.md")).expect("report");
+    assert!(
+        report.contains("Partial merge: 1 of the plan's 2 cells are missing"),
+        "{report}"
+    );
+    // One cell, two results: refused.
+    let results = p("s2/results.json");
+    let text = std::fs::read_to_string(&results).expect("results");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    v[0]["reconstruction_mse_deg2"] = serde_json::json!(1.0);
+    std::fs::create_dir_all(p("s2-copy")).expect("mkdir");
+    std::fs::copy(p("s2/plan.json"), p("s2-copy/plan.json")).expect("copy");
+    std::fs::write(p("s2-copy/results.json"), v.to_string()).expect("write");
+    let o = merge("m3", &["s1", "s2", "s2-copy"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("has different results in"),
+        "{}",
+        stderr(&o)
+    );
+    // A crafted hand name that would write outside the merge folder: refused.
+    v[0]["cell"]["hand"] = serde_json::json!("x/../../../esc");
+    std::fs::write(p("s2-copy/results.json"), v.to_string()).expect("write");
+    let o = merge("m4", &["s1", "s2-copy"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is not a plain file name"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("esc").exists() && !p("m4").exists());
+}
+
+/// A finished cell is reused only while its files are as it recorded them: truncated weights
+/// make it run again (and say so); untouched, it is "already done".
+#[test]
+fn a_damaged_cell_is_run_again() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("sweep");
+    small_sweep(&out, &[]);
+    let again = small_sweep(&out, &[]);
+    assert_eq!(again.matches("already done").count(), 2, "{again}");
+    let weights = cell_dir(&out, "icub-original-dz2-kl0.001-s0").join("model/weights.safetensors");
+    let len = std::fs::metadata(&weights).expect("weights").len();
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&weights)
+        .expect("open");
+    f.set_len(len / 2).expect("truncate");
+    let third = small_sweep(&out, &[]);
+    assert!(
+        third.contains(&format!(
+            "icub-original-dz2-kl0.001-s0 was finished, but model/weights.safetensors has {} bytes, {len} were recorded: running it again",
+            len / 2
+        )),
+        "{third}"
+    );
+    assert_eq!(third.matches("already done").count(), 1, "{third}");
+    assert_eq!(std::fs::metadata(&weights).expect("weights").len(), len);
+}
+
+/// A plugin library rebuilt in place (another file) makes its metric's cells run again, and
+/// only those: the cell key holds the library's content hash.
+#[test]
+fn a_rebuilt_plugin_makes_its_cells_stale() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plugins = dir.path().join("plugins");
+    std::fs::create_dir_all(&plugins).expect("mkdir");
+    let lib = plugins.join(
+        synergy_tests::shipped_plugin("metric3_nearest_neighbour")
+            .file_name()
+            .expect("a file"),
+    );
+    std::fs::copy(
+        synergy_tests::shipped_plugin("metric3_nearest_neighbour"),
+        &lib,
+    )
+    .expect("copy");
+    let out = dir.path().join("sweep");
+    let run = || {
+        let icub = fixture("icub.csv");
+        let o = synergy([
+            "sweep",
+            "--data",
+            s(&icub),
+            "--models",
+            "pca,metric3-nearest-neighbour",
+            "--dz",
+            "2",
+            "--epochs",
+            "20",
+            "--pairs",
+            "4",
+            "--jobs",
+            "1",
+            "--plugins",
+            s(&plugins),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        stderr(&o)
+    };
+    run();
+    // Negative control: the same library, both cells reused.
+    assert_eq!(run().matches("already done").count(), 2);
+    // "Rebuilt": the same code, another file (a byte appended past the ELF's end still loads).
+    let mut bytes = std::fs::read(&lib).expect("read");
+    bytes.push(0);
+    std::fs::write(&lib, bytes).expect("write");
+    let third = run();
+    assert_eq!(third.matches("already done").count(), 1, "{third}");
+    assert!(
+        third.contains("pca d_z=2 kl=0.001 seed 0: already done"),
+        "{third}"
+    );
 }

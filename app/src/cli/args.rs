@@ -82,6 +82,10 @@ pub(super) enum Command {
         /// Shard folders of one sweep (`synergy sweep --shard K/N`) to join into DIR first.
         #[arg(long, value_name = "SHARD_DIR", num_args = 1..)]
         merge: Vec<PathBuf>,
+        /// With --merge: join the shards given even when slices or cells are missing; the
+        /// report names them (without it, a merge refuses an incomplete set).
+        #[arg(long, requires = "merge")]
+        allow_partial: bool,
     },
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]

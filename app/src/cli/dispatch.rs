@@ -73,7 +73,16 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Sweep(args) => sweep::run(args, out),
         Command::Study(args) => study::run(args, out),
         Command::Render(args) => render::run(args, out),
-        Command::Report { dir, merge } => sweep::report(&dir, &merge, out),
+        Command::Report {
+            dir,
+            merge,
+            allow_partial,
+        } => sweep::report(
+            &dir,
+            &merge,
+            crate::sweep::MergeOptions { allow_partial },
+            out,
+        ),
         Command::Simulate(args) => simulate::run(args, out),
         Command::PluginWorker { file } => {
             // Reached only through clap when arguments were odd; the fast path is in `main`.

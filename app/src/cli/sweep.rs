@@ -178,6 +178,13 @@ impl SweepObserver for Progress {
         eprintln!("{text}");
     }
 
+    fn redo(&self, cell: &sweep::Cell, what: &str) {
+        eprintln!(
+            "note: {} was finished, but {what}: running it again",
+            cell.id()
+        );
+    }
+
     fn start(&self, spec: &SweepSpec, planned: usize, all: usize) {
         match spec.shard {
             Some(s) => eprintln!(
@@ -274,16 +281,25 @@ pub(super) fn run(args: SweepArgs, out: &mut dyn Write) -> anyhow::Result<Status
 pub(super) fn report(
     dir: &std::path::Path,
     merge: &[std::path::PathBuf],
+    options: sweep::MergeOptions,
     out: &mut dyn Write,
 ) -> anyhow::Result<Status> {
     if !merge.is_empty() {
-        let m = sweep::merge_shards(dir, merge).map_err(anyhow::Error::msg)?;
+        let m = sweep::merge_shards(dir, merge, options).map_err(anyhow::Error::msg)?;
         eprintln!(
-            "report: {} cells from {} shard folder(s) merged into {}",
+            "report: {} of the plan's {} cells from {} shard folder(s) merged into {}",
             m.cells,
+            m.planned,
             m.shards,
             dir.display()
         );
+        if !m.missing.is_empty() {
+            eprintln!(
+                "warning: partial merge: {} cells missing (the report lists them): {}",
+                m.missing.len(),
+                m.missing.join(", ")
+            );
+        }
     }
     let results = sweep::read_results(dir).map_err(anyhow::Error::msg)?;
     print_tables(&results, out)?;

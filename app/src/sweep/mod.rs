@@ -21,8 +21,11 @@ pub mod run;
 pub mod spec;
 pub mod tables;
 
-pub use merge::{merge_shards, Merged};
-pub use plan::{cell_folder, cell_key, cells, planned_cells, Cell, ModelSpec, Shard, SweepPlan};
+pub use merge::{merge_shards, read_plan, MergeOptions, Merged};
+pub use plan::{
+    cell_folder, cell_key, cells, plan_record, planned_cells, Cell, ModelSpec, PlanRecord, Shard,
+    SweepPlan, NUMERICS_VERSION, PLAN_FILE,
+};
 pub use report::{figure_cells, figure_csv, figure_series, grid_of, write_report};
 pub use results::{
     finished, over_seeds, read_results, results_csv, CellResult, OverSeeds, SimulationTally,

@@ -111,7 +111,7 @@ pub struct SweepPlan<'a> {
 
 /// Slice `index` (1-based) of `count`: the cells at table positions `index − 1`, `index − 1 +
 /// count`, …, so the slices are disjoint, cover the table, and each takes every model and d_z.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// Which slice, 1..=count.
     pub index: usize,
@@ -187,10 +187,19 @@ pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
     out
 }
 
+/// What the program computes for a cell, as a version: bump it with every change that can
+/// move a number a cell records (training, evaluation, simulation, the judge) or the form of
+/// its files, so that no sweep reuses a cell an older build computed. Part of every cell key.
+///
+/// History: 1 was the package version `0.1.0`, unchanged for the project's first 160
+/// commits; 2 adds the metric library's content hash to the key.
+pub const NUMERICS_VERSION: u32 = 2;
+
 /// The key of a cell in a plan: the SHA-256 (hex) of everything that determines its result
 /// (the cell, the dataset's content, every training and evaluation setting, the metric's
-/// name, version and parameters, whether it simulates, the code version). A cell's folder
-/// carries the key's first 12 digits, so a changed setting or dataset never reuses a result.
+/// name, version, parameters and library file's content hash, whether it simulates, and
+/// [`NUMERICS_VERSION`]). A cell's folder carries the key's first 12 digits, so a changed
+/// setting, dataset, plugin build or program never reuses a result.
 pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
     use sha2::Digest as _;
     let mut train = plan.train.clone();
@@ -200,7 +209,7 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
         ModelSpec::Metric(name) => plan
             .metrics
             .get(name)
-            .map(|m| serde_json::json!([m.name(), m.version(), m.params()])),
+            .map(|m| serde_json::json!([m.name(), m.version(), m.params(), m.source_sha256()])),
         _ => None,
     };
     // PCA depends on no training setting.
@@ -213,7 +222,7 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
         "eval": plan.eval,
         "simulate": plan.simulate,
         "metric": metric,
-        "code": env!("CARGO_PKG_VERSION"),
+        "numerics": NUMERICS_VERSION,
     });
     sha2::Sha256::digest(what.to_string().as_bytes())
         .iter()
@@ -224,4 +233,132 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
 /// A cell's folder name: its id and the start of its key.
 pub fn cell_folder(cell: &Cell, key: &str) -> String {
     format!("{}-{}", cell.id(), &key[..12.min(key.len())])
+}
+
+/// The file a sweep folder records its plan in.
+pub const PLAN_FILE: &str = "plan.json";
+
+/// A cell of a recorded plan.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlannedCell {
+    /// Its id (folder name without the key).
+    pub id: String,
+    /// Its key.
+    pub key: String,
+}
+
+/// A sweep's plan as its folder records it: the settings every cell depends on, their key,
+/// the slice this folder ran, and every cell of the whole plan, so that shards can be checked
+/// against each other and a merge can name what is missing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRecord {
+    /// The record's format.
+    pub format: u32,
+    /// Datasets (file stem, hand, content hash), columns, grid, training, evaluation,
+    /// simulation, metrics (name, version, parameters, library hash), numerics version.
+    pub settings: serde_json::Value,
+    /// SHA-256 of `settings`: two folders of one sweep have the same.
+    pub plan_key: String,
+    /// The slice this folder ran (`None`: all of it).
+    pub shard: Option<Shard>,
+    /// Every cell of the whole plan, in table order.
+    pub cells: Vec<PlannedCell>,
+    /// Cells of the plan a partial merge did not have.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing: Vec<String>,
+}
+
+/// The record of `plan`.
+pub fn plan_record(plan: &SweepPlan<'_>) -> PlanRecord {
+    use sha2::Digest as _;
+    let datasets: Vec<serde_json::Value> = plan
+        .datasets
+        .iter()
+        .map(|(file, ds)| {
+            serde_json::json!({
+                "stem": file.file_stem().map(|s| s.to_string_lossy().into_owned()),
+                "hand": ds.hand().id(),
+                "sha256": ds.content_hash(),
+            })
+        })
+        .collect();
+    let metrics: BTreeMap<&String, serde_json::Value> = plan
+        .metrics
+        .iter()
+        .map(|(k, m)| {
+            (
+                k,
+                serde_json::json!([m.name(), m.version(), m.params(), m.source_sha256()]),
+            )
+        })
+        .collect();
+    let settings = serde_json::json!({
+        "datasets": datasets,
+        "models": plan.models.iter().map(ModelSpec::id).collect::<Vec<_>>(),
+        "dzs": plan.dzs,
+        "kls": plan.kls,
+        "seeds": plan.seeds,
+        "train": plan.train,
+        "metric_weights": plan.metric_weights,
+        "eval": plan.eval,
+        "simulate": plan.simulate,
+        "metrics": metrics,
+        "numerics": NUMERICS_VERSION,
+    });
+    let plan_key = sha2::Sha256::digest(settings.to_string().as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let cells = cells(plan)
+        .into_iter()
+        .map(|(k, cell)| PlannedCell {
+            id: cell.id(),
+            key: cell_key(plan, plan.datasets[k].1, &cell),
+        })
+        .collect();
+    PlanRecord {
+        format: 1,
+        settings,
+        plan_key,
+        shard: plan.shard,
+        cells,
+        missing: Vec::new(),
+    }
+}
+
+/// The settings where two plan records differ, as `path: a → b` lines (at most `limit`).
+pub fn settings_differences(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    limit: usize,
+) -> Vec<String> {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        match (a, b) {
+            (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                for k in keys {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    let null = serde_json::Value::Null;
+                    walk(
+                        &p,
+                        x.get(k).unwrap_or(&null),
+                        y.get(k).unwrap_or(&null),
+                        out,
+                    );
+                }
+            }
+            _ if a != b => out.push(format!("{path}: {a} → {b}")),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", a, b, &mut out);
+    out.truncate(limit);
+    out
 }

@@ -166,6 +166,17 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     }
     let failed: Vec<&CellResult> = results.iter().filter(|r| r.error.is_some()).collect();
     let mut md = String::from("# Sweep report\n\n");
+    // A partial merge says what it lacks before anything is read from it.
+    if let Ok(plan) = super::merge::read_plan(out) {
+        if !plan.missing.is_empty() {
+            md.push_str(&format!(
+                "**Partial merge: {} of the plan's {} cells are missing** (merged with `--allow-partial`): {}. Every table and figure below is over the cells present only.\n\n",
+                plan.missing.len(),
+                plan.cells.len(),
+                plan.missing.join(", ")
+            ));
+        }
+    }
     md.push_str(&format!(
         "{} cells, {} failed. Reconstruction error is the MSE in degrees² over the dataset; smoothness is the mean accumulated smoothness (degrees) over the evaluated pairs.\n\n",
         results.len(),
@@ -272,6 +283,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     series: &series,
                     log_y: false,
                 };
+                super::tables::check_file_name(&png)?;
                 let plotted =
                     crate::plot::line_plot(&out.join(&png), &chart, PLOT_SIZE.0, PLOT_SIZE.1);
                 md.push_str(&format!(
@@ -314,6 +326,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                     series: &series,
                     log_y: false,
                 };
+                super::tables::check_file_name(&png)?;
                 let plotted =
                     crate::plot::line_plot(&out.join(&png), &chart, PLOT_SIZE.0, PLOT_SIZE.1);
                 md.push_str(&figure_image(&png, &what, &series, plotted));

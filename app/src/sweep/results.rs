@@ -131,6 +131,68 @@ pub struct CellResult {
     pub metric_projection: Option<String>,
     /// Seconds the cell took.
     pub seconds: f64,
+    /// Every file the finished cell wrote (path relative to its folder): checked before the
+    /// cell is reused, so a truncated or edited file makes the cell run again. Kept in
+    /// `cell.json` only, not in the sweep's `results.json`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub files: BTreeMap<String, FileRecord>,
+}
+
+/// A file's size and content hash.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileRecord {
+    /// Size in bytes.
+    pub bytes: u64,
+    /// SHA-256, hex.
+    pub sha256: String,
+}
+
+impl FileRecord {
+    /// The record of the file at `path`.
+    pub fn of(path: &Path) -> std::io::Result<Self> {
+        use sha2::Digest as _;
+        let data = std::fs::read(path)?;
+        Ok(Self {
+            bytes: data.len() as u64,
+            sha256: sha2::Sha256::digest(&data)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+        })
+    }
+}
+
+/// Every file under a finished cell's folder but [`CELL_FILE`] and hidden ones (temporaries,
+/// locks), by path relative to it.
+pub fn record_files(dir: &Path) -> Result<BTreeMap<String, FileRecord>, String> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, FileRecord>) -> Result<(), String> {
+        let entries =
+            std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+        for e in entries {
+            let e = e.map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            let path = e.path();
+            if name.starts_with('.') || (dir == root && name == CELL_FILE) {
+                continue;
+            }
+            if path.is_dir() {
+                walk(root, &path, out)?;
+            } else {
+                let rel = path
+                    .strip_prefix(root)
+                    .map_err(|e| e.to_string())?
+                    .to_string_lossy()
+                    .into_owned();
+                let record = FileRecord::of(&path)
+                    .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                out.insert(rel, record);
+            }
+        }
+        Ok(())
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out)?;
+    Ok(out)
 }
 
 impl CellResult {
@@ -159,6 +221,7 @@ impl CellResult {
             converged: None,
             metric_projection: None,
             seconds: 0.0,
+            files: BTreeMap::new(),
         }
     }
 }
@@ -184,12 +247,44 @@ impl SimulationTally {
 /// The file that marks a cell finished.
 pub const CELL_FILE: &str = "cell.json";
 
-/// A finished cell's result, if its folder has one that succeeded under `key`.
-pub fn finished(dir: &Path, key: &str) -> Option<CellResult> {
-    let text = std::fs::read_to_string(dir.join(CELL_FILE)).ok()?;
-    serde_json::from_str::<CellResult>(&text)
-        .ok()
-        .filter(|r| r.error.is_none() && r.key == key)
+/// Why a cell's folder cannot be reused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum NotFinished {
+    /// Nothing is recorded there (a new cell, or one killed before its end).
+    Absent,
+    /// It failed, was computed under another key, or its record is unreadable.
+    Stale,
+    /// It finished, but a file it wrote is missing or changed: what is wrong.
+    Damaged(String),
+}
+
+/// A finished cell's result, if its folder has one that succeeded under `key` and every file
+/// it recorded is there with its recorded size and hash.
+pub fn finished(dir: &Path, key: &str) -> Result<CellResult, NotFinished> {
+    let text = std::fs::read_to_string(dir.join(CELL_FILE)).map_err(|_| NotFinished::Absent)?;
+    let r = serde_json::from_str::<CellResult>(&text).map_err(|_| NotFinished::Stale)?;
+    if r.error.is_some() || r.key != key || r.files.is_empty() {
+        return Err(NotFinished::Stale);
+    }
+    for (name, want) in &r.files {
+        let path = dir.join(name);
+        match FileRecord::of(&path) {
+            Ok(got) if got == *want => {}
+            Ok(got) if got.bytes != want.bytes => {
+                return Err(NotFinished::Damaged(format!(
+                    "{name} has {} bytes, {} were recorded",
+                    got.bytes, want.bytes
+                )))
+            }
+            Ok(_) => {
+                return Err(NotFinished::Damaged(format!(
+                    "{name} changed since the cell recorded it"
+                )))
+            }
+            Err(e) => return Err(NotFinished::Damaged(format!("{name}: {e}"))),
+        }
+    }
+    Ok(r)
 }
 
 /// The results a sweep folder holds (its `results.json`).

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use super::plan::{cell_folder, cell_key, planned_cells, Cell, ModelSpec, SweepPlan};
-use super::results::{finished, CellResult, SimulationTally, CELL_FILE};
+use super::results::{finished, record_files, CellResult, NotFinished, SimulationTally, CELL_FILE};
 use crate::dataset::Dataset;
 use crate::eval::evaluate;
 use crate::eval::paths::Algorithm;
@@ -159,15 +159,18 @@ fn run_cell(
             .as_ref()
             .and_then(|m| m.projection.clone()),
         seconds: started.elapsed().as_secs_f64(),
+        files: BTreeMap::new(),
     })
 }
 
 /// Run every unfinished cell of the plan into `out/cells/<id>/`; `on_cell` hears about each
-/// cell as it ends (index, total, result, skipped). Returns every cell's result in order.
+/// cell as it ends (index, total, result, skipped), `on_redo` of a finished cell run again
+/// because a file it wrote is missing or changed. Returns every cell's result in order.
 pub fn run(
     plan: &SweepPlan<'_>,
     out: &Path,
     on_cell: &(dyn Fn(usize, usize, &CellResult, bool) + Sync),
+    on_redo: &(dyn Fn(&Cell, &str) + Sync),
 ) -> Result<Vec<CellResult>, String> {
     // One sweep per folder at a time, for the whole run.
     let _lock = crate::folder::FolderLock::acquire(out)?;
@@ -187,8 +190,11 @@ pub fn run(
                 let key = cell_key(plan, ds, cell);
                 let dir = out.join("cells").join(cell_folder(cell, &key));
                 let (result, skipped) = match finished(&dir, &key) {
-                    Some(r) => (r, true),
-                    None => {
+                    Ok(r) => (r, true),
+                    Err(why) => {
+                        if let NotFinished::Damaged(what) = &why {
+                            on_redo(cell, what);
+                        }
                         let mut r =
                             run_cell(plan, file, ds, cell, &dir).unwrap_or_else(|e| CellResult {
                                 cell: cell.clone(),
@@ -199,6 +205,12 @@ pub fn run(
                             });
                         r.key = key;
                         r.dataset = file.display().to_string();
+                        if r.error.is_none() {
+                            match record_files(&dir) {
+                                Ok(files) => r.files = files,
+                                Err(e) => r.error = Some(e),
+                            }
+                        }
                         let _ = std::fs::create_dir_all(&dir);
                         if let Ok(text) = serde_json::to_string_pretty(&r) {
                             let _ = crate::dataset::write_atomically(

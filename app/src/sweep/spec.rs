@@ -223,6 +223,8 @@ pub trait SweepObserver: Sync {
     fn start(&self, _spec: &SweepSpec, _planned: usize, _all: usize) {}
     /// Cell `n` of `total` ended (`skipped`: it was already done).
     fn cell(&self, _n: usize, _total: usize, _result: &CellResult, _skipped: bool) {}
+    /// A finished cell runs again because a file it wrote is missing or changed (`what`).
+    fn redo(&self, _cell: &super::plan::Cell, _what: &str) {}
 }
 
 /// An observer that hears nothing.
@@ -300,9 +302,12 @@ pub fn execute(
     let metrics = resolve_metrics(spec, observer)?;
     let plan = spec.plan(&loaded, metrics).map_err(SweepError::Request)?;
     observer.start(spec, planned_cells(&plan).len(), cells(&plan).len());
-    let results = super::run::run(&plan, &spec.out, &|n, total, r, skipped| {
-        observer.cell(n, total, r, skipped)
-    })
+    let results = super::run::run(
+        &plan,
+        &spec.out,
+        &|n, total, r, skipped| observer.cell(n, total, r, skipped),
+        &|cell, what| observer.redo(cell, what),
+    )
     .map_err(SweepError::Run)?;
     write_tables(&spec.out, &results, &plan).map_err(SweepError::Run)?;
     super::report::write_report(&spec.out, &results).map_err(SweepError::Run)?;
@@ -313,11 +318,39 @@ pub fn execute(
 mod tests {
     use super::*;
 
-    /// Pinned before the code around it moved: the keys of the shipped study's PCA and
-    /// Original cells (`docs/results/study/grid/results.json`), computed from the study's
-    /// plan as the library makes it. A change here makes every earlier sweep cell stale.
+    /// A metric whose library "file" hash the test chooses.
+    struct FakePlugin(&'static str);
+
+    impl Metric for FakePlugin {
+        fn name(&self) -> String {
+            "fake".into()
+        }
+        fn version(&self) -> String {
+            "1".into()
+        }
+        fn params(&self) -> BTreeMap<String, f64> {
+            BTreeMap::new()
+        }
+        fn tensor(
+            &self,
+            _: &crate::model::MetricInput<'_>,
+            dz: usize,
+        ) -> Result<nalgebra::DMatrix<f64>, String> {
+            Ok(nalgebra::DMatrix::identity(dz, dz))
+        }
+        fn source_sha256(&self) -> Option<String> {
+            Some(self.0.into())
+        }
+    }
+
+    /// Cell keys pinned. Under numerics version 1 these were the keys of the shipped study's
+    /// cells (`docs/results/study/grid/results.json`: PCA d_z 2 `b7aab6ff3370ffa3`, Original
+    /// d_z 2 seed 1 `2dfce51fbb0e276f`), recomputed here from the library's study plan when the
+    /// sweep and study moved into the library; version 2 added the plugin file's hash. A
+    /// change here makes every earlier sweep cell stale and must come with a bump of
+    /// `NUMERICS_VERSION` or a reason.
     #[test]
-    fn cell_keys_of_the_shipped_study_are_pinned() {
+    fn cell_keys_of_the_study_plan_are_pinned() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let mut spec = crate::study::StudyPlan::new(PathBuf::from("study")).grid();
         spec.data = vec![root.join("data/icub.csv")];
@@ -331,38 +364,38 @@ mod tests {
                 )
             })
             .collect();
-        let plan = spec.plan(&loaded, BTreeMap::new()).expect("a plan");
-        let key = |model: ModelSpec, dz: usize, seed: u64| {
-            let cell = super::super::plan::Cell {
-                hand: "icub".into(),
-                model,
-                dz,
-                kl: 0.001,
-                seed,
+        let key_in =
+            |spec: &SweepSpec, model: ModelSpec, dz: usize, seed: u64, sha: &'static str| {
+                let mut metrics: BTreeMap<String, Box<dyn Metric>> = BTreeMap::new();
+                metrics.insert("fake".into(), Box::new(FakePlugin(sha)));
+                let plan = spec.plan(&loaded, metrics).expect("a plan");
+                let cell = super::super::plan::Cell {
+                    hand: "icub".into(),
+                    model,
+                    dz,
+                    kl: 0.001,
+                    seed,
+                };
+                super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
             };
-            super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
-        };
-        assert_eq!(
+        let key = |model, dz, seed| key_in(&spec, model, dz, seed, "aa");
+        let pinned = [
             key(ModelSpec::Pca, 2, 0),
-            "b7aab6ff3370ffa3b53112595962a7a699998509aa209e12357aa7eb25ee1d68"
+            key(ModelSpec::Original, 2, 1),
+            key(ModelSpec::Metric("fake".into()), 3, 0),
+        ];
+        assert_eq!(
+            pinned.clone().map(|k| k[..16].to_string()),
+            ["5208c54cf3dbb5d6", "bdbb6966d3b3f692", "7d797394123f8148"].map(String::from)
         );
-        assert_eq!(key(ModelSpec::Original, 2, 1)[..16], *"2dfce51fbb0e276f");
-        assert_eq!(key(ModelSpec::Original, 3, 0)[..16], *"f1c57b85936c2ebd");
-        // Negative control: another pair seed is another key.
+        // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
+        // another key; a rebuilt plugin leaves the other columns' keys alone.
         let mut other = spec.clone();
         other.eval.seed = 1;
-        let plan = other.plan(&loaded, BTreeMap::new()).expect("a plan");
-        let cell = super::super::plan::Cell {
-            hand: "icub".into(),
-            model: ModelSpec::Pca,
-            dz: 2,
-            kl: 0.001,
-            seed: 0,
-        };
-        assert_ne!(
-            super::super::plan::cell_key(&plan, &loaded[0].1, &cell)[..16],
-            *"b7aab6ff3370ffa3"
-        );
+        assert_ne!(key_in(&other, ModelSpec::Pca, 2, 0, "aa"), pinned[0]);
+        let metric = ModelSpec::Metric("fake".into());
+        assert_ne!(key_in(&spec, metric, 3, 0, "bb"), pinned[2]);
+        assert_eq!(key_in(&spec, ModelSpec::Pca, 2, 0, "bb"), pinned[0]);
     }
 
     #[test]

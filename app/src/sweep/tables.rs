@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::plan::{ModelSpec, SweepPlan};
+use super::plan::{plan_record, ModelSpec, SweepPlan, PLAN_FILE};
 use super::report::figure_csv;
 use super::results::{results_csv, CellResult};
 use crate::eval::paths::Algorithm;
@@ -11,11 +11,30 @@ use crate::eval::paths::Algorithm;
 /// Writes one named file of the folder.
 pub(crate) type Put<'a> = dyn Fn(String, String) -> Result<(), String> + 'a;
 
-/// A writer of files into `dir`, each written whole (temporary sibling and rename).
+/// A writer of files into `dir`, each written whole (temporary sibling and rename). A name
+/// that is not a plain file name (a separator, `..`, a leading dot) is refused: names are
+/// made from hands, models and datasets, which come from files.
 pub(crate) fn writer(dir: &Path) -> impl Fn(String, String) -> Result<(), String> + '_ {
     move |name: String, text: String| {
+        check_file_name(&name)?;
         crate::dataset::write_atomically(&dir.join(&name), text.as_bytes())
             .map_err(|e| format!("cannot write {name}: {e}"))
+    }
+}
+
+/// `name` if it is one plain path component.
+pub fn check_file_name(name: &str) -> Result<&str, String> {
+    let plain = !name.is_empty()
+        && !name.starts_with('.')
+        && !name.contains(['/', '\\', '\0'])
+        && std::path::Path::new(name).components().count() == 1;
+    if plain {
+        Ok(name)
+    } else {
+        Err(format!(
+            "'{}' is not a plain file name (no folders, no leading dot): refused to write it",
+            name.escape_debug()
+        ))
     }
 }
 
@@ -37,9 +56,17 @@ pub fn hands_and_kls(results: &[CellResult]) -> (Vec<String>, Vec<f64>) {
 /// `results.csv` and `results.json`.
 pub(crate) fn write_results(put: &Put<'_>, results: &[CellResult]) -> Result<(), String> {
     put("results.csv".into(), results_csv(results))?;
+    // The file records are the cells' own business (their cache check), not the table's.
+    let table: Vec<CellResult> = results
+        .iter()
+        .map(|r| CellResult {
+            files: Default::default(),
+            ..r.clone()
+        })
+        .collect();
     put(
         "results.json".into(),
-        serde_json::to_string_pretty(results).map_err(|e| e.to_string())?,
+        serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?,
     )
 }
 
@@ -74,6 +101,10 @@ pub(crate) fn write_tables(
 ) -> Result<(), String> {
     let put = writer(out);
     write_results(&put, results)?;
+    put(
+        PLAN_FILE.into(),
+        serde_json::to_string_pretty(&plan_record(plan)).map_err(|e| e.to_string())?,
+    )?;
     for (file, ds) in &plan.datasets {
         let hand = ds.hand().id();
         let mut pairs = format!(
