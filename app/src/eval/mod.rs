@@ -9,6 +9,7 @@
 pub mod decoder;
 pub mod evaluate;
 pub mod geodesic;
+pub mod paired;
 pub mod paths;
 pub mod report;
 pub mod simulate;
