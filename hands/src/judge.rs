@@ -24,21 +24,17 @@ pub const MIN_FINGERS: usize = 2;
 /// Default tolerance (degrees RMS over the hand's joints) between the executed final posture
 /// and the goal as the hand holds it, and between a path's first target and the recorded start.
 ///
-/// Chosen from 30 seeded same-object pairs per bundled hand (`synergy simulate --pairs 30
-/// --control C --goal-tolerance T`). Successes out of 30 (iCub / Shadow):
+/// Successes out of the 30 seeded pairs per bundled hand the study evaluates (iCub / Shadow,
+/// `synergy simulate --pairs 30 --control C --goal-test G`, measured when the identity check
+/// came in; the README's *Regrasp success* has the whole table):
 ///
-/// | T (° RMS) | interpolation | stay | open | random | other-object |
-/// |---|---|---|---|---|---|
-/// | 5 | 5 / 11 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
-/// | 8 | 14 / 16 | 4 / 2 | 0 / 0 | 0 / 0 | 0 / 2 |
-/// | 10 | 18 / 21 | 6 / 3 | 0 / 0 | 0 / 0 | 2 / 3 |
-/// | 12 | 19 / 24 | 8 / 8 | 0 / 0 | 0 / 0 | 4 / 3 |
+/// | goal test at 10° | line | jump | wrong-grasp | stay | other-object | open | random |
+/// |---|---|---|---|---|---|---|---|
+/// | identity | 5 / 6 | 4 / 6 | 3 / 1 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
+/// | tolerance only | 18 / 16 | 18 / 16 | 17 / 14 | 7 / 2 | 1 / 0 | 0 / 0 | 1 / 0 |
 ///
-/// Even the straight joint-space line between two recorded grasps often stalls short of the
-/// goal: fingers meet the object, which sits where the *start* grasp held it, before they reach
-/// the goal's angles (median 8° RMS short). 10° lets most interpolations count while the
-/// negative controls fail for 80–100 % of pairs; the controls that pass are pairs whose two
-/// grasps are themselves within 10° RMS of each other.
+/// The tolerance alone cannot tell the goal from its nearest neighbour (17 vs 18); it was
+/// chosen on these same pairs, so it is not a held-out choice.
 pub const DEFAULT_GOAL_TOLERANCE_DEG: f64 = 10.0;
 
 /// The grasp a regrasp must end in.
@@ -116,6 +112,16 @@ pub enum ReplayOutcome {
         /// Distance, degrees RMS.
         deg_rms: f64,
     },
+    /// The hand ends within the tolerance of the goal, but nearer to another recorded grasp
+    /// of the object ([`Verdict::identified`]): it reached *a* grasp, not the one asked for.
+    WrongGrasp {
+        /// The dataset index of the grasp it ended nearest to.
+        nearest: usize,
+        /// Its distance from that grasp as the hand holds it (degrees RMS).
+        deg_rms: f64,
+        /// Its distance from the goal as the hand holds it (degrees RMS).
+        goal_deg_rms: f64,
+    },
 }
 
 impl ReplayOutcome {
@@ -125,7 +131,7 @@ impl ReplayOutcome {
     }
 
     /// A short machine-readable reason (`success`, `start-jump`, `unstable`, `contact-lost`,
-    /// `dropped`, `not-held`, `goal-missed`).
+    /// `dropped`, `not-held`, `goal-missed`, `wrong-grasp`).
     pub fn reason(&self) -> &'static str {
         match self {
             ReplayOutcome::Success => "success",
@@ -135,6 +141,7 @@ impl ReplayOutcome {
             ReplayOutcome::Dropped { .. } => "dropped",
             ReplayOutcome::NotHeld { .. } => "not-held",
             ReplayOutcome::GoalMissed { .. } => "goal-missed",
+            ReplayOutcome::WrongGrasp { .. } => "wrong-grasp",
         }
     }
 
@@ -176,6 +183,14 @@ impl std::fmt::Display for ReplayOutcome {
             ReplayOutcome::GoalMissed { deg_rms } => {
                 write!(f, "failure: goal missed by {deg_rms:.1}° RMS")
             }
+            ReplayOutcome::WrongGrasp {
+                nearest,
+                deg_rms,
+                goal_deg_rms,
+            } => write!(
+                f,
+                "failure: wrong grasp: ended {deg_rms:.1}° RMS from grasp {nearest}, nearer than to the goal ({goal_deg_rms:.1}°)"
+            ),
         }
     }
 }
@@ -207,6 +222,19 @@ pub struct Measures {
     pub hold_fingers: usize,
     /// The object's largest drift during the final hold test (mm).
     pub hold_drift_mm: f64,
+    /// The recorded grasp of the object whose held posture the end posture is nearest to,
+    /// the goal among them, when the identity test ran ([`Verdict::identified`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nearest: Option<Nearest>,
+}
+
+/// A recorded grasp and the end posture's distance from it as the hand holds it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Nearest {
+    /// The grasp's dataset index.
+    pub grasp: usize,
+    /// Distance (degrees RMS).
+    pub deg_rms: f64,
 }
 
 /// A judged regrasp.
@@ -259,6 +287,7 @@ pub fn judge(
             * 1000.0,
         hold_fingers: replay.hold.fingers,
         hold_drift_mm: replay.hold.drift * 1000.0,
+        nearest: None,
     };
     let during = replay.steps.iter().enumerate().find_map(|(k, s)| {
         if s.unstable {
@@ -293,6 +322,38 @@ pub fn judge(
         ReplayOutcome::Success
     };
     Verdict { outcome, measures }
+}
+
+impl Verdict {
+    /// The identity test: the regrasp to grasp `goal` must end in that grasp, nearer to it
+    /// than to any other recorded grasp of the object. `others` holds the distances (degrees
+    /// RMS, executed end posture against each grasp as the hand holds it) of the other grasps
+    /// that could be nearer; the goal's own is [`Measures::goal_error_deg_rms`]. A success
+    /// ended nearer to another grasp becomes [`ReplayOutcome::WrongGrasp`]; the nearest grasp
+    /// is recorded either way.
+    pub fn identified(mut self, goal: usize, others: &[Nearest]) -> Self {
+        let own = Nearest {
+            grasp: goal,
+            deg_rms: self.measures.goal_error_deg_rms,
+        };
+        let nearest = others
+            .iter()
+            .copied()
+            .filter(|n| n.grasp != goal)
+            .fold(
+                own,
+                |best, n| if n.deg_rms < best.deg_rms { n } else { best },
+            );
+        self.measures.nearest = Some(nearest);
+        if self.outcome.success() && nearest.grasp != goal {
+            self.outcome = ReplayOutcome::WrongGrasp {
+                nearest: nearest.grasp,
+                deg_rms: nearest.deg_rms,
+                goal_deg_rms: own.deg_rms,
+            };
+        }
+        self
+    }
 }
 
 #[cfg(test)]
@@ -435,6 +496,56 @@ mod tests {
         assert_eq!(
             judge(&good, &away, &start, &both(&goal), 10.5).outcome,
             ReplayOutcome::Success
+        );
+    }
+
+    /// The identity test: a success nearer to another grasp is a wrong grasp, one nearest to
+    /// its goal stays a success, and a failure stays the failure it was.
+    #[test]
+    fn a_success_nearer_to_another_grasp_is_a_wrong_grasp() {
+        let start = vec![0.0; 4];
+        let goal = vec![20.0; 4];
+        let held = Hold {
+            fingers: 3,
+            drift: 0.001,
+        };
+        // Ends 2° RMS from the goal.
+        let end: Vec<f64> = vec![22.0; 4];
+        let path = vec![start.clone(), goal.clone()];
+        let v = judge(
+            &replay(vec![step(3, 0.0)], end, held),
+            &path,
+            &start,
+            &both(&goal),
+            5.0,
+        );
+        assert!(v.outcome.success());
+        let near = |grasp, deg_rms| Nearest { grasp, deg_rms };
+        let wrong = v.clone().identified(7, &[near(3, 1.5), near(4, 6.0)]);
+        assert_eq!(
+            wrong.outcome,
+            ReplayOutcome::WrongGrasp {
+                nearest: 3,
+                deg_rms: 1.5,
+                goal_deg_rms: 2.0
+            }
+        );
+        assert_eq!(wrong.outcome.reason(), "wrong-grasp");
+        let right = v.clone().identified(7, &[near(4, 6.0)]);
+        assert!(right.outcome.success());
+        assert_eq!(right.measures.nearest, Some(near(7, 2.0)));
+        // The goal listed among the others changes nothing.
+        assert!(v.clone().identified(7, &[near(7, 0.0)]).outcome.success());
+        let failed = judge(
+            &replay(vec![step(1, 0.0)], vec![22.0; 4], held),
+            &path,
+            &start,
+            &both(&goal),
+            5.0,
+        );
+        assert_eq!(
+            failed.clone().identified(7, &[near(3, 1.5)]).outcome,
+            failed.outcome
         );
     }
 }

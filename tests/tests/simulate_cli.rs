@@ -447,12 +447,10 @@ fn parallel_replays_equal_sequential_ones() {
     let tasks: Vec<(Task, Option<Vec<Vec<f64>>>)> = draw_pairs(ds.labels(), 10, 3)
         .into_iter()
         .map(|(a, b)| {
-            let task = Task {
-                start: a,
-                goal: b,
-                tolerance_deg: 10.0,
-            };
-            (task, Some(ramp(ds.grasp(a), ds.grasp(b), 5)))
+            (
+                Task::new(a, b, 10.0),
+                Some(ramp(ds.grasp(a), ds.grasp(b), 5)),
+            )
         })
         .collect();
     let parallel = simulate_all(&ds, tasks.clone()).expect("parallel");
@@ -473,13 +471,59 @@ fn parallel_replays_equal_sequential_ones() {
     let other = simulate_targets(
         &ds,
         &mut scenes,
-        Task {
-            start: a,
-            goal: parallel[0].b,
-            tolerance_deg: 10.0,
-        },
+        Task::new(a, parallel[0].b, 10.0),
         vec![ds.grasp(a).iter().map(|v| v * 0.5).collect()],
     )
     .expect("runs");
     assert_ne!(other.verdict, parallel[0].verdict);
+}
+
+/// Successes of `simulate --pairs 30` on the bundled iCub data for a joint-space path and a
+/// goal test, read from the closing line.
+fn successes_of(control: &str, goal_test: &str) -> usize {
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        "30",
+        "--control",
+        control,
+        "--goal-test",
+        goal_test,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let line = text
+        .lines()
+        .find(|l| l.contains("regrasps"))
+        .unwrap_or_else(|| panic!("no closing line: {text}"));
+    line.split_whitespace()
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count in {line}"))
+}
+
+/// The goal test identifies the grasp: a ramp to the goal's nearest other grasp of the same
+/// object, and staying put, pass at most 10 % of the study's 30 pairs; without the identity
+/// check (`--goal-test tolerance`, the negative control) the wrong grasp passes again, about as
+/// often as the goal itself.
+#[test]
+fn the_goal_test_tells_the_goal_from_its_nearest_neighbour() {
+    let wrong = successes_of("wrong-grasp", "identity");
+    let stay = successes_of("stay", "identity");
+    let line = successes_of("interpolation", "identity");
+    assert!(wrong <= 3, "wrong grasp passed {wrong} of 30");
+    assert!(stay <= 3, "stay passed {stay} of 30");
+    assert!(
+        line >= wrong,
+        "the line ({line}) below the wrong grasp ({wrong})"
+    );
+    let wrong_tolerance = successes_of("wrong-grasp", "tolerance");
+    let line_tolerance = successes_of("interpolation", "tolerance");
+    assert!(
+        wrong_tolerance >= 3 * wrong.max(1) && 2 * wrong_tolerance >= line_tolerance,
+        "without the identity check the wrong grasp should pass again: {wrong_tolerance} of 30 \
+         (the line {line_tolerance})"
+    );
 }

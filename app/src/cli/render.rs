@@ -144,10 +144,11 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
             start: a,
             goal: pair[1],
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
+            goal_test: crate::regrasp::GoalTest::Identity,
         };
-        let held =
-            crate::regrasp::held_goal(&ds, &mut scene, task.goal).map_err(anyhow::Error::msg)?;
-        let outcome = crate::regrasp::verdict(&ds, task, &postures, &replay, &held).outcome;
+        let outcome = crate::regrasp::verdict(&ds, &mut scene, task, &postures, &replay)
+            .map_err(anyhow::Error::msg)?
+            .outcome;
         // The first frame is the start grasp before any control step.
         write_frames(&args.out, &frames)?;
         writeln!(

@@ -13,7 +13,7 @@ use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::dataset::{prepare::draw_pairs, Dataset};
 use crate::eval::SimulatedPair;
-use crate::regrasp::{baseline_targets, ramp, Baseline, Task};
+use crate::regrasp::{baseline_targets, ramp, Baseline, GoalTest, Task};
 
 /// `synergy simulate` arguments.
 #[derive(Debug, Args)]
@@ -39,8 +39,14 @@ pub(super) struct SimulateArgs {
     /// the recorded goal grasp, and a path's first target to the recorded start.
     #[arg(long, value_name = "DEGREES", default_value_t = DEFAULT_GOAL_TOLERANCE_DEG, value_parser = super::goal_tolerance)]
     goal_tolerance: f64,
+    /// What reaching the goal means: `identity` (within the tolerance and nearer to the goal
+    /// than to every other recorded grasp of the object, each as the hand holds it) or
+    /// `tolerance` (within the tolerance only, which a nearby grasp also passes).
+    #[arg(long, value_enum, default_value = "identity")]
+    goal_test: GoalTest,
     /// With --pairs and no --model: the joint-space path replayed, the interpolation between
-    /// the recorded grasps or a negative control (stay, open, random, other-object).
+    /// the recorded grasps, a negative control (stay, open, random, other-object, wrong-grasp)
+    /// or the one-step jump (a reference: does the simulator reward smoothness at all?).
     #[arg(
         long,
         value_enum,
@@ -128,7 +134,12 @@ pub(crate) fn reasons_text(pairs: &[SimulatedPair]) -> String {
 }
 
 /// Each replayed pair's frames and contact sheet, in DIR/pair_A_B/.
-fn render_pairs(ds: &Dataset, pairs: &[SimulatedPair], dir: &Path, tol: f64) -> anyhow::Result<()> {
+fn render_pairs(
+    ds: &Dataset,
+    pairs: &[SimulatedPair],
+    dir: &Path,
+    (tol, goal_test): (f64, GoalTest),
+) -> anyhow::Result<()> {
     ds.poses().context("the dataset has no object poses")?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
@@ -136,6 +147,7 @@ fn render_pairs(ds: &Dataset, pairs: &[SimulatedPair], dir: &Path, tol: f64) -> 
             start: p.a,
             goal: p.b,
             tolerance_deg: tol,
+            goal_test,
         };
         crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
@@ -191,8 +203,18 @@ fn run_pairs(
                 geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
-            crate::eval::simulate_paths(&m, ds, args.algorithm, &settings, &pairs, tol)
-                .map_err(anyhow::Error::msg)?
+            crate::eval::simulate_paths(
+                &m,
+                ds,
+                args.algorithm,
+                &settings,
+                &pairs,
+                crate::regrasp::GoalCriterion {
+                    tolerance_deg: tol,
+                    test: args.goal_test,
+                },
+            )
+            .map_err(anyhow::Error::msg)?
         }
         None => {
             let tasks = pairs
@@ -203,6 +225,7 @@ fn run_pairs(
                         start: a,
                         goal: b,
                         tolerance_deg: tol,
+                        goal_test: args.goal_test,
                     };
                     (task, Some(targets))
                 })
@@ -211,7 +234,7 @@ fn run_pairs(
         }
     };
     if let Some(dir) = &args.render {
-        render_pairs(ds, &simulated, dir, tol)?;
+        render_pairs(ds, &simulated, dir, (tol, args.goal_test))?;
     }
     let ok = simulated.iter().filter(|p| p.success()).count();
     let what = match &args.model {
@@ -296,6 +319,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
         start: task.0,
         goal: task.1,
         tolerance_deg: args.goal_tolerance,
+        goal_test: args.goal_test,
     };
     let (verdict, replay) =
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;

@@ -85,7 +85,10 @@ pub fn per_pair_mean(repeats: &[Vec<Option<f64>>]) -> Vec<Option<f64>> {
     let n = repeats.iter().map(Vec::len).max().unwrap_or(0);
     (0..n)
         .map(|i| {
-            let v: Vec<f64> = repeats.iter().filter_map(|r| r.get(i).copied().flatten()).collect();
+            let v: Vec<f64> = repeats
+                .iter()
+                .filter_map(|r| r.get(i).copied().flatten())
+                .collect();
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
         })
         .collect()
@@ -165,7 +168,12 @@ mod tests {
     fn table() -> (Vec<Option<bool>>, Vec<Option<bool>>) {
         let mut a = Vec::new();
         let mut b = Vec::new();
-        for (x, y, k) in [(true, false, 5), (false, true, 1), (true, true, 4), (false, false, 2)] {
+        for (x, y, k) in [
+            (true, false, 5),
+            (false, true, 1),
+            (true, true, 4),
+            (false, false, 2),
+        ] {
             for _ in 0..k {
                 a.push(Some(x));
                 b.push(Some(y));
@@ -219,15 +227,26 @@ mod tests {
 
     #[test]
     fn verdicts_follow_the_interval_and_the_margin() {
-        let d = |mean, lo, hi| Difference { n: 30, mean, lo, hi };
+        let d = |mean, lo, hi| Difference {
+            n: 30,
+            mean,
+            lo,
+            hi,
+        };
         assert_eq!(Verdict::of(&d(0.2, 0.05, 0.35), true, 0.1), Verdict::Better);
         assert_eq!(Verdict::of(&d(0.2, 0.05, 0.35), false, 0.1), Verdict::Worse);
-        assert_eq!(Verdict::of(&d(-5.0, -8.0, -2.0), false, 1.0), Verdict::Better);
+        assert_eq!(
+            Verdict::of(&d(-5.0, -8.0, -2.0), false, 1.0),
+            Verdict::Better
+        );
         assert_eq!(
             Verdict::of(&d(0.01, -0.05, 0.06), true, 0.1),
             Verdict::NoDetectableDifference
         );
-        assert_eq!(Verdict::of(&d(0.05, -0.2, 0.3), true, 0.1), Verdict::Inconclusive);
+        assert_eq!(
+            Verdict::of(&d(0.05, -0.2, 0.3), true, 0.1),
+            Verdict::Inconclusive
+        );
         // The hand-built table: 5 against 1 discordant of 12 pairs is +1/3 on average, but its
         // interval reaches 0 (as McNemar's p = 0.22 says): too few pairs to tell. The same
         // table four times over (20 against 4 of 48) is better, with p = 0.0015.

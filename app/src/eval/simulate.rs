@@ -9,11 +9,11 @@ use super::decoder::{Decoder, ModelDecoder};
 use super::paths::{self, find_path, Algorithm, Outcome, PathInputs, PathSettings};
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
-use crate::regrasp::{simulate_all, SimulatedPair, Task};
+use crate::regrasp::{simulate_all, GoalCriterion, SimulatedPair, Task};
 
 /// Replay in MuJoCo the paths `algorithm` finds for `pairs`: each decoded path (degrees,
 /// clamped to the joint ranges) drives the hand from the start grasp's recorded posture and
-/// object pose, and is judged against the recorded goal grasp with `tolerance_deg`.
+/// object pose, and is judged against the recorded goal grasp by `goal`.
 /// Unreachable pairs are failures with no verdict. Paths are found first, then replayed in
 /// parallel ([`simulate_all`]).
 pub fn simulate_paths(
@@ -22,7 +22,7 @@ pub fn simulate_paths(
     algorithm: Algorithm,
     settings: &PathSettings,
     pairs: &[(usize, usize)],
-    tolerance_deg: f64,
+    goal: GoalCriterion,
 ) -> Result<Vec<SimulatedPair>, String> {
     dataset
         .poses()
@@ -51,11 +51,7 @@ pub fn simulate_paths(
                 settings,
             },
         )?;
-        let task = Task {
-            start: a,
-            goal: b,
-            tolerance_deg,
-        };
+        let task = Task::judged_by(a, b, goal);
         tasks.push(match found {
             Outcome::Reached(p) => (
                 task,

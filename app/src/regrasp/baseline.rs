@@ -17,6 +17,12 @@ pub enum Baseline {
     Random,
     /// Ramp to the grasp of another object farthest from the start grasp.
     OtherObject,
+    /// Ramp to the goal's nearest other recorded grasp of the same object (neither start nor
+    /// goal): a goal test that does not identify the grasp passes it as often as the goal.
+    WrongGrasp,
+    /// One step from the start grasp straight to the goal: a reference, not a control. If it
+    /// passes as often as the smooth line, the simulator does not reward smoothness.
+    Jump,
 }
 
 impl Baseline {
@@ -28,6 +34,8 @@ impl Baseline {
             Baseline::Open => "open",
             Baseline::Random => "random",
             Baseline::OtherObject => "other-object",
+            Baseline::WrongGrasp => "wrong-grasp",
+            Baseline::Jump => "jump",
         }
     }
 }
@@ -84,6 +92,20 @@ pub fn baseline_targets(
                 .max_by(|&i, &j| dist(i).total_cmp(&dist(j)))
                 .map_or_else(|| start.to_vec(), |i| ds.grasp(i).to_vec())
         }
+        Baseline::WrongGrasp => {
+            wrong_grasp(ds, (a, b)).map_or_else(|| start.to_vec(), |i| ds.grasp(i).to_vec())
+        }
+        Baseline::Jump => return vec![start.to_vec(), ds.grasp(b).to_vec()],
     };
     ramp(start, &end, steps)
+}
+
+/// The recorded grasp of the pair's object nearest to the goal `b` (degrees RMS), other than
+/// `a` and `b`; `None` when the object has no third grasp.
+pub fn wrong_grasp(ds: &Dataset, (a, b): (usize, usize)) -> Option<usize> {
+    let object = ds.labels()[b].object;
+    let dist = |i: usize| synergy_hands::judge::rms_deg(ds.grasp(i), ds.grasp(b));
+    (0..ds.len())
+        .filter(|&i| i != a && i != b && ds.labels()[i].object == object)
+        .min_by(|&i, &j| dist(i).total_cmp(&dist(j)))
 }

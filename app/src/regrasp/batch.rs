@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use synergy_hands::grasp::GraspScene;
 use synergy_hands::judge::Verdict;
 
-use super::replay::{held_goal, verdict, Task};
+use super::replay::{verdict, Task};
 use crate::dataset::Dataset;
 
 /// One pair replayed in simulation.
@@ -63,11 +63,11 @@ pub fn simulate_targets(
         }
     };
     let replay = scene.replay(dataset.grasp(task.start), &poses[task.start], &targets);
-    let held = held_goal(dataset, scene, task.goal)?;
+    let verdict = verdict(dataset, scene, task, &targets, &replay)?;
     Ok(SimulatedPair {
         a: task.start,
         b: task.goal,
-        verdict: Some(verdict(dataset, task, &targets, &replay, &held)),
+        verdict: Some(verdict),
         targets,
     })
 }

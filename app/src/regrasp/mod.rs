@@ -16,7 +16,10 @@ pub mod batch;
 pub mod render;
 pub mod replay;
 
-pub use baseline::{baseline_targets, ramp, Baseline};
+pub use baseline::{baseline_targets, ramp, wrong_grasp, Baseline};
 pub use batch::{simulate_all, simulate_targets, SimulatedPair, SimulationTask};
 pub use render::{render_replay, write_frames, Rendered};
-pub use replay::{held_goal, replay, targets_within_limits, verdict, Task};
+pub use replay::{
+    held_goal, replay, targets_within_limits, verdict, GoalCriterion, GoalTest, Task,
+    HELD_OFFSET_BOUND_DEG,
+};

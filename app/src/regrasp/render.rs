@@ -8,7 +8,7 @@ use synergy_hands::render::Frame;
 
 use crate::dataset::Dataset;
 
-use super::replay::{held_goal, scene_of, verdict, Task};
+use super::replay::{scene_of, verdict, Task};
 
 /// A rendered replay.
 #[derive(Debug)]
@@ -46,9 +46,9 @@ pub fn render_replay(
         )
         .map_err(|e| e.to_string())?;
     let files = write_frames(dir, &frames, &mut |_, _, _| {})?;
-    let held = held_goal(ds, &mut scene, task.goal)?;
+    let verdict = verdict(ds, &mut scene, task, targets, &replay)?;
     Ok(Rendered {
-        verdict: verdict(ds, task, targets, &replay, &held),
+        verdict,
         replay,
         frames,
         files,

@@ -4,12 +4,13 @@
 
 use nalgebra::DMatrix;
 use synergy_hands::grasp::{GraspScene, Replay};
-use synergy_hands::judge::{judge, Goal, Verdict};
+use synergy_hands::judge::{judge, rms_deg, Goal, Nearest, Verdict};
 
 use crate::dataset::Dataset;
 
 /// A regrasp to perform: from recorded grasp `start` to recorded grasp `goal` of one dataset,
-/// judged with `tolerance_deg` (degrees RMS) at both ends ([`synergy_hands::judge`]).
+/// judged with `tolerance_deg` (degrees RMS) at both ends ([`synergy_hands::judge`]) and, with
+/// [`GoalTest::Identity`], required to end in the goal grasp rather than another.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Task {
     /// The grasp the hand starts in (posture and object pose).
@@ -18,7 +19,70 @@ pub struct Task {
     pub goal: usize,
     /// Goal (and start) tolerance, degrees RMS.
     pub tolerance_deg: f64,
+    /// Whether the end must also be identified as the goal grasp.
+    pub goal_test: GoalTest,
 }
+
+/// How a regrasp's end is judged against its goal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalCriterion {
+    /// Goal (and start) tolerance, degrees RMS.
+    pub tolerance_deg: f64,
+    /// Whether the end must also be identified as the goal grasp.
+    pub test: GoalTest,
+}
+
+impl GoalCriterion {
+    /// Within `tolerance_deg` and identified as the goal.
+    pub fn identity(tolerance_deg: f64) -> Self {
+        Self {
+            tolerance_deg,
+            test: GoalTest::Identity,
+        }
+    }
+}
+
+impl Task {
+    /// From `start` to `goal`, judged by `criterion`.
+    pub fn judged_by(start: usize, goal: usize, criterion: GoalCriterion) -> Self {
+        Self {
+            start,
+            goal,
+            tolerance_deg: criterion.tolerance_deg,
+            goal_test: criterion.test,
+        }
+    }
+
+    /// From `start` to `goal` within `tolerance_deg`, identified as the goal.
+    pub fn new(start: usize, goal: usize, tolerance_deg: f64) -> Self {
+        Self {
+            start,
+            goal,
+            tolerance_deg,
+            goal_test: GoalTest::Identity,
+        }
+    }
+}
+
+/// What "the hand ended in the goal grasp" means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalTest {
+    /// Within the tolerance of the goal *and* nearer to it than to every other recorded
+    /// grasp of the object (each as the hand holds it): the goal is identified.
+    #[default]
+    Identity,
+    /// Within the tolerance of the goal only: a grasp near the goal also passes (the test
+    /// before the identity check, kept to show what the check removes).
+    Tolerance,
+}
+
+/// How far a grasp as the hand holds it can be from its recorded angles (degrees RMS): the
+/// squeeze aims flexion joints [`synergy_hands::grasp::SQUEEZE_DEG`] past them, and a margin
+/// for joints the contact pushes. A grasp whose recorded angles are farther than this plus the
+/// best distance so far from an end posture cannot be nearer to it (triangle inequality), so
+/// the identity test simulates only grasps within that bound.
+pub const HELD_OFFSET_BOUND_DEG: f64 = synergy_hands::grasp::SQUEEZE_DEG + 5.0;
 
 /// Decoded path rows (degrees) as joint targets, clamped to the hand's joint ranges: a decoder
 /// may overshoot a limit slightly, and the simulated hand cannot go there either.
@@ -47,8 +111,7 @@ pub(super) fn scene_of(ds: &Dataset, start: usize) -> Result<(GraspScene, [f64; 
 pub fn replay(ds: &Dataset, task: Task, targets: &[Vec<f64>]) -> Result<(Verdict, Replay), String> {
     let (mut scene, pose) = scene_of(ds, task.start)?;
     let replay = scene.replay(ds.grasp(task.start), &pose, targets);
-    let held = held_goal(ds, &mut scene, task.goal)?;
-    Ok((verdict(ds, task, targets, &replay, &held), replay))
+    Ok((verdict(ds, &mut scene, task, targets, &replay)?, replay))
 }
 
 /// The posture the simulated hand settles in holding grasp `goal` from its recorded state
@@ -63,22 +126,73 @@ pub fn held_goal(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<Ve
     }
 }
 
-/// Judge a replay of `targets` for `task`; `held_goal` is [`held_goal`] of the task's goal.
+/// Judge a replay of `targets` for `task` in `scene` (which it ran in): the goal as the hand
+/// holds it, and with [`GoalTest::Identity`] the grasp of the object the end is nearest to.
 pub fn verdict(
     ds: &Dataset,
+    scene: &mut GraspScene,
     task: Task,
     targets: &[Vec<f64>],
     replay: &Replay,
-    held_goal: &[f64],
-) -> Verdict {
-    judge(
+) -> Result<Verdict, String> {
+    let held = held_goal(ds, scene, task.goal)?;
+    let v = judge(
         replay,
         targets,
         ds.grasp(task.start),
         &Goal {
             recorded: ds.grasp(task.goal),
-            held: held_goal,
+            held: &held,
         },
         task.tolerance_deg,
-    )
+    );
+    if task.goal_test == GoalTest::Tolerance {
+        return Ok(v);
+    }
+    let others = nearer_candidates(
+        ds,
+        scene,
+        task.goal,
+        &replay.end_posture,
+        v.measures.goal_error_deg_rms,
+    )?;
+    Ok(v.identified(task.goal, &others))
+}
+
+/// The other grasps of the goal's object that could be nearer to `end` than the goal (at
+/// `goal_deg_rms`), each with its distance from `end` as the hand holds it; grasps whose
+/// recorded angles are too far to be nearer are not simulated ([`HELD_OFFSET_BOUND_DEG`]).
+fn nearer_candidates(
+    ds: &Dataset,
+    scene: &mut GraspScene,
+    goal: usize,
+    end: &[f64],
+    goal_deg_rms: f64,
+) -> Result<Vec<Nearest>, String> {
+    let poses = ds.poses().ok_or("the dataset has no object poses")?;
+    let object = ds.labels()[goal].object;
+    let mut by_recorded: Vec<(f64, usize)> = (0..ds.len())
+        .filter(|&g| g != goal && ds.labels()[g].object == object)
+        .map(|g| (rms_deg(end, ds.grasp(g)), g))
+        .collect();
+    by_recorded.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = goal_deg_rms;
+    let mut out = Vec::new();
+    for (recorded, g) in by_recorded {
+        if recorded - HELD_OFFSET_BOUND_DEG > best {
+            break;
+        }
+        let held = if scene.object_id() == object {
+            scene.held_posture(ds.grasp(g), &poses[g])
+        } else {
+            held_goal(ds, scene, g)?
+        };
+        let d = rms_deg(end, &held);
+        best = best.min(d);
+        out.push(Nearest {
+            grasp: g,
+            deg_rms: d,
+        });
+    }
+    Ok(out)
 }

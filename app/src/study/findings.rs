@@ -383,6 +383,7 @@ mod tests {
             pairs: 30,
             successes: sim,
             failures: BTreeMap::new(),
+            outcomes: Vec::new(),
         });
         r
     }
@@ -437,6 +438,7 @@ mod tests {
                 pairs: 30,
                 successes: sg,
                 failures: BTreeMap::new(),
+                outcomes: Vec::new(),
             });
             r
         };

@@ -192,8 +192,10 @@ pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
 /// its files, so that no sweep reuses a cell an older build computed. Part of every cell key.
 ///
 /// History: 1 was the package version `0.1.0`, unchanged for the project's first 160
-/// commits; 2 adds the metric library's content hash to the key.
-pub const NUMERICS_VERSION: u32 = 2;
+/// commits; 2 adds the metric library's content hash to the key; 3 is the goal test that
+/// identifies the grasp (a success must end nearer to the goal than to any other recorded
+/// grasp of the object) and the per-pair outcomes of the simulated replays.
+pub const NUMERICS_VERSION: u32 = 3;
 
 /// The key of a cell in a plan: the SHA-256 (hex) of everything that determines its result
 /// (the cell, the dataset's content, every training and evaluation setting, the metric's

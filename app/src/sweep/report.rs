@@ -392,16 +392,24 @@ fn collapse_section(results: &[CellResult]) -> String {
     md
 }
 
-/// Table 5.1: simulated regrasp successes per cell with Wilson 95 % intervals and Fisher's
-/// exact test against the Original model of the same hand, d_z and KL weight.
+/// The smallest difference in success rate that matters, for the verdicts of Table 5.1.
+pub const SUCCESS_MARGIN: f64 = 0.10;
+
+/// Table 5.1: simulated regrasp successes per cell with Wilson 95 % intervals, and each model
+/// against the Original model of the same hand, d_z, KL weight **and seed** on the same pairs:
+/// the paired difference in success rate with its bootstrap interval, the exact McNemar test,
+/// and the verdict the interval gives.
 fn simulation_section(results: &[CellResult]) -> String {
-    use crate::eval::stats::{fisher_exact_two_sided, wilson_interval};
+    use crate::eval::paired::{mcnemar_exact, paired_difference, Verdict};
+    use crate::eval::stats::wilson_interval;
     let simulated: Vec<&CellResult> = results.iter().filter(|r| r.simulation.is_some()).collect();
     if simulated.is_empty() {
         return String::new();
     }
-    let mut md = String::from(
-        "## Table 5.1: regrasp success in simulation (decoded interpolation paths)\n\nSuccess = at least two fingers on the object at every step, held at the end, and the executed final posture within the goal tolerance of the goal grasp. p: Fisher's exact test (two-sided) against the Original model of the same hand, d_z and KL weight.\n\n| hand | model | d_z | KL | success | 95 % CI | p vs original | failures |\n|---|---|---|---|---|---|---|---|\n",
+    let mut md = format!(
+        "## Table 5.1: regrasp success in simulation (decoded interpolation paths)\n\nSuccess = at least two fingers on the object at every step, held at the end, and the executed final posture within the goal tolerance of the goal grasp and nearer to it than to any other recorded grasp of the object. Against Original: the same hand, d_z, KL weight and seed on the same pairs; Δ is the paired difference in success rate with a bootstrap 95 % interval over pairs, p the exact McNemar test, and the verdict reads the interval against a margin of {:.0} percentage points (no detectable difference: the interval lies within ±{:.0}; inconclusive: it holds 0 but reaches past it).\n\n| hand | model | d_z | KL | seed | success | 95 % CI | Δ vs original (95 % CI) | McNemar p | verdict | failures |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        100.0 * SUCCESS_MARGIN,
+        100.0 * SUCCESS_MARGIN
     );
     for r in &simulated {
         let Some(t) = &r.simulation else { continue };
@@ -411,26 +419,53 @@ fn simulation_section(results: &[CellResult]) -> String {
                 && o.cell.hand == r.cell.hand
                 && o.cell.dz == r.cell.dz
                 && o.cell.kl == r.cell.kl
+                && o.cell.seed == r.cell.seed
         });
-        let p = match (original.and_then(|o| o.simulation.as_ref()), &r.cell.model) {
-            (_, ModelSpec::Original) | (None, _) => "—".to_string(),
-            (Some(o), _) => format!(
-                "{:.3}",
-                fisher_exact_two_sided(
-                    t.successes,
-                    t.pairs - t.successes,
-                    o.successes,
-                    o.pairs - o.successes
-                )
-            ),
-        };
+        let paired = match (original.and_then(|o| o.simulation.as_ref()), &r.cell.model) {
+            (Some(o), m)
+                if *m != ModelSpec::Original
+                    && !t.outcomes.is_empty()
+                    && o.outcomes.len() == t.outcomes.len() =>
+            {
+                let num = |v: &[bool]| {
+                    v.iter()
+                        .map(|&s| Some(if s { 1.0 } else { 0.0 }))
+                        .collect::<Vec<_>>()
+                };
+                let b = t
+                    .outcomes
+                    .iter()
+                    .zip(&o.outcomes)
+                    .filter(|(x, y)| **x && !**y)
+                    .count();
+                let c = t
+                    .outcomes
+                    .iter()
+                    .zip(&o.outcomes)
+                    .filter(|(x, y)| !**x && **y)
+                    .count();
+                paired_difference(&num(&t.outcomes), &num(&o.outcomes), r.cell.seed).map(|d| {
+                    format!(
+                        "{:+.0} pp ({:+.0} to {:+.0}) | {:.3} | {}",
+                        100.0 * d.mean,
+                        100.0 * d.lo,
+                        100.0 * d.hi,
+                        mcnemar_exact(b, c),
+                        Verdict::of(&d, true, SUCCESS_MARGIN).text()
+                    )
+                })
+            }
+            _ => None,
+        }
+        .unwrap_or_else(|| "— | — | —".to_string());
         let failures: Vec<String> = t.failures.iter().map(|(k, v)| format!("{v} {k}")).collect();
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {}/{} | {:.0}–{:.0} % | {p} | {} |\n",
+            "| {} | {} | {} | {} | {} | {}/{} | {:.0}–{:.0} % | {paired} | {} |\n",
             r.cell.hand,
             r.cell.model.id(),
             r.cell.dz,
             r.cell.kl,
+            r.cell.seed,
             t.successes,
             t.pairs,
             100.0 * lo,

@@ -235,6 +235,10 @@ pub struct SimulationTally {
     pub successes: usize,
     /// Failures by reason (`goal-missed`, `contact-lost`, …).
     pub failures: BTreeMap<String, usize>,
+    /// Each pair's outcome, in the order of the sweep's test pairs (for paired tests between
+    /// cells on the same pairs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outcomes: Vec<bool>,
 }
 
 impl SimulationTally {

@@ -95,13 +95,14 @@ fn run_cell(
             algorithm,
             &plan.eval.paths,
             &pairs,
-            plan.eval.tolerance_deg,
+            crate::regrasp::GoalCriterion::identity(plan.eval.tolerance_deg),
         )?;
         let mut tally = SimulationTally {
             pairs: runs.len(),
             ..Default::default()
         };
         for r in &runs {
+            tally.outcomes.push(r.success());
             if r.success() {
                 tally.successes += 1;
             } else {

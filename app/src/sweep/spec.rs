@@ -346,9 +346,9 @@ mod tests {
     /// Cell keys pinned. Under numerics version 1 these were the keys of the shipped study's
     /// cells (`docs/results/study/grid/results.json`: PCA d_z 2 `b7aab6ff3370ffa3`, Original
     /// d_z 2 seed 1 `2dfce51fbb0e276f`), recomputed here from the library's study plan when the
-    /// sweep and study moved into the library; version 2 added the plugin file's hash. A
-    /// change here makes every earlier sweep cell stale and must come with a bump of
-    /// `NUMERICS_VERSION` or a reason.
+    /// sweep and study moved into the library; version 2 added the plugin file's hash, 3 the
+    /// identity goal test. A change here makes every earlier sweep cell stale and must come
+    /// with a bump of `NUMERICS_VERSION` or a reason.
     #[test]
     fn cell_keys_of_the_study_plan_are_pinned() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -386,7 +386,7 @@ mod tests {
         ];
         assert_eq!(
             pinned.clone().map(|k| k[..16].to_string()),
-            ["5208c54cf3dbb5d6", "bdbb6966d3b3f692", "7d797394123f8148"].map(String::from)
+            ["7a803044bea07074", "177ee22f55e9c09f", "8bae1a8855e8e3b8"].map(String::from)
         );
         // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
         // another key; a rebuilt plugin leaves the other columns' keys alone.

@@ -96,8 +96,14 @@ impl GraspScene {
     /// ([`GraspScene::resimulate`]). Joints the object does not block close past the recorded
     /// angle, so this, not the recorded grasp, is what a replay that reached the grasp ends in.
     pub fn held_posture(&mut self, degrees: &[f64], pose: &[f64; 7]) -> Vec<f64> {
+        let key: Vec<u64> = degrees.iter().chain(pose).map(|v| v.to_bits()).collect();
+        if let Some(p) = self.held_memo.get(&key) {
+            return p.clone();
+        }
         self.resimulate(degrees, pose);
-        self.posture()
+        let posture = self.posture();
+        self.held_memo.insert(key, posture.clone());
+        posture
     }
 
     /// How many times MuJoCo has reset this state for diverging accelerations

@@ -31,6 +31,10 @@ pub struct GraspScene {
     /// Actuators held at 0 (the Shadow hand's wrist and little-finger metacarpal).
     pub(super) held: Vec<usize>,
     pub(super) finger_bodies: Vec<(usize, usize)>,
+    /// Held postures already simulated, by the exact bits of the recorded posture and pose:
+    /// the simulation from a recorded state is deterministic, so the same input gives the
+    /// same posture, and a judge comparing many grasps simulates each once.
+    pub(super) held_memo: std::collections::HashMap<Vec<u64>, Vec<f64>>,
 }
 
 /// The outcome of a hold test.
@@ -164,6 +168,7 @@ impl GraspScene {
             actuators,
             held,
             finger_bodies,
+            held_memo: std::collections::HashMap::new(),
         })
     }
 

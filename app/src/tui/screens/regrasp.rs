@@ -67,6 +67,7 @@ impl RegraspScreen {
                     start: pair.a,
                     goal: pair.b,
                     tolerance_deg: DEFAULT_GOAL_TOLERANCE_DEG,
+                    goal_test: crate::regrasp::GoalTest::Identity,
                 },
                 targets,
             },
