@@ -319,7 +319,9 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
 /// The success test must reject paths that do not perform the regrasp: staying at the start,
 /// opening the hand, going to a random posture or to another object's grasp all fail for
 /// nearly every pair, each with its reason; the joint-space interpolation between the recorded
-/// grasps succeeds for most.
+/// grasps succeeds for most. Judged by the tolerance alone (`--goal-test tolerance`): under the
+/// identity test the line itself rarely ends in its goal grasp (see
+/// `the_goal_test_tells_the_goal_from_its_nearest_neighbour`).
 #[test]
 fn negative_controls_fail_and_interpolation_succeeds() {
     let run = |hand: &str, control: &str| -> serde_json::Value {
@@ -331,6 +333,8 @@ fn negative_controls_fail_and_interpolation_succeeds() {
             "30",
             "--control",
             control,
+            "--goal-test",
+            "tolerance",
             "--json",
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -419,21 +423,30 @@ fn negative_controls_fail_and_interpolation_succeeds() {
         "{}",
         stdout(&o)
     );
-    // A looser tolerance lets a standing hand "succeed": the tolerance is what decides.
-    let v: serde_json::Value = serde_json::from_str(&stdout(&synergy([
-        "simulate",
-        "--hand",
-        "icub",
-        "--pairs",
-        "30",
-        "--control",
-        "stay",
-        "--goal-tolerance",
-        "90",
-        "--json",
-    ])))
-    .expect("JSON");
+    // Judged by the tolerance alone, a looser tolerance lets a standing hand "succeed": the
+    // tolerance is what decides there. The identity test still fails it: the hand ends in
+    // the start grasp, nearer to it than to the goal.
+    let stay_at = |goal_test: &str| -> serde_json::Value {
+        serde_json::from_str(&stdout(&synergy([
+            "simulate",
+            "--hand",
+            "icub",
+            "--pairs",
+            "30",
+            "--control",
+            "stay",
+            "--goal-tolerance",
+            "90",
+            "--goal-test",
+            goal_test,
+            "--json",
+        ])))
+        .expect("JSON")
+    };
+    let v = stay_at("tolerance");
     assert!(v["successful"].as_u64() >= Some(25), "{v}");
+    let v = stay_at("identity");
+    assert!(v["successful"].as_u64() <= Some(3), "{v}");
 }
 
 /// Pairs replayed in parallel (one scene per object group) give exactly what one scene
