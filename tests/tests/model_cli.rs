@@ -615,3 +615,90 @@ fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() 
         "a 100 MB cap should not be enough"
     );
 }
+
+/// `train --holdout` keeps a stratified share of the grasps out of training and records the
+/// split; `eval` measures reconstruction on both sides of it. The held-out grasps are
+/// reconstructed worse than the trained ones (a real generalisation gap); without
+/// `--holdout` (the negative control) nothing is held out and eval says nothing of it.
+#[test]
+fn a_held_out_split_is_recorded_and_measured() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    let held = train(
+        dir.path(),
+        "held",
+        s(&data),
+        &[
+            "--dz",
+            "3",
+            "--epochs",
+            "300",
+            "--holdout",
+            "0.25",
+            "--split-seed",
+            "4",
+        ],
+    );
+    assert_eq!(held["holdout"]["fraction"], 0.25);
+    assert_eq!(held["holdout"]["seed"], 4);
+    let trained_mse = held["reconstruction_mse_deg2"].as_f64().expect("mse");
+    let held_mse = held["held_out_reconstruction_mse_deg2"]
+        .as_f64()
+        .expect("held-out mse");
+    assert!(
+        held_mse > trained_mse,
+        "held out {held_mse} vs trained {trained_mse}"
+    );
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("held/manifest.json")).expect("manifest"),
+    )
+    .expect("JSON");
+    assert_eq!(manifest["holdout"]["seed"], 4);
+    let ev = |name: &str| -> serde_json::Value {
+        let o = synergy([
+            "eval",
+            "--model",
+            s(&dir.path().join(name)),
+            "--pairs",
+            "3",
+            "--algorithms",
+            "interpolation",
+            "--json",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).expect("JSON")
+    };
+    let e = ev("held");
+    let h = &e["held_out"];
+    let n = manifest["dataset"]["n"].as_u64().expect("n");
+    let k = h["grasps"].as_u64().expect("held-out grasps");
+    // A quarter of each object's grasps, rounded per object.
+    assert!((k as f64 - 0.25 * n as f64).abs() <= 20.0, "{k} of {n}");
+    assert!((h["training"]["mse_deg2"].as_f64().expect("mse") - trained_mse).abs() < 1e-9);
+    assert!((h["held_out"]["mse_deg2"].as_f64().expect("mse") - held_mse).abs() < 1e-9);
+    assert!(h["gap_deg2"].as_f64().expect("gap") > 0.0);
+    let plain = train(
+        dir.path(),
+        "plain",
+        s(&data),
+        &["--dz", "3", "--epochs", "300"],
+    );
+    assert!(plain["holdout"].is_null());
+    assert!(ev("plain").get("held_out").is_none());
+    // A share out of range is refused with what is expected.
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--out",
+        s(&dir.path().join("bad")),
+        "--holdout",
+        "0.95",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--holdout 0.95: expected a share of the grasps between 0 and 0.9"),
+        "{}",
+        stderr(&o)
+    );
+}

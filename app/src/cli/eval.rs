@@ -140,6 +140,19 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
         r.mse_deg2,
         r.mse_deg2.sqrt()
     );
+    if let Some(h) = &ev.held_out {
+        let _ = writeln!(
+            s,
+            "held out ({:.0} %, split seed {}): {} grasps, MSE {:.3} deg² against {:.3} on the {} trained on: generalisation gap {:+.3} deg²",
+            100.0 * h.holdout.fraction,
+            h.holdout.seed,
+            h.grasps,
+            h.held_out.mse_deg2,
+            h.training.mse_deg2,
+            n - h.grasps,
+            h.gap_deg2
+        );
+    }
     if let Some(c) = &ev.collapse {
         let _ = writeln!(s, "{}", c.text());
     }

@@ -80,6 +80,14 @@ pub(super) struct TrainArgs {
     /// (relative) for this many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
+    /// Keep this share (0–0.9) of each object's grasps out of training, stratified by grasp
+    /// type; the manifest records the split, and `eval` reports the held-out reconstruction
+    /// beside the training one.
+    #[arg(long, value_name = "SHARE")]
+    holdout: Option<f64>,
+    /// Seed of the --holdout split.
+    #[arg(long, value_name = "SEED", default_value_t = 0, requires = "holdout")]
+    split_seed: u64,
     #[command(flatten)]
     loss: LossArgs,
     /// With --early-stop: the relative improvement on the best total loss that counts.
@@ -204,6 +212,10 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         metric_scale: args.loss.metric_scale,
         reconstruction: args.loss.reconstruction,
         pair_codes: args.loss.pair_codes,
+        holdout: args.holdout.map(|fraction| crate::dataset::Holdout {
+            fraction,
+            seed: args.split_seed,
+        }),
     };
     config.check().map_err(anyhow::Error::msg)?;
 
@@ -264,6 +276,8 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         let value = json!({
             "out": args.out.display().to_string(), "kind": m.kind, "dz": m.sizes.dz,
             "reconstruction_mse_deg2": m.reconstruction_mse_deg2,
+            "holdout": m.holdout,
+            "held_out_reconstruction_mse_deg2": m.held_out_reconstruction_mse_deg2,
             "data_variance_deg2": variance,
             "collapse": m.collapse,
             "clustering": m.clustering,
@@ -298,6 +312,15 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
             100.0 * m.reconstruction_mse_deg2 / variance,
             variance
         )?;
+        if let (Some(h), Some(mse)) = (&m.holdout, m.held_out_reconstruction_mse_deg2) {
+            writeln!(
+                out,
+                "held out {:.0} % of each object's grasps (split seed {}): reconstruction MSE {mse:.3} deg² on them, {:+.3} deg² against the grasps trained on",
+                100.0 * h.fraction,
+                h.seed,
+                mse - m.reconstruction_mse_deg2
+            )?;
+        }
         if let Some(c) = &m.collapse {
             writeln!(out, "{}", c.text())?;
         }

@@ -132,6 +132,7 @@ impl SweepArgs {
             metric_scale: self.loss.metric_scale,
             reconstruction: self.loss.reconstruction,
             pair_codes: self.loss.pair_codes,
+            holdout: None,
         };
         Ok(SweepSpec {
             data: self.data.clone(),

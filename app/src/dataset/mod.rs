@@ -19,9 +19,11 @@ mod npy;
 pub mod numpy;
 pub mod prepare;
 pub mod problem;
+pub mod split;
 pub mod summary;
 mod validate;
 
 pub use grasps::*;
 pub use problem::{DatasetError, Place, Problem};
+pub use split::{Holdout, Split};
 pub use summary::Summary;

@@ -14,7 +14,7 @@ use super::stats::Stats;
 use crate::dataset::prepare::draw_pairs;
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
-use crate::model::fit::{diagnose, Diagnosis, ReconstructionError};
+use crate::model::fit::{diagnose, reconstruction_error, Diagnosis, ReconstructionError};
 
 /// One pair's result for one algorithm.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -206,6 +206,21 @@ impl Default for EvalSettings {
     }
 }
 
+/// Reconstruction on the two sides of the model's held-out split of the evaluated dataset.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeldOut {
+    /// The split it was trained with.
+    pub holdout: crate::dataset::Holdout,
+    /// Grasps held out.
+    pub grasps: usize,
+    /// decode(μ, c) against the grasps trained on, degrees².
+    pub training: ReconstructionError,
+    /// decode(μ, c) against the held-out grasps, degrees².
+    pub held_out: ReconstructionError,
+    /// held-out − training MSE (degrees²): the generalisation gap.
+    pub gap_deg2: f64,
+}
+
 /// The evaluation of a model on a dataset.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evaluation {
@@ -213,6 +228,9 @@ pub struct Evaluation {
     pub settings: EvalSettings,
     /// Reconstruction error, degrees².
     pub reconstruction: ReconstructionError,
+    /// For a model trained with a held-out split: reconstruction on each side of it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_out: Option<HeldOut>,
     /// Smoothness statistics per algorithm over the pairs it reached.
     pub smoothness: BTreeMap<Algorithm, Option<Stats>>,
     /// Pairs whose goal an algorithm could not reach.
@@ -240,6 +258,21 @@ pub fn evaluate(
         collapse,
         clustering,
     } = diagnose(model, dataset)?;
+    let held_out = match model.manifest.holdout {
+        Some(holdout) => {
+            let split = holdout.split(dataset.labels());
+            let training = reconstruction_error(model, &dataset.subset(&split.train))?;
+            let held = reconstruction_error(model, &dataset.subset(&split.held_out))?;
+            Some(HeldOut {
+                holdout,
+                grasps: split.held_out.len(),
+                gap_deg2: held.mse_deg2 - training.mse_deg2,
+                training,
+                held_out: held,
+            })
+        }
+        None => None,
+    };
     let z = &encoding.mu;
     let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
     let by_object = dataset.grasps_by_object();
@@ -310,6 +343,7 @@ pub fn evaluate(
         clustering,
         settings: settings.clone(),
         reconstruction,
+        held_out,
         smoothness,
         unreachable,
         summary,

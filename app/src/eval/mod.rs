@@ -18,7 +18,7 @@ pub mod stats;
 pub use decoder::ModelDecoder;
 pub use evaluate::{
     evaluate, model_path, pair_paths, AlgorithmSummary, EvalSettings, Evaluation, GeodesicSummary,
-    PairResult, PathEnds,
+    HeldOut, PairResult, PathEnds,
 };
 pub use report::write_files;
 pub use simulate::simulate_paths;

@@ -115,6 +115,13 @@ pub struct Manifest {
     /// Silhouette scores of μ on the training data (absent in older manifests).
     #[serde(default)]
     pub clustering: Option<crate::model::diagnostics::Clustering>,
+    /// The grasps kept out of training, when some were (`dataset` is then the whole file and
+    /// `reconstruction_mse_deg2` the training side's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout: Option<crate::dataset::Holdout>,
+    /// decode(μ, c) against the held-out grasps, degrees².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held_out_reconstruction_mse_deg2: Option<f64>,
     /// SHA-256 (hex) of `weights.safetensors`.
     pub weights_sha256: String,
     /// The workbench version that wrote it.

@@ -142,13 +142,14 @@ fn bounded_batch(
     config
 }
 
-/// Fit a model of `kind` to `dataset` (read from `file`, recorded in the manifest). A G that
-/// is not positive definite is refused when `strict`, else projected (see
-/// [`check_or_project`]); `on_event` hears about the projection and a bounded batch
+/// Fit a model of `kind` to `full` (read from `file`, recorded in the manifest), or to its
+/// training side when `config.holdout` keeps some grasps out (their reconstruction error is
+/// recorded too). A G that is not positive definite is refused when `strict`, else projected
+/// (see [`check_or_project`]); `on_event` hears about the projection and a bounded batch
 /// ([`PAIR_BATCH_MAX`]).
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
-    dataset: &Dataset,
+    full: &Dataset,
     file: &Path,
     kind: ModelKind,
     config: &TrainConfig,
@@ -157,6 +158,9 @@ pub fn fit(
     on_event: &mut (dyn FnMut(&TrainEvent) + Send),
     stop: &StopHandle,
 ) -> Result<TrainedModel, FitError> {
+    let split = config.holdout.map(|h| h.split(full.labels()));
+    let training_side = split.as_ref().map(|s| full.subset(&s.train));
+    let dataset: &Dataset = training_side.as_ref().unwrap_or(full);
     let config = &bounded_batch(config, dataset.len(), on_event);
     let prepared = Prepared::new(dataset);
     let spec = dataset.spec();
@@ -244,12 +248,14 @@ pub fn fit(
                 .unwrap_or_else(|_| file.to_path_buf())
                 .display()
                 .to_string(),
-            sha256: dataset.content_hash(),
-            n: dataset.len(),
+            sha256: full.content_hash(),
+            n: full.len(),
         },
         reconstruction_mse_deg2: f64::NAN,
         collapse: None,
         clustering: None,
+        holdout: config.holdout,
+        held_out_reconstruction_mse_deg2: None,
         weights_sha256: String::new(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
@@ -258,6 +264,14 @@ pub fn fit(
     trained.manifest.reconstruction_mse_deg2 = d.reconstruction.mse_deg2;
     trained.manifest.collapse = d.collapse;
     trained.manifest.clustering = Some(d.clustering);
+    if let Some(s) = split.filter(|s| !s.held_out.is_empty()) {
+        let held = full.subset(&s.held_out);
+        trained.manifest.held_out_reconstruction_mse_deg2 = Some(
+            reconstruction_error(&trained, &held)
+                .map_err(FitError::Model)?
+                .mse_deg2,
+        );
+    }
     Ok(trained)
 }
 

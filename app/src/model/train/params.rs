@@ -35,6 +35,10 @@ pub struct TrainConfig {
     /// keyed on a configuration stay the same as before the option existed).
     #[serde(default, skip_serializing_if = "PairCodes::is_mu")]
     pub pair_codes: PairCodes,
+    /// Grasps kept out of training (`None`: train on all). Not written when absent, so the
+    /// keys of results trained on everything stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout: Option<crate::dataset::Holdout>,
 }
 
 /// How the host rescales a metric's G before training. Training defaults to `Unit`
@@ -139,6 +143,7 @@ impl Default for TrainConfig {
             metric_scale: MetricScale::Unit,
             reconstruction: Reconstruction::Sum,
             pair_codes: PairCodes::Mu,
+            holdout: None,
         }
     }
 }
@@ -146,6 +151,9 @@ impl Default for TrainConfig {
 impl TrainConfig {
     /// Check every setting; the message names the setting and the value.
     pub fn check(&self) -> Result<(), String> {
+        if let Some(h) = &self.holdout {
+            h.check()?;
+        }
         if !(1..=64).contains(&self.dz) {
             return Err(format!("latent size must be 1..=64, got {}", self.dz));
         }
