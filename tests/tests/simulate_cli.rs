@@ -314,6 +314,33 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
     assert!(report.contains("regrasp success in simulation"), "{report}");
     assert!(report.contains("Table 5.1"), "{report}");
     assert!(out.join("pairs_icub.csv").exists());
+    // Reference rows beside the model: the line, the jump and the controls on the same 4
+    // pairs, with the model paired against the line.
+    let refs: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("references.json")).expect("references"),
+    )
+    .expect("JSON");
+    let paths: Vec<&str> = refs
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| r["path"].as_str().expect("path"))
+        .collect();
+    assert_eq!(paths, ["interpolation", "jump", "wrong-grasp", "stay"]);
+    for r in refs.as_array().expect("rows") {
+        assert_eq!(r["tally"]["outcomes"].as_array().expect("outcomes").len(), 4);
+    }
+    assert!(report.contains("Reference rows: the same test pairs with no model"), "{report}");
+    assert!(report.contains("| icub | joint-space line (no model) |"), "{report}");
+    assert!(report.contains("Δ vs line (95 % CI)"), "{report}");
+    // A resumed sweep reuses them (the file is unchanged, byte for byte).
+    let before = std::fs::read(out.join("references.json")).expect("references");
+    let o = synergy([
+        "sweep", "--data", s(&icub), "--models", "pca", "--dz", "3", "--pairs", "4",
+        "--simulate", "--out", s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("references.json")).expect("references"), before);
 }
 
 /// The success test must reject paths that do not perform the regrasp: staying at the start,

@@ -192,7 +192,9 @@ pub fn merge_shards(
         for e in entries {
             let e = e.map_err(|e| format!("cannot read {}: {e}", s.display()))?;
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with("pairs_") && name.ends_with(".csv") && !dir.join(&name).exists() {
+            let shared = (name.starts_with("pairs_") && name.ends_with(".csv"))
+                || name == super::references::REFERENCES_FILE;
+            if shared && !dir.join(&name).exists() {
                 let text = std::fs::read_to_string(e.path())
                     .map_err(|err| format!("cannot read {}: {err}", e.path().display()))?;
                 put(name, text)?;

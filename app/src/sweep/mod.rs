@@ -15,6 +15,7 @@
 
 pub mod merge;
 pub mod plan;
+pub mod references;
 pub mod report;
 pub mod results;
 pub mod run;
@@ -26,6 +27,7 @@ pub use plan::{
     cell_folder, cell_key, cells, plan_record, planned_cells, Cell, ModelSpec, PlanRecord, Shard,
     SweepPlan, NUMERICS_VERSION, PLAN_FILE,
 };
+pub use references::{read_references, reference_rows, ReferenceRow, REFERENCES_FILE};
 pub use report::{figure_cells, figure_csv, figure_series, grid_of, write_report};
 pub use results::{
     finished, over_seeds, read_results, results_csv, CellResult, OverSeeds, SimulationTally,

@@ -335,6 +335,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     }
     md.push_str(&collapse_section(results));
     md.push_str(&simulation_section(results));
+    md.push_str(&reference_section(out, results));
     md.push_str(&geodesic_section(results));
     if !failed.is_empty() {
         md.push_str("## Failed cells\n\n");
@@ -472,6 +473,92 @@ fn simulation_section(results: &[CellResult]) -> String {
             100.0 * hi,
             failures.join(", ")
         ));
+    }
+    md.push('\n');
+    md
+}
+
+/// The reference rows (no model, the same test pairs) and every simulated cell against the
+/// joint-space line: the paired difference, its interval, McNemar and the verdict.
+fn reference_section(out: &Path, results: &[CellResult]) -> String {
+    use crate::eval::paired::{mcnemar_exact, paired_difference, Verdict};
+    use crate::eval::stats::wilson_interval;
+    let refs = super::references::read_references(out);
+    if refs.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "## Reference rows: the same test pairs with no model\n\nThe joint-space line between the recorded grasps is the ceiling a decoded path can reach; the one-step jump tells whether the simulator rewards smoothness at all (if it passes as often as the line, it does not); the wrong grasp (a ramp to the goal's nearest other grasp of the object) and stay are controls the goal test must fail.\n\n| hand | path | success | 95 % CI | failures |\n|---|---|---|---|---|\n",
+    );
+    for r in &refs {
+        let t = &r.tally;
+        let (lo, hi) = wilson_interval(t.successes, t.pairs);
+        let failures: Vec<String> = t.failures.iter().map(|(k, v)| format!("{v} {k}")).collect();
+        md.push_str(&format!(
+            "| {} | {} | {}/{} | {:.0}–{:.0} % | {} |\n",
+            r.hand,
+            r.label(),
+            t.successes,
+            t.pairs,
+            100.0 * lo,
+            100.0 * hi,
+            failures.join(", ")
+        ));
+    }
+    let mut rows = String::new();
+    for r in results {
+        let Some(t) = &r.simulation else { continue };
+        let Some(line) = refs
+            .iter()
+            .find(|x| x.hand == r.cell.hand && x.path == "interpolation")
+        else {
+            continue;
+        };
+        if t.outcomes.is_empty() || t.outcomes.len() != line.tally.outcomes.len() {
+            continue;
+        }
+        let num = |v: &[bool]| {
+            v.iter()
+                .map(|&s| Some(if s { 1.0 } else { 0.0 }))
+                .collect::<Vec<_>>()
+        };
+        let o = &line.tally.outcomes;
+        let b = t
+            .outcomes
+            .iter()
+            .zip(o)
+            .filter(|(x, y)| **x && !**y)
+            .count();
+        let c = t
+            .outcomes
+            .iter()
+            .zip(o)
+            .filter(|(x, y)| !**x && **y)
+            .count();
+        if let Some(d) = paired_difference(&num(&t.outcomes), &num(o), r.cell.seed) {
+            rows.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {}/{} | {:+.0} pp ({:+.0} to {:+.0}) | {:.3} | {} |\n",
+                r.cell.hand,
+                r.cell.model.id(),
+                r.cell.dz,
+                r.cell.kl,
+                r.cell.seed,
+                t.successes,
+                t.pairs,
+                100.0 * d.mean,
+                100.0 * d.lo,
+                100.0 * d.hi,
+                mcnemar_exact(b, c),
+                Verdict::of(&d, true, SUCCESS_MARGIN).text()
+            ));
+        }
+    }
+    if !rows.is_empty() {
+        md.push_str(&format!(
+            "\nEach simulated cell against the line on the same pairs (Δ: paired difference in success rate, bootstrap 95 % interval over pairs; verdict against a margin of {:.0} percentage points):\n\n| hand | model | d_z | KL | seed | success | Δ vs line (95 % CI) | McNemar p | verdict |\n|---|---|---|---|---|---|---|---|---|\n",
+            100.0 * SUCCESS_MARGIN
+        ));
+        md.push_str(&rows);
     }
     md.push('\n');
     md

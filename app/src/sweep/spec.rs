@@ -310,6 +310,15 @@ pub fn execute(
     )
     .map_err(SweepError::Run)?;
     write_tables(&spec.out, &results, &plan).map_err(SweepError::Run)?;
+    if plan.simulate {
+        let rows = super::references::reference_rows(&plan, &spec.out).map_err(SweepError::Run)?;
+        let put = super::tables::writer(&spec.out);
+        put(
+            super::references::REFERENCES_FILE.into(),
+            serde_json::to_string_pretty(&rows).map_err(|e| SweepError::Run(e.to_string()))?,
+        )
+        .map_err(SweepError::Run)?;
+    }
     super::report::write_report(&spec.out, &results).map_err(SweepError::Run)?;
     Ok(results)
 }

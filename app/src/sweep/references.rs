@@ -1,0 +1,127 @@
+//! Reference rows: what regrasping does with no model at all on a sweep's own test pairs, so
+//! that every model's simulated success is read beside what "good" and "bad" look like:
+//!
+//! - the joint-space **line** between the recorded grasps: the ceiling a decoded path can at
+//!   best reach;
+//! - the one-step **jump** to the goal: a reference, not a control; passing as often as the
+//!   line says the simulator does not reward smoothness;
+//! - the **wrong grasp** (a ramp to the goal's nearest other grasp of the object) and **stay**:
+//!   controls a sound goal test fails.
+//!
+//! Written once per sweep folder (`references.json`), keyed by what they depend on (the
+//! dataset, the evaluation settings, the numerics version), so a resumed sweep reuses them.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::plan::{SweepPlan, NUMERICS_VERSION};
+use super::results::SimulationTally;
+use crate::regrasp::{baseline_targets, simulate_all, Baseline, GoalCriterion, Task};
+
+/// The file of a sweep folder that holds its reference rows.
+pub const REFERENCES_FILE: &str = "references.json";
+
+/// The joint-space paths replayed as references, in table order.
+pub const REFERENCE_PATHS: [Baseline; 4] = [
+    Baseline::Interpolation,
+    Baseline::Jump,
+    Baseline::WrongGrasp,
+    Baseline::Stay,
+];
+
+/// One reference row: a joint-space path replayed on one dataset's test pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceRow {
+    /// The dataset's hand.
+    pub hand: String,
+    /// The path (`interpolation`, `jump`, `wrong-grasp`, `stay`).
+    pub path: String,
+    /// What the rows depend on: changes when the dataset, the evaluation or the program does.
+    pub key: String,
+    /// Its replays, one outcome per test pair in the sweep's pair order.
+    pub tally: SimulationTally,
+}
+
+impl ReferenceRow {
+    /// The name the report gives the path.
+    pub fn label(&self) -> &'static str {
+        match self.path.as_str() {
+            "interpolation" => "joint-space line (no model)",
+            "jump" => "one-step jump (reference)",
+            "wrong-grasp" => "wrong grasp (control)",
+            "stay" => "stay (control)",
+            _ => "other",
+        }
+    }
+}
+
+/// The key of a dataset's reference rows under `plan`.
+fn key(plan: &SweepPlan<'_>, dataset_hash: &str) -> String {
+    use sha2::Digest as _;
+    let what = serde_json::json!({
+        "dataset": dataset_hash,
+        "eval": plan.eval,
+        "numerics": NUMERICS_VERSION,
+    });
+    sha2::Sha256::digest(what.to_string().as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The reference rows a sweep folder holds (none when it has no file).
+pub fn read_references(out: &Path) -> Vec<ReferenceRow> {
+    std::fs::read_to_string(out.join(REFERENCES_FILE))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default()
+}
+
+/// Every dataset's reference rows under `plan`: those already in `out` under the same key,
+/// the others replayed now (in parallel, as a model's are).
+pub fn reference_rows(plan: &SweepPlan<'_>, out: &Path) -> Result<Vec<ReferenceRow>, String> {
+    let old = read_references(out);
+    let mut rows = Vec::new();
+    for (_, ds) in &plan.datasets {
+        let key = key(plan, &ds.content_hash());
+        let pairs =
+            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed);
+        for path in REFERENCE_PATHS {
+            if let Some(r) = old.iter().find(|r| r.key == key && r.path == path.id()) {
+                rows.push(r.clone());
+                continue;
+            }
+            let tasks = pairs
+                .iter()
+                .map(|&(a, b)| {
+                    let targets =
+                        baseline_targets(ds, path, (a, b), plan.eval.paths.steps, plan.eval.seed);
+                    let task =
+                        Task::judged_by(a, b, GoalCriterion::identity(plan.eval.tolerance_deg));
+                    (task, Some(targets))
+                })
+                .collect();
+            let runs = simulate_all(ds, tasks)?;
+            let mut tally = SimulationTally {
+                pairs: runs.len(),
+                ..Default::default()
+            };
+            for r in &runs {
+                tally.outcomes.push(r.success());
+                if r.success() {
+                    tally.successes += 1;
+                } else {
+                    *tally.failures.entry(r.reason().to_string()).or_default() += 1;
+                }
+            }
+            rows.push(ReferenceRow {
+                hand: ds.hand().id().to_string(),
+                path: path.id().to_string(),
+                key: key.clone(),
+                tally,
+            });
+        }
+    }
+    Ok(rows)
+}
