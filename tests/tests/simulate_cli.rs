@@ -328,19 +328,41 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
         .collect();
     assert_eq!(paths, ["interpolation", "jump", "wrong-grasp", "stay"]);
     for r in refs.as_array().expect("rows") {
-        assert_eq!(r["tally"]["outcomes"].as_array().expect("outcomes").len(), 4);
+        assert_eq!(
+            r["tally"]["outcomes"].as_array().expect("outcomes").len(),
+            4
+        );
     }
-    assert!(report.contains("Reference rows: the same test pairs with no model"), "{report}");
-    assert!(report.contains("| icub | joint-space line (no model) |"), "{report}");
+    assert!(
+        report.contains("Reference rows: the same test pairs with no model"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| icub | joint-space line (no model) |"),
+        "{report}"
+    );
     assert!(report.contains("Δ vs line (95 % CI)"), "{report}");
     // A resumed sweep reuses them (the file is unchanged, byte for byte).
     let before = std::fs::read(out.join("references.json")).expect("references");
     let o = synergy([
-        "sweep", "--data", s(&icub), "--models", "pca", "--dz", "3", "--pairs", "4",
-        "--simulate", "--out", s(&out),
+        "sweep",
+        "--data",
+        s(&icub),
+        "--models",
+        "pca",
+        "--dz",
+        "3",
+        "--pairs",
+        "4",
+        "--simulate",
+        "--out",
+        s(&out),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert_eq!(std::fs::read(out.join("references.json")).expect("references"), before);
+    assert_eq!(
+        std::fs::read(out.join("references.json")).expect("references"),
+        before
+    );
 }
 
 /// The success test must reject paths that do not perform the regrasp: staying at the start,

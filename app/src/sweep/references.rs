@@ -102,19 +102,7 @@ pub fn reference_rows(plan: &SweepPlan<'_>, out: &Path) -> Result<Vec<ReferenceR
                     (task, Some(targets))
                 })
                 .collect();
-            let runs = simulate_all(ds, tasks)?;
-            let mut tally = SimulationTally {
-                pairs: runs.len(),
-                ..Default::default()
-            };
-            for r in &runs {
-                tally.outcomes.push(r.success());
-                if r.success() {
-                    tally.successes += 1;
-                } else {
-                    *tally.failures.entry(r.reason().to_string()).or_default() += 1;
-                }
-            }
+            let tally = SimulationTally::of(&simulate_all(ds, tasks)?);
             rows.push(ReferenceRow {
                 hand: ds.hand().id().to_string(),
                 path: path.id().to_string(),

@@ -393,6 +393,24 @@ fn collapse_section(results: &[CellResult]) -> String {
     md
 }
 
+/// `first` against `second` replayed on the same pairs, as three table cells: the paired
+/// difference in success rate with its bootstrap interval, the exact McNemar p and the
+/// verdict; `None` without pairs in common.
+fn paired_success(first: &SimulationTally, second: &SimulationTally, seed: u64) -> Option<String> {
+    use crate::eval::paired::{as_numbers, discordant, mcnemar_exact, paired_difference, Verdict};
+    let (a, b) = (first.outcomes(), second.outcomes());
+    let d = paired_difference(&as_numbers(&a), &as_numbers(&b), seed)?;
+    let (only_first, only_second) = discordant(&a, &b);
+    Some(format!(
+        "{:+.0} pp ({:+.0} to {:+.0}) | {:.3} | {}",
+        100.0 * d.mean,
+        100.0 * d.lo,
+        100.0 * d.hi,
+        mcnemar_exact(only_first, only_second),
+        Verdict::of(&d, true, SUCCESS_MARGIN).text()
+    ))
+}
+
 /// The smallest difference in success rate that matters, for the verdicts of Table 5.1.
 pub const SUCCESS_MARGIN: f64 = 0.10;
 
@@ -401,7 +419,6 @@ pub const SUCCESS_MARGIN: f64 = 0.10;
 /// the paired difference in success rate with its bootstrap interval, the exact McNemar test,
 /// and the verdict the interval gives.
 fn simulation_section(results: &[CellResult]) -> String {
-    use crate::eval::paired::{mcnemar_exact, paired_difference, Verdict};
     use crate::eval::stats::wilson_interval;
     let simulated: Vec<&CellResult> = results.iter().filter(|r| r.simulation.is_some()).collect();
     if simulated.is_empty() {
@@ -428,33 +445,7 @@ fn simulation_section(results: &[CellResult]) -> String {
                     && !t.outcomes.is_empty()
                     && o.outcomes.len() == t.outcomes.len() =>
             {
-                let num = |v: &[bool]| {
-                    v.iter()
-                        .map(|&s| Some(if s { 1.0 } else { 0.0 }))
-                        .collect::<Vec<_>>()
-                };
-                let b = t
-                    .outcomes
-                    .iter()
-                    .zip(&o.outcomes)
-                    .filter(|(x, y)| **x && !**y)
-                    .count();
-                let c = t
-                    .outcomes
-                    .iter()
-                    .zip(&o.outcomes)
-                    .filter(|(x, y)| !**x && **y)
-                    .count();
-                paired_difference(&num(&t.outcomes), &num(&o.outcomes), r.cell.seed).map(|d| {
-                    format!(
-                        "{:+.0} pp ({:+.0} to {:+.0}) | {:.3} | {}",
-                        100.0 * d.mean,
-                        100.0 * d.lo,
-                        100.0 * d.hi,
-                        mcnemar_exact(b, c),
-                        Verdict::of(&d, true, SUCCESS_MARGIN).text()
-                    )
-                })
+                paired_success(t, o, r.cell.seed)
             }
             _ => None,
         }
@@ -481,7 +472,6 @@ fn simulation_section(results: &[CellResult]) -> String {
 /// The reference rows (no model, the same test pairs) and every simulated cell against the
 /// joint-space line: the paired difference, its interval, McNemar and the verdict.
 fn reference_section(out: &Path, results: &[CellResult]) -> String {
-    use crate::eval::paired::{mcnemar_exact, paired_difference, Verdict};
     use crate::eval::stats::wilson_interval;
     let refs = super::references::read_references(out);
     if refs.is_empty() {
@@ -517,27 +507,9 @@ fn reference_section(out: &Path, results: &[CellResult]) -> String {
         if t.outcomes.is_empty() || t.outcomes.len() != line.tally.outcomes.len() {
             continue;
         }
-        let num = |v: &[bool]| {
-            v.iter()
-                .map(|&s| Some(if s { 1.0 } else { 0.0 }))
-                .collect::<Vec<_>>()
-        };
-        let o = &line.tally.outcomes;
-        let b = t
-            .outcomes
-            .iter()
-            .zip(o)
-            .filter(|(x, y)| **x && !**y)
-            .count();
-        let c = t
-            .outcomes
-            .iter()
-            .zip(o)
-            .filter(|(x, y)| !**x && **y)
-            .count();
-        if let Some(d) = paired_difference(&num(&t.outcomes), &num(o), r.cell.seed) {
+        if let Some(cells) = paired_success(t, &line.tally, r.cell.seed) {
             rows.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {}/{} | {:+.0} pp ({:+.0} to {:+.0}) | {:.3} | {} |\n",
+                "| {} | {} | {} | {} | {} | {}/{} | {cells} |\n",
                 r.cell.hand,
                 r.cell.model.id(),
                 r.cell.dz,
@@ -545,11 +517,6 @@ fn reference_section(out: &Path, results: &[CellResult]) -> String {
                 r.cell.seed,
                 t.successes,
                 t.pairs,
-                100.0 * d.mean,
-                100.0 * d.lo,
-                100.0 * d.hi,
-                mcnemar_exact(b, c),
-                Verdict::of(&d, true, SUCCESS_MARGIN).text()
             ));
         }
     }

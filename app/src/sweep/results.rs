@@ -242,6 +242,28 @@ pub struct SimulationTally {
 }
 
 impl SimulationTally {
+    /// The tally of replays `runs`, in their order.
+    pub fn of(runs: &[crate::regrasp::SimulatedPair]) -> Self {
+        let mut tally = SimulationTally {
+            pairs: runs.len(),
+            ..Default::default()
+        };
+        for r in runs {
+            tally.outcomes.push(r.success());
+            if r.success() {
+                tally.successes += 1;
+            } else {
+                *tally.failures.entry(r.reason().to_string()).or_default() += 1;
+            }
+        }
+        tally
+    }
+
+    /// Each pair's outcome as `Some(success)`, for the paired statistics.
+    pub fn outcomes(&self) -> Vec<Option<bool>> {
+        self.outcomes.iter().copied().map(Some).collect()
+    }
+
     /// Successes as a percentage of the pairs (0 with none).
     pub fn percent(&self) -> f64 {
         100.0 * self.successes as f64 / self.pairs.max(1) as f64

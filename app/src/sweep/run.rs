@@ -97,19 +97,7 @@ fn run_cell(
             &pairs,
             crate::regrasp::GoalCriterion::identity(plan.eval.tolerance_deg),
         )?;
-        let mut tally = SimulationTally {
-            pairs: runs.len(),
-            ..Default::default()
-        };
-        for r in &runs {
-            tally.outcomes.push(r.success());
-            if r.success() {
-                tally.successes += 1;
-            } else {
-                *tally.failures.entry(r.reason().to_string()).or_default() += 1;
-            }
-        }
-        Ok(Some(tally))
+        Ok(Some(SimulationTally::of(&runs)))
     };
     let simulation = simulate(Algorithm::Interpolation)?;
     let geodesic_simulation = simulate(Algorithm::Geodesic)?;
