@@ -20,7 +20,7 @@ pub const FAULT_ENV: &str = "SYNERGY_FAULT";
 /// writer between two steps as a kill would (no destructors, no clean-up).
 pub fn fault_point(name: &str) {
     if std::env::var(FAULT_ENV).is_ok_and(|v| v == name) {
-        eprintln!("synergy: fault injected at '{name}' ({FAULT_ENV})");
+        crate::stderr_line!("synergy: fault injected at '{name}' ({FAULT_ENV})");
         std::process::abort();
     }
 }

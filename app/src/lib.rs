@@ -21,6 +21,25 @@
 //! Joint angles are in degrees at every public boundary; models see the [0, 1] training scale
 //! of [`dataset::prepare::Scaler`].
 
+/// `eprintln!` that never panics: a line for a closed or full stderr is dropped (the exit
+/// code still tells what happened), where `eprintln!` would end the program with exit 101.
+#[macro_export]
+macro_rules! stderr_line {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// `eprint!` that never panics (see [`stderr_line!`]).
+#[macro_export]
+macro_rules! stderr_text {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod cli;
 pub mod codes;
 pub mod dataset;

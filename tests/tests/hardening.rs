@@ -471,3 +471,67 @@ fn new_refusals_name_what_was_wrong() {
         "exists and is not a folder",
     );
 }
+
+/// A closed stderr (`… 2>&1 | head -2` once head has gone) is not a crash: the error is
+/// dropped and the exit code still says the command failed (1), where `eprintln!` panicked
+/// with 101. The negative control, an open stderr, gets the message.
+#[test]
+fn a_closed_stderr_drops_the_message_instead_of_panicking() {
+    let run = |stderr: std::process::Stdio| {
+        std::process::Command::new(synergy_tests::synergy_bin())
+            .args([
+                "train",
+                "--data",
+                "/nonexistent/grasps.csv",
+                "--out",
+                "/nonexistent/m",
+            ])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(stderr)
+            .output()
+            .expect("runs")
+    };
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let closed = run(writer.into());
+    assert_eq!(closed.status.code(), Some(1), "{closed:?}");
+    let open = run(std::process::Stdio::piped());
+    assert_eq!(open.status.code(), Some(1));
+    assert!(
+        !open.stderr.is_empty(),
+        "the message reaches an open stderr"
+    );
+}
+
+/// `--jobs 0` and an empty latent range are refused for what they are.
+#[test]
+fn zero_workers_and_an_empty_latent_range_are_refused_by_name() {
+    let data = synergy_tests::fixture("icub.csv");
+    let data = data.to_str().expect("utf-8");
+    let o = synergy_tests::synergy(["sweep", "--data", data, "--out", "x", "--jobs", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        synergy_tests::stderr(&o).contains("expected a number of workers of at least 1, got '0'"),
+        "{}",
+        synergy_tests::stderr(&o)
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("s");
+    let o = synergy_tests::synergy([
+        "sweep",
+        "--data",
+        data,
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--dz",
+        "5..2",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        synergy_tests::stderr(&o)
+            .contains("--dz '5..2': an empty range (it starts above its end; write 2..=5)"),
+        "{}",
+        synergy_tests::stderr(&o)
+    );
+}

@@ -307,7 +307,7 @@ impl LoadArgs {
         match crate::dataset::load(path, &self.options()?) {
             Ok(ds) => Ok(Some(ds)),
             Err(e) => {
-                eprintln!("{e}");
+                crate::stderr_line!("{e}");
                 Ok(None)
             }
         }
@@ -350,4 +350,14 @@ pub(super) enum HandsCommand {
 pub(super) fn parse_hand(s: &str) -> Result<HandKind, String> {
     s.parse()
         .map_err(|e: synergy_hands::UnknownHand| e.to_string())
+}
+
+/// `--jobs`: at least one worker.
+pub(super) fn worker_count(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!(
+            "expected a number of workers of at least 1, got '{s}'"
+        )),
+    }
 }

@@ -153,16 +153,16 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
                         started.elapsed().as_secs_f64()
                     );
                     if tty {
-                        eprint!("\r\x1b[2K{msg}");
+                        crate::stderr_text!("\r\x1b[2K{msg}");
                     } else {
-                        eprintln!("{msg}");
+                        crate::stderr_line!("{msg}");
                     }
                 }
             };
             let (grasps, tally) = synergy_hands::grasp::generate(hand, count, seed, &mut progress)
                 .map_err(anyhow::Error::msg)?;
             if tty {
-                eprintln!();
+                crate::stderr_line!();
             }
             let d = hand.spec().dof();
             let angles: Vec<f64> = grasps
@@ -226,7 +226,7 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
             };
             let pairs = prepare::draw_pairs(ds.labels(), count, seed);
             if pairs.len() < count {
-                eprintln!(
+                crate::stderr_line!(
                     "note: {} has only {} same-object pairs; drew all of them",
                     file.display(),
                     pairs.len()
@@ -251,7 +251,7 @@ pub(super) fn run(cmd: DataCommand, out: &mut dyn Write) -> anyhow::Result<Statu
 }
 
 fn report(e: &DatasetError) {
-    eprintln!("{e}");
+    crate::stderr_line!("{e}");
 }
 
 fn write_summary(out: &mut dyn Write, file: &Path, s: &Summary) -> std::io::Result<()> {

@@ -44,7 +44,7 @@ pub fn main() -> ExitCode {
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             let _ = out.flush();
-            eprintln!("error: {e:#}");
+            crate::stderr_line!("error: {e:#}");
             ExitCode::from(1)
         }
     }

@@ -137,13 +137,13 @@ pub(super) fn shown(
     match r {
         Ok(r) => {
             for n in &r.notes {
-                eprintln!("{n}");
+                crate::stderr_line!("{n}");
             }
             Ok(r)
         }
         Err(e) => {
             for w in &e.warnings {
-                eprintln!("{w}");
+                crate::stderr_line!("{w}");
             }
             Err(anyhow::Error::msg(e.message))
         }
@@ -267,7 +267,7 @@ pub(super) fn train(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Stat
         Err(_) => bail!("the training thread panicked"),
     };
     for warning in &saved.warnings {
-        eprintln!("warning: {warning}");
+        crate::stderr_line!("warning: {warning}");
     }
     let trained = saved.model;
     let variance = data_variance_deg2(&ds);
@@ -385,10 +385,10 @@ impl Progress {
             TrainEvent::Epoch(r) => r,
             TrainEvent::Warning(w) => {
                 if self.drew {
-                    eprintln!();
+                    crate::stderr_line!();
                     self.drew = false;
                 }
-                eprintln!("warning: {w}");
+                crate::stderr_line!("warning: {w}");
                 return;
             }
         };
@@ -414,18 +414,18 @@ impl Progress {
                 .last
                 .is_none_or(|l| l.elapsed() >= Duration::from_millis(100));
             if due || done {
-                eprint!("\r\x1b[2K{line}");
+                crate::stderr_text!("\r\x1b[2K{line}");
                 self.last = Some(Instant::now());
                 self.drew = true;
             }
         } else if r.epoch == 1 || done || r.epoch % (r.epochs / 10).max(1) == 0 {
-            eprintln!("{line}");
+            crate::stderr_line!("{line}");
         }
     }
 
     fn finish(&mut self) {
         if self.drew {
-            eprintln!();
+            crate::stderr_line!();
         }
     }
 }
@@ -477,7 +477,7 @@ pub(super) fn decode(args: DecodeArgs, out: &mut dyn Write) -> anyhow::Result<St
     let c = match codes::read(&args.codes, model.model.dz()) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("{e}");
+            crate::stderr_line!("{e}");
             return Ok(Status::Failed);
         }
     };
@@ -511,7 +511,7 @@ fn emit(out: &mut dyn Write, path: Option<&Path>, text: &str) -> anyhow::Result<
         Some(p) => {
             dataset::write_atomically(p, text.as_bytes())
                 .with_context(|| format!("cannot write {}", p.display()))?;
-            eprintln!("wrote {}", p.display());
+            crate::stderr_line!("wrote {}", p.display());
         }
         None => out.write_all(text.as_bytes())?,
     }
@@ -543,7 +543,7 @@ pub(super) fn reconstruct(args: ReconstructArgs, out: &mut dyn Write) -> anyhow:
         return Ok(Status::Failed);
     };
     if ds.content_hash() != model.manifest.dataset.sha256 {
-        eprintln!(
+        crate::stderr_line!(
             "note: {} is not the model's training data ({})",
             args.data.display(),
             model.manifest.dataset.file
@@ -568,7 +568,7 @@ pub(super) fn reconstruct(args: ReconstructArgs, out: &mut dyn Write) -> anyhow:
         )
         .map_err(|e| anyhow::anyhow!("{e}"))?;
         dataset::save(&rec, p).with_context(|| format!("cannot write {}", p.display()))?;
-        eprintln!("wrote {}", p.display());
+        crate::stderr_line!("wrote {}", p.display());
     }
     if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&err)?)?;

@@ -86,11 +86,11 @@ fn params_text(p: &Plugin) -> String {
 
 fn report_failures(failures: &[plugins::LoadError]) {
     for f in failures {
-        eprintln!("warning: {f}");
+        crate::stderr_line!("warning: {f}");
     }
     if !failures.is_empty() {
         if let Some(log) = crate::log::path() {
-            eprintln!("(full details in {})", log.display());
+            crate::stderr_line!("(full details in {})", log.display());
         }
     }
 }
@@ -134,7 +134,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                     plugins::interface_version()
                 )?;
                 for (path, name) in &found.shadowed {
-                    eprintln!(
+                    crate::stderr_line!(
                         "note: {} also provides '{name}' (an earlier folder's is used)",
                         path.display()
                     );
@@ -241,7 +241,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                     if let Some(first) = d.find(&p.name).filter(|f| {
                         std::fs::canonicalize(&f.path).ok() != std::fs::canonicalize(file).ok()
                     }) {
-                        eprintln!(
+                        crate::stderr_line!(
                             "note: {} provides '{}', but `--metric {}` uses {} (earlier in the plugin search path)",
                             file.display(),
                             p.name,
@@ -269,7 +269,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                     }
                     Err(msg) => {
                         failed = true;
-                        eprintln!("error: {msg}");
+                        crate::stderr_line!("error: {msg}");
                     }
                 }
             }
@@ -281,7 +281,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                         .map_or(given.as_str(), |(n, _)| n.trim());
                     if !declared.iter().any(|d| d == name) {
                         failed = true;
-                        eprintln!(
+                        crate::stderr_line!(
                             "error: --metric-param {given}: no plugin checked takes a parameter '{name}'"
                         );
                     }
@@ -299,7 +299,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             }
             if failed {
                 if let Some(log) = crate::log::path() {
-                    eprintln!("(full details in {})", log.display());
+                    crate::stderr_line!("(full details in {})", log.display());
                 }
             }
             Ok(if failed { Status::Failed } else { Status::Done })
@@ -347,7 +347,7 @@ fn check_one(
                 file.display()
             ));
         }
-        eprintln!("warning: {}: {w}", file.display());
+        crate::stderr_line!("warning: {}: {w}", file.display());
     }
     let params: Vec<String> = values.iter().map(|(n, v)| format!("{n}={v}")).collect();
     text.push_str(&format!(

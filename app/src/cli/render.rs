@@ -234,7 +234,7 @@ fn write_frames(
     let mut done = 0;
     crate::regrasp::write_frames(dir, frames, &mut |_, n, file| {
         done += 1;
-        eprintln!("[{done}/{n}] {}", file.display())
+        crate::stderr_line!("[{done}/{n}] {}", file.display())
     })
     .map_err(anyhow::Error::msg)?;
     Ok(())

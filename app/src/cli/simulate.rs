@@ -152,7 +152,7 @@ fn render_pairs(
         crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
     }
-    eprintln!(
+    crate::stderr_line!(
         "wrote the frames of {} pair(s) to {}",
         pairs.len(),
         dir.display()

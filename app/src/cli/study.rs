@@ -38,7 +38,7 @@ pub(super) struct StudyArgs {
     #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
     pairs: usize,
     /// Cells run at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::worker_count)]
     jobs: Option<usize>,
     /// Also look for metric plugins here (repeatable).
     #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
@@ -70,10 +70,14 @@ impl StudyArgs {
 pub(super) fn run(args: StudyArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
     let started = Instant::now();
     let plan = args.plan()?;
-    let outcome = match crate::study::run(&plan, &|name| eprintln!("study: {name}"), &Progress) {
+    let outcome = match crate::study::run(
+        &plan,
+        &|name| crate::stderr_line!("study: {name}"),
+        &Progress,
+    ) {
         Ok(o) => o,
         Err(SweepError::Dataset(problems)) => {
-            eprintln!("{problems}");
+            crate::stderr_line!("{problems}");
             return Ok(Status::Failed);
         }
         Err(e) => return Err(anyhow::Error::msg(e.to_string())),

@@ -86,7 +86,7 @@ pub(super) struct SweepArgs {
     #[arg(long, default_value_t = defaults::K)]
     k: usize,
     /// Cells run at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::worker_count)]
     jobs: Option<usize>,
     /// Run only slice K of N of the cells (1-based, deterministic), for several machines;
     /// `synergy report DIR --merge SHARD_DIR ...` joins the slices.
@@ -176,11 +176,11 @@ pub(super) struct Progress;
 
 impl SweepObserver for Progress {
     fn note(&self, text: &str) {
-        eprintln!("{text}");
+        crate::stderr_line!("{text}");
     }
 
     fn redo(&self, cell: &sweep::Cell, what: &str) {
-        eprintln!(
+        crate::stderr_line!(
             "note: {} was finished, but {what}: running it again",
             cell.id()
         );
@@ -188,14 +188,14 @@ impl SweepObserver for Progress {
 
     fn start(&self, spec: &SweepSpec, planned: usize, all: usize) {
         match spec.shard {
-            Some(s) => eprintln!(
+            Some(s) => crate::stderr_line!(
                 "sweep: shard {}/{}: {planned} of {all} cells on {} workers into {}",
                 s.index,
                 s.count,
                 spec.jobs,
                 spec.out.display()
             ),
-            None => eprintln!(
+            None => crate::stderr_line!(
                 "sweep: {planned} cells on {} workers into {}",
                 spec.jobs,
                 spec.out.display()
@@ -235,7 +235,7 @@ impl SweepObserver for Progress {
                 )
             }
         };
-        eprintln!(
+        crate::stderr_line!(
             "[{n}/{total}] {} {} d_z={} kl={} seed {}: {what}",
             c.hand,
             c.model.id(),
@@ -252,7 +252,7 @@ pub(super) fn run_spec(spec: &SweepSpec, out: &mut dyn Write) -> anyhow::Result<
     let results = match sweep::execute(spec, &Progress) {
         Ok(r) => r,
         Err(SweepError::Dataset(problems)) => {
-            eprintln!("{problems}");
+            crate::stderr_line!("{problems}");
             return Ok(Status::Failed);
         }
         Err(e) => return Err(anyhow::Error::msg(e.to_string())),
@@ -287,7 +287,7 @@ pub(super) fn report(
 ) -> anyhow::Result<Status> {
     if !merge.is_empty() {
         let m = sweep::merge_shards(dir, merge, options).map_err(anyhow::Error::msg)?;
-        eprintln!(
+        crate::stderr_line!(
             "report: {} of the plan's {} cells from {} shard folder(s) merged into {}",
             m.cells,
             m.planned,
@@ -295,7 +295,7 @@ pub(super) fn report(
             dir.display()
         );
         if !m.missing.is_empty() {
-            eprintln!(
+            crate::stderr_line!(
                 "warning: partial merge: {} cells missing (the report lists them): {}",
                 m.missing.len(),
                 m.missing.join(", ")

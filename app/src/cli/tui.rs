@@ -120,10 +120,10 @@ pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> 
                     Ok(Status::Done)
                 }
                 Err(f) => {
-                    eprintln!("{}", f.message);
+                    crate::stderr_line!("{}", f.message);
                     if !f.screen.is_empty() {
                         let (w, h) = opts.size;
-                        eprintln!(
+                        crate::stderr_line!(
                             "--- screen ({w}×{h}) ---\n{}--- end of screen ---",
                             f.screen
                         );

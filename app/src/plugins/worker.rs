@@ -299,14 +299,14 @@ pub fn serve(file: &Path) -> ExitCode {
     // SAFETY: plain descriptor duplication on descriptors this process owns.
     let answer_fd = unsafe { libc::dup(libc::STDOUT_FILENO) };
     if answer_fd < 0 || unsafe { libc::dup2(libc::STDERR_FILENO, libc::STDOUT_FILENO) } < 0 {
-        eprintln!("plugin worker: cannot set up its output");
+        crate::stderr_line!("plugin worker: cannot set up its output");
         return ExitCode::from(2);
     }
     // SAFETY: `answer_fd` is a fresh descriptor owned by nothing else.
     let mut answer = unsafe { <std::fs::File as std::os::fd::FromRawFd>::from_raw_fd(answer_fd) };
     let mut line = String::new();
     if std::io::stdin().read_line(&mut line).is_err() {
-        eprintln!("plugin worker: cannot read the request");
+        crate::stderr_line!("plugin worker: cannot read the request");
         return ExitCode::from(2);
     }
     let response = match serde_json::from_str::<Request>(&line) {

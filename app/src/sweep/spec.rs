@@ -176,6 +176,11 @@ pub fn parse_latent_sizes(s: &str) -> Result<Vec<usize>, String> {
     };
     let list: Vec<usize> = if let Some((a, b)) = s.split_once("..") {
         let (a, b) = (parse(a)?, parse(b.trim_start_matches('='))?);
+        if a > b {
+            return Err(format!(
+                "--dz '{s}': an empty range (it starts above its end; write {b}..={a})"
+            ));
+        }
         (a..=b).collect()
     } else {
         s.split(',').map(parse).collect::<Result<_, _>>()?
@@ -414,7 +419,11 @@ mod tests {
         assert_eq!(parse_latent_sizes("3,5"), Ok(vec![3, 5]));
         assert_eq!(
             parse_latent_sizes("5..2"),
-            Err("--dz '5..2': expected latent sizes of at least 1".into())
+            Err("--dz '5..2': an empty range (it starts above its end; write 2..=5)".into())
+        );
+        assert_eq!(
+            parse_latent_sizes("0..2"),
+            Err("--dz '0..2': expected latent sizes of at least 1".into())
         );
         assert_eq!(
             parse_latent_sizes("0,3"),
