@@ -702,3 +702,60 @@ fn a_held_out_split_is_recorded_and_measured() {
         stderr(&o)
     );
 }
+
+/// `train --force` replaces a model folder whole, so it refuses one that also holds what the
+/// model did not write (eval/ from `synergy eval`, a user's notes), naming them and keeping
+/// them; a folder of model files alone (the negative control) is replaced.
+#[test]
+fn a_forced_train_keeps_what_is_not_the_models() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    let model = dir.path().join("m");
+    let args = |force: bool| {
+        let mut a = vec![
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&model),
+            "--epochs",
+            "20",
+            "--quiet",
+        ];
+        if force {
+            a.push("--force");
+        }
+        a
+    };
+    assert_eq!(synergy(args(false)).status.code(), Some(0));
+    let o = synergy(args(true));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "model files alone: {}",
+        stderr(&o)
+    );
+    let o = synergy([
+        "eval",
+        "--model",
+        s(&model),
+        "--pairs",
+        "2",
+        "--algorithms",
+        "interpolation",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    std::fs::write(model.join("notes.txt"), "mine").expect("write");
+    let o = synergy(args(true));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("and it also holds eval/, notes.txt, which the model did not write"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(model.join("notes.txt")).expect("kept"),
+        "mine"
+    );
+    assert!(model.join("eval/evaluation.json").is_file(), "eval/ kept");
+}

@@ -13,7 +13,7 @@ use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::codes;
 use crate::dataset::{self, Dataset};
-use crate::model::checkpoint::{TrainedModel, MANIFEST_FILE};
+use crate::model::checkpoint::{TrainedModel, MANIFEST_FILE, WEIGHTS_FILE};
 use crate::model::fit::{self, ModelKind};
 use crate::model::train::{StopHandle, TrainConfig, TrainEvent};
 use crate::model::{LossTerms, LossWeights, Metric};
@@ -150,6 +150,9 @@ pub(super) fn shown(
     }
 }
 
+/// The files a model folder holds of its own: what `train` writes.
+const MODEL_FILES: [&str; 4] = [MANIFEST_FILE, WEIGHTS_FILE, "loss.csv", "loss.png"];
+
 /// Whether `out` may receive a model: new, empty, or (with `--force`) a model folder. Any
 /// other folder is refused, since saving replaces the folder as a whole.
 fn check_model_out(out: &Path, force: bool) -> anyhow::Result<()> {
@@ -164,6 +167,31 @@ fn check_model_out(out: &Path, force: bool) -> anyhow::Result<()> {
             bail!(
                 "{} already holds a model: pass --force to replace it",
                 out.display()
+            );
+        }
+        // Saving replaces the folder whole: anything in it that is not the model's own
+        // would go with the old model, so it is named and kept instead.
+        let mut foreign: Vec<String> = std::fs::read_dir(out)
+            .with_context(|| format!("cannot read --out {}", out.display()))?
+            .flatten()
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if e.path().is_dir() {
+                    format!("{name}/")
+                } else {
+                    name
+                }
+            })
+            .filter(|n| !MODEL_FILES.contains(&n.as_str()))
+            .collect();
+        if !foreign.is_empty() {
+            foreign.sort();
+            bail!(
+                "--force would replace {} whole, and it also holds {}, which the model did not \
+                 write (an eval/ folder describes the old model): move them out first, or train \
+                 into another folder",
+                out.display(),
+                foreign.join(", ")
             );
         }
         return Ok(());
