@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::plan::{settings_differences, PlanRecord, PLAN_FILE};
+use super::plan::{read_plan, settings_differences, PlanRecord, PLAN_FILE};
 use super::results::{read_results, CellResult};
 use super::tables::{check_file_name, hands_and_kls, write_figure_csvs, write_results, writer};
 
@@ -32,19 +32,6 @@ pub struct Merged {
     pub shards: usize,
     /// Ids of the planned cells no shard had (empty for a whole merge).
     pub missing: Vec<String>,
-}
-
-/// A shard folder's plan.
-pub fn read_plan(dir: &Path) -> Result<PlanRecord, String> {
-    let path = dir.join(PLAN_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        format!(
-            "{}: cannot read the sweep's plan ({e}): not a sweep folder, or one written before \
-             sweeps recorded their plan; run that sweep (or shard) again with this version",
-            path.display()
-        )
-    })?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep plan: {e}", path.display()))
 }
 
 /// A result's numbers, for telling two records of one cell apart: wall time, the dataset's

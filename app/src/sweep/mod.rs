@@ -22,17 +22,17 @@ pub mod run;
 pub mod spec;
 pub mod tables;
 
-pub use merge::{merge_shards, read_plan, MergeOptions, Merged};
+pub use merge::{merge_shards, MergeOptions, Merged};
 pub use plan::{
-    cell_folder, cell_key, cells, plan_record, planned_cells, Cell, ModelSpec, PlanRecord, Shard,
-    SweepPlan, NUMERICS_VERSION, PLAN_FILE,
+    cell_folder, cell_key, cells, plan_record, planned_cells, read_plan, Cell, ModelSpec,
+    PlanRecord, Shard, SweepPlan, NUMERICS_VERSION, PLAN_FILE,
 };
 pub use references::{read_references, reference_rows, ReferenceRow, REFERENCES_FILE};
-pub use report::{figure_cells, figure_csv, figure_series, grid_of, write_report};
+pub use report::{figure_cells, figure_series, write_report};
 pub use results::{
     finished, over_seeds, read_results, results_csv, CellResult, OverSeeds, SimulationTally,
     CELL_FILE,
 };
 pub use run::run;
 pub use spec::{execute, SweepError, SweepObserver, SweepSpec};
-pub use tables::hands_and_kls;
+pub use tables::{figure_csv, grid_of, hands_and_kls};

@@ -2,7 +2,7 @@
 //! machine takes, and each cell's key (what its result depends on) and folder.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -363,4 +363,17 @@ pub fn settings_differences(
     walk("", a, b, &mut out);
     out.truncate(limit);
     out
+}
+
+/// A sweep folder's recorded plan.
+pub fn read_plan(dir: &Path) -> Result<PlanRecord, String> {
+    let path = dir.join(PLAN_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "{}: cannot read the sweep's plan ({e}): not a sweep folder, or one written before \
+             sweeps recorded their plan; run that sweep (or shard) again with this version",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep plan: {e}", path.display()))
 }

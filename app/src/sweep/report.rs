@@ -3,29 +3,14 @@
 
 use std::path::Path;
 
-use super::plan::cell_folder;
 use super::plan::ModelSpec;
+use super::plan::{cell_folder, read_plan};
 use super::results::{over_seeds, CellResult, OverSeeds, SimulationTally};
+use super::tables::grid_of;
 use crate::eval::paths::Algorithm;
 
 /// Reads one number of a cell's result (a figure's y value).
 type CellValue = Box<dyn Fn(&CellResult) -> Option<f64>>;
-
-/// The model columns and latent sizes of one hand's cells, in first-seen and ascending order.
-pub fn grid_of<'r>(results: &'r [CellResult], hand: &str) -> (Vec<&'r ModelSpec>, Vec<usize>) {
-    let mut models: Vec<&ModelSpec> = Vec::new();
-    let mut dzs: Vec<usize> = Vec::new();
-    for r in results.iter().filter(|r| r.cell.hand == hand) {
-        if !models.contains(&&r.cell.model) {
-            models.push(&r.cell.model);
-        }
-        if !dzs.contains(&r.cell.dz) {
-            dzs.push(r.cell.dz);
-        }
-    }
-    dzs.sort_unstable();
-    (models, dzs)
-}
 
 /// `value` of `model` against d_z as a plotted line: the mean over seeds, with the standard
 /// deviation as error bars.
@@ -167,7 +152,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
     let failed: Vec<&CellResult> = results.iter().filter(|r| r.error.is_some()).collect();
     let mut md = String::from("# Sweep report\n\n");
     // A partial merge says what it lacks before anything is read from it.
-    if let Ok(plan) = super::merge::read_plan(out) {
+    if let Ok(plan) = read_plan(out) {
         if !plan.missing.is_empty() {
             md.push_str(&format!(
                 "**Partial merge: {} of the plan's {} cells are missing** (merged with `--allow-partial`): {}. Every table and figure below is over the cells present only.\n\n",
@@ -601,52 +586,4 @@ fn geodesic_section(results: &[CellResult]) -> String {
     }
     md.push('\n');
     md
-}
-
-/// A figure-style table for one hand and KL weight: rows d_z, columns models, cells the mean
-/// of `value` over training seeds; with several seeds each model also has a `<model>_std`
-/// column (sample standard deviation).
-pub fn figure_csv(
-    results: &[CellResult],
-    hand: &str,
-    kl: f64,
-    value: &dyn Fn(&CellResult) -> Option<f64>,
-) -> String {
-    let (models, dzs) = grid_of(results, hand);
-    let grid: Vec<Vec<Option<OverSeeds>>> = dzs
-        .iter()
-        .map(|&dz| {
-            models
-                .iter()
-                .map(|m| over_seeds(results, (hand, m, dz, kl), value))
-                .collect()
-        })
-        .collect();
-    let seeded = grid.iter().flatten().flatten().any(|v| v.n > 1);
-    let mut s = String::from("dz");
-    for m in &models {
-        s.push(',');
-        s.push_str(m.id());
-        if seeded {
-            s.push_str(&format!(",{}_std", m.id()));
-        }
-    }
-    s.push('\n');
-    for (dz, row) in dzs.iter().zip(&grid) {
-        s.push_str(&dz.to_string());
-        for v in row {
-            s.push(',');
-            if let Some(v) = v {
-                s.push_str(&format!("{}", v.mean));
-            }
-            if seeded {
-                s.push(',');
-                if let Some(v) = v {
-                    s.push_str(&format!("{}", v.std));
-                }
-            }
-        }
-        s.push('\n');
-    }
-    s
 }

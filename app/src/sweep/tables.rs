@@ -4,8 +4,7 @@
 use std::path::Path;
 
 use super::plan::{plan_record, ModelSpec, SweepPlan, PLAN_FILE};
-use super::report::figure_csv;
-use super::results::{results_csv, CellResult};
+use super::results::{over_seeds, results_csv, CellResult, OverSeeds};
 use crate::eval::paths::Algorithm;
 
 /// Writes one named file of the folder.
@@ -125,4 +124,68 @@ pub(crate) fn write_tables(
         write_figure_csvs(&put, results, hand, &plan.kls)?;
     }
     Ok(())
+}
+
+/// The model columns and latent sizes of one hand's cells, in first-seen and ascending order.
+pub fn grid_of<'r>(results: &'r [CellResult], hand: &str) -> (Vec<&'r ModelSpec>, Vec<usize>) {
+    let mut models: Vec<&ModelSpec> = Vec::new();
+    let mut dzs: Vec<usize> = Vec::new();
+    for r in results.iter().filter(|r| r.cell.hand == hand) {
+        if !models.contains(&&r.cell.model) {
+            models.push(&r.cell.model);
+        }
+        if !dzs.contains(&r.cell.dz) {
+            dzs.push(r.cell.dz);
+        }
+    }
+    dzs.sort_unstable();
+    (models, dzs)
+}
+
+/// A figure-style table for one hand and KL weight: rows d_z, columns models, cells the mean
+/// of `value` over training seeds; with several seeds each model also has a `<model>_std`
+/// column (sample standard deviation).
+pub fn figure_csv(
+    results: &[CellResult],
+    hand: &str,
+    kl: f64,
+    value: &dyn Fn(&CellResult) -> Option<f64>,
+) -> String {
+    let (models, dzs) = grid_of(results, hand);
+    let grid: Vec<Vec<Option<OverSeeds>>> = dzs
+        .iter()
+        .map(|&dz| {
+            models
+                .iter()
+                .map(|m| over_seeds(results, (hand, m, dz, kl), value))
+                .collect()
+        })
+        .collect();
+    let seeded = grid.iter().flatten().flatten().any(|v| v.n > 1);
+    let mut s = String::from("dz");
+    for m in &models {
+        s.push(',');
+        s.push_str(m.id());
+        if seeded {
+            s.push_str(&format!(",{}_std", m.id()));
+        }
+    }
+    s.push('\n');
+    for (dz, row) in dzs.iter().zip(&grid) {
+        s.push_str(&dz.to_string());
+        for v in row {
+            s.push(',');
+            if let Some(v) = v {
+                s.push_str(&format!("{}", v.mean));
+            }
+            if seeded {
+                s.push(',');
+                if let Some(v) = v {
+                    s.push_str(&format!("{}", v.std));
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s
 }
