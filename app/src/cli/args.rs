@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 use synergy_hands::HandKind;
 
-use super::{eval, model, plugins, render, simulate, study, sweep, tui};
+use super::{eval, model, plugins, render, simulate, study, sweep, train, tui};
 use crate::dataset::LoadOptions;
 
 /// Learn and use hand synergy spaces: grasp datasets, latent models, metric plugins, regrasp
@@ -50,7 +50,7 @@ pub(super) enum Command {
     /// Train a synergy model (CVAE or PCA) on a dataset.
     // `--lr -1` is a (refused) value, not an unknown flag.
     #[command(allow_negative_numbers = true)]
-    Train(model::TrainArgs),
+    Train(train::TrainArgs),
     /// Encode grasps to latent codes (CSV: object, grasp, z1..zK, s1..sK).
     Encode(model::EncodeArgs),
     /// Decode latent codes to grasps (degrees).

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use super::args::{Cli, Command, ModelCommand};
-use super::{data, eval, hands, model, plugins, render, simulate, study, sweep, tui};
+use super::{data, eval, hands, model, plugins, render, simulate, study, sweep, train, tui};
 
 /// What a finished command reports to `main`.
 pub(crate) enum Status {
@@ -63,7 +63,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Tui(args) => tui::run(args, out),
         Command::Data(cmd) => data::run(cmd, out),
         Command::Hands(cmd) => hands::run(cmd, out),
-        Command::Train(args) => model::train(args, out),
+        Command::Train(args) => train::run(args, out),
         Command::Encode(args) => model::encode(args, out),
         Command::Decode(args) => model::decode(args, out),
         Command::Reconstruct(args) => model::reconstruct(args, out),

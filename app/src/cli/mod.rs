@@ -24,6 +24,7 @@ mod simulate;
 mod study;
 mod sweep;
 pub mod table;
+mod train;
 mod tui;
 
 use args::*;
