@@ -748,6 +748,23 @@ fn a_merge_checks_what_it_merges() {
         "{}",
         stderr(&o)
     );
+    // A cell no plan of this sweep has (another key): refused, named.
+    let mut foreign = v.clone();
+    foreign[0]["key"] = serde_json::json!("0".repeat(64));
+    std::fs::write(p("s2-copy/results.json"), foreign.to_string()).expect("write");
+    let o = merge("m5", &["s1", "s2-copy"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("(key 000000000000) is not a cell of the sweep's plan"),
+        "{}",
+        stderr(&o)
+    );
+    // A plan file that is not one: refused, named.
+    std::fs::write(p("s2-copy/plan.json"), "{").expect("write");
+    let o = merge("m6", &["s1", "s2-copy"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not a sweep plan"), "{}", stderr(&o));
+    std::fs::copy(p("s2/plan.json"), p("s2-copy/plan.json")).expect("copy");
     // A crafted hand name that would write outside the merge folder: refused.
     v[0]["cell"]["hand"] = serde_json::json!("x/../../../esc");
     std::fs::write(p("s2-copy/results.json"), v.to_string()).expect("write");

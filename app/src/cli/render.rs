@@ -140,12 +140,8 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         renderer.set_camera(&args.camera)?;
         let (replay, frames) =
             scene.replay_frames(ds.grasp(a), &poses[a], &postures, &mut renderer)?;
-        let task = crate::regrasp::Task {
-            start: a,
-            goal: pair[1],
-            tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
-            goal_test: crate::regrasp::GoalTest::Identity,
-        };
+        let task =
+            crate::regrasp::Task::new(a, pair[1], synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG);
         let outcome = crate::regrasp::verdict(&ds, &mut scene, task, &postures, &replay)
             .map_err(anyhow::Error::msg)?
             .outcome;

@@ -13,7 +13,7 @@ use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::dataset::{prepare::draw_pairs, Dataset};
 use crate::eval::SimulatedPair;
-use crate::regrasp::{baseline_targets, ramp, Baseline, GoalTest, Task};
+use crate::regrasp::{baseline_targets, ramp, Baseline, GoalCriterion, GoalTest, Task};
 
 /// `synergy simulate` arguments.
 #[derive(Debug, Args)]
@@ -143,12 +143,14 @@ fn render_pairs(
     ds.poses().context("the dataset has no object poses")?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
-        let task = Task {
-            start: p.a,
-            goal: p.b,
-            tolerance_deg: tol,
-            goal_test,
-        };
+        let task = Task::judged_by(
+            p.a,
+            p.b,
+            GoalCriterion {
+                tolerance_deg: tol,
+                test: goal_test,
+            },
+        );
         crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
     }
@@ -193,6 +195,10 @@ fn run_pairs(
     out: &mut dyn Write,
 ) -> anyhow::Result<Status> {
     let tol = args.goal_tolerance;
+    let criterion = GoalCriterion {
+        tolerance_deg: tol,
+        test: args.goal_test,
+    };
     let pairs = draw_pairs(ds.labels(), n, args.seed);
     let simulated = match &args.model {
         Some(dir) => {
@@ -203,30 +209,15 @@ fn run_pairs(
                 geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
-            crate::eval::simulate_paths(
-                &m,
-                ds,
-                args.algorithm,
-                &settings,
-                &pairs,
-                crate::regrasp::GoalCriterion {
-                    tolerance_deg: tol,
-                    test: args.goal_test,
-                },
-            )
-            .map_err(anyhow::Error::msg)?
+            crate::eval::simulate_paths(&m, ds, args.algorithm, &settings, &pairs, criterion)
+                .map_err(anyhow::Error::msg)?
         }
         None => {
             let tasks = pairs
                 .iter()
                 .map(|&(a, b)| {
                     let targets = baseline_targets(ds, args.control, (a, b), args.steps, args.seed);
-                    let task = Task {
-                        start: a,
-                        goal: b,
-                        tolerance_deg: tol,
-                        goal_test: args.goal_test,
-                    };
+                    let task = Task::judged_by(a, b, criterion);
                     (task, Some(targets))
                 })
                 .collect();
@@ -315,12 +306,14 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
         }
     };
     check_limits(&ds, &targets)?;
-    let task = Task {
-        start: task.0,
-        goal: task.1,
-        tolerance_deg: args.goal_tolerance,
-        goal_test: args.goal_test,
-    };
+    let task = Task::judged_by(
+        task.0,
+        task.1,
+        GoalCriterion {
+            tolerance_deg: args.goal_tolerance,
+            test: args.goal_test,
+        },
+    );
     let (verdict, replay) =
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
     if args.json {

@@ -63,12 +63,7 @@ impl RegraspScreen {
         Ok((
             RegraspRequest {
                 data: run.data.clone(),
-                task: crate::regrasp::Task {
-                    start: pair.a,
-                    goal: pair.b,
-                    tolerance_deg: DEFAULT_GOAL_TOLERANCE_DEG,
-                    goal_test: crate::regrasp::GoalTest::Identity,
-                },
+                task: crate::regrasp::Task::new(pair.a, pair.b, DEFAULT_GOAL_TOLERANCE_DEG),
                 targets,
             },
             (pair.run, pair.a, pair.b, wb.algorithm),
