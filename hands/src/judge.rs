@@ -24,18 +24,20 @@ pub const MIN_FINGERS: usize = 2;
 /// Default tolerance (degrees RMS over the hand's joints) between the executed final posture
 /// and the goal as the hand holds it, and between a path's first target and the recorded start.
 ///
-/// Successes out of the 30 seeded pairs per bundled hand the study evaluates (iCub / Shadow,
-/// `synergy simulate --pairs 30 --control C --goal-test G`, measured when the identity check
-/// came in; the README's *Regrasp success* has the whole table):
+/// Chosen on calibration pairs, never on the pairs it judges: 100 same-object pairs per bundled
+/// hand drawn among the grasps a model trains on (the default 20 % split, seed 0), disjoint from
+/// every held-out test pair; the tolerance where the joint-space line passes most often beyond
+/// the better of the wrong-grasp and stay controls, the smallest on a tie (successes of 100,
+/// iCub / Shadow, identity test; `synergy simulate --pairs 100 --holdout 0.2 --calibration
+/// --control C`; the sweep's `references.json` recomputes it as `calibrated_tolerance`):
 ///
-/// | goal test at 10° | line | jump | wrong-grasp | stay | other-object | open | random |
-/// |---|---|---|---|---|---|---|---|
-/// | identity | 5 / 6 | 4 / 6 | 3 / 1 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
-/// | tolerance only | 18 / 16 | 18 / 16 | 17 / 14 | 7 / 2 | 1 / 0 | 0 / 0 | 1 / 0 |
-///
-/// The tolerance alone cannot tell the goal from its nearest neighbour (17 vs 18); it was
-/// chosen on these same pairs, so it is not a held-out choice.
-pub const DEFAULT_GOAL_TOLERANCE_DEG: f64 = 10.0;
+/// | tolerance | 7.5° | 10° | 12.5° | 15° | 20° |
+/// |---|---|---|---|---|---|
+/// | line | 10 / 22 | 14 / 28 | 20 / 30 | 20 / 30 | 20 / 31 |
+/// | wrong grasp | 6 / 8 | 8 / 12 | 10 / 13 | 10 / 13 | 10 / 14 |
+/// | stay | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
+/// | line − best control | 4 / 14 | 6 / 16 | **10 / 17** | 10 / 17 | 10 / 17 |
+pub const DEFAULT_GOAL_TOLERANCE_DEG: f64 = 12.5;
 
 /// The grasp a regrasp must end in.
 #[derive(Debug, Clone, Copy)]
@@ -226,6 +228,12 @@ pub struct Measures {
     /// the goal among them, when the identity test ran ([`Verdict::identified`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub nearest: Option<Nearest>,
+    /// Whether the object stayed in the hand: no instability, drop or lost contact during the
+    /// replay, and held by the final hold test (the criteria no tolerance changes).
+    pub kept_hold: bool,
+    /// With the identity test: whether the nearest grasp was the goal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub identified: Option<bool>,
 }
 
 /// A recorded grasp and the end posture's distance from it as the hand holds it.
@@ -288,6 +296,8 @@ pub fn judge(
         hold_fingers: replay.hold.fingers,
         hold_drift_mm: replay.hold.drift * 1000.0,
         nearest: None,
+        kept_hold: false,
+        identified: None,
     };
     let during = replay.steps.iter().enumerate().find_map(|(k, s)| {
         if s.unstable {
@@ -303,6 +313,8 @@ pub fn judge(
             None
         }
     });
+    let mut measures = measures;
+    measures.kept_hold = during.is_none() && replay.hold.held();
     let outcome = if start_jump_deg_rms > tolerance_deg {
         ReplayOutcome::StartJump {
             deg_rms: start_jump_deg_rms,
@@ -325,16 +337,27 @@ pub fn judge(
 }
 
 impl Verdict {
+    /// The smallest tolerance (degrees RMS) this replay succeeds at: the larger of its start
+    /// jump and goal error when it kept its hold (and, with the identity test, ended in the
+    /// goal grasp); `None` when it fails at every tolerance. A replay succeeds at tolerance
+    /// `t` exactly when this is `Some(p)` with `p ≤ t`, so one replay gives a whole
+    /// success-versus-tolerance curve.
+    pub fn passing_tolerance_deg(&self) -> Option<f64> {
+        let m = &self.measures;
+        (m.kept_hold && m.identified != Some(false))
+            .then(|| m.start_jump_deg_rms.max(m.goal_error_deg_rms))
+    }
+
     /// The identity test: the regrasp to grasp `goal` must end in that grasp, nearer to it
-    /// than to any other recorded grasp of the object. `others` holds the distances (degrees
-    /// RMS, executed end posture against each grasp as the hand holds it) of the other grasps
-    /// that could be nearer; the goal's own is [`Measures::goal_error_deg_rms`]. A success
-    /// ended nearer to another grasp becomes [`ReplayOutcome::WrongGrasp`]; the nearest grasp
-    /// is recorded either way.
-    pub fn identified(mut self, goal: usize, others: &[Nearest]) -> Self {
+    /// than to any other recorded grasp of the object. `own` is the end state's distance from
+    /// the goal as the hand holds it and `others` those of the other grasps that could be
+    /// nearer, all in one measure (the caller's: joint posture in degrees RMS, possibly with
+    /// the object's position). A success ended nearer to another grasp becomes
+    /// [`ReplayOutcome::WrongGrasp`]; the nearest grasp is recorded either way.
+    pub fn identified(mut self, goal: usize, own: f64, others: &[Nearest]) -> Self {
         let own = Nearest {
             grasp: goal,
-            deg_rms: self.measures.goal_error_deg_rms,
+            deg_rms: own,
         };
         let nearest = others
             .iter()
@@ -345,6 +368,7 @@ impl Verdict {
                 |best, n| if n.deg_rms < best.deg_rms { n } else { best },
             );
         self.measures.nearest = Some(nearest);
+        self.measures.identified = Some(nearest.grasp == goal);
         if self.outcome.success() && nearest.grasp != goal {
             self.outcome = ReplayOutcome::WrongGrasp {
                 nearest: nearest.grasp,
@@ -499,6 +523,44 @@ mod tests {
         );
     }
 
+    /// One replay's passing tolerance is where judging it flips from failure to success, at
+    /// both ends; a replay that lost its hold, or ended in another grasp, passes at none.
+    #[test]
+    fn passing_tolerance_is_where_the_verdict_flips() {
+        let start = vec![0.0; 4];
+        let goal = vec![20.0; 4];
+        // Starts 3° RMS off and ends 2° RMS off: it passes from 3° on.
+        let path = vec![vec![3.0; 4], goal.clone()];
+        let good = replay(vec![step(3, 0.0)], vec![22.0; 4], HELD);
+        let p = judge(&good, &path, &start, &both(&goal), 1.0)
+            .passing_tolerance_deg()
+            .expect("it kept its hold");
+        assert!((p - 3.0).abs() < 1e-12);
+        assert!(judge(&good, &path, &start, &both(&goal), p)
+            .outcome
+            .success());
+        assert!(!judge(&good, &path, &start, &both(&goal), p - 1e-9)
+            .outcome
+            .success());
+        // Ends 8° RMS off: the goal error sets it.
+        let far = replay(vec![step(3, 0.0)], vec![28.0; 4], HELD);
+        let v = judge(&far, &path, &start, &both(&goal), 5.0);
+        assert_eq!(v.outcome.reason(), "goal-missed");
+        assert_eq!(v.passing_tolerance_deg(), Some(8.0));
+        // Negative controls: a lost contact fails at every tolerance, and so does an end
+        // identified as another grasp (even one that failed on its tolerance).
+        let slip = replay(vec![step(1, 0.0)], goal.clone(), HELD);
+        assert_eq!(
+            judge(&slip, &path, &start, &both(&goal), 50.0).passing_tolerance_deg(),
+            None
+        );
+        let other = Nearest {
+            grasp: 3,
+            deg_rms: 1.0,
+        };
+        assert_eq!(v.identified(7, 8.0, &[other]).passing_tolerance_deg(), None);
+    }
+
     /// The identity test: a success nearer to another grasp is a wrong grasp, one nearest to
     /// its goal stays a success, and a failure stays the failure it was.
     #[test]
@@ -521,7 +583,7 @@ mod tests {
         );
         assert!(v.outcome.success());
         let near = |grasp, deg_rms| Nearest { grasp, deg_rms };
-        let wrong = v.clone().identified(7, &[near(3, 1.5), near(4, 6.0)]);
+        let wrong = v.clone().identified(7, 2.0, &[near(3, 1.5), near(4, 6.0)]);
         assert_eq!(
             wrong.outcome,
             ReplayOutcome::WrongGrasp {
@@ -531,11 +593,15 @@ mod tests {
             }
         );
         assert_eq!(wrong.outcome.reason(), "wrong-grasp");
-        let right = v.clone().identified(7, &[near(4, 6.0)]);
+        let right = v.clone().identified(7, 2.0, &[near(4, 6.0)]);
         assert!(right.outcome.success());
         assert_eq!(right.measures.nearest, Some(near(7, 2.0)));
         // The goal listed among the others changes nothing.
-        assert!(v.clone().identified(7, &[near(7, 0.0)]).outcome.success());
+        assert!(v
+            .clone()
+            .identified(7, 2.0, &[near(7, 0.0)])
+            .outcome
+            .success());
         let failed = judge(
             &replay(vec![step(1, 0.0)], vec![22.0; 4], held),
             &path,
@@ -544,7 +610,7 @@ mod tests {
             5.0,
         );
         assert_eq!(
-            failed.clone().identified(7, &[near(3, 1.5)]).outcome,
+            failed.clone().identified(7, 2.0, &[near(3, 1.5)]).outcome,
             failed.outcome
         );
     }

@@ -173,6 +173,9 @@ fn a_sweep_killed_between_a_cells_model_and_its_result_resumes_to_the_same_resul
         let mut cmd = Command::new(synergy_bin());
         cmd.args([
             "sweep",
+            // A fixture has too few grasps per object to hold a share out.
+            "--holdout",
+            "0",
             "--data",
             s(&fixture("icub.csv")),
             "--models",

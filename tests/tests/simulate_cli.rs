@@ -326,7 +326,11 @@ fn model_paths_replay_in_simulation_and_sweeps_record_the_rate() {
         .iter()
         .map(|r| r["path"].as_str().expect("path"))
         .collect();
-    assert_eq!(paths, ["interpolation", "jump", "wrong-grasp", "stay"]);
+    // The test pairs, then (with the default held-out split) the calibration pairs.
+    assert_eq!(
+        paths,
+        ["interpolation", "jump", "wrong-grasp", "stay"].repeat(2)
+    );
     for r in refs.as_array().expect("rows") {
         assert_eq!(
             r["tally"]["outcomes"].as_array().expect("outcomes").len(),

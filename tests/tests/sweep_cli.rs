@@ -33,6 +33,9 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
     // d_z = 10 is beyond the iCub's 9 joints: its PCA cell fails, everything else runs.
     let args = [
         "sweep",
+        // A fixture has too few grasps per object to hold a share out.
+        "--holdout",
+        "0",
         "--data",
         s(&icub),
         "--data",
@@ -188,6 +191,9 @@ fn seeds_train_each_cell_per_seed_and_tables_show_their_spread() {
     let run = |out: &Path, seeds: &str| {
         let o = synergy([
             "sweep",
+            // A fixture has too few grasps per object to hold a share out.
+            "--holdout",
+            "0",
             "--data",
             s(&icub),
             "--models",
@@ -254,6 +260,7 @@ fn resume_never_reuses_a_cell_whose_settings_or_data_changed() {
     let icub = fixture("icub.csv");
     let run = |data: &[&Path], epochs: &str| {
         let mut args = vec!["sweep".to_string()];
+        args.extend(["--holdout".to_string(), "0".to_string()]);
         for d in data {
             args.extend(["--data".to_string(), s(d).to_string()]);
         }
@@ -356,25 +363,57 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
     assert!(out.join("grid/results.csv").exists() && out.join("kl/results.csv").exists());
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
     assert!(
-        report.contains("| thesis finding | reproduced? | our numbers |"),
+        report.contains("| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs, verdict) |"),
         "{report}"
     );
     let rows: Vec<&str> = report
         .lines()
         .filter(|l| l.starts_with("| ") && l.contains("| **"))
         .collect();
-    assert_eq!(rows.len(), 6, "{report}");
+    assert_eq!(rows.len(), 7, "{report}");
     assert!(
-        report.contains("| Beyond the thesis: geodesic paths are at least as smooth"),
+        report.contains("| Beyond the thesis: geodesic paths are not less smooth"),
         "{report}"
     );
+    // Verdicts come from intervals: yes, no or not shown, never "partly".
     for r in &rows {
         assert!(
-            r.contains("| **yes** |") || r.contains("| **no** |") || r.contains("| **partly** |"),
+            r.contains("| **yes** |")
+                || r.contains("| **no** |")
+                || r.contains("| **not shown** |"),
             "{r}"
         );
     }
-    assert!(report.contains("icub w_KL 15"), "{report}");
+    assert!(
+        report.contains("icub reconstruction at w_KL 15 − at 10: "),
+        "{report}"
+    );
+    // Test pairs among the held-out grasps (the default split), a generalisation gap per
+    // model, and success ranked beside the reference rows and the calibration that picks the
+    // tolerance.
+    assert!(
+        report.contains("among the 20 % of each object's grasps held out"),
+        "{report}"
+    );
+    assert!(report.contains("## Generalisation gap"), "{report}");
+    assert!(report.contains("| icub | original | 1 |"), "{report}");
+    assert!(report.contains("### icub"), "{report}");
+    assert!(
+        report.contains("| joint-space line (no model) | — | "),
+        "{report}"
+    );
+    assert!(report.contains("Calibration pairs of icub"), "{report}");
+    let refs: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("grid/references.json")).expect("references"),
+    )
+    .expect("JSON");
+    let refs = refs.as_array().expect("rows");
+    assert_eq!(
+        refs.len(),
+        8,
+        "4 paths on the test and on the calibration pairs"
+    );
+    assert_eq!(refs.iter().filter(|r| r["calibration"] == true).count(), 4);
     // The simulated grid replays the geodesic's paths beside interpolation's, and its report
     // compares them.
     let grid: serde_json::Value = serde_json::from_str(
@@ -409,6 +448,9 @@ fn shards_split_the_cells_and_report_merges_them_into_the_whole_sweep() {
     let sweep = |out: &Path, shard: Option<&str>| {
         let mut args = vec![
             "sweep",
+            // A fixture has too few grasps per object to hold a share out.
+            "--holdout",
+            "0",
             "--data",
             s(&icub),
             "--models",
@@ -592,6 +634,9 @@ fn the_cli_and_the_library_write_the_same_sweep_folder() {
     let data = fixture("icub.csv");
     let out = synergy([
         "sweep",
+        // A fixture has too few grasps per object to hold a share out.
+        "--holdout",
+        "0",
         "--data",
         s(&data),
         "--models",
@@ -616,6 +661,7 @@ fn the_cli_and_the_library_write_the_same_sweep_folder() {
     spec.dzs = vec![2, 3];
     spec.train.epochs = 30;
     spec.eval.pairs = 4;
+    spec.train.holdout = None;
     spec.jobs = 2;
     let results = synergy::sweep::execute(&spec, &synergy::sweep::spec::Quiet).expect("runs");
     assert_eq!(results.len(), 4);
@@ -651,6 +697,9 @@ fn small_sweep(out: &Path, extra: &[&str]) -> String {
     let icub = fixture("icub.csv");
     let mut args = vec![
         "sweep",
+        // A fixture has too few grasps per object to hold a share out.
+        "--holdout",
+        "0",
         "--data",
         s(&icub),
         "--models",
@@ -828,6 +877,9 @@ fn a_rebuilt_plugin_makes_its_cells_stale() {
         let icub = fixture("icub.csv");
         let o = synergy([
             "sweep",
+            // A fixture has too few grasps per object to hold a share out.
+            "--holdout",
+            "0",
             "--data",
             s(&icub),
             "--models",
@@ -860,5 +912,77 @@ fn a_rebuilt_plugin_makes_its_cells_stale() {
     assert!(
         third.contains("pca d_z=2 kl=0.001 seed 0: already done"),
         "{third}"
+    );
+}
+
+/// The verdict machinery on two sweeps of the bundled iCub data (held-out test pairs, the
+/// default split): a deliberately degraded model (20 epochs) is ranked worse than a trained one
+/// with an interval that excludes 0; two seeds of one configuration show no difference that
+/// matters; folders on other test pairs are refused rather than compared.
+#[test]
+fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = synergy_tests::repo_root().join("data/icub.csv");
+    let sweep = |name: &str, seed: &str, epochs: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "sweep",
+            "--data",
+            s(&icub),
+            "--models",
+            "original",
+            "--dz",
+            "3",
+            "--seed",
+            seed,
+            "--epochs",
+            epochs,
+            "--out",
+            s(&out),
+        ];
+        args.extend_from_slice(extra);
+        let o = synergy(args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        out
+    };
+    let trained = sweep("trained", "0", "600", &[]);
+    let other_seed = sweep("seed1", "1", "600", &[]);
+    let degraded = sweep("degraded", "0", "20", &[]);
+    let compare = |a: &Path, b: &Path| -> Vec<serde_json::Value> {
+        let o = synergy(["compare", s(a), s(b), "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o))
+            .expect("JSON")
+            .as_array()
+            .expect("rows")
+            .clone()
+    };
+    let row = |rows: &[serde_json::Value], measure: &str| {
+        rows.iter()
+            .find(|r| r["measure"] == measure)
+            .unwrap_or_else(|| panic!("no {measure} in {rows:?}"))
+            .clone()
+    };
+    let measure = "end-to-end smoothness, interpolation";
+    let worse = row(&compare(&degraded, &trained), measure);
+    assert_eq!(worse["pairs"], 100, "{worse}");
+    assert_eq!(worse["verdict"], "worse", "{worse}");
+    assert!(worse["ci95"][0].as_f64().expect("lo") > 0.0, "{worse}");
+    // Negative control: the same comparison the other way round is "better".
+    assert_eq!(
+        row(&compare(&trained, &degraded), measure)["verdict"],
+        "better"
+    );
+    let alike = row(&compare(&trained, &other_seed), measure);
+    assert_eq!(alike["verdict"], "no-detectable-difference", "{alike}");
+
+    // Another pair draw: nothing to pair, so nothing is compared.
+    let elsewhere = sweep("elsewhere", "0", "20", &["--pair-seed", "1"]);
+    let o = synergy(["compare", s(&trained), s(&elsewhere)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("drew different test pairs"),
+        "{}",
+        stderr(&o)
     );
 }

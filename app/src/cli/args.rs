@@ -87,6 +87,9 @@ pub(super) enum Command {
         #[arg(long, requires = "merge")]
         allow_partial: bool,
     },
+    /// Compare two sweep folders measured on the same test pairs, column by column: paired
+    /// differences in simulated success and smoothness with bootstrap intervals and verdicts.
+    Compare(sweep::CompareArgs),
     /// Find, inspect and check metric plugins.
     #[command(subcommand)]
     Plugins(plugins::PluginsCommand),
@@ -207,6 +210,16 @@ pub(super) fn goal_tolerance(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--goal-pose-weight`: a finite, non-negative weight (degrees per millimetre).
+pub(super) fn pose_weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "expected a non-negative weight in degrees (joint RMS) per millimetre (object position), got '{s}'"
+        )),
+    }
+}
+
 /// `--plugins DIR`: a folder that exists (a mistyped one would silently find nothing).
 pub(super) fn plugin_folder(s: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(s);
@@ -220,6 +233,39 @@ pub(super) fn plugin_folder(s: &str) -> Result<PathBuf, String> {
         Err(format!(
             "no folder '{s}': --plugins takes a folder of plugin libraries"
         ))
+    }
+}
+
+/// The held-out split of a sweep or study (shared by both).
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct HoldoutArgs {
+    /// Keep this share (0–0.9) of each object's grasps out of every cell's training,
+    /// stratified by grasp type, and draw the test pairs among them; 0 trains on every grasp
+    /// and tests on pairs of trained grasps.
+    #[arg(long, value_name = "SHARE", default_value_t = crate::sweep::spec::defaults::HOLDOUT, value_parser = holdout_share)]
+    holdout: f64,
+    /// Seed of the --holdout split.
+    #[arg(long, value_name = "SEED", default_value_t = 0)]
+    split_seed: u64,
+}
+
+impl HoldoutArgs {
+    /// The split these flags give (`None` for a share of 0).
+    pub(crate) fn holdout(&self) -> Option<crate::dataset::Holdout> {
+        (self.holdout > 0.0).then_some(crate::dataset::Holdout {
+            fraction: self.holdout,
+            seed: self.split_seed,
+        })
+    }
+}
+
+/// `--holdout`: a share of the grasps from 0 to 0.9.
+pub(super) fn holdout_share(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=0.9).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a share of the grasps from 0 to 0.9 (0.2 holds a fifth out), got '{s}'"
+        )),
     }
 }
 

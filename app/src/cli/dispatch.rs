@@ -84,6 +84,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
             out,
         ),
         Command::Simulate(args) => simulate::run(args, out),
+        Command::Compare(args) => sweep::compare(args, out),
         Command::PluginWorker { file } => {
             // Reached only through clap when arguments were odd; the fast path is in `main`.
             Ok(

@@ -115,6 +115,7 @@ pub(super) fn run(args: EvalArgs, out: &mut dyn Write) -> anyhow::Result<Status>
             geodesic: args.geodesic.settings(),
         },
         tolerance_deg: args.goal_tolerance,
+        ..EvalSettings::default()
     };
     let ev = evaluate(&model, &ds, &settings).map_err(anyhow::Error::msg)?;
     let dir = args.out.clone().unwrap_or_else(|| args.model.join("eval"));
@@ -157,16 +158,19 @@ pub(super) fn table(ev: &Evaluation, n: usize) -> String {
         let _ = writeln!(s, "{}", c.text());
     }
     let _ = writeln!(s, "{}", ev.clustering.text());
-    let pairs = ev
-        .pairs
-        .iter()
-        .map(|p| (p.a, p.b))
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
+    let source = match ev.pair_source {
+        crate::dataset::pairs::PairSource::HeldOut => format!(
+            "held-out same-object pairs, stratified by object and distance; {} trivial pairs (start within {}° RMS of the goal) set apart",
+            ev.trivial_pairs, ev.settings.tolerance_deg
+        ),
+        crate::dataset::pairs::PairSource::AllGrasps => {
+            "same-object pairs of grasps the model trained on (train with --holdout to test on unseen ones)".into()
+        }
+    };
     let _ = writeln!(
         s,
-        "paths over {pairs} same-object pairs (degrees; on target = both decoded ends within {}° RMS of the recorded grasps)",
-        ev.settings.tolerance_deg
+        "paths over {} {source} (degrees; on target = both decoded ends within {}° RMS of the recorded grasps)",
+        ev.test_pairs, ev.settings.tolerance_deg
     );
     let mut t = Table::new(&[
         "algorithm",

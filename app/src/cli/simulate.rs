@@ -11,7 +11,7 @@ use synergy_hands::judge::{Verdict, DEFAULT_GOAL_TOLERANCE_DEG};
 
 use super::table::Table;
 use super::{LoadArgs, Status};
-use crate::dataset::{prepare::draw_pairs, Dataset};
+use crate::dataset::Dataset;
 use crate::eval::SimulatedPair;
 use crate::regrasp::{baseline_targets, ramp, Baseline, GoalCriterion, GoalTest, Task};
 
@@ -44,6 +44,11 @@ pub(super) struct SimulateArgs {
     /// `tolerance` (within the tolerance only, which a nearby grasp also passes).
     #[arg(long, value_enum, default_value = "identity")]
     goal_test: GoalTest,
+    /// The identity test's weight of the object's position in the palm: an end state's
+    /// distance from a grasp is √(joint RMS² + (W · position mm)²), in degrees per millimetre
+    /// (0: the joint posture alone).
+    #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
+    goal_pose_weight: f64,
     /// With --pairs and no --model: the joint-space path replayed, the interpolation between
     /// the recorded grasps, a negative control (stay, open, random, other-object, wrong-grasp)
     /// or the one-step jump (a reference: does the simulator reward smoothness at all?).
@@ -73,6 +78,18 @@ pub(super) struct SimulateArgs {
     /// Seed of the pair draw (and of the random control's postures).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// With --pairs: draw the pairs among this share (0–0.9) of each object's grasps held out
+    /// (the split `train --holdout` and sweeps use), stratified by object and distance,
+    /// trivial pairs set apart (default with --model: the model's own split).
+    #[arg(long, value_name = "SHARE", requires = "pairs", value_parser = super::holdout_share)]
+    holdout: Option<f64>,
+    /// Seed of the --holdout split.
+    #[arg(long, value_name = "SEED", default_value_t = 0, requires = "holdout")]
+    split_seed: u64,
+    /// With a held-out split: draw the pairs among the grasps trained on instead, the
+    /// calibration set disjoint from every test pair (for choosing a tolerance).
+    #[arg(long, requires = "pairs")]
+    calibration: bool,
     /// With --pairs: also write each pair's replay as frames and a contact sheet into
     /// DIR/pair_A_B/.
     #[arg(long, value_name = "DIR", requires = "pairs")]
@@ -80,6 +97,17 @@ pub(super) struct SimulateArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+impl SimulateArgs {
+    /// The goal criterion these flags give.
+    fn criterion(&self) -> GoalCriterion {
+        GoalCriterion {
+            tolerance_deg: self.goal_tolerance,
+            test: self.goal_test,
+            pose_weight: self.goal_pose_weight,
+        }
+    }
 }
 
 /// Refuse targets beyond a joint's range (0.5° tolerance), naming the step and the joint.
@@ -138,19 +166,12 @@ fn render_pairs(
     ds: &Dataset,
     pairs: &[SimulatedPair],
     dir: &Path,
-    (tol, goal_test): (f64, GoalTest),
+    criterion: GoalCriterion,
 ) -> anyhow::Result<()> {
     ds.poses().context("the dataset has no object poses")?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
-        let task = Task::judged_by(
-            p.a,
-            p.b,
-            GoalCriterion {
-                tolerance_deg: tol,
-                test: goal_test,
-            },
-        );
+        let task = Task::judged_by(p.a, p.b, criterion);
         crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
     }
@@ -195,21 +216,37 @@ fn run_pairs(
     out: &mut dyn Write,
 ) -> anyhow::Result<Status> {
     let tol = args.goal_tolerance;
-    let criterion = GoalCriterion {
-        tolerance_deg: tol,
-        test: args.goal_test,
-    };
-    let pairs = draw_pairs(ds.labels(), n, args.seed);
-    let simulated = match &args.model {
+    let criterion = args.criterion();
+    let model = match &args.model {
         Some(dir) => {
-            let m =
-                crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?;
+            Some(crate::model::checkpoint::TrainedModel::load(dir).map_err(anyhow::Error::msg)?)
+        }
+        None => None,
+    };
+    let holdout = match args.holdout {
+        Some(fraction) => Some(crate::dataset::Holdout {
+            fraction,
+            seed: args.split_seed,
+        }),
+        None => model.as_ref().and_then(|m| m.manifest.holdout),
+    };
+    let pairs = match (holdout, args.calibration) {
+        (Some(h), true) => {
+            crate::dataset::pairs::calibration_pairs(ds, &h, n, args.seed, tol).pairs
+        }
+        (None, true) => bail!(
+            "--calibration draws among the grasps a split trains on: give --holdout SHARE (or a --model trained with one)"
+        ),
+        (h, false) => crate::dataset::pairs::test_pairs(ds, h.as_ref(), n, args.seed, tol).1.pairs,
+    };
+    let simulated = match &model {
+        Some(m) => {
             let settings = crate::eval::paths::PathSettings {
                 steps: args.steps,
                 geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
-            crate::eval::simulate_paths(&m, ds, args.algorithm, &settings, &pairs, criterion)
+            crate::eval::simulate_paths(m, ds, args.algorithm, &settings, &pairs, criterion)
                 .map_err(anyhow::Error::msg)?
         }
         None => {
@@ -225,9 +262,23 @@ fn run_pairs(
         }
     };
     if let Some(dir) = &args.render {
-        render_pairs(ds, &simulated, dir, (tol, args.goal_test))?;
+        render_pairs(ds, &simulated, dir, criterion)?;
     }
     let ok = simulated.iter().filter(|p| p.success()).count();
+    // One replay's passing tolerance gives its verdict at every tolerance.
+    let passing: Vec<Option<f64>> = simulated
+        .iter()
+        .map(|p| p.verdict.as_ref().and_then(|v| v.passing_tolerance_deg()))
+        .collect();
+    let curve: Vec<(f64, usize)> = crate::regrasp::TOLERANCE_CURVE_DEG
+        .iter()
+        .map(|&t| {
+            (
+                t,
+                passing.iter().filter(|p| p.is_some_and(|p| p <= t)).count(),
+            )
+        })
+        .collect();
     let what = match &args.model {
         Some(dir) => format!("{} paths decoded by {}", args.algorithm.id(), dir.display()),
         None if args.control == Baseline::Interpolation => "joint-space interpolations".to_string(),
@@ -245,6 +296,10 @@ fn run_pairs(
                 "successful": ok,
                 "failed": simulated.len() - ok,
                 "unreachable": simulated.iter().filter(|p| p.verdict.is_none()).count(),
+                "successful_by_tolerance_deg": curve
+                    .iter()
+                    .map(|(t, k)| json!({"tolerance_deg": t, "successful": k}))
+                    .collect::<Vec<_>>(),
             }))?
         )?;
     } else {
@@ -274,6 +329,15 @@ fn run_pairs(
             } else {
                 format!("; failures: {failures}")
             }
+        )?;
+        writeln!(
+            out,
+            "successful by goal tolerance (degrees RMS): {}",
+            curve
+                .iter()
+                .map(|(t, k)| format!("{t}° {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         )?;
     }
     Ok(Status::Done)
@@ -306,14 +370,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
         }
     };
     check_limits(&ds, &targets)?;
-    let task = Task::judged_by(
-        task.0,
-        task.1,
-        GoalCriterion {
-            tolerance_deg: args.goal_tolerance,
-            test: args.goal_test,
-        },
-    );
+    let task = Task::judged_by(task.0, task.1, args.criterion());
     let (verdict, replay) =
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
     if args.json {

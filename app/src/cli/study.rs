@@ -34,9 +34,12 @@ pub(super) struct StudyArgs {
     /// Epoch cap per cell (default: the sweep's).
     #[arg(long)]
     epochs: Option<usize>,
-    /// Same-object test pairs per cell (the same pairs for every cell of a hand).
-    #[arg(long, default_value_t = 30, value_parser = super::pair_count)]
+    /// Same-object test pairs per cell (the same pairs for every cell of a hand), drawn among
+    /// the held-out grasps.
+    #[arg(long, default_value_t = crate::sweep::spec::defaults::PAIRS, value_parser = super::pair_count)]
     pairs: usize,
+    #[command(flatten)]
+    holdout: super::HoldoutArgs,
     /// Cells run at once (default: the number of cores).
     #[arg(long, value_parser = super::worker_count)]
     jobs: Option<usize>,
@@ -60,6 +63,7 @@ impl StudyArgs {
             kls: self.kl.clone(),
             epochs: self.epochs,
             pairs: self.pairs,
+            holdout: self.holdout.holdout(),
             jobs: self.jobs,
             plugin_dirs: self.plugin_dirs.clone(),
             shard: self.shard,

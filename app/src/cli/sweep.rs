@@ -74,9 +74,12 @@ pub(super) struct SweepArgs {
     /// as pairs_<dataset file stem>.csv.
     #[arg(long, default_value_t = 0)]
     pair_seed: u64,
-    /// Same-object pairs per evaluation.
+    /// Same-object test pairs per cell, stratified by object and start–goal distance (fewer
+    /// when the held-out grasps have fewer non-trivial pairs).
     #[arg(long, default_value_t = defaults::PAIRS, value_parser = super::pair_count)]
     pairs: usize,
+    #[command(flatten)]
+    holdout: super::HoldoutArgs,
     /// Interpolation and geodesic points.
     #[arg(long, default_value_t = defaults::STEPS, value_parser = super::path_steps)]
     steps: usize,
@@ -109,6 +112,10 @@ pub(super) struct SweepArgs {
     /// simulated regrasp must end within it of the goal grasp.
     #[arg(long, value_name = "DEGREES", default_value_t = synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG, value_parser = super::goal_tolerance)]
     goal_tolerance: f64,
+    /// The simulated identity test's weight of the object's position in the palm (degrees of
+    /// joint RMS per millimetre; see `simulate --goal-pose-weight`).
+    #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
+    goal_pose_weight: f64,
 }
 
 impl SweepArgs {
@@ -132,7 +139,7 @@ impl SweepArgs {
             metric_scale: self.loss.metric_scale,
             reconstruction: self.loss.reconstruction,
             pair_codes: self.loss.pair_codes,
-            holdout: None,
+            holdout: self.holdout.holdout(),
         };
         Ok(SweepSpec {
             data: self.data.clone(),
@@ -158,6 +165,7 @@ impl SweepArgs {
                     geodesic: self.geodesic.settings(),
                 },
                 tolerance_deg: self.goal_tolerance,
+                pose_weight: self.goal_pose_weight,
             },
             jobs: self
                 .jobs
@@ -306,6 +314,93 @@ pub(super) fn report(
     print_tables(&results, out)?;
     sweep::write_report(dir, &results).map_err(anyhow::Error::msg)?;
     writeln!(out, "\nwrote {}", dir.join("report.md").display())?;
+    Ok(Status::Done)
+}
+
+/// `synergy compare` arguments.
+#[derive(Debug, Args)]
+pub(super) struct CompareArgs {
+    /// The first sweep folder (the side Δ is measured from: Δ = first − second).
+    first: PathBuf,
+    /// The second sweep folder (the same datasets and test pairs).
+    second: PathBuf,
+    /// Compare this column of the first folder (default: every column both have, each with
+    /// itself).
+    #[arg(long, value_name = "MODEL", requires = "second_model")]
+    first_model: Option<String>,
+    /// ... against this column of the second folder.
+    #[arg(long, value_name = "MODEL", requires = "first_model")]
+    second_model: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub(super) fn compare(args: CompareArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
+    let models = args
+        .first_model
+        .as_deref()
+        .zip(args.second_model.as_deref())
+        .map(|(a, b)| (ModelSpec::parse(a), ModelSpec::parse(b)));
+    let rows = crate::sweep::across::compare_folders(
+        &args.first,
+        &args.second,
+        models.as_ref().map(|(a, b)| (a, b)),
+    )
+    .map_err(anyhow::Error::msg)?;
+    if rows.is_empty() {
+        anyhow::bail!(
+            "{} and {} have no column in common (name one of each with --first-model and --second-model)",
+            args.first.display(),
+            args.second.display()
+        );
+    }
+    if args.json {
+        let list: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                let d = &r.comparison.difference;
+                serde_json::json!({
+                    "hand": r.hand, "first": r.first, "second": r.second, "measure": r.measure,
+                    "pairs": d.n, "difference": d.mean, "ci95": [d.lo, d.hi],
+                    "margin": r.comparison.margin, "verdict": r.comparison.verdict,
+                    "cells": [r.comparison.cells.0, r.comparison.cells.1],
+                })
+            })
+            .collect();
+        writeln!(out, "{}", serde_json::to_string_pretty(&list)?)?;
+        return Ok(Status::Done);
+    }
+    let mut t = Table::new(&[
+        "hand", "first", "second", "measure", ">pairs", ">Δ", ">95 % CI", ">margin", "verdict",
+        ">cells",
+    ]);
+    for r in &rows {
+        let (c, d) = (&r.comparison, &r.comparison.difference);
+        // Success in percentage points, smoothness in degrees.
+        let scale = if r.measure.starts_with("success") {
+            100.0
+        } else {
+            1.0
+        };
+        t.row(vec![
+            r.hand.clone(),
+            r.first.clone(),
+            r.second.clone(),
+            r.measure.clone(),
+            d.n.to_string(),
+            format!("{:+.2}", scale * d.mean),
+            format!("{:+.2} to {:+.2}", scale * d.lo, scale * d.hi),
+            format!("{:.2}", scale * c.margin),
+            c.verdict.text().to_string(),
+            format!("{}/{}", c.cells.0, c.cells.1),
+        ]);
+    }
+    write!(out, "{t}")?;
+    writeln!(
+        out,
+        "Δ = first − second per test pair (success in percentage points, smoothness in degrees; lower smoothness is better), each side pooled over its latent sizes and seeds; 95 % bootstrap interval over pairs"
+    )?;
     Ok(Status::Done)
 }
 

@@ -17,6 +17,7 @@ pub mod csv;
 mod grasps;
 mod npy;
 pub mod numpy;
+pub mod pairs;
 pub mod prepare;
 pub mod problem;
 pub mod split;

@@ -11,7 +11,6 @@ use super::geodesic;
 use super::paths::{self, find_path, Algorithm, Outcome, PathInputs, PathSettings};
 use super::stats::Stats;
 
-use crate::dataset::prepare::draw_pairs;
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
 use crate::model::fit::{diagnose, reconstruction_error, Diagnosis, ReconstructionError};
@@ -191,6 +190,20 @@ pub struct EvalSettings {
     /// How far (degrees RMS) a decoded path's ends may be from the recorded grasps for the
     /// path to count as on target.
     pub tolerance_deg: f64,
+    /// The simulated goal test's weight of the object's position
+    /// ([`crate::regrasp::identity_distance`]).
+    pub pose_weight: f64,
+}
+
+impl EvalSettings {
+    /// The goal criterion simulated regrasps are judged by: identity, at these settings'
+    /// tolerance and pose weight.
+    pub fn criterion(&self) -> crate::regrasp::GoalCriterion {
+        crate::regrasp::GoalCriterion {
+            pose_weight: self.pose_weight,
+            ..crate::regrasp::GoalCriterion::identity(self.tolerance_deg)
+        }
+    }
 }
 
 impl Default for EvalSettings {
@@ -202,6 +215,7 @@ impl Default for EvalSettings {
             algorithms: Algorithm::ALL.to_vec(),
             paths: PathSettings::default(),
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
+            pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
         }
     }
 }
@@ -228,6 +242,14 @@ pub struct Evaluation {
     pub settings: EvalSettings,
     /// Reconstruction error, degrees².
     pub reconstruction: ReconstructionError,
+    /// Where the test pairs come from: the held-out grasps of a model trained with a split,
+    /// else every grasp.
+    pub pair_source: crate::dataset::pairs::PairSource,
+    /// Test pairs drawn (fewer than asked when the grasps have fewer non-trivial pairs).
+    pub test_pairs: usize,
+    /// Same-object pairs among the held-out grasps whose start already lies within the
+    /// tolerance of the goal: trivial, so set apart rather than drawn.
+    pub trivial_pairs: usize,
     /// For a model trained with a held-out split: reconstruction on each side of it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub held_out: Option<HeldOut>,
@@ -274,7 +296,14 @@ pub fn evaluate(
         None => None,
     };
     let z = &encoding.mu;
-    let pairs = draw_pairs(dataset.labels(), settings.pairs, settings.seed);
+    let (pair_source, drawn) = crate::dataset::pairs::test_pairs(
+        dataset,
+        model.manifest.holdout.as_ref(),
+        settings.pairs,
+        settings.seed,
+        settings.tolerance_deg,
+    );
+    let pairs = drawn.pairs;
     let by_object = dataset.grasps_by_object();
     // A*'s graph depends only on the codes: one for every pair.
     let graph = paths::uses_graph(&settings.algorithms, &settings.paths)
@@ -344,6 +373,9 @@ pub fn evaluate(
         settings: settings.clone(),
         reconstruction,
         held_out,
+        pair_source,
+        test_pairs: pairs.len(),
+        trivial_pairs: drawn.trivial,
         smoothness,
         unreachable,
         summary,
@@ -415,6 +447,7 @@ fn paths_of_pair(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dataset::prepare::draw_pairs;
     use crate::dataset::{csv, LoadOptions};
     use crate::model::fit::{fit, ModelKind};
     use crate::model::train::{StopHandle, TrainConfig};

@@ -98,12 +98,13 @@ pub fn per_pair_mean(repeats: &[Vec<Option<f64>>]) -> Vec<Option<f64>> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Verdict {
-    /// The interval excludes 0 on the good side.
+    /// The interval excludes 0 on the good side (and reaches past the margin).
     Better,
-    /// The interval excludes 0 on the bad side.
+    /// The interval excludes 0 on the bad side (and reaches past the margin).
     Worse,
-    /// The interval holds 0 and lies within ± the margin: any difference is smaller than what
-    /// matters.
+    /// The whole interval lies within ± the margin: any difference there is is smaller than
+    /// what matters (even when the interval excludes 0: two seeds of one model differ a
+    /// little, measurably, on many pairs).
     NoDetectableDifference,
     /// The interval holds 0 but reaches past the margin: too few pairs to tell.
     Inconclusive,
@@ -111,17 +112,19 @@ pub enum Verdict {
 
 impl Verdict {
     /// The verdict on `d` when higher is better (`higher_is_better`) or lower is, with
-    /// `margin` the smallest difference that matters (in the difference's unit).
+    /// `margin` the smallest difference that matters (in the difference's unit): equivalence
+    /// first (the interval within ± the margin), then a difference (the interval excludes 0),
+    /// else inconclusive.
     pub fn of(d: &Difference, higher_is_better: bool, margin: f64) -> Self {
         let good = |x: f64| if higher_is_better { x > 0.0 } else { x < 0.0 };
-        if d.lo > 0.0 || d.hi < 0.0 {
+        if d.lo >= -margin && d.hi <= margin {
+            Verdict::NoDetectableDifference
+        } else if d.lo > 0.0 || d.hi < 0.0 {
             if good(d.mean) {
                 Verdict::Better
             } else {
                 Verdict::Worse
             }
-        } else if d.lo >= -margin && d.hi <= margin {
-            Verdict::NoDetectableDifference
         } else {
             Verdict::Inconclusive
         }
@@ -246,6 +249,16 @@ mod tests {
         assert_eq!(
             Verdict::of(&d(0.05, -0.2, 0.3), true, 0.1),
             Verdict::Inconclusive
+        );
+        // A difference the interval shows but smaller than the margin is none that matters
+        // (equivalence comes first); one past the margin on one end is a difference.
+        assert_eq!(
+            Verdict::of(&d(-0.05, -0.09, -0.01), true, 0.1),
+            Verdict::NoDetectableDifference
+        );
+        assert_eq!(
+            Verdict::of(&d(-0.06, -0.11, -0.01), true, 0.1),
+            Verdict::Worse
         );
         // The hand-built table: 5 against 1 discordant of 12 pairs is +1/3 on average, but its
         // interval reaches 0 (as McNemar's p = 0.22 says): too few pairs to tell. The same

@@ -3,7 +3,7 @@
 //! throughout, held at the end, goal reached).
 
 use nalgebra::DMatrix;
-use synergy_hands::grasp::{GraspScene, Replay};
+use synergy_hands::grasp::{GraspScene, HeldState, Replay};
 use synergy_hands::judge::{judge, rms_deg, Goal, Nearest, Verdict};
 
 use crate::dataset::Dataset;
@@ -21,6 +21,8 @@ pub struct Task {
     pub tolerance_deg: f64,
     /// Whether the end must also be identified as the goal grasp.
     pub goal_test: GoalTest,
+    /// The identity test's weight of the object's position ([`identity_distance`]).
+    pub pose_weight: f64,
 }
 
 /// How a regrasp's end is judged against its goal.
@@ -30,16 +32,38 @@ pub struct GoalCriterion {
     pub tolerance_deg: f64,
     /// Whether the end must also be identified as the goal grasp.
     pub test: GoalTest,
+    /// The identity test's weight of the object's position ([`identity_distance`]).
+    pub pose_weight: f64,
 }
 
 impl GoalCriterion {
-    /// Within `tolerance_deg` and identified as the goal.
+    /// Within `tolerance_deg` and identified as the goal, with the default pose weight.
     pub fn identity(tolerance_deg: f64) -> Self {
         Self {
             tolerance_deg,
             test: GoalTest::Identity,
+            pose_weight: DEFAULT_POSE_WEIGHT,
         }
     }
+}
+
+/// Default of the identity test's pose weight (degrees RMS of joint posture per millimetre of
+/// object position).
+pub const DEFAULT_POSE_WEIGHT: f64 = 0.0;
+
+/// How far a regrasp's end state (`posture`, object `pose`) is from a grasp as the hand holds
+/// it, for the identity test: √(joint RMS² + (w · position mm)²), the joint posture in degrees
+/// RMS and the object's position in the palm in millimetres, `w` degrees per millimetre. The
+/// object's rotation is left out: on the symmetric objects (spheres, cylinders) it says
+/// nothing of the grasp.
+pub fn identity_distance(posture: &[f64], pose: &[f64; 7], held: &HeldState, w: f64) -> f64 {
+    let joints = rms_deg(posture, &held.posture);
+    let mm = 1000.0
+        * (0..3)
+            .map(|i| (pose[i] - held.pose[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+    (joints.powi(2) + (w * mm).powi(2)).sqrt()
 }
 
 impl Task {
@@ -50,6 +74,7 @@ impl Task {
             goal,
             tolerance_deg: criterion.tolerance_deg,
             goal_test: criterion.test,
+            pose_weight: criterion.pose_weight,
         }
     }
 
@@ -60,6 +85,7 @@ impl Task {
             goal,
             tolerance_deg,
             goal_test: GoalTest::Identity,
+            pose_weight: DEFAULT_POSE_WEIGHT,
         }
     }
 }
@@ -76,6 +102,9 @@ pub enum GoalTest {
     /// before the identity check, kept to show what the check removes).
     Tolerance,
 }
+
+/// The goal tolerances (degrees RMS) of every success-versus-tolerance curve.
+pub const TOLERANCE_CURVE_DEG: [f64; 8] = [3.0, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0];
 
 /// How far a grasp as the hand holds it can be from its recorded angles (degrees RMS): the
 /// squeeze aims flexion joints [`synergy_hands::grasp::SQUEEZE_DEG`] past them, and a margin
@@ -117,12 +146,17 @@ pub fn replay(ds: &Dataset, task: Task, targets: &[Vec<f64>]) -> Result<(Verdict
 /// The posture the simulated hand settles in holding grasp `goal` from its recorded state
 /// ([`GraspScene::held_posture`]); `scene` is reused when it holds the goal's object.
 pub fn held_goal(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<Vec<f64>, String> {
+    Ok(held_state(ds, scene, goal)?.posture)
+}
+
+/// [`held_goal`] with the object's pose the hold ends in.
+pub fn held_state(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<HeldState, String> {
     let poses = ds.poses().ok_or("the dataset has no object poses")?;
     if scene.object_id() == ds.labels()[goal].object {
-        Ok(scene.held_posture(ds.grasp(goal), &poses[goal]))
+        Ok(scene.held_state(ds.grasp(goal), &poses[goal]))
     } else {
         let (mut other, pose) = scene_of(ds, goal)?;
-        Ok(other.held_posture(ds.grasp(goal), &pose))
+        Ok(other.held_state(ds.grasp(goal), &pose))
     }
 }
 
@@ -135,40 +169,42 @@ pub fn verdict(
     targets: &[Vec<f64>],
     replay: &Replay,
 ) -> Result<Verdict, String> {
-    let held = held_goal(ds, scene, task.goal)?;
+    let held = held_state(ds, scene, task.goal)?;
     let v = judge(
         replay,
         targets,
         ds.grasp(task.start),
         &Goal {
             recorded: ds.grasp(task.goal),
-            held: &held,
+            held: &held.posture,
         },
         task.tolerance_deg,
     );
     if task.goal_test == GoalTest::Tolerance {
         return Ok(v);
     }
-    let others = nearer_candidates(
-        ds,
-        scene,
-        task.goal,
+    let own = identity_distance(
         &replay.end_posture,
-        v.measures.goal_error_deg_rms,
-    )?;
-    Ok(v.identified(task.goal, &others))
+        &replay.end_pose,
+        &held,
+        task.pose_weight,
+    );
+    let others = nearer_candidates(ds, scene, task, replay, own)?;
+    Ok(v.identified(task.goal, own, &others))
 }
 
-/// The other grasps of the goal's object that could be nearer to `end` than the goal (at
-/// `goal_deg_rms`), each with its distance from `end` as the hand holds it; grasps whose
-/// recorded angles are too far to be nearer are not simulated ([`HELD_OFFSET_BOUND_DEG`]).
+/// The other grasps of the goal's object that could be nearer to the replay's end than the
+/// goal (at `goal_distance`, [`identity_distance`]), each with its distance from the end as
+/// the hand holds it; grasps whose recorded angles are too far to be nearer are not simulated
+/// ([`HELD_OFFSET_BOUND_DEG`]: the pose term only adds to a distance, so the joint bound holds).
 fn nearer_candidates(
     ds: &Dataset,
     scene: &mut GraspScene,
-    goal: usize,
-    end: &[f64],
-    goal_deg_rms: f64,
+    task: Task,
+    replay: &Replay,
+    goal_distance: f64,
 ) -> Result<Vec<Nearest>, String> {
+    let (goal, end) = (task.goal, &replay.end_posture);
     let poses = ds.poses().ok_or("the dataset has no object poses")?;
     let object = ds.labels()[goal].object;
     let mut by_recorded: Vec<(f64, usize)> = (0..ds.len())
@@ -176,18 +212,18 @@ fn nearer_candidates(
         .map(|g| (rms_deg(end, ds.grasp(g)), g))
         .collect();
     by_recorded.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut best = goal_deg_rms;
+    let mut best = goal_distance;
     let mut out = Vec::new();
     for (recorded, g) in by_recorded {
         if recorded - HELD_OFFSET_BOUND_DEG > best {
             break;
         }
         let held = if scene.object_id() == object {
-            scene.held_posture(ds.grasp(g), &poses[g])
+            scene.held_state(ds.grasp(g), &poses[g])
         } else {
-            held_goal(ds, scene, g)?
+            held_state(ds, scene, g)?
         };
-        let d = rms_deg(end, &held);
+        let d = identity_distance(end, &replay.end_pose, &held, task.pose_weight);
         best = best.min(d);
         out.push(Nearest {
             grasp: g,

@@ -1,12 +1,22 @@
-//! The table that holds each of the thesis' findings against the study's numbers: reproduced
-//! yes, no or partly.
+//! The table that holds each of the thesis' findings against the study's numbers.
 //!
-//! Every verdict is computed from the results, never written by hand. Smoothness comparisons use
-//! the on-target means (paths whose decoded ends are within the goal tolerance of the recorded
-//! grasps), averaged over latent sizes and seeds; collapsed cells are left out of them.
+//! Every verdict is computed from paired comparisons on the sweep's test pairs
+//! ([`crate::sweep::compare`]): each side pooled per pair over its latent sizes and seeds, a
+//! bootstrap interval over pairs, and the comparison's verdict read off that interval. A
+//! finding makes one or more comparisons, each with the outcome the thesis claims; it is
+//! - **yes** when every comparison comes out as claimed,
+//! - **no** when at least one comes out against the claim (its interval excludes 0 on the
+//!   other side, or excludes the claimed bound),
+//! - **not shown** otherwise (intervals that hold 0: too few pairs, or no difference),
+//!
+//! and its evidence lists every comparison with its interval. No raw means or pooled counts,
+//! and no ties broken by name.
 
-use std::collections::BTreeMap;
-
+use crate::eval::paired::Verdict;
+use crate::sweep::compare::{
+    generalisation_gap, reconstruction_between, smoothness_between, success_between, Column,
+    Comparison, Replayed, Smoothness,
+};
 use crate::sweep::{CellResult, ModelSpec};
 
 /// One thesis finding and what our numbers say.
@@ -14,17 +24,91 @@ use crate::sweep::{CellResult, ModelSpec};
 pub struct Finding {
     /// The thesis' claim.
     pub claim: &'static str,
-    /// `yes`, `no` or `partly`.
+    /// `yes`, `no` or `not shown`.
     pub verdict: &'static str,
-    /// Our numbers, in words.
+    /// Every comparison behind it, with its interval and verdict.
     pub evidence: String,
 }
 
 const METRIC1: &str = "metric1-object-spread";
 const METRIC3: &str = "metric3-nearest-neighbour";
+/// The model columns the thesis ranks.
+const RANKED: [&str; 5] = [
+    "pca",
+    "original",
+    METRIC1,
+    "metric2-closest-grasps",
+    METRIC3,
+];
 
-fn mean(values: &[f64]) -> Option<f64> {
-    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+/// What a claim says one comparison shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Claimed {
+    /// The first side is better.
+    Better,
+    /// The first side is worse.
+    Worse,
+    /// The first side is not worse by more than the margin (better or within it).
+    NotWorse,
+}
+
+/// Whether a comparison bears a claim out (`Some(true)`), contradicts it (`Some(false)`) or
+/// shows neither (`None`).
+fn holds(c: &Comparison, claimed: Claimed) -> Option<bool> {
+    match (claimed, c.verdict) {
+        (Claimed::Better, Verdict::Better) | (Claimed::Worse, Verdict::Worse) => Some(true),
+        (Claimed::Better, Verdict::Worse) | (Claimed::Worse, Verdict::Better) => Some(false),
+        (Claimed::NotWorse, Verdict::Better | Verdict::NoDetectableDifference) => Some(true),
+        (Claimed::NotWorse, Verdict::Worse) => Some(false),
+        _ => None,
+    }
+}
+
+/// A finding's comparisons as they go: each one's outcome and its line of evidence.
+#[derive(Default)]
+struct Evidence {
+    outcomes: Vec<Option<bool>>,
+    lines: Vec<String>,
+}
+
+impl Evidence {
+    fn add(
+        &mut self,
+        what: String,
+        c: Option<Comparison>,
+        claimed: Claimed,
+        scale: f64,
+        unit: &str,
+    ) {
+        match c {
+            Some(c) => {
+                self.outcomes.push(holds(&c, claimed));
+                self.lines.push(format!("{what}: {}", c.text(scale, unit)));
+            }
+            None => self.lines.push(format!("{what}: no shared pairs")),
+        }
+    }
+
+    fn finding(self, claim: &'static str, nothing: &str) -> Finding {
+        let verdict = if self.outcomes.is_empty() {
+            "not shown"
+        } else if self.outcomes.contains(&Some(false)) {
+            "no"
+        } else if self.outcomes.iter().all(|o| *o == Some(true)) {
+            "yes"
+        } else {
+            "not shown"
+        };
+        Finding {
+            claim,
+            verdict,
+            evidence: if self.lines.is_empty() {
+                nothing.to_string()
+            } else {
+                self.lines.join("; ")
+            },
+        }
+    }
 }
 
 /// The hands of the results, in first-seen order.
@@ -38,49 +122,42 @@ fn hands(results: &[CellResult]) -> Vec<String> {
     out
 }
 
-/// Per model id: the mean of `value` over the hand's healthy (not collapsed) cells.
-fn per_model(
-    results: &[CellResult],
-    hand: &str,
-    value: &dyn Fn(&CellResult) -> Option<f64>,
-) -> BTreeMap<String, f64> {
-    let mut by: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    for r in results
-        .iter()
-        .filter(|r| r.cell.hand == hand && r.error.is_none() && r.collapsed != Some(true))
-    {
-        if let Some(v) = value(r) {
-            by.entry(r.cell.model.id().to_string()).or_default().push(v);
+/// The model columns of a hand's results among `wanted`, and the KL weight of its CVAE cells.
+fn columns(results: &[CellResult], hand: &str, wanted: &[&str]) -> (Vec<ModelSpec>, f64) {
+    let mut models: Vec<ModelSpec> = Vec::new();
+    for r in results.iter().filter(|r| r.cell.hand == hand) {
+        if wanted.iter().any(|w| *w == r.cell.model.id()) && !models.contains(&r.cell.model) {
+            models.push(r.cell.model.clone());
         }
     }
-    by.into_iter()
-        .filter_map(|(m, v)| mean(&v).map(|x| (m, x)))
-        .collect()
+    let kl = results
+        .iter()
+        .find(|r| r.cell.hand == hand && r.cell.model != ModelSpec::Pca)
+        .map_or(0.0, |r| r.cell.kl);
+    (models, kl)
 }
 
-fn on_target(alg: &'static str) -> impl Fn(&CellResult) -> Option<f64> {
-    move |r: &CellResult| r.smoothness_on_target_mean.get(alg).copied()
-}
-
-fn lowest(map: &BTreeMap<String, f64>) -> Option<(&String, f64)> {
-    map.iter()
-        .map(|(m, v)| (m, *v))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-}
-
-fn list(map: &BTreeMap<String, f64>, unit: &str) -> String {
-    map.iter()
-        .map(|(m, v)| format!("{m} {v:.1}{unit}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// yes when every check holds, no when none does, partly otherwise.
-fn verdict(checks: &[bool]) -> &'static str {
-    match checks.iter().filter(|c| **c).count() {
-        0 => "no",
-        n if n == checks.len() => "yes",
-        _ => "partly",
+/// "`best` is the smoothest under `alg`": `best` against every other ranked column.
+fn smoothest(grid: &[CellResult], hand: &str, best: &str, alg: &str, ev: &mut Evidence) {
+    let (models, kl) = columns(grid, hand, &RANKED);
+    let Some(champion) = models.iter().find(|m| m.id() == best) else {
+        ev.lines.push(format!("{hand}: no {best} cells"));
+        return;
+    };
+    let col = |model| Column { hand, model, kl };
+    for other in models.iter().filter(|m| *m != champion) {
+        ev.add(
+            format!("{hand} {alg} {best} − {}", other.id()),
+            smoothness_between(
+                grid,
+                (col(champion), alg),
+                (col(other), alg),
+                Smoothness::OnTarget,
+            ),
+            Claimed::Better,
+            1.0,
+            "°",
+        );
     }
 }
 
@@ -90,264 +167,290 @@ pub fn findings(grid: &[CellResult], kl: &[CellResult]) -> Vec<Finding> {
     let mut out = Vec::new();
 
     // 1. Metric 1 gives the smoothest paths under real neighbours and A*.
-    let mut checks = Vec::new();
-    let mut evidence = Vec::new();
+    let mut ev = Evidence::default();
     for hand in &hands {
         for alg in ["real-neighbours", "a-star"] {
-            let m = per_model(grid, hand, &on_target(alg));
-            let best = lowest(&m);
-            checks.push(best.is_some_and(|(b, _)| b == METRIC1));
-            evidence.push(format!(
-                "{hand} {alg}: smoothest {} ({})",
-                best.map_or("—".to_string(), |(b, v)| format!("{b} {v:.1}°")),
-                list(&m, "°")
-            ));
+            smoothest(grid, hand, METRIC1, alg, &mut ev);
         }
     }
-    out.push(Finding {
-        claim: "Metric 1 gives the smoothest regrasp paths under real neighbours and A*",
-        verdict: verdict(&checks),
-        evidence: evidence.join("; "),
-    });
+    out.push(ev.finding(
+        "Metric 1 gives the smoothest regrasp paths under real neighbours and A*",
+        "no grid cells",
+    ));
 
-    // 2. Interpolation is competitive with A* (within 10 % of its smoothness).
-    let mut checks = Vec::new();
-    let mut evidence = Vec::new();
+    // 2. Interpolation is competitive with A*: not worse than A*'s smoothness by more than the
+    // margin, on the pairs both reach on target.
+    let mut ev = Evidence::default();
     for hand in &hands {
-        let interp = per_model(grid, hand, &on_target("interpolation"));
-        let astar = per_model(grid, hand, &on_target("a-star"));
-        for (m, a) in &astar {
-            if let Some(i) = interp.get(m) {
-                checks.push(*i <= 1.1 * a);
-                evidence.push(format!("{hand} {m}: {i:.1}° vs {a:.1}°"));
-            }
+        let (models, kl) = columns(grid, hand, &RANKED);
+        for m in &models {
+            let col = Column { hand, model: m, kl };
+            ev.add(
+                format!("{hand} {} interpolation − A*", m.id()),
+                smoothness_between(
+                    grid,
+                    (col, "interpolation"),
+                    (col, "a-star"),
+                    Smoothness::OnTarget,
+                ),
+                Claimed::NotWorse,
+                1.0,
+                "°",
+            );
         }
     }
-    out.push(Finding {
-        claim: "Interpolation is competitive with A* (its smoothness within 10 % of A*'s)",
-        verdict: verdict(&checks),
-        evidence: format!(
-            "interpolation vs A*, on-target means: {}",
-            evidence.join("; ")
-        ),
-    });
+    out.push(ev.finding(
+        "Interpolation is competitive with A* (its on-target smoothness not worse than A*'s by more than 10 %)",
+        "no grid cells",
+    ));
 
     // 3. Metric 3 has the best latent-neighbour paths on the Shadow hand.
-    let (claim3, mut checks, mut evidence) = (
-        "Metric 3 gives the smoothest latent-neighbour paths on the Shadow hand",
-        Vec::new(),
-        Vec::new(),
-    );
+    let mut ev = Evidence::default();
     if hands.iter().any(|h| h == "shadow") {
-        let m = per_model(grid, "shadow", &on_target("latent-neighbours"));
-        let best = lowest(&m);
-        checks.push(best.is_some_and(|(b, _)| b == METRIC3));
-        evidence.push(format!(
-            "shadow latent-neighbours: smoothest {} ({})",
-            best.map_or("—".to_string(), |(b, v)| format!("{b} {v:.1}°")),
-            list(&m, "°")
-        ));
+        smoothest(grid, "shadow", METRIC3, "latent-neighbours", &mut ev);
     }
-    out.push(Finding {
-        claim: claim3,
-        verdict: if checks.is_empty() {
-            "no"
-        } else {
-            verdict(&checks)
-        },
-        evidence: if evidence.is_empty() {
-            "no Shadow cells".into()
-        } else {
-            evidence.join("; ")
-        },
-    });
+    out.push(ev.finding(
+        "Metric 3 gives the smoothest latent-neighbour paths on the Shadow hand",
+        "no Shadow cells",
+    ));
 
     // 4. The KL weight changes reconstruction: a jump at w = 15 on iCub, a dip from 1 to 5 on
-    // Shadow. Judged on the KL study's means over latent sizes and seeds; a collapsed model
-    // reconstructs every grasp as its object's mean, so changes between collapsed cells are not
-    // the effect the thesis describes.
-    let rec = |hand: &str, w: f64| -> (Option<f64>, usize, usize) {
-        let cells: Vec<&CellResult> = kl
-            .iter()
-            .filter(|r| r.cell.hand == hand && r.cell.kl == w && r.error.is_none())
-            .collect();
-        let values: Vec<f64> = cells
-            .iter()
-            .filter_map(|r| r.reconstruction_mse_deg2)
-            .collect();
-        let collapsed = cells.iter().filter(|r| r.collapsed == Some(true)).count();
-        (mean(&values), collapsed, cells.len())
+    // Shadow. Paired by cell (latent size and seed), a bootstrap over those cells.
+    let mut ev = Evidence::default();
+    let metric3 = ModelSpec::parse(METRIC3);
+    let at = |hand, kl| Column {
+        hand,
+        model: &metric3,
+        kl,
     };
-    let mut checks = Vec::new();
-    let mut evidence = Vec::new();
-    let describe = |hand: &str, w: f64| {
-        let (v, c, n) = rec(hand, w);
-        format!(
-            "{hand} w_KL {w}: {} deg² ({c}/{n} collapsed)",
-            v.map_or("—".into(), |v| format!("{v:.1}"))
-        )
-    };
-    if let (Some(a), Some(b)) = (rec("icub", 10.0).0, rec("icub", 15.0).0) {
-        let healthy = rec("icub", 15.0).1 == 0;
-        checks.push(b > 1.1 * a && healthy);
-        evidence.push(format!(
-            "{}; {}",
-            describe("icub", 10.0),
-            describe("icub", 15.0)
+    let kl_hands = self::hands(kl);
+    if kl_hands.iter().any(|h| h == "icub") {
+        ev.add(
+            "icub reconstruction at w_KL 15 − at 10".into(),
+            reconstruction_between(kl, at("icub", 15.0), at("icub", 10.0)),
+            Claimed::Worse,
+            1.0,
+            " deg²",
+        );
+    }
+    if kl_hands.iter().any(|h| h == "shadow") {
+        ev.add(
+            "shadow reconstruction at w_KL 5 − at 1".into(),
+            reconstruction_between(kl, at("shadow", 5.0), at("shadow", 1.0)),
+            Claimed::Better,
+            1.0,
+            " deg²",
+        );
+    }
+    let collapsed = kl.iter().filter(|r| r.collapsed == Some(true)).count();
+    if !kl.is_empty() {
+        ev.lines.push(format!(
+            "{collapsed} of {} KL-study cells collapsed",
+            kl.len()
         ));
     }
-    if let (Some(a), Some(b)) = (rec("shadow", 1.0).0, rec("shadow", 5.0).0) {
-        let healthy = rec("shadow", 5.0).1 == 0;
-        checks.push(b < 0.9 * a && healthy);
-        evidence.push(format!(
-            "{}; {}",
-            describe("shadow", 1.0),
-            describe("shadow", 5.0)
-        ));
-    }
-    out.push(Finding {
-        claim: "The KL weight changes reconstruction: a jump at w_KL = 15 on iCub, a dip from 1 to 5 on Shadow (metric 3)",
-        verdict: if checks.is_empty() { "no" } else { verdict(&checks) },
-        evidence: if evidence.is_empty() {
-            "no KL study cells".into()
-        } else {
-            evidence.join("; ")
-        },
-    });
+    out.push(ev.finding(
+        "The KL weight changes reconstruction: a jump at w_KL = 15 on iCub, a dip from 1 to 5 on Shadow (metric 3)",
+        "no KL study cells",
+    ));
 
     // 5. Table 5.1: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30 — metric 1 the
-    // least successful, Original and metric 3 the most.
-    let mut checks = Vec::new();
-    let mut evidence = Vec::new();
+    // least successful.
+    let mut ev = Evidence::default();
     for hand in &hands {
-        let mut rate: BTreeMap<String, (usize, usize)> = BTreeMap::new();
-        for r in grid.iter().filter(|r| r.cell.hand == *hand) {
-            if let Some(t) = &r.simulation {
-                if r.cell.model == ModelSpec::Pca {
-                    continue;
-                }
-                let e = rate.entry(r.cell.model.id().to_string()).or_default();
-                e.0 += t.successes;
-                e.1 += t.pairs;
-            }
-        }
-        if rate.is_empty() {
+        let (models, kl) = columns(grid, hand, &RANKED[1..]);
+        let Some(m1) = models.iter().find(|m| m.id() == METRIC1) else {
             continue;
+        };
+        for other in models.iter().filter(|m| *m != m1) {
+            let col = |model| Column { hand, model, kl };
+            ev.add(
+                format!("{hand} success metric 1 − {}", other.id()),
+                success_between(grid, col(m1), col(other), Replayed::Interpolation),
+                Claimed::Worse,
+                100.0,
+                " pp",
+            );
         }
-        let mut ordered: Vec<(&String, f64)> = rate
-            .iter()
-            .map(|(m, (k, n))| (m, *k as f64 / (*n).max(1) as f64))
-            .collect();
-        ordered.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let m1_lowest = ordered.last().is_some_and(|(m, _)| m.as_str() == METRIC1);
-        let top_two: Vec<&str> = ordered.iter().take(2).map(|(m, _)| m.as_str()).collect();
-        let top = top_two.contains(&"original") && top_two.contains(&METRIC3);
-        checks.push(m1_lowest);
-        checks.push(top);
-        evidence.push(format!(
-            "{hand}: {}",
-            ordered
-                .iter()
-                .map(|(m, s)| {
-                    let (k, n) = rate[*m];
-                    format!("{m} {k}/{n} ({:.0} %)", 100.0 * s)
-                })
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
     }
-    out.push(Finding {
-        claim: "Table 5.1's ordering: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30 regrasps (metric 1 least successful, Original and metric 3 most)",
-        verdict: if checks.is_empty() { "no" } else { verdict(&checks) },
-        evidence: if evidence.is_empty() {
-            "no simulated cells".into()
-        } else {
-            format!(
-                "successes over every d_z and seed, goal-aware criterion: {}",
-                evidence.join("; ")
-            )
-        },
-    });
+    out.push(ev.finding(
+        "Table 5.1: metric 1 is the least successful in simulated regrasps (thesis: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30)",
+        "no simulated cells",
+    ));
+
     out.push(geodesic_finding(grid));
+    out.push(pca_finding(grid));
     out
 }
 
-/// Beyond the thesis: the geodesic against interpolation on the Original and metric-3 models,
-/// per hand: at or below its mean smoothness at every d_z (means over seeds), and not fewer
-/// simulated successes summed over d_z and seeds.
+/// Beyond the thesis: the geodesic against interpolation on the Original and metric-3 models:
+/// not less smooth (on-target smoothness) and not less successful in simulation.
 fn geodesic_finding(grid: &[CellResult]) -> Finding {
-    use crate::eval::stats::fisher_exact_two_sided;
-    let claim = "Beyond the thesis: geodesic paths are at least as smooth as interpolation (Original and metric 3, every d_z) and succeed as often in simulation";
-    let mut checks = Vec::new();
-    let mut evidence = Vec::new();
+    let mut ev = Evidence::default();
     for hand in hands(grid) {
-        for model in ["original", METRIC3] {
-            let mine: Vec<&CellResult> = grid
-                .iter()
-                .filter(|r| r.cell.hand == hand && r.cell.model.id() == model && r.error.is_none())
-                .collect();
-            let mut dzs: Vec<usize> = mine.iter().map(|r| r.cell.dz).collect();
-            dzs.sort_unstable();
-            dzs.dedup();
-            let mut rows = 0;
-            let mut smoother = 0;
-            for dz in dzs {
-                let at: Vec<&&CellResult> = mine.iter().filter(|r| r.cell.dz == dz).collect();
-                let m = |alg: &str| {
-                    mean(
-                        &at.iter()
-                            .filter_map(|r| r.smoothness_mean.get(alg).copied())
-                            .collect::<Vec<_>>(),
-                    )
-                };
-                if let (Some(i), Some(g)) = (m("interpolation"), m("geodesic")) {
-                    rows += 1;
-                    smoother += usize::from(g <= i + 1e-9);
-                }
-            }
-            if rows == 0 {
-                continue;
-            }
-            checks.push(smoother == rows);
-            let tally = |f: &dyn Fn(&CellResult) -> Option<&crate::sweep::SimulationTally>| {
-                mine.iter()
-                    .filter_map(|r| f(r))
-                    .fold((0, 0), |(s, n), t| (s + t.successes, n + t.pairs))
+        let (models, kl) = columns(grid, &hand, &["original", METRIC3]);
+        for m in &models {
+            let col = Column {
+                hand: &hand,
+                model: m,
+                kl,
             };
-            let (si, ni) = tally(&|r| r.simulation.as_ref());
-            let (sg, ng) = tally(&|r| r.geodesic_simulation.as_ref());
-            let sim = if ni > 0 && ng > 0 {
-                checks.push(sg >= si);
-                format!(
-                    ", simulated successes {sg}/{ng} vs {si}/{ni} (Fisher p {:.2})",
-                    fisher_exact_two_sided(sg, ng - sg, si, ni - si)
-                )
-            } else {
-                String::new()
-            };
-            evidence.push(format!(
-                "{hand} {model}: smoother at {smoother} of {rows} d_z{sim}"
-            ));
+            ev.add(
+                format!("{hand} {} geodesic − interpolation smoothness", m.id()),
+                smoothness_between(
+                    grid,
+                    (col, "geodesic"),
+                    (col, "interpolation"),
+                    Smoothness::OnTarget,
+                ),
+                Claimed::NotWorse,
+                1.0,
+                "°",
+            );
+            if grid.iter().any(|r| r.geodesic_simulation.is_some()) {
+                ev.add(
+                    format!("{hand} {} geodesic − interpolation success", m.id()),
+                    geodesic_against_interpolation(grid, col),
+                    Claimed::NotWorse,
+                    100.0,
+                    " pp",
+                );
+            }
         }
     }
-    Finding {
-        claim,
-        verdict: if checks.is_empty() {
-            "no"
-        } else {
-            verdict(&checks)
-        },
-        evidence: if evidence.is_empty() {
-            "no geodesic cells".into()
-        } else {
-            evidence.join("; ")
-        },
+    ev.finding(
+        "Beyond the thesis: geodesic paths are not less smooth than interpolation (Original and metric 3) and not less successful in simulation",
+        "no geodesic cells",
+    )
+}
+
+/// A column's geodesic replays against its own interpolation replays, per pair.
+fn geodesic_against_interpolation(grid: &[CellResult], col: Column<'_>) -> Option<Comparison> {
+    use crate::eval::paired::{paired_difference, per_pair_mean};
+    let cells: Vec<&CellResult> = grid
+        .iter()
+        .filter(|r| r.error.is_none() && r.cell.hand == col.hand && &r.cell.model == col.model)
+        .filter(|r| r.cell.kl == col.kl)
+        .collect();
+    let per_pair = |kind: Replayed| {
+        per_pair_mean(
+            &cells
+                .iter()
+                .filter_map(|r| kind.of(r))
+                .map(|t| {
+                    t.outcomes
+                        .iter()
+                        .map(|&s| Some(f64::from(u8::from(s))))
+                        .collect()
+                })
+                .collect::<Vec<_>>(),
+        )
+    };
+    let d = paired_difference(
+        &per_pair(Replayed::Geodesic),
+        &per_pair(Replayed::Interpolation),
+        crate::sweep::compare::BOOTSTRAP_SEED,
+    )?;
+    Some(Comparison {
+        verdict: Verdict::of(&d, true, crate::sweep::compare::SUCCESS_MARGIN),
+        difference: d,
+        margin: crate::sweep::compare::SUCCESS_MARGIN,
+        cells: (cells.len(), cells.len()),
+    })
+}
+
+/// Beyond the thesis (a claim an earlier report made): PCA's paths are smoother than the
+/// plain CVAE's, under every smoothness figure, for interpolation and real neighbours.
+fn pca_finding(grid: &[CellResult]) -> Finding {
+    let mut ev = Evidence::default();
+    let (pca, original) = (ModelSpec::Pca, ModelSpec::Original);
+    for hand in hands(grid) {
+        let (models, kl) = columns(grid, &hand, &["pca", "original"]);
+        if models.len() < 2 {
+            continue;
+        }
+        let col = |model| Column {
+            hand: &hand,
+            model,
+            kl,
+        };
+        for alg in ["interpolation", "real-neighbours"] {
+            for figure in Smoothness::ALL {
+                let unit = if figure == Smoothness::PerDistance {
+                    ""
+                } else {
+                    "°"
+                };
+                ev.add(
+                    format!("{hand} {alg} {} PCA − Original", figure.text()),
+                    smoothness_between(grid, (col(&pca), alg), (col(&original), alg), figure),
+                    Claimed::Better,
+                    1.0,
+                    unit,
+                );
+            }
+        }
     }
+    ev.finding(
+        "Beyond the thesis: PCA's regrasp paths are smoother than the Original CVAE's (interpolation and real neighbours; on-target, end-to-end and per unit of distance)",
+        "no PCA and Original cells",
+    )
+}
+
+/// The generalisation gap of every model column: held-out − training reconstruction (deg²),
+/// a bootstrap interval over the column's cells, as a Markdown table.
+pub fn generalisation_markdown(grid: &[CellResult]) -> String {
+    let mut rows = String::new();
+    for hand in hands(grid) {
+        let (models, kl) = columns(grid, &hand, &RANKED);
+        for m in &models {
+            let col = Column {
+                hand: &hand,
+                model: m,
+                kl,
+            };
+            let cells: Vec<&CellResult> = grid
+                .iter()
+                .filter(|r| r.cell.hand == hand && &r.cell.model == m)
+                .filter(|r| r.split_reconstruction_mse_deg2.is_some())
+                .collect();
+            let mean = |f: &dyn Fn(&CellResult) -> f64| {
+                cells.iter().map(|r| f(r)).sum::<f64>() / cells.len().max(1) as f64
+            };
+            let training = mean(&|r| r.split_reconstruction_mse_deg2.map_or(0.0, |s| s.training));
+            // The gap matters once it is a tenth of the training error.
+            if let Some(c) = generalisation_gap(grid, col, 0.1 * training) {
+                rows.push_str(&format!(
+                    "| {hand} | {} | {} | {training:.2} | {:.2} | {:+.2} ({:+.2} to {:+.2}) | {} |\n",
+                    m.id(),
+                    c.cells.0,
+                    mean(&|r| r.split_reconstruction_mse_deg2.map_or(0.0, |s| s.held_out)),
+                    c.difference.mean,
+                    c.difference.lo,
+                    c.difference.hi,
+                    match c.verdict {
+                        Verdict::Worse => "held-out worse",
+                        Verdict::Better => "held-out better",
+                        Verdict::NoDetectableDifference => "no detectable gap",
+                        Verdict::Inconclusive => "inconclusive",
+                    }
+                ));
+            }
+        }
+    }
+    if rows.is_empty() {
+        return String::new();
+    }
+    format!(
+        "| hand | model | cells | training MSE (deg²) | held-out MSE (deg²) | gap (95 % CI over cells) | verdict (margin: 10 % of training) |\n|---|---|---|---|---|---|---|\n{rows}"
+    )
 }
 
 /// The findings as a Markdown table.
 pub fn findings_markdown(findings: &[Finding]) -> String {
-    let mut md = String::from("| thesis finding | reproduced? | our numbers |\n|---|---|---|\n");
+    let mut md = String::from(
+        "| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs, verdict) |\n|---|---|---|\n",
+    );
     for f in findings {
         md.push_str(&format!(
             "| {} | **{}** | {} |\n",
@@ -362,132 +465,142 @@ pub fn findings_markdown(findings: &[Finding]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sweep::results::{PairSeries, SplitReconstruction};
     use crate::sweep::{Cell, SimulationTally};
 
-    fn cell(hand: &str, model: &str, kl: f64, smooth: f64, sim: usize) -> CellResult {
+    const PAIRS: usize = 100;
+
+    /// A grid cell whose every algorithm has on-target smoothness `smooth + noise` on each of
+    /// 100 pairs, and whose interpolation replays succeed on the pairs `success` picks.
+    fn cell(
+        hand: &str,
+        model: &str,
+        seed: u64,
+        smooth: f64,
+        success: &dyn Fn(usize) -> bool,
+    ) -> CellResult {
         let mut r = CellResult::empty(Cell {
             hand: hand.into(),
             model: ModelSpec::parse(model),
             dz: 3,
-            kl,
-            seed: 0,
+            kl: 0.001,
+            seed,
         });
-        for alg in ["real-neighbours", "latent-neighbours", "a-star"] {
-            r.smoothness_on_target_mean.insert(alg.into(), smooth);
+        for alg in [
+            "real-neighbours",
+            "latent-neighbours",
+            "a-star",
+            "interpolation",
+            "geodesic",
+        ] {
+            // Pair-to-pair spread much larger than any model difference: pairing removes it.
+            let v: Vec<Option<f64>> = (0..PAIRS)
+                .map(|i| Some(smooth + 50.0 * ((i * 7) % 13) as f64))
+                .collect();
+            r.per_pair.insert(
+                alg.into(),
+                PairSeries {
+                    on_target: v.clone(),
+                    end_to_end: v.clone(),
+                    per_distance: v.iter().map(|x| x.map(|x| x / 100.0)).collect(),
+                },
+            );
         }
-        r.smoothness_on_target_mean
-            .insert("interpolation".into(), smooth * 1.05);
-        r.collapsed = Some(false);
-        r.reconstruction_mse_deg2 = Some(10.0 * kl + 20.0);
+        let outcomes: Vec<bool> = (0..PAIRS).map(success).collect();
         r.simulation = Some(SimulationTally {
-            pairs: 30,
-            successes: sim,
-            failures: BTreeMap::new(),
-            outcomes: Vec::new(),
+            pairs: PAIRS,
+            successes: outcomes.iter().filter(|s| **s).count(),
+            outcomes,
+            ..Default::default()
         });
+        r.reconstruction_mse_deg2 = Some(20.0);
+        r.split_reconstruction_mse_deg2 = Some(SplitReconstruction {
+            training: 20.0 + seed as f64,
+            held_out: 30.0 + seed as f64,
+        });
+        r.collapsed = Some(false);
         r
     }
 
+    fn grid(m1_smooth: f64, m1_success: &dyn Fn(usize) -> bool) -> Vec<CellResult> {
+        let mut g = Vec::new();
+        for seed in [0, 1] {
+            g.push(cell("icub", "pca", seed, 200.0, &|i| i % 2 == 0));
+            g.push(cell("icub", "original", seed, 200.0, &|i| i % 2 == 0));
+            g.push(cell("icub", METRIC1, seed, m1_smooth, m1_success));
+            g.push(cell("icub", METRIC3, seed, 200.0, &|i| i % 2 == 0));
+        }
+        g
+    }
+
     #[test]
-    fn findings_follow_the_numbers() {
-        // Metric 1 smoothest and least successful, Original and metric 3 most successful:
-        // the thesis' picture, so findings 1, 2 and 5 are reproduced.
-        let thesis = vec![
-            cell("shadow", "original", 0.001, 50.0, 29),
-            cell("shadow", METRIC1, 0.001, 40.0, 23),
-            cell("shadow", "metric2-closest-grasps", 0.001, 45.0, 28),
-            cell("shadow", METRIC3, 0.001, 44.0, 29),
-        ];
-        let f = findings(&thesis, &[]);
+    fn findings_follow_the_paired_intervals() {
+        // Metric 1 smoother by 120° on every pair (past the margin, a tenth of the others'
+        // mean of ~500°) and successful on a tenth of the pairs only.
+        let f = findings(&grid(80.0, &|i| i % 10 == 0), &[]);
         assert_eq!(f[0].verdict, "yes", "{:?}", f[0]);
+        assert!(f[0].evidence.contains("better"), "{:?}", f[0]);
+        assert_eq!(f[4].verdict, "yes", "metric 1 least successful: {:?}", f[4]);
+        // Interpolation and A* equal on every pair: competitive.
         assert_eq!(f[1].verdict, "yes", "{:?}", f[1]);
-        assert_eq!(
-            f[2].verdict, "no",
-            "metric 1, not 3, is smoothest: {:?}",
-            f[2]
-        );
-        assert_eq!(f[3].verdict, "no", "no KL cells: {:?}", f[3]);
-        assert_eq!(f[4].verdict, "yes", "{:?}", f[4]);
-        assert!(f[0]
-            .evidence
-            .contains("smoothest metric1-object-spread 40.0°"));
-        assert_eq!(f[5].verdict, "no", "no geodesic numbers: {:?}", f[5]);
+        // No Shadow, no KL study: nothing shown, said so.
+        assert_eq!(f[2].verdict, "not shown");
+        assert_eq!(f[2].evidence, "no Shadow cells");
+        assert_eq!(f[3].verdict, "not shown");
 
-        // The negative control: the same cells with metric 1's paths the roughest and its
-        // regrasps the most successful turn findings 1 and 5 to no.
-        let mut other = thesis.clone();
-        other[1] = cell("shadow", METRIC1, 0.001, 90.0, 30);
-        let f = findings(&other, &[]);
+        // Negative control: metric 1 rougher by 120° and as successful as the others: "no",
+        // from intervals on the other side.
+        let f = findings(&grid(320.0, &|i| i % 2 == 0), &[]);
         assert_eq!(f[0].verdict, "no", "{:?}", f[0]);
-        assert_eq!(f[4].verdict, "no", "{:?}", f[4]);
-        // A collapsed metric-1 cell is left out of the comparison, whatever its smoothness.
-        let mut collapsed = thesis.clone();
-        collapsed[1].collapsed = Some(true);
-        let f = findings(&collapsed, &[]);
-        assert!(!f[0].evidence.contains("metric1"), "{:?}", f[0]);
-    }
-
-    #[test]
-    fn the_geodesic_finding_follows_smoothness_and_successes() {
-        let with = |model: &str, dz: usize, interp: f64, geo: f64, si: usize, sg: usize| {
-            let mut r = cell("icub", model, 0.001, 50.0, si);
-            r.cell.dz = dz;
-            r.smoothness_mean.insert("interpolation".into(), interp);
-            r.smoothness_mean.insert("geodesic".into(), geo);
-            r.geodesic_simulation = Some(SimulationTally {
-                pairs: 30,
-                successes: sg,
-                failures: BTreeMap::new(),
-                outcomes: Vec::new(),
-            });
-            r
-        };
-        let good = vec![
-            with("original", 2, 100.0, 90.0, 20, 21),
-            with("original", 3, 95.0, 95.0, 18, 18),
-            with(METRIC3, 2, 110.0, 99.0, 17, 19),
-        ];
-        let f = &findings(&good, &[])[5];
-        assert_eq!(f.verdict, "yes", "{f:?}");
+        assert!(f[0].evidence.contains("worse"), "{:?}", f[0]);
+        assert_ne!(f[4].verdict, "yes", "{:?}", f[4]);
+        // Smoother by 10° only, within the margin: no difference that matters, so the claim
+        // is not shown (and never "partly").
+        let f = findings(&grid(190.0, &|i| i % 2 == 0), &[]);
+        assert_eq!(f[0].verdict, "not shown", "{:?}", f[0]);
         assert!(
-            f.evidence.contains(
-                "icub original: smoother at 2 of 2 d_z, simulated successes 39/60 vs 38/60"
-            ),
-            "{f:?}"
+            f[0].evidence.contains("no detectable difference"),
+            "{:?}",
+            f[0]
         );
-        // Negative controls: one d_z where the geodesic is rougher, or fewer successes.
-        let mut rough = good.clone();
-        rough[1] = with("original", 3, 95.0, 96.0, 18, 18);
-        assert_eq!(findings(&rough, &[])[5].verdict, "partly");
-        let mut worse = good.clone();
-        worse[2] = with(METRIC3, 2, 110.0, 99.0, 17, 12);
-        assert_eq!(findings(&worse, &[])[5].verdict, "partly");
+        assert!(f.iter().all(|x| x.verdict != "partly"));
     }
 
     #[test]
-    fn the_kl_finding_needs_healthy_models() {
-        let kl = |hand: &str, w: f64, mse: f64, collapsed: bool| {
-            let mut r = cell(hand, METRIC3, w, 0.0, 0);
-            r.reconstruction_mse_deg2 = Some(mse);
-            r.collapsed = Some(collapsed);
+    fn the_kl_finding_reads_cells_paired_by_seed() {
+        let kl_cell = |hand: &str, w: f64, seed: u64, rec: f64| {
+            let mut r = cell(hand, METRIC3, seed, 100.0, &|_| true);
+            r.cell.kl = w;
+            r.reconstruction_mse_deg2 = Some(rec);
             r
         };
-        let healthy = vec![
-            kl("icub", 10.0, 30.0, false),
-            kl("icub", 15.0, 40.0, false),
-            kl("shadow", 1.0, 20.0, false),
-            kl("shadow", 5.0, 15.0, false),
-        ];
-        assert_eq!(findings(&[], &healthy)[3].verdict, "yes");
-        // The same numbers from collapsed models do not count.
-        let collapsed: Vec<CellResult> = healthy
+        // iCub: w 15 worse than w 10 at every seed by 9–10 deg² (past the margin, a tenth of
+        // w 10's mean) though seeds differ by 10.
+        let mut kl = Vec::new();
+        for seed in 0..6u64 {
+            let base = 10.0 * seed as f64;
+            kl.push(kl_cell("icub", 10.0, seed, base + 7.0));
+            kl.push(kl_cell("icub", 15.0, seed, base + 16.0 + (seed % 2) as f64));
+        }
+        let f = findings(&[], &kl);
+        assert_eq!(f[3].verdict, "yes", "{:?}", f[3]);
+        // Negative control: w 15 better: "no".
+        let flipped: Vec<CellResult> = kl
             .iter()
             .map(|r| {
                 let mut r = r.clone();
-                r.collapsed = Some(true);
+                if r.cell.kl == 15.0 {
+                    r.reconstruction_mse_deg2 = r.reconstruction_mse_deg2.map(|v| v - 20.0);
+                }
                 r
             })
             .collect();
-        assert_eq!(findings(&[], &collapsed)[3].verdict, "no");
+        assert_eq!(findings(&[], &flipped)[3].verdict, "no");
+    }
+
+    #[test]
+    fn the_generalisation_table_has_a_row_per_model_with_its_interval() {
+        let md = generalisation_markdown(&grid(100.0, &|_| true));
+        assert!(md.contains("| icub | original | 2 | 20.50 | 30.50 | +10.00 (+10.00 to +10.00) | held-out worse |"), "{md}");
     }
 }

@@ -31,6 +31,8 @@ pub struct StudyPlan {
     pub epochs: Option<usize>,
     /// Same-object test pairs per cell.
     pub pairs: usize,
+    /// The held-out split of every cell (`None`: train on every grasp).
+    pub holdout: Option<crate::dataset::Holdout>,
     /// Cells run at once (the number of cores when `None`).
     pub jobs: Option<usize>,
     /// Extra plugin folders.
@@ -49,7 +51,11 @@ impl StudyPlan {
             dzs: parse_latent_sizes("2..=9").unwrap_or_default(),
             kls: vec![1.0, 5.0, 10.0, 15.0],
             epochs: None,
-            pairs: 30,
+            pairs: crate::sweep::spec::defaults::PAIRS,
+            holdout: Some(crate::dataset::Holdout {
+                fraction: crate::sweep::spec::defaults::HOLDOUT,
+                seed: 0,
+            }),
             jobs: None,
             plugin_dirs: Vec::new(),
             shard: None,
@@ -83,6 +89,7 @@ impl StudyPlan {
         s.seeds = self.seeds.clone();
         s.dzs = self.dzs.clone();
         s.eval.pairs = self.pairs;
+        s.train.holdout = self.holdout;
         if let Some(e) = self.epochs {
             s.train.epochs = e;
         }
@@ -161,8 +168,30 @@ pub fn run(
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    md.push_str("## Findings\n\nEach verdict is computed from the results (`app/src/study/findings.rs`): smoothness compares on-target means over latent sizes and seeds, collapsed cells left out; success counts use the goal-aware criterion.\n\n");
+    md.push_str(&format!(
+        "Test pairs: {}. The goal test: at least two fingers on the object throughout, held at the end, the end posture within the goal tolerance of the goal as the hand holds it, and nearer to it than to any other recorded grasp of the object.\n\n",
+        match plan.holdout {
+            Some(h) => format!(
+                "up to {} per hand among the {:.0} % of each object's grasps held out of every model's training (split seed {}), stratified by object and start–goal distance, pairs whose start lies within the goal tolerance of the goal set apart",
+                plan.pairs,
+                100.0 * h.fraction,
+                h.seed
+            ),
+            None => format!("{} per hand among the grasps the models trained on (no held-out split)", plan.pairs),
+        }
+    ));
+    md.push_str("## Findings\n\nEach verdict is computed from paired comparisons on the test pairs (`app/src/study/findings.rs`, `app/src/sweep/compare.rs`): each model column pooled per pair over its latent sizes and seeds, a bootstrap 95 % interval over pairs, and a verdict read off the interval. A finding is **yes** when every comparison it makes comes out as the thesis claims, **no** when one comes out against it, **not shown** otherwise.\n\n");
     md.push_str(&table);
+    let gap = super::findings::generalisation_markdown(&grid);
+    if !gap.is_empty() {
+        md.push_str("\n## Generalisation gap\n\nReconstruction on the held-out grasps against the grasps trained on, per model column (mean over its cells, bootstrap interval over cells):\n\n");
+        md.push_str(&gap);
+    }
+    md.push('\n');
+    md.push_str(&crate::sweep::verdicts::success_section(
+        &parts[0].1.out,
+        &grid,
+    ));
     let report = plan.out.join("report.md");
     crate::dataset::write_atomically(&report, md.as_bytes())
         .map_err(|e| SweepError::Run(format!("cannot write {}: {e}", report.display())))?;

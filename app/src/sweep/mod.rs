@@ -8,11 +8,13 @@
 //!
 //! Charter: a sweep is a request ([`spec`]) made a plan ([`plan`]) and run cell by cell
 //! ([`run`]) into a folder whose results ([`results`]), tables ([`tables`]) and report
-//! ([`report`]) are written by this module alone (shards joined by [`merge`]), so the CLI,
+//! ([`report`], its verdicts from [`compare`]) are written by this module alone (shards joined by [`merge`]), so the CLI,
 //! the study and tests that start a sweep from the library produce the same folder. It uses
 //! `model` and `eval`; it knows nothing of the CLI or the TUI. Invariant: a cell's key
 //! ([`cell_key`]) changes whenever anything its result depends on changes, and only then.
 
+pub mod across;
+pub mod compare;
 pub mod merge;
 pub mod plan;
 pub mod references;
@@ -21,6 +23,7 @@ pub mod results;
 pub mod run;
 pub mod spec;
 pub mod tables;
+pub mod verdicts;
 
 pub use merge::{merge_shards, MergeOptions, Merged};
 pub use plan::{

@@ -109,6 +109,23 @@ pub struct SweepPlan<'a> {
     pub shard: Option<Shard>,
 }
 
+impl SweepPlan<'_> {
+    /// The test pairs every cell on `ds` is measured on: drawn from the plan's held-out grasps
+    /// when it holds some out ([`crate::dataset::pairs::test_pairs`]), so every model and
+    /// reference row of the sweep replays the same pairs.
+    pub fn test_pairs(&self, ds: &Dataset) -> Vec<(usize, usize)> {
+        crate::dataset::pairs::test_pairs(
+            ds,
+            self.train.holdout.as_ref(),
+            self.eval.pairs,
+            self.eval.seed,
+            self.eval.tolerance_deg,
+        )
+        .1
+        .pairs
+    }
+}
+
 /// Slice `index` (1-based) of `count`: the cells at table positions `index − 1`, `index − 1 +
 /// count`, …, so the slices are disjoint, cover the table, and each takes every model and d_z.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -195,7 +212,7 @@ pub fn cells(plan: &SweepPlan<'_>) -> Vec<(usize, Cell)> {
 /// commits; 2 adds the metric library's content hash to the key; 3 is the goal test that
 /// identifies the grasp (a success must end nearer to the goal than to any other recorded
 /// grasp of the object) and the per-pair outcomes of the simulated replays.
-pub const NUMERICS_VERSION: u32 = 3;
+pub const NUMERICS_VERSION: u32 = 4;
 
 /// The key of a cell in a plan: the SHA-256 (hex) of everything that determines its result
 /// (the cell, the dataset's content, every training and evaluation setting, the metric's
@@ -221,6 +238,8 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
         "dataset": ds.content_hash(),
         "train": train,
         "metric_weights": (cell.model != ModelSpec::Pca).then_some(plan.metric_weights),
+        // PCA is fitted on the training side too, and the split chooses the test pairs.
+        "holdout": plan.train.holdout,
         "eval": plan.eval,
         "simulate": plan.simulate,
         "metric": metric,

@@ -8,6 +8,10 @@
 //! - the **wrong grasp** (a ramp to the goal's nearest other grasp of the object) and **stay**:
 //!   controls a sound goal test fails.
 //!
+//! With a held-out split, each path is also replayed on **calibration pairs** drawn among the
+//! grasps the models train on (disjoint from every test pair): the goal tolerance is judged
+//! there ([`calibrated_tolerance`]), never on the test pairs it is then used on.
+//!
 //! Written once per sweep folder (`references.json`), keyed by what they depend on (the
 //! dataset, the evaluation settings, the numerics version), so a resumed sweep reuses them.
 
@@ -17,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{SweepPlan, NUMERICS_VERSION};
 use super::results::SimulationTally;
-use crate::regrasp::{baseline_targets, simulate_all, Baseline, GoalCriterion, Task};
+use crate::regrasp::{baseline_targets, simulate_all, Baseline, Task};
 
 /// The file of a sweep folder that holds its reference rows.
 pub const REFERENCES_FILE: &str = "references.json";
@@ -41,6 +45,9 @@ pub struct ReferenceRow {
     pub key: String,
     /// Its replays, one outcome per test pair in the sweep's pair order.
     pub tally: SimulationTally,
+    /// Whether these are the calibration pairs rather than the test pairs.
+    #[serde(default)]
+    pub calibration: bool,
 }
 
 impl ReferenceRow {
@@ -62,6 +69,7 @@ fn key(plan: &SweepPlan<'_>, dataset_hash: &str) -> String {
     let what = serde_json::json!({
         "dataset": dataset_hash,
         "eval": plan.eval,
+        "holdout": plan.train.holdout,
         "numerics": NUMERICS_VERSION,
     });
     sha2::Sha256::digest(what.to_string().as_bytes())
@@ -85,31 +93,85 @@ pub fn reference_rows(plan: &SweepPlan<'_>, out: &Path) -> Result<Vec<ReferenceR
     let mut rows = Vec::new();
     for (_, ds) in &plan.datasets {
         let key = key(plan, &ds.content_hash());
-        let pairs =
-            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed);
-        for path in REFERENCE_PATHS {
-            if let Some(r) = old.iter().find(|r| r.key == key && r.path == path.id()) {
-                rows.push(r.clone());
-                continue;
+        let mut sets = vec![(false, plan.test_pairs(ds))];
+        if let Some(h) = &plan.train.holdout {
+            let calibration = crate::dataset::pairs::calibration_pairs(
+                ds,
+                h,
+                plan.eval.pairs,
+                plan.eval.seed,
+                plan.eval.tolerance_deg,
+            );
+            sets.push((true, calibration.pairs));
+        }
+        for (calibration, pairs) in &sets {
+            for path in REFERENCE_PATHS {
+                rows.push(reference_row(
+                    plan,
+                    ds,
+                    &key,
+                    &old,
+                    (path, *calibration),
+                    pairs,
+                )?);
             }
-            let tasks = pairs
-                .iter()
-                .map(|&(a, b)| {
-                    let targets =
-                        baseline_targets(ds, path, (a, b), plan.eval.paths.steps, plan.eval.seed);
-                    let task =
-                        Task::judged_by(a, b, GoalCriterion::identity(plan.eval.tolerance_deg));
-                    (task, Some(targets))
-                })
-                .collect();
-            let tally = SimulationTally::of(&simulate_all(ds, tasks)?);
-            rows.push(ReferenceRow {
-                hand: ds.hand().id().to_string(),
-                path: path.id().to_string(),
-                key: key.clone(),
-                tally,
-            });
         }
     }
     Ok(rows)
+}
+
+/// One reference row: reused from `old` under the same key, else replayed.
+fn reference_row(
+    plan: &SweepPlan<'_>,
+    ds: &crate::dataset::Dataset,
+    key: &str,
+    old: &[ReferenceRow],
+    (path, calibration): (Baseline, bool),
+    pairs: &[(usize, usize)],
+) -> Result<ReferenceRow, String> {
+    if let Some(r) = old
+        .iter()
+        .find(|r| r.key == key && r.path == path.id() && r.calibration == calibration)
+    {
+        return Ok(r.clone());
+    }
+    let tasks = pairs
+        .iter()
+        .map(|&(a, b)| {
+            let targets = baseline_targets(ds, path, (a, b), plan.eval.paths.steps, plan.eval.seed);
+            let task = Task::judged_by(a, b, plan.eval.criterion());
+            (task, Some(targets))
+        })
+        .collect();
+    let tally = SimulationTally::of(&simulate_all(ds, tasks)?);
+    Ok(ReferenceRow {
+        hand: ds.hand().id().to_string(),
+        path: path.id().to_string(),
+        key: key.to_string(),
+        tally,
+        calibration,
+    })
+}
+
+/// The goal tolerance the calibration rows of `hand` pick among
+/// [`crate::regrasp::TOLERANCE_CURVE_DEG`]: the one where the joint-space line passes most
+/// often beyond the better of the two controls (wrong grasp, stay), the smallest on a tie;
+/// with the line's and the controls' successes there, so a report can show the choice.
+pub fn calibrated_tolerance(rows: &[ReferenceRow], hand: &str) -> Option<(f64, usize, usize)> {
+    let row = |path: &str| {
+        rows.iter()
+            .find(|r| r.calibration && r.hand == hand && r.path == path)
+    };
+    let (line, wrong, stay) = (row("interpolation")?, row("wrong-grasp")?, row("stay")?);
+    let mut best: Option<(f64, usize, usize)> = None;
+    for t in crate::regrasp::TOLERANCE_CURVE_DEG {
+        let (l, c) = (
+            line.tally.successes_at(t),
+            wrong.tally.successes_at(t).max(stay.tally.successes_at(t)),
+        );
+        if best.is_none_or(|(_, bl, bc)| l as i64 - c as i64 > bl as i64 - bc as i64) {
+            best = Some((t, l, c));
+        }
+    }
+    best
 }

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use super::compare::SUCCESS_MARGIN;
 use super::plan::ModelSpec;
 use super::plan::{cell_folder, read_plan};
 use super::results::{over_seeds, CellResult, OverSeeds, SimulationTally};
@@ -319,6 +320,8 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
         }
     }
     md.push_str(&collapse_section(results));
+    md.push_str(&super::verdicts::success_section(out, results));
+    md.push_str(&super::verdicts::smoothness_section(results));
     md.push_str(&simulation_section(results));
     md.push_str(&reference_section(out, results));
     md.push_str(&geodesic_section(results));
@@ -395,9 +398,6 @@ fn paired_success(first: &SimulationTally, second: &SimulationTally, seed: u64) 
         Verdict::of(&d, true, SUCCESS_MARGIN).text()
     ))
 }
-
-/// The smallest difference in success rate that matters, for the verdicts of Table 5.1.
-pub const SUCCESS_MARGIN: f64 = 0.10;
 
 /// Table 5.1: simulated regrasp successes per cell with Wilson 95 % intervals, and each model
 /// against the Original model of the same hand, d_z, KL weight **and seed** on the same pairs:

@@ -76,6 +76,10 @@ pub struct CellResult {
     pub dataset: String,
     /// Reconstruction MSE, degrees².
     pub reconstruction_mse_deg2: Option<f64>,
+    /// With a held-out split: the reconstruction MSE (degrees²) on the grasps trained on and on
+    /// the held-out ones; their difference is the cell's generalisation gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split_reconstruction_mse_deg2: Option<SplitReconstruction>,
     /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
     pub smoothness_mean: BTreeMap<String, f64>,
     /// Share of the evaluated pairs whose decoded interpolation path succeeds in simulation
@@ -99,6 +103,10 @@ pub struct CellResult {
     /// Per algorithm: mean end-to-end smoothness (recorded start → path → recorded goal).
     #[serde(default)]
     pub end_to_end_mean: BTreeMap<String, f64>,
+    /// Per algorithm: each test pair's smoothness figures, in the sweep's pair order, for the
+    /// paired comparisons between cells on the same pairs.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub per_pair: BTreeMap<String, PairSeries>,
     /// Share of the within-object variance decode(μ, c) keeps (CVAE cells).
     #[serde(default)]
     pub variance_kept: Option<f64>,
@@ -136,6 +144,34 @@ pub struct CellResult {
     /// `cell.json` only, not in the sweep's `results.json`.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub files: BTreeMap<String, FileRecord>,
+}
+
+/// Reconstruction on the two sides of a held-out split (degrees²).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SplitReconstruction {
+    /// MSE on the grasps trained on.
+    pub training: f64,
+    /// MSE on the held-out grasps.
+    pub held_out: f64,
+}
+
+impl SplitReconstruction {
+    /// held-out − training: the generalisation gap.
+    pub fn gap(&self) -> f64 {
+        self.held_out - self.training
+    }
+}
+
+/// One algorithm's figures on each test pair (`None`: not reached, or for on-target
+/// smoothness, reached off target).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PairSeries {
+    /// Accumulated smoothness (degrees) of paths whose decoded ends are on target.
+    pub on_target: Vec<Option<f64>>,
+    /// End-to-end smoothness (degrees): recorded start → path → recorded goal.
+    pub end_to_end: Vec<Option<f64>>,
+    /// End-to-end smoothness over the direct joint distance of the pair (1 for the line).
+    pub per_distance: Vec<Option<f64>>,
 }
 
 /// A file's size and content hash.
@@ -204,6 +240,7 @@ impl CellResult {
             key: String::new(),
             dataset: String::new(),
             reconstruction_mse_deg2: None,
+            split_reconstruction_mse_deg2: None,
             smoothness_mean: BTreeMap::new(),
             simulation_success_pct: None,
             pairs: 0,
@@ -211,6 +248,7 @@ impl CellResult {
             off_target: BTreeMap::new(),
             smoothness_on_target_mean: BTreeMap::new(),
             end_to_end_mean: BTreeMap::new(),
+            per_pair: BTreeMap::new(),
             variance_kept: None,
             collapsed: None,
             simulation: None,
@@ -239,6 +277,11 @@ pub struct SimulationTally {
     /// cells on the same pairs).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub outcomes: Vec<bool>,
+    /// Each pair's passing tolerance (degrees RMS; `None`: fails at every tolerance, see
+    /// [`synergy_hands::judge::Verdict::passing_tolerance_deg`]), for success-versus-tolerance
+    /// curves without replaying.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub passing_deg: Vec<Option<f64>>,
 }
 
 impl SimulationTally {
@@ -250,6 +293,9 @@ impl SimulationTally {
         };
         for r in runs {
             tally.outcomes.push(r.success());
+            tally
+                .passing_deg
+                .push(r.verdict.as_ref().and_then(|v| v.passing_tolerance_deg()));
             if r.success() {
                 tally.successes += 1;
             } else {
@@ -262,6 +308,14 @@ impl SimulationTally {
     /// Each pair's outcome as `Some(success)`, for the paired statistics.
     pub fn outcomes(&self) -> Vec<Option<bool>> {
         self.outcomes.iter().copied().map(Some).collect()
+    }
+
+    /// Pairs that succeed at tolerance `deg` (degrees RMS), from the passing tolerances.
+    pub fn successes_at(&self, deg: f64) -> usize {
+        self.passing_deg
+            .iter()
+            .filter(|p| p.is_some_and(|p| p <= deg))
+            .count()
     }
 
     /// Successes as a percentage of the pairs (0 with none).

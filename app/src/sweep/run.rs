@@ -87,15 +87,14 @@ fn run_cell(
         if !plan.simulate || !plan.eval.algorithms.contains(&algorithm) {
             return Ok(None);
         }
-        let pairs =
-            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed);
+        let pairs = plan.test_pairs(ds);
         let runs = crate::eval::simulate_paths(
             &model,
             ds,
             algorithm,
             &plan.eval.paths,
             &pairs,
-            crate::regrasp::GoalCriterion::identity(plan.eval.tolerance_deg),
+            plan.eval.criterion(),
         )?;
         Ok(Some(SimulationTally::of(&runs)))
     };
@@ -127,13 +126,20 @@ fn run_cell(
         key: String::new(),
         dataset: String::new(),
         reconstruction_mse_deg2: Some(ev.reconstruction.mse_deg2),
+        split_reconstruction_mse_deg2: ev.held_out.as_ref().map(|h| {
+            super::results::SplitReconstruction {
+                training: h.training.mse_deg2,
+                held_out: h.held_out.mse_deg2,
+            }
+        }),
         smoothness_mean,
         simulation_success_pct,
-        pairs: plan.eval.pairs,
+        pairs: ev.test_pairs,
         unreachable: count(&|s| s.unreachable),
         off_target: count(&|s| s.off_target),
         smoothness_on_target_mean: per_alg(&|s| s.smoothness_on_target.map(|s| s.mean)),
         end_to_end_mean: per_alg(&|s| s.end_to_end.map(|s| s.mean)),
+        per_pair: pair_series(&ev),
         variance_kept: ev.collapse.as_ref().map(|c| c.variance_kept),
         collapsed: ev.collapse.as_ref().map(|c| c.collapsed),
         simulation,
@@ -150,6 +156,20 @@ fn run_cell(
         seconds: started.elapsed().as_secs_f64(),
         files: BTreeMap::new(),
     })
+}
+
+/// Each algorithm's per-pair figures of an evaluation, in its pair order.
+fn pair_series(ev: &crate::eval::Evaluation) -> BTreeMap<String, super::results::PairSeries> {
+    let mut out: BTreeMap<String, super::results::PairSeries> = BTreeMap::new();
+    for p in &ev.pairs {
+        let s = out.entry(p.algorithm.id().to_string()).or_default();
+        let ends = p.ends.as_ref();
+        s.on_target
+            .push(p.smoothness.filter(|_| ends.is_some_and(|e| e.on_target)));
+        s.end_to_end.push(ends.map(|e| e.end_to_end));
+        s.per_distance.push(ends.and_then(|e| e.ratio));
+    }
+    out
 }
 
 /// Run every unfinished cell of the plan into `out/cells/<id>/`; `on_cell` hears about each

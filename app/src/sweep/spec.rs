@@ -38,8 +38,10 @@ pub mod defaults {
     pub const LR: f64 = 3e-3;
     /// Hidden widths.
     pub const HIDDEN: &str = "64,64";
-    /// Same-object test pairs per cell.
-    pub const PAIRS: usize = 30;
+    /// Same-object test pairs per cell, drawn among the held-out grasps.
+    pub const PAIRS: usize = 100;
+    /// Share of each object's grasps held out of training (and the test pairs' pool).
+    pub const HOLDOUT: f64 = 0.2;
     /// Interpolation and geodesic points.
     pub const STEPS: usize = 9;
     /// A* neighbours.
@@ -97,6 +99,10 @@ impl SweepSpec {
             },
             seed: 0,
             early_stop: Some(defaults::EARLY_STOP),
+            holdout: Some(crate::dataset::Holdout {
+                fraction: defaults::HOLDOUT,
+                seed: 0,
+            }),
             ..TrainConfig::default()
         };
         Self {
@@ -119,6 +125,7 @@ impl SweepSpec {
                     geodesic: GeodesicSettings::default(),
                 },
                 tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
+                pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
             },
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
             simulate: false,
@@ -400,7 +407,7 @@ mod tests {
         ];
         assert_eq!(
             pinned.clone().map(|k| k[..16].to_string()),
-            ["7a803044bea07074", "177ee22f55e9c09f", "8bae1a8855e8e3b8"].map(String::from)
+            ["504bd0494ebb49f0", "224b71b9b18fbc7c", "86d8095c3c4c51fb"].map(String::from)
         );
         // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
         // another key; a rebuilt plugin leaves the other columns' keys alone.

@@ -107,13 +107,19 @@ pub(crate) fn write_tables(
     for (file, ds) in &plan.datasets {
         let hand = ds.hand().id();
         let mut pairs = format!(
-            "# test pairs of {} (seed {}), 0-based grasp indices\na,b,object\n",
+            "# test pairs of {} (seed {}, {}), 0-based grasp indices\na,b,object\n",
             file.display(),
-            plan.eval.seed
+            plan.eval.seed,
+            match plan.train.holdout {
+                Some(h) => format!(
+                    "among the {:.0} % held out with split seed {}",
+                    100.0 * h.fraction,
+                    h.seed
+                ),
+                None => "among every grasp".into(),
+            }
         );
-        for (a, b) in
-            crate::dataset::prepare::draw_pairs(ds.labels(), plan.eval.pairs, plan.eval.seed)
-        {
+        for (a, b) in plan.test_pairs(ds) {
             pairs.push_str(&format!("{a},{b},{}\n", ds.labels()[a].object));
         }
         // Named by the dataset, not the hand: two datasets of one hand have their own pairs.

@@ -46,6 +46,15 @@ pub struct Replay {
     pub hold: Hold,
 }
 
+/// Where a hand holding a recorded grasp settles ([`GraspScene::held_state`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeldState {
+    /// The posture (dataset joints, degrees).
+    pub posture: Vec<f64>,
+    /// The object's pose in the palm frame (position in metres, quaternion w x y z).
+    pub pose: [f64; 7],
+}
+
 impl GraspScene {
     /// Replay a regrasp: start from a recorded grasp (posture and object pose), then drive the
     /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
@@ -96,14 +105,28 @@ impl GraspScene {
     /// ([`GraspScene::resimulate`]). Joints the object does not block close past the recorded
     /// angle, so this, not the recorded grasp, is what a replay that reached the grasp ends in.
     pub fn held_posture(&mut self, degrees: &[f64], pose: &[f64; 7]) -> Vec<f64> {
-        let key: Vec<u64> = degrees.iter().chain(pose).map(|v| v.to_bits()).collect();
-        if let Some(p) = self.held_memo.get(&key) {
-            return p.clone();
+        self.held_state(degrees, pose).posture
+    }
+
+    /// [`GraspScene::held_posture`] with the object's pose (palm frame) the hold ends in.
+    pub fn held_state(&mut self, degrees: &[f64], pose: &[f64; 7]) -> HeldState {
+        let key = (
+            self.scene_hash,
+            degrees.iter().chain(pose).map(|v| v.to_bits()).collect(),
+        );
+        let memo = super::scene::held_memo();
+        if let Some(p) = memo.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return p;
         }
         self.resimulate(degrees, pose);
-        let posture = self.posture();
-        self.held_memo.insert(key, posture.clone());
-        posture
+        let state = HeldState {
+            posture: self.posture(),
+            pose: self.object_pose(),
+        };
+        if let Ok(mut m) = memo.lock() {
+            m.insert(key, state.clone());
+        }
+        state
     }
 
     /// How many times MuJoCo has reset this state for diverging accelerations

@@ -31,10 +31,25 @@ pub struct GraspScene {
     /// Actuators held at 0 (the Shadow hand's wrist and little-finger metacarpal).
     pub(super) held: Vec<usize>,
     pub(super) finger_bodies: Vec<(usize, usize)>,
-    /// Held postures already simulated, by the exact bits of the recorded posture and pose:
-    /// the simulation from a recorded state is deterministic, so the same input gives the
-    /// same posture, and a judge comparing many grasps simulates each once.
-    pub(super) held_memo: std::collections::HashMap<Vec<u64>, Vec<f64>>,
+    /// A hash of the scene's MJCF text: scenes compiled from the same text simulate alike, so
+    /// their held postures are shared ([`held_memo`]).
+    pub(super) scene_hash: u64,
+}
+
+/// A held posture's key: the scene's MJCF hash and the exact bits of the recorded posture and
+/// object pose.
+type HeldKey = (u64, Vec<u64>);
+
+/// Held postures already simulated, shared by every scene of the process: the simulation from
+/// a recorded state is deterministic (it starts from a reset state), so the same scene text and
+/// input give the same posture, and every judge of a sweep — many cells replaying the same
+/// goals against the same neighbours — simulates each grasp once.
+pub(super) fn held_memo(
+) -> &'static std::sync::Mutex<std::collections::HashMap<HeldKey, super::replay::HeldState>> {
+    static MEMO: std::sync::OnceLock<
+        std::sync::Mutex<std::collections::HashMap<HeldKey, super::replay::HeldState>>,
+    > = std::sync::OnceLock::new();
+    MEMO.get_or_init(Default::default)
 }
 
 /// The outcome of a hold test.
@@ -75,6 +90,12 @@ impl GraspScene {
             r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"{softness}/></body>"#
         );
         let xml = scene_with_object(hand, quality, &body).map_err(|e| e.to_string())?;
+        let scene_hash = {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            xml.hash(&mut h);
+            h.finish()
+        };
         let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("{e:?}"))?);
         let data = MjData::new(Arc::clone(&model));
         let id = |t: MjtObjBase, n: &str| {
@@ -168,7 +189,7 @@ impl GraspScene {
             actuators,
             held,
             finger_bodies,
-            held_memo: std::collections::HashMap::new(),
+            scene_hash,
         })
     }
 

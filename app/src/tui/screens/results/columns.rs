@@ -33,7 +33,33 @@ pub(super) struct ResultRow<'a> {
     pub(super) cell: &'a CellResult,
 }
 
+/// The model id a reference row is shown under.
+const REFERENCE_PREFIX: &str = "ref:";
+
+/// A sweep's reference row as a table row: its hand, its path as the model, its simulated
+/// success; no latent size, KL weight or reconstruction (it has none).
+pub(super) fn reference_cell(r: &crate::sweep::ReferenceRow) -> CellResult {
+    let mut c = CellResult::empty(crate::sweep::Cell {
+        hand: r.hand.clone(),
+        model: crate::sweep::ModelSpec::Metric(format!("{REFERENCE_PREFIX}{}", r.path)),
+        dz: 0,
+        kl: 0.0,
+        seed: 0,
+    });
+    c.simulation_success_pct = Some(r.tally.percent());
+    c.simulation = Some(r.tally.clone());
+    c
+}
+
+/// Whether a row is a reference row ([`reference_cell`]).
+pub(super) fn is_reference(r: &CellResult) -> bool {
+    r.cell.model.id().starts_with(REFERENCE_PREFIX)
+}
+
 pub(super) fn value(r: &CellResult, column: usize) -> Option<f64> {
+    if is_reference(r) && column != 11 {
+        return None;
+    }
     match column {
         3 => Some(r.cell.dz as f64),
         4 => Some(r.cell.kl),
@@ -56,7 +82,10 @@ pub(super) fn text(r: &ResultRow<'_>, column: usize) -> String {
     match column {
         0 => r.source.clone(),
         1 => r.cell.cell.hand.clone(),
+        // A reference row's path (`interpolation` is the joint-space line), source `ref`.
+        2 if is_reference(r.cell) => r.cell.cell.model.id()[REFERENCE_PREFIX.len()..].to_string(),
         2 => short_model(r.cell.cell.model.id()),
+        3 | 4 if is_reference(r.cell) => "—".into(),
         3 => r.cell.cell.dz.to_string(),
         4 => r.cell.cell.kl.to_string(),
         // The within-object variance decode(μ) keeps, and the collapse flag in words.

@@ -72,6 +72,8 @@ impl ResultsScreen {
             .map(|(i, c)| ResultRow {
                 source: if i < wb.runs.len() {
                     format!("run {}", wb.runs[i].id)
+                } else if super::columns::is_reference(c) {
+                    "ref".into()
                 } else {
                     "sweep".into()
                 },
@@ -109,8 +111,15 @@ impl ResultsScreen {
 
     fn cells(wb: &Workbench) -> Vec<CellResult> {
         let mut cells: Vec<CellResult> = wb.runs.iter().map(|r| r.as_cell()).collect();
-        if let Some((_, sweep)) = &wb.sweep {
+        if let Some((dir, sweep)) = &wb.sweep {
             cells.extend(sweep.iter().cloned());
+            // What the simulator gives with no model, on the same test pairs, beside the cells.
+            cells.extend(
+                crate::sweep::read_references(dir)
+                    .iter()
+                    .filter(|r| !r.calibration)
+                    .map(super::columns::reference_cell),
+            );
         }
         cells
     }
