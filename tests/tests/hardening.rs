@@ -450,7 +450,7 @@ fn new_refusals_name_what_was_wrong() {
     }
     refused(
         &["plugins", "list", "--plugin-timeout", "0"],
-        "expected seconds from 0 to 86400, got '0'",
+        "expected seconds more than 0 and at most 86400 (a day), got '0'",
     );
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").expect("write");
@@ -533,5 +533,92 @@ fn zero_workers_and_an_empty_latent_range_are_refused_by_name() {
             .contains("--dz '5..2': an empty range (it starts above its end; write 2..=5)"),
         "{}",
         synergy_tests::stderr(&o)
+    );
+}
+
+/// A model whose weights hold a NaN (with a manifest that vouches for them) is refused by
+/// name, instead of evaluating to "MSE NaN" with exit 0.
+#[test]
+fn a_model_with_a_non_finite_weight_is_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = dir.path().join("m");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--out",
+        s(&model),
+        "--epochs",
+        "3",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Negative control: the model as trained evaluates.
+    let o = synergy(["eval", "--model", s(&model), "--pairs", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The last f32 of the file becomes NaN; the manifest is given the new hash, so only the
+    // value check can catch it.
+    let weights = model.join("weights.safetensors");
+    let mut bytes = std::fs::read(&weights).expect("weights");
+    let n = bytes.len();
+    bytes[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(&weights, &bytes).expect("write");
+    let manifest = model.join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).expect("manifest")).expect("JSON");
+    m["weights_sha256"] = synergy::model::checkpoint::sha256_hex(&bytes).into();
+    std::fs::write(&manifest, serde_json::to_string_pretty(&m).expect("JSON")).expect("write");
+    refused(
+        &["eval", "--model", s(&model), "--pairs", "2"],
+        "holds a non-finite weight (NaN at element",
+    );
+}
+
+/// Two files with the same grasps in one sweep are refused before any cell runs (they would
+/// be the same cells, written twice at once); a held-out split with too few grasps for the
+/// pairs asked says so.
+#[test]
+fn a_sweep_refuses_one_dataset_given_twice_and_says_when_pairs_run_short() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let copy = dir.path().join("copy.csv");
+    std::fs::copy(fixture("icub.csv"), &copy).expect("copy");
+    let out = dir.path().join("sw");
+    refused(
+        &[
+            "sweep",
+            "--data",
+            s(&fixture("icub.csv")),
+            "--data",
+            s(&copy),
+            "--models",
+            "pca",
+            "--dz",
+            "2",
+            "--out",
+            s(&out),
+        ],
+        "hold the same grasps: give each dataset once",
+    );
+    assert!(!out.join("cells").exists(), "nothing ran");
+    // Negative control, and the note: one of them runs; five grasps per object leave one
+    // held out, so no pair can be drawn among them.
+    let o = synergy([
+        "sweep",
+        "--data",
+        s(&copy),
+        "--models",
+        "pca",
+        "--dz",
+        "2",
+        "--pairs",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("0 of the 5 test pairs asked for among the held-out grasps"),
+        "{}",
+        stderr(&o)
     );
 }

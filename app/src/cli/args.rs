@@ -35,7 +35,9 @@ pub struct Cli {
 pub(super) fn plugin_timeout(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v <= 86_400.0 => Ok(v),
-        _ => Err(format!("expected seconds from 0 to 86400, got '{s}'")),
+        _ => Err(format!(
+            "expected seconds more than 0 and at most 86400 (a day), got '{s}'"
+        )),
     }
 }
 

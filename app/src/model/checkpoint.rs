@@ -137,7 +137,8 @@ pub struct TrainedModel {
     pub model: Model,
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
+/// SHA-256 of `bytes`, hex (what a manifest records of its weights file).
+pub fn sha256_hex(bytes: &[u8]) -> String {
     sha2::Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
@@ -363,10 +364,18 @@ impl TrainedModel {
                     if dtype != Dtype::F32 {
                         return Err(bad(format!("tensor '{name}' is {dtype:?}, expected F32")));
                     }
-                    let values = data
+                    let values: Vec<f32> = data
                         .chunks_exact(4)
                         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
                         .collect();
+                    // A NaN or infinite weight decodes every grasp to NaN: refuse the model
+                    // rather than report "MSE NaN" as a result.
+                    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                        return Err(bad(format!(
+                            "tensor '{name}' holds a non-finite weight ({} at element {k}): the model is unusable",
+                            values[k]
+                        )));
+                    }
                     f32s.insert(name, (shape, values));
                 }
                 let c = Cvae::from_named(manifest.sizes.clone(), manifest.conditions.clone(), f32s)
@@ -384,10 +393,17 @@ impl TrainedModel {
                             "tensor '{name}' is {dtype:?} {s:?}, expected F64 {shape:?}"
                         )));
                     }
-                    Ok(data
+                    let values: Vec<f64> = data
                         .chunks_exact(8)
                         .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-                        .collect())
+                        .collect();
+                    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                        return Err(bad(format!(
+                            "tensor '{name}' holds a non-finite value ({} at element {k}): the model is unusable",
+                            values[k]
+                        )));
+                    }
+                    Ok(values)
                 };
                 let mean = take("pca.mean", vec![d])?;
                 let comps = take("pca.components", vec![d, dz])?;

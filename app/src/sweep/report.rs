@@ -178,6 +178,17 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
                 "reconstruction MSE (deg²)".into(),
                 Box::new(|r: &CellResult| r.reconstruction_mse_deg2),
             )];
+            if results
+                .iter()
+                .any(|r| r.split_reconstruction_mse_deg2.is_some())
+            {
+                charts.push((
+                    "reconstruction_held_out".into(),
+                    "reconstruction MSE on the held-out grasps (deg²)".into(),
+                    "held-out reconstruction MSE (deg²)".into(),
+                    Box::new(|r: &CellResult| r.split_reconstruction_mse_deg2.map(|s| s.held_out)),
+                ));
+            }
             if results.iter().any(|r| r.simulation_success_pct.is_some()) {
                 charts.push((
                     "simulation".into(),

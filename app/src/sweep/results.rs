@@ -392,7 +392,7 @@ pub fn results_csv(results: &[CellResult]) -> String {
             s.push_str(&format!(",{prefix}_{}", a.id()));
         }
     }
-    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,geodesic_simulation_successes,geodesic_simulation_failures,seconds,error\n");
+    s.push_str(",simulation_success_pct,simulation_successes,simulation_failures,geodesic_simulation_successes,geodesic_simulation_failures,training_mse_deg2,held_out_mse_deg2,generalisation_gap_deg2,seconds,error\n");
     let opt = |v: Option<String>| v.unwrap_or_default();
     for r in results {
         let c = &r.cell;
@@ -448,8 +448,13 @@ pub fn results_csv(results: &[CellResult]) -> String {
             ),
             None => ",".to_string(),
         };
+        let split = r
+            .split_reconstruction_mse_deg2
+            .map_or(",,".to_string(), |s| {
+                format!("{},{},{}", s.training, s.held_out, s.gap())
+            });
         s.push_str(&format!(
-            ",{sim},{},{},{:.3},{err}\n",
+            ",{sim},{},{},{split},{:.3},{err}\n",
             tally(&r.simulation),
             tally(&r.geodesic_simulation),
             r.seconds

@@ -309,10 +309,36 @@ pub fn execute(
     for file in &spec.data {
         let ds = crate::dataset::load(file, &spec.load)
             .map_err(|e| SweepError::Dataset(e.to_string()))?;
+        // The same grasps twice would be the same cells, written by two workers at once.
+        if let Some((other, _)) = loaded
+            .iter()
+            .find(|(_, d)| d.content_hash() == ds.content_hash())
+        {
+            return Err(SweepError::Request(format!(
+                "{} and {} hold the same grasps: give each dataset once",
+                other.display(),
+                file.display()
+            )));
+        }
         loaded.push((file.clone(), ds));
     }
     let metrics = resolve_metrics(spec, observer)?;
     let plan = spec.plan(&loaded, metrics).map_err(SweepError::Request)?;
+    for (file, ds) in &plan.datasets {
+        let drawn = plan.test_pairs(ds).len();
+        if drawn < plan.eval.pairs {
+            observer.note(&format!(
+                "note: {}: {drawn} of the {} test pairs asked for{} (fewer non-trivial same-object pairs there)",
+                file.display(),
+                plan.eval.pairs,
+                if plan.train.holdout.is_some() {
+                    " among the held-out grasps; a larger --holdout gives more, --holdout 0 tests on trained grasps"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
     observer.start(spec, planned_cells(&plan).len(), cells(&plan).len());
     let results = super::run::run(
         &plan,

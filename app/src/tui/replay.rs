@@ -116,7 +116,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
                 }
                 _ => {
                     return Err(at(format!(
-                        "`timeout` takes seconds from 0 to 86400, got '{}'",
+                        "`timeout` takes seconds more than 0 and at most 86400 (a day), got '{}'",
                         rest.trim()
                     )))
                 }
@@ -126,7 +126,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Vec<ScriptLine>, String> {
                 Ok(s) if s > 0.0 && s <= 86_400.0 => Step::Wait(Duration::from_secs_f64(s)),
                 _ => {
                     return Err(at(format!(
-                        "`wait` takes seconds from 0 to 86400, got '{}'",
+                        "`wait` takes seconds more than 0 and at most 86400 (a day), got '{}'",
                         rest.trim()
                     )))
                 }
