@@ -25,11 +25,12 @@ pub const MIN_FINGERS: usize = 2;
 /// and the goal as the hand holds it, and between a path's first target and the recorded start.
 ///
 /// Chosen on calibration pairs, never on the pairs it judges: 100 same-object pairs per bundled
-/// hand drawn among the grasps a model trains on (the default 20 % split, seed 0), disjoint from
-/// every held-out test pair; the tolerance where the joint-space line passes most often beyond
-/// the better of the wrong-grasp and stay controls, the smallest on a tie (successes of 100,
-/// iCub / Shadow, identity test; `synergy simulate --pairs 100 --holdout 0.2 --calibration
-/// --control C`; the sweep's `references.json` recomputes it as `calibrated_tolerance`):
+/// hand drawn among the grasps a model trains on (the default 20 % split, seed 0; pairs within
+/// the then tolerance of 10° set apart), disjoint from every held-out test pair; the tolerance
+/// where the joint-space line passes most often beyond the better of the wrong-grasp and stay
+/// controls, the smallest on a tie (successes of 100, iCub / Shadow, identity test;
+/// `synergy simulate --pairs 100 --holdout 0.2 --calibration --control C --goal-tolerance 10`;
+/// every sweep recomputes the choice on its own calibration pairs, `calibrated_tolerance`):
 ///
 /// | tolerance | 7.5° | 10° | 12.5° | 15° | 20° |
 /// |---|---|---|---|---|---|

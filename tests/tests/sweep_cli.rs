@@ -915,10 +915,12 @@ fn a_rebuilt_plugin_makes_its_cells_stale() {
     );
 }
 
-/// The verdict machinery on two sweeps of the bundled iCub data (held-out test pairs, the
-/// default split): a deliberately degraded model (20 epochs) is ranked worse than a trained one
-/// with an interval that excludes 0; two seeds of one configuration show no difference that
-/// matters; folders on other test pairs are refused rather than compared.
+/// The verdict machinery on sweeps of the bundled iCub data (held-out test pairs, the default
+/// split): a deliberately degraded model (20 epochs, collapsed) is ranked worse than a trained
+/// one with an interval that excludes 0; two seeds of one configuration show no difference
+/// that matters; folders on other test pairs are refused rather than compared. (Simulated
+/// success says the same, measured in the README's *Can the study rank models?*; smoothness
+/// alone cannot: a collapsed model's paths are short.)
 #[test]
 fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -963,17 +965,24 @@ fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
             .unwrap_or_else(|| panic!("no {measure} in {rows:?}"))
             .clone()
     };
-    let measure = "end-to-end smoothness, interpolation";
-    let worse = row(&compare(&degraded, &trained), measure);
-    assert_eq!(worse["pairs"], 100, "{worse}");
+    // Reconstruction of the same held-out grasps: the degraded model is worse, by far.
+    let held = "held-out reconstruction (deg² per grasp)";
+    let worse = row(&compare(&degraded, &trained), held);
+    assert_eq!(worse["pairs"], 108, "the held-out iCub grasps: {worse}");
     assert_eq!(worse["verdict"], "worse", "{worse}");
     assert!(worse["ci95"][0].as_f64().expect("lo") > 0.0, "{worse}");
     // Negative control: the same comparison the other way round is "better".
     assert_eq!(
-        row(&compare(&trained, &degraded), measure)["verdict"],
+        row(&compare(&trained, &degraded), held)["verdict"],
         "better"
     );
-    let alike = row(&compare(&trained, &other_seed), measure);
+    // Two seeds: their paths between the same 100 test pairs, end to end, differ by less
+    // than the margin.
+    let alike = row(
+        &compare(&trained, &other_seed),
+        "end-to-end smoothness, interpolation",
+    );
+    assert_eq!(alike["pairs"], 100, "{alike}");
     assert_eq!(alike["verdict"], "no-detectable-difference", "{alike}");
 
     // Another pair draw: nothing to pair, so nothing is compared.

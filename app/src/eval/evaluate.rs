@@ -233,6 +233,9 @@ pub struct HeldOut {
     pub held_out: ReconstructionError,
     /// held-out − training MSE (degrees²): the generalisation gap.
     pub gap_deg2: f64,
+    /// Each held-out grasp's reconstruction error (mean over joints of (x̂ − x)², degrees²),
+    /// in the split's order, for paired comparisons of models on the same held-out grasps.
+    pub per_grasp_deg2: Vec<f64>,
 }
 
 /// The evaluation of a model on a dataset.
@@ -284,13 +287,26 @@ pub fn evaluate(
         Some(holdout) => {
             let split = holdout.split(dataset.labels());
             let training = reconstruction_error(model, &dataset.subset(&split.train))?;
-            let held = reconstruction_error(model, &dataset.subset(&split.held_out))?;
+            let held_set = dataset.subset(&split.held_out);
+            let x_hat = model.reconstruct_dataset(&held_set)?;
+            let held = crate::model::fit::reconstruction_error_of(&x_hat, &held_set);
+            let per_grasp_deg2 = (0..held_set.len())
+                .map(|i| {
+                    let g = held_set.grasp(i);
+                    g.iter()
+                        .enumerate()
+                        .map(|(j, a)| (x_hat[(i, j)] - a).powi(2))
+                        .sum::<f64>()
+                        / g.len().max(1) as f64
+                })
+                .collect();
             Some(HeldOut {
                 holdout,
                 grasps: split.held_out.len(),
                 gap_deg2: held.mse_deg2 - training.mse_deg2,
                 training,
                 held_out: held,
+                per_grasp_deg2,
             })
         }
         None => None,

@@ -33,8 +33,9 @@ use crate::model::Encoding;
 /// A model whose reconstructions keep less than this share of the within-object variance is
 /// flagged as collapsed.
 ///
-/// Measured on the bundled data: the 192 CVAE cells of the shipped study
-/// (`docs/results/study/grid`) keep 85–96 %, and healthy cells of the G-scale study 60–88 %.
+/// Measured on the bundled data: the 48 CVAE cells of the shipped study
+/// (`docs/results/study/grid`, trained on 80 % of the grasps) keep 94–99 %, and healthy cells of
+/// the G-scale study 60–88 %.
 /// Models that collapse (metrics 1 and 2 with `--metric-scale none`, w_KL ≥ 0.1) keep
 /// 0.0–12 %. 25 % sits in the gap.
 pub const COLLAPSE_THRESHOLD: f64 = 0.25;

@@ -5,7 +5,10 @@
 
 use std::path::Path;
 
-use super::compare::{smoothness_across, success_across, Column, Comparison, Replayed, Smoothness};
+use super::compare::{
+    held_out_reconstruction_across, smoothness_across, success_across, Column, Comparison,
+    Replayed, Smoothness,
+};
 use super::plan::{read_plan, ModelSpec};
 use super::results::{read_results, CellResult};
 
@@ -46,14 +49,14 @@ fn test_pairs(dir: &Path) -> Result<Vec<(String, Vec<String>)>, String> {
     Ok(out)
 }
 
-/// The datasets (hand and content hash) a folder's plan records.
-fn datasets(dir: &Path) -> Result<serde_json::Value, String> {
+/// The datasets (hand and content hash) and the held-out split a folder's plan records.
+fn datasets(dir: &Path) -> Result<(serde_json::Value, serde_json::Value), String> {
     let plan = read_plan(dir)?;
-    Ok(plan
-        .settings
-        .get("datasets")
-        .cloned()
-        .unwrap_or(serde_json::Value::Null))
+    let get = |v: Option<&serde_json::Value>| v.cloned().unwrap_or(serde_json::Value::Null);
+    Ok((
+        get(plan.settings.get("datasets")),
+        get(plan.settings.get("train").and_then(|t| t.get("holdout"))),
+    ))
 }
 
 /// Refuse two folders whose cells were not measured on the same pairs of the same data.
@@ -68,7 +71,15 @@ fn check_same_pairs(a: &Path, b: &Path) -> Result<(), String> {
             other => other,
         }
     };
-    if strip(datasets(a)?) != strip(datasets(b)?) {
+    let ((da, ha), (db, hb)) = (datasets(a)?, datasets(b)?);
+    if ha != hb {
+        return Err(format!(
+            "{} and {} hold other grasps out of training (--holdout {ha} against {hb}): their held-out grasps and test pairs differ",
+            a.display(),
+            b.display()
+        ));
+    }
+    if strip(da) != strip(db) {
         return Err(format!(
             "{} and {} were run on different datasets (their plan.json files record other content hashes): their pairs cannot be compared",
             a.display(),
@@ -127,6 +138,10 @@ pub fn compare_folders(
                 });
             }
         };
+        push(
+            "held-out reconstruction (deg² per grasp)".into(),
+            held_out_reconstruction_across((&ra, ca), (&rb, cb)),
+        );
         for (kind, name) in [
             (Replayed::Interpolation, "interpolation"),
             (Replayed::Geodesic, "geodesic"),

@@ -277,6 +277,42 @@ pub fn smoothness_across(
     Some(Comparison::new(d, false, margin, (a.len(), b.len())))
 }
 
+/// Held-out reconstruction (degrees² per held-out grasp, lower is better) of `first` against
+/// `second` on their shared latent sizes: each side pooled per grasp over its cells, a
+/// bootstrap interval over the held-out grasps (the unit here), the margin
+/// [`SMOOTHNESS_MARGIN`] of the second's mean.
+pub fn held_out_reconstruction_across(
+    (first_results, first): (&[CellResult], Column<'_>),
+    (second_results, second): (&[CellResult], Column<'_>),
+) -> Option<Comparison> {
+    let dzs = shared_dzs((first_results, first), (second_results, second));
+    let (a, b) = (
+        first.cells(first_results, &dzs),
+        second.cells(second_results, &dzs),
+    );
+    let per_grasp = |cells: &[&CellResult]| {
+        per_pair_mean(
+            &cells
+                .iter()
+                .filter(|r| !r.held_out_errors_deg2.is_empty())
+                .map(|r| r.held_out_errors_deg2.iter().map(|&e| Some(e)).collect())
+                .collect::<Vec<_>>(),
+        )
+    };
+    let (pa, pb) = (per_grasp(&a), per_grasp(&b));
+    if pa.len() != pb.len() {
+        return None;
+    }
+    let mean_b = pb.iter().flatten().sum::<f64>() / pb.iter().flatten().count().max(1) as f64;
+    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
+    Some(Comparison::new(
+        d,
+        false,
+        SMOOTHNESS_MARGIN * mean_b,
+        (a.len(), b.len()),
+    ))
+}
+
 /// The generalisation gap (held-out − training reconstruction MSE, degrees²) of a column's
 /// cells: its mean with a bootstrap interval over the cells (latent sizes and seeds), and the
 /// verdict of "held-out is worse" read against `margin_deg2`.

@@ -80,6 +80,10 @@ pub struct CellResult {
     /// the held-out ones; their difference is the cell's generalisation gap.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub split_reconstruction_mse_deg2: Option<SplitReconstruction>,
+    /// With a held-out split: each held-out grasp's reconstruction error (degrees²), in the
+    /// split's order, for paired comparisons on the same grasps.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub held_out_errors_deg2: Vec<f64>,
     /// Mean accumulated smoothness per algorithm (degrees), over the pairs it reached.
     pub smoothness_mean: BTreeMap<String, f64>,
     /// Share of the evaluated pairs whose decoded interpolation path succeeds in simulation
@@ -241,6 +245,7 @@ impl CellResult {
             dataset: String::new(),
             reconstruction_mse_deg2: None,
             split_reconstruction_mse_deg2: None,
+            held_out_errors_deg2: Vec::new(),
             smoothness_mean: BTreeMap::new(),
             simulation_success_pct: None,
             pairs: 0,

@@ -132,6 +132,11 @@ fn run_cell(
                 held_out: h.held_out.mse_deg2,
             }
         }),
+        held_out_errors_deg2: ev
+            .held_out
+            .as_ref()
+            .map(|h| h.per_grasp_deg2.clone())
+            .unwrap_or_default(),
         smoothness_mean,
         simulation_success_pct,
         pairs: ev.test_pairs,

@@ -51,6 +51,15 @@ pub(super) fn reference_cell(r: &crate::sweep::ReferenceRow) -> CellResult {
     c
 }
 
+/// A reference row's path (`interpolation` is the joint-space line).
+pub(super) fn reference_path(r: &CellResult) -> &str {
+    r.cell
+        .model
+        .id()
+        .strip_prefix(REFERENCE_PREFIX)
+        .unwrap_or("")
+}
+
 /// Whether a row is a reference row ([`reference_cell`]).
 pub(super) fn is_reference(r: &CellResult) -> bool {
     r.cell.model.id().starts_with(REFERENCE_PREFIX)
@@ -83,7 +92,7 @@ pub(super) fn text(r: &ResultRow<'_>, column: usize) -> String {
         0 => r.source.clone(),
         1 => r.cell.cell.hand.clone(),
         // A reference row's path (`interpolation` is the joint-space line), source `ref`.
-        2 if is_reference(r.cell) => r.cell.cell.model.id()[REFERENCE_PREFIX.len()..].to_string(),
+        2 if is_reference(r.cell) => reference_path(r.cell).to_string(),
         2 => short_model(r.cell.cell.model.id()),
         3 | 4 if is_reference(r.cell) => "—".into(),
         3 => r.cell.cell.dz.to_string(),

@@ -86,6 +86,28 @@ impl ResultsScreen {
                     area,
                 );
             }
+            None if super::columns::is_reference(row.cell) => {
+                let c = row.cell;
+                let mut lines = vec![ratatui::text::Line::from(format!(
+                    "{} {}: the same test pairs with no model (the line is the ceiling a decoded path can reach; wrong grasp and stay are controls)",
+                    c.cell.hand,
+                    super::columns::reference_path(c)
+                ))];
+                if let Some(t) = &c.simulation {
+                    lines.push(ratatui::text::Line::from(format!(
+                        "simulated regrasps succeeded: {} of {} ({:.0}%)",
+                        t.successes,
+                        t.pairs,
+                        t.percent()
+                    )));
+                }
+                f.render_widget(
+                    ratatui::widgets::Paragraph::new(lines)
+                        .wrap(ratatui::widgets::Wrap { trim: true })
+                        .block(block.title(" Reference row ")),
+                    area,
+                );
+            }
             None => {
                 let c = row.cell;
                 let mut lines = vec![ratatui::text::Line::from(format!(
@@ -120,9 +142,12 @@ impl ResultsScreen {
         } else {
             FIRST_VALUE
         };
-        // One series per (hand, model), points sorted by d_z.
+        // One series per (hand, model), points sorted by d_z; reference rows have no d_z.
         let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-        for r in rows {
+        for r in rows
+            .iter()
+            .filter(|r| !super::columns::is_reference(r.cell))
+        {
             let Some(v) = value(r.cell, col) else {
                 continue;
             };
