@@ -388,6 +388,9 @@ fn negative_controls_fail_and_interpolation_succeeds() {
             control,
             "--goal-test",
             "tolerance",
+            // The figures below were measured at the tolerance of that time.
+            "--goal-tolerance",
+            "10",
             "--json",
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
