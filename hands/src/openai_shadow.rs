@@ -149,9 +149,11 @@ pub fn couple(j2_deg: f64, j1_deg: f64) -> (f64, f64) {
 }
 
 /// The model's files: `$SYNERGY_SHADOW_HAND` (a folder holding `hand/reach.xml`), else the
-/// checkout's `.deps/shadow-hand/assets` that `scripts/setup` fills.
+/// checkout's `.deps/shadow-hand/assets` that `scripts/setup` fills. Set but empty counts as
+/// unset, as for the shell's own variables.
 pub fn assets_dir() -> PathBuf {
     std::env::var_os("SYNERGY_SHADOW_HAND")
+        .filter(|v| !v.is_empty())
         .map(PathBuf::from)
         .unwrap_or_else(|| {
             PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -287,7 +287,7 @@ impl Renderer {
         let mut rgb = vec![0u8; w * h * 3];
         context
             .read_pixels(Some(&mut rgb), None, &viewport)
-            .map_err(|e| RenderError::Read(format!("{e:?}")))?;
+            .map_err(|e| RenderError::Read(format!("MuJoCo: {e}")))?;
         // OpenGL rows are bottom-up.
         let mut flipped = vec![0u8; rgb.len()];
         for (row, chunk) in rgb.chunks_exact(w * 3).enumerate() {

@@ -33,8 +33,9 @@ pub struct Simulation {
 impl Simulation {
     /// Compile an MJCF document held in memory.
     pub fn from_mjcf_str(xml: &str) -> Result<Self, SimError> {
-        let model =
-            Arc::new(MjModel::from_xml_string(xml).map_err(|e| SimError::Load(format!("{e:?}")))?);
+        let model = Arc::new(
+            MjModel::from_xml_string(xml).map_err(|e| SimError::Load(format!("MuJoCo: {e}")))?,
+        );
         let data = MjData::new(Arc::clone(&model));
         Ok(Self { data, model })
     }
@@ -43,7 +44,7 @@ impl Simulation {
     pub fn from_mjcf_file(path: &std::path::Path) -> Result<Self, SimError> {
         let model = Arc::new(
             MjModel::from_xml(path)
-                .map_err(|e| SimError::Load(format!("{}: {e:?}", path.display())))?,
+                .map_err(|e| SimError::Load(format!("{}: MuJoCo: {e}", path.display())))?,
         );
         let data = MjData::new(Arc::clone(&model));
         Ok(Self { data, model })

@@ -622,3 +622,63 @@ fn a_sweep_refuses_one_dataset_given_twice_and_says_when_pairs_run_short() {
         stderr(&o)
     );
 }
+
+/// `plugins check t.so` names the file in the current folder, as a shell user means it (dlopen
+/// alone would search the library path for a bare name and find nothing).
+#[test]
+fn a_bare_library_name_is_the_file_in_the_current_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let lib = synergy_tests::shipped_plugin("metric3_nearest_neighbour");
+    std::fs::copy(&lib, dir.path().join("t.so")).expect("copy");
+    let o = Command::new(synergy_bin())
+        .current_dir(dir.path())
+        .args(["plugins", "check", "t.so"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("symmetric positive definite"),
+        "{}",
+        stdout(&o)
+    );
+    // Negative control: a bare name with no such file is still "no such file".
+    let o = Command::new(synergy_bin())
+        .current_dir(dir.path())
+        .args(["plugins", "check", "u.so"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("runs");
+    assert_ne!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("u.so: no such file"), "{}", stderr(&o));
+}
+
+/// `SYNERGY_SHADOW_HAND=` (set, empty) is as if unset: the model `scripts/setup` fetched is
+/// used, instead of "could not load the model: : No such file".
+#[test]
+fn an_empty_shadow_hand_variable_counts_as_unset() {
+    let run = |value: &str| {
+        Command::new(synergy_bin())
+            .env("SYNERGY_SHADOW_HAND", value)
+            .args([
+                "simulate",
+                "--data",
+                repo_root().join("data/shadow.csv").to_str().expect("utf-8"),
+                "--from-pair",
+                "54,81",
+                "--json",
+            ])
+            .stdin(Stdio::null())
+            .output()
+            .expect("runs")
+    };
+    let o = run("");
+    assert!(stdout(&o).contains("\"reason\""), "{}", stderr(&o));
+    // Negative control: a folder without the model is named in the error.
+    let o = run("/no/such/folder");
+    assert!(
+        stderr(&o).contains("/no/such/folder") && stderr(&o).contains("MuJoCo could not load"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -38,6 +38,15 @@ pub fn open(path: &Path) -> Result<Library, LoadError> {
             "the file does not exist",
         ));
     }
+    // dlopen searches the library path for a name without a slash ("t.so"); a file named on
+    // the command line is the one in the current folder.
+    let local;
+    let path = if path.parent().is_some_and(|p| p.as_os_str().is_empty()) {
+        local = Path::new(".").join(path);
+        local.as_path()
+    } else {
+        path
+    };
     let raw = RawLibrary::load_at(path)
         .map_err(|e| LoadError::new(path, "not a loadable dynamic library", e.to_string()))?;
     // SAFETY: the library stays loaded for the life of the process (`forget` below), so the

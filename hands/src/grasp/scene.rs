@@ -96,7 +96,7 @@ impl GraspScene {
             xml.hash(&mut h);
             h.finish()
         };
-        let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("{e:?}"))?);
+        let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("MuJoCo: {e}"))?);
         let data = MjData::new(Arc::clone(&model));
         let id = |t: MjtObjBase, n: &str| {
             model
