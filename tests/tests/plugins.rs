@@ -730,3 +730,154 @@ fn plugins_check_takes_names_and_refuses_parameters_no_plugin_takes() {
         stderr(&o)
     );
 }
+
+/// Processes whose command line is exactly `words` (read from /proc).
+fn processes_running(words: &[&str]) -> usize {
+    let want: Vec<u8> = words.iter().flat_map(|w| w.bytes().chain([0])).collect();
+    std::fs::read_dir("/proc")
+        .expect("/proc")
+        .flatten()
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .bytes()
+                .all(|b| b.is_ascii_digit())
+        })
+        .filter(|e| std::fs::read(e.path().join("cmdline")).is_ok_and(|c| c == want))
+        .count()
+}
+
+/// `synergy plugins check` with `fault`, run to its end: its exit code, stderr, wall time and
+/// peak memory (KiB, from wait4).
+fn check_fault(fault: &str) -> (Option<i32>, String, std::time::Duration, i64) {
+    use std::os::unix::process::ExitStatusExt as _;
+    let t = test_plugins();
+    let started = std::time::Instant::now();
+    // Reaped below with wait4, which also gives the peak memory.
+    #[allow(clippy::zombie_processes)]
+    let child = std::process::Command::new(synergy_tests::synergy_bin())
+        .args([
+            "plugins",
+            "check",
+            s(&t.faulty),
+            "--data",
+            s(&fixture("icub.csv")),
+            "--metric-param",
+            &format!("fault={fault}"),
+            "--plugin-timeout",
+            "2",
+        ])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let pid = child.id() as libc::pid_t;
+    let mut stderr_pipe = child.stderr.expect("stderr");
+    let reader = std::thread::spawn(move || {
+        let mut text = String::new();
+        let _ = std::io::Read::read_to_string(&mut stderr_pipe, &mut text);
+        text
+    });
+    let mut status = 0;
+    // SAFETY: waiting for our own child, with out-parameters we own.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(waited, pid, "wait4");
+    let elapsed = started.elapsed();
+    let code = std::process::ExitStatus::from_raw(status).code();
+    (
+        code,
+        reader.join().expect("stderr"),
+        elapsed,
+        usage.ru_maxrss,
+    )
+}
+
+/// A plugin that forks a process holding the worker's pipes, or that floods its stderr, is
+/// still stopped at `--plugin-timeout`: the worker's whole process group is killed, and the
+/// host keeps only the tail of what the worker wrote.
+#[test]
+fn a_plugin_worker_is_bounded_in_time_processes_and_memory() {
+    let (code, err, elapsed, _) = check_fault("13");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("timed out after 2 s (--plugin-timeout) and was stopped"),
+        "{err}"
+    );
+    // The forked `sleep 117` would hold the pipes (and the host) for two minutes.
+    assert!(elapsed < std::time::Duration::from_secs(60), "{elapsed:?}");
+    assert_eq!(
+        processes_running(&["sleep", "117"]),
+        0,
+        "the sleeper was left running"
+    );
+
+    let (code, err, elapsed, max_rss_kib) = check_fault("14");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("timed out after 2 s"), "{err}");
+    assert!(elapsed < std::time::Duration::from_secs(60), "{elapsed:?}");
+    // Two seconds of flood is hundreds of megabytes; the host keeps 64 KiB of it.
+    assert!(
+        max_rss_kib < 300 * 1024,
+        "the host grew to {max_rss_kib} KiB"
+    );
+    assert!(err.len() < 256 * 1024, "{} bytes of stderr", err.len());
+
+    // Negative control: the same plugin behaving answers.
+    let (code, err, _, _) = check_fault("0");
+    assert_eq!(code, Some(0), "{err}");
+}
+
+/// A worker dies with its host: `kill -9` of a host waiting on a hung plugin leaves no worker
+/// running on (the parent-death signal).
+#[test]
+fn a_killed_host_leaves_no_plugin_worker_behind() {
+    let t = test_plugins();
+    let faulty = t.faulty.to_string_lossy().into_owned();
+    let workers = || {
+        std::fs::read_dir("/proc")
+            .expect("/proc")
+            .flatten()
+            .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+            .map(|c| String::from_utf8_lossy(&c).replace('\0', " "))
+            .filter(|c| c.contains("__plugin-worker") && c.contains(&faulty))
+            .count()
+    };
+    let mut host = std::process::Command::new(synergy_tests::synergy_bin())
+        .args([
+            "plugins",
+            "check",
+            &faulty,
+            "--data",
+            s(&fixture("icub.csv")),
+            "--metric-param",
+            "fault=10",
+            "--plugin-timeout",
+            "60",
+        ])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("runs");
+    // The worker is up (and hung in the plugin) once it shows in /proc.
+    let started = std::time::Instant::now();
+    while workers() == 0 {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(30),
+            "no worker started"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    host.kill().expect("kill -9");
+    host.wait().expect("reaped");
+    let killed = std::time::Instant::now();
+    while workers() > 0 {
+        assert!(
+            killed.elapsed() < std::time::Duration::from_secs(10),
+            "a worker outlived its host"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}

@@ -197,6 +197,74 @@ fn signal_name(sig: i32) -> String {
     format!("{name} (signal {sig})")
 }
 
+/// The most of a worker's stdout (its one-line answer) the host keeps.
+const ANSWER_CAP: usize = 16 << 20;
+
+/// The most of a worker's stderr the host keeps: its last bytes, for the message and the log.
+const STDERR_TAIL: usize = 64 << 10;
+
+/// How long the host waits for a worker's pipes to end once it has exited and its group is
+/// killed (a process that left the group may still hold them).
+const DRAIN_GRACE: Duration = Duration::from_secs(1);
+
+/// Stop a worker and everything in its process group.
+fn kill_group(group: libc::pid_t) {
+    // SAFETY: a signal to a process group this host created; a gone group is ESRCH.
+    unsafe {
+        libc::kill(-group, libc::SIGKILL);
+    }
+}
+
+/// A pipe read on its own thread into a bounded buffer: its first `cap` bytes for the answer
+/// (more is flagged as cut), or its last `cap` bytes for stderr.
+struct Drain {
+    buffer: std::sync::Arc<std::sync::Mutex<(Vec<u8>, bool)>>,
+    done: std::sync::mpsc::Receiver<()>,
+}
+
+impl Drain {
+    fn start(pipe: Option<Box<dyn std::io::Read + Send>>, cap: usize, keep_tail: bool) -> Self {
+        let buffer = std::sync::Arc::new(std::sync::Mutex::new((Vec::new(), false)));
+        let (tx, done) = std::sync::mpsc::channel();
+        let shared = std::sync::Arc::clone(&buffer);
+        std::thread::spawn(move || {
+            if let Some(mut p) = pipe {
+                let mut chunk = vec![0u8; 64 << 10];
+                loop {
+                    match p.read(&mut chunk) {
+                        Ok(0) | Err(_) => break,
+                        Ok(n) => {
+                            let Ok(mut b) = shared.lock() else { break };
+                            b.0.extend_from_slice(&chunk[..n]);
+                            if b.0.len() > cap {
+                                b.1 = true;
+                                if keep_tail {
+                                    let cut = b.0.len() - cap;
+                                    b.0.drain(..cut);
+                                } else {
+                                    b.0.truncate(cap);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            let _ = tx.send(());
+        });
+        Self { buffer, done }
+    }
+
+    /// What was read (waiting at most [`DRAIN_GRACE`] for the pipe's end), and whether some
+    /// was left out.
+    fn finish(self) -> (Vec<u8>, bool) {
+        let _ = self.done.recv_timeout(DRAIN_GRACE);
+        self.buffer
+            .lock()
+            .map(|b| (b.0.clone(), b.1))
+            .unwrap_or_default()
+    }
+}
+
 /// Run one request for `file` in a fresh worker, within [`timeout`]; `cancel` stops waiting
 /// and kills the worker.
 pub fn call(
@@ -208,19 +276,39 @@ pub fn call(
     let bin = worker_binary().map_err(|e| fault(e.clone(), e))?;
     let text = serde_json::to_string(request)
         .map_err(|e| fault(format!("cannot encode the request: {e}"), String::new()))?;
-    let mut child = Command::new(&bin)
+    let mut command = Command::new(&bin);
+    command
         .arg(WORKER_COMMAND)
         .arg(file)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| {
-            fault(
-                format!("cannot start a plugin worker ({}): {e}", bin.display()),
-                String::new(),
-            )
-        })?;
+        .stderr(Stdio::piped());
+    {
+        use std::os::unix::process::CommandExt as _;
+        // Its own process group, so that whatever the plugin forks is stopped with it.
+        command.process_group(0);
+        let host = std::process::id() as libc::pid_t;
+        // SAFETY: only async-signal-safe calls between fork and exec. The worker dies with
+        // the host (a killed host leaves no worker running on), and one forked after the
+        // host already died exits at once.
+        unsafe {
+            command.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                if libc::getppid() != host {
+                    libc::_exit(1);
+                }
+                Ok(())
+            });
+        }
+    }
+    let mut child = command.spawn().map_err(|e| {
+        fault(
+            format!("cannot start a plugin worker ({}): {e}", bin.display()),
+            String::new(),
+        )
+    })?;
     // Feed the request and drain both pipes on their own threads, so that neither side can
     // block the other on a full pipe.
     let stdin = child.stdin.take();
@@ -230,17 +318,17 @@ pub fn call(
             let _ = s.write_all(b"\n");
         }
     });
-    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
-        std::thread::spawn(move || {
-            let mut buf = Vec::new();
-            if let Some(mut p) = pipe {
-                let _ = p.read_to_end(&mut buf);
-            }
-            buf
-        })
-    };
-    let out = drain(child.stdout.take().map(|p| Box::new(p) as _));
-    let err = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let out = Drain::start(
+        child.stdout.take().map(|p| Box::new(p) as _),
+        ANSWER_CAP,
+        false,
+    );
+    let err = Drain::start(
+        child.stderr.take().map(|p| Box::new(p) as _),
+        STDERR_TAIL,
+        true,
+    );
+    let group = child.id() as libc::pid_t;
     let limit = timeout();
     let started = Instant::now();
     let status = loop {
@@ -250,7 +338,7 @@ pub fn call(
             Err(e) => break Err(format!("cannot wait for the plugin worker: {e}")),
         }
         if started.elapsed() > limit {
-            let _ = child.kill();
+            kill_group(group);
             let _ = child.wait();
             break Err(format!(
                 "timed out after {} s (--plugin-timeout) and was stopped",
@@ -258,15 +346,27 @@ pub fn call(
             ));
         }
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            let _ = child.kill();
+            kill_group(group);
             let _ = child.wait();
             break Err("stopped by the user".to_string());
         }
         std::thread::sleep(Duration::from_millis(2));
     };
+    // Whatever the worker left behind (a process it forked) goes too: it would hold the
+    // pipes open, and the host would wait for their end.
+    kill_group(group);
     let _ = feeder.join();
-    let stdout = out.join().unwrap_or_default();
-    let stderr = err.join().unwrap_or_default();
+    let (stdout, answer_cut) = out.finish();
+    let (stderr, _) = err.finish();
+    if answer_cut {
+        return Err(fault(
+            format!(
+                "the plugin worker's answer is longer than {} MiB and was cut",
+                ANSWER_CAP >> 20
+            ),
+            String::new(),
+        ));
+    }
     let tail = {
         let text = String::from_utf8_lossy(&stderr);
         let start = text.len().saturating_sub(2000);

@@ -2,7 +2,9 @@
 //! 0 a valid G (the identity), 1 panic, 2 NaN, 3 one number short, 4 asymmetric,
 //! 5 symmetric but not positive definite, 6 an error value, 7 a valid G after 3 s (a slow
 //! plugin), 8 `abort()`, 9 a segfault (a write through a null pointer), 10 a valid G after
-//! 30 s (a hung plugin), 11 prints to stdout, then a valid G, 12 a negative definite G (−I).
+//! 30 s (a hung plugin), 11 prints to stdout, then a valid G, 12 a negative definite G (−I),
+//! 13 forks a `sleep 117` that holds the worker's pipes, then hangs, 14 writes to stderr without
+//! end.
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -14,7 +16,7 @@ impl MetricPlugin for Faulty {
     const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
 
     fn params() -> Vec<ParamSpec> {
-        vec![ParamSpec::integer("fault", 0, 0, 12, "which fault to show")]
+        vec![ParamSpec::integer("fault", 0, 0, 14, "which fault to show")]
     }
 
     fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
@@ -36,6 +38,15 @@ impl MetricPlugin for Faulty {
             10 => std::thread::sleep(std::time::Duration::from_secs(30)),
             11 => println!("noise on stdout from a plugin"),
             12 => g.iter_mut().for_each(|v| *v = -*v),
+            13 => {
+                // The child inherits stdout and stderr: the host sees no end of its pipes
+                // while it lives.
+                let _ = std::process::Command::new("sleep").arg("117").spawn();
+                std::thread::sleep(std::time::Duration::from_secs(30));
+            }
+            14 => loop {
+                eprintln!("a plugin that will not stop talking, line after line after line");
+            },
             _ => return Err("deliberate error".into()),
         }
         Ok(g)
