@@ -54,19 +54,40 @@ impl FolderLock {
         std::fs::create_dir_all(&parent)
             .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
         let path = parent.join(format!(".{name}.lock"));
-        let mut file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&path)
-            .map_err(|e| {
+        // Never through a link (someone else's file would be truncated), never anything but a
+        // plain file.
+        let mut file = {
+            use std::os::unix::fs::OpenOptionsExt as _;
+            std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC | libc::O_NONBLOCK)
+                .open(&path)
+        }
+        .map_err(|e| {
+            if e.raw_os_error() == Some(libc::ELOOP) {
+                format!(
+                    "{} is a symbolic link: the lock of {} is never followed through one (remove it)",
+                    path.display(),
+                    dir.display()
+                )
+            } else {
                 format!(
                     "cannot write in {} (for the lock of {}): {e}",
                     parent.display(),
                     dir.display()
                 )
-            })?;
+            }
+        })?;
+        if !file.metadata().is_ok_and(|m| m.is_file()) {
+            return Err(format!(
+                "{} is not a plain file: the lock of {} must be one (remove it)",
+                path.display(),
+                dir.display()
+            ));
+        }
         match file.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {

@@ -682,3 +682,32 @@ fn an_empty_shadow_hand_variable_counts_as_unset() {
         stderr(&o)
     );
 }
+
+/// A lock file planted as a link (to someone else's file) is refused by name, and the link's
+/// target is left as it was; with the link gone, the same command runs.
+#[test]
+fn a_lock_planted_as_a_link_is_never_followed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").expect("write");
+    let out = dir.path().join("m");
+    let link = dir.path().join(".m.lock");
+    std::os::unix::fs::symlink(&victim, &link).expect("symlink");
+    let data = fixture("icub.csv");
+    let train = [
+        "train",
+        "--data",
+        s(&data),
+        "--out",
+        s(&out),
+        "--epochs",
+        "2",
+        "--quiet",
+    ];
+    refused(&train, "is a symbolic link: the lock of");
+    assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
+    std::fs::remove_file(&link).expect("unlink");
+    let o = synergy(train);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
+}

@@ -288,19 +288,91 @@ pub fn save(dataset: &Dataset, path: &Path) -> std::io::Result<()> {
 
 /// Write `bytes` to `path` through a temporary file in the same folder and a rename.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    use std::io::Write as _;
+    let (tmp, mut file) = create_temp(path)?;
+    let result = file
+        .write_all(bytes)
+        .and_then(|()| file.flush())
+        .and_then(|()| std::fs::rename(&tmp, path));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
 }
 
-/// The temporary sibling used while writing `path`.
-pub(crate) fn temp_path(path: &Path) -> PathBuf {
+/// A new temporary sibling of `path` to write it through, created exclusively (`O_EXCL`,
+/// `O_NOFOLLOW`) under a name no one can guess beforehand: a link planted in a shared folder
+/// is never followed, and a name taken is skipped for another.
+pub(crate) fn create_temp(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
+    let mut last = None;
+    for _ in 0..16 {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        // The address of a stack value varies with ASLR; mixed in, the name is not
+        // predictable from the pid and the clock alone.
+        let salt = &n as *const u64 as u64;
+        let tag = (u64::from(nanos) ^ salt.rotate_left(17) ^ n.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+            & 0xffff_ffff_ffff;
+        let tmp = path.with_file_name(format!(".{name}.tmp{}-{tag:012x}", std::process::id()));
+        match open_new(&tmp) {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no temporary name was free")))
+}
+
+/// Create `path` as a new file: fails (`AlreadyExists`) on anything already there, a link
+/// included, which is never followed.
+fn open_new(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+        .open(path)
+}
+
+#[cfg(test)]
+mod temp_tests {
+    use super::*;
+
+    /// A link planted where a temporary file is created is never written through: the
+    /// creation fails and the link's target is untouched; a free name is created.
+    #[test]
+    fn a_planted_link_is_never_followed() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let victim = dir.path().join("victim");
+        std::fs::write(&victim, "precious").expect("write");
+        let planted = dir.path().join(".out.csv.tmp1");
+        std::os::unix::fs::symlink(&victim, &planted).expect("symlink");
+        let e = open_new(&planted).expect_err("a link is not opened");
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
+        // Negative control: a free name is created, and each temporary name is new.
+        let (a, _) = create_temp(&dir.path().join("out.csv")).expect("created");
+        let (b, _) = create_temp(&dir.path().join("out.csv")).expect("created");
+        assert_ne!(a, b);
+        // Writing the file goes through one and leaves none behind.
+        write_atomically(&dir.path().join("x.csv"), b"data").expect("written");
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("x.csv")).expect("read"),
+            "data"
+        );
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".x.csv"))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+    }
 }

@@ -236,14 +236,25 @@ pub fn write(dataset: &Dataset, dir: &Path) -> std::io::Result<()> {
 
     let mut written = Vec::new();
     for (path, bytes) in &files {
-        let tmp = super::temp_path(path);
-        if let Err(e) = std::fs::write(&tmp, bytes) {
-            let _ = std::fs::remove_file(&tmp);
-            for t in written {
-                let _ = std::fs::remove_file(t);
+        let written_one = super::create_temp(path).and_then(|(tmp, mut file)| {
+            use std::io::Write as _;
+            match file.write_all(bytes).and_then(|()| file.flush()) {
+                Ok(()) => Ok(tmp),
+                Err(e) => {
+                    let _ = std::fs::remove_file(&tmp);
+                    Err(e)
+                }
             }
-            return Err(e);
-        }
+        });
+        let tmp = match written_one {
+            Ok(tmp) => tmp,
+            Err(e) => {
+                for t in written {
+                    let _ = std::fs::remove_file(t);
+                }
+                return Err(e);
+            }
+        };
         written.push(tmp);
     }
     for ((path, _), tmp) in files.iter().zip(&written) {
