@@ -281,7 +281,7 @@ pub(crate) struct GeodesicArgs {
     /// Geodesic: stop when an iteration lowers the objective by less than this fraction.
     #[arg(long, value_name = "REL", default_value_t = crate::eval::geodesic::DEFAULT_TOLERANCE, value_parser = geodesic_tolerance)]
     geodesic_tolerance: f64,
-    /// Geodesic: the most iterations of gradient descent per path.
+    /// Geodesic: the most L-BFGS iterations per path.
     #[arg(long, value_name = "N", default_value_t = crate::eval::geodesic::DEFAULT_MAX_ITERATIONS)]
     geodesic_iterations: usize,
     /// Geodesic: weight of the term that keeps the path near the codes of its object (0: the

@@ -25,7 +25,7 @@ pub(super) struct LossArgs {
     pub(super) reconstruction: crate::model::train::Reconstruction,
     /// Rescale the metric's G before training: `unit` divides it by its mean eigenvalue (the
     /// metric sets the shape, --w-dz/--w-cz the strength), `none` uses it as given. Unit is the
-    /// default: with `none`, metrics 1 and 2 (G ≈ 6·I on iCub, 11·I on Shadow) collapse at most
+    /// default: with `none`, metrics 1 and 2 (as the thesis sums them over the 20 objects, G ≈ 9·I on iCub and 15·I on Shadow) collapse at most
     /// latent sizes (docs/results/metric-scale.md).
     #[arg(long, value_enum, default_value = "unit")]
     pub(super) metric_scale: crate::model::train::MetricScale,

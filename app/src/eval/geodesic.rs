@@ -1,4 +1,5 @@
-//! Geodesic regrasp paths: K latent points with fixed ends, moved by gradient descent on the
+//! Geodesic regrasp paths: K latent points with fixed ends, moved by L-BFGS (a quasi-Newton
+//! descent) on the
 //! decoded curve energy `E = Σ ‖decode(z_{k+1}) − decode(z_k)‖²` (degrees²).
 //!
 //! The latent space of a decoder is a Riemannian manifold under the pull-back metric JᵀJ; the
