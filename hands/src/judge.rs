@@ -192,7 +192,12 @@ impl std::fmt::Display for ReplayOutcome {
                 goal_deg_rms,
             } => write!(
                 f,
-                "failure: wrong grasp: ended {deg_rms:.1}° RMS from grasp {nearest}, nearer than to the goal ({goal_deg_rms:.1}°)"
+                "failure: wrong grasp: ended {deg_rms:.1}° RMS from grasp {nearest}, {} the goal ({goal_deg_rms:.1}°)",
+                if deg_rms < goal_deg_rms {
+                    "nearer than to"
+                } else {
+                    "too near to tell it from"
+                }
             ),
         }
     }
@@ -355,25 +360,35 @@ impl Verdict {
     /// nearer, all in one measure (the caller's: joint posture in degrees RMS, possibly with
     /// the object's position). A success ended nearer to another grasp becomes
     /// [`ReplayOutcome::WrongGrasp`]; the nearest grasp is recorded either way.
-    pub fn identified(mut self, goal: usize, own: f64, others: &[Nearest]) -> Self {
+    pub fn identified(self, goal: usize, own: f64, others: &[Nearest]) -> Self {
+        self.identified_by(goal, own, others, 0.0)
+    }
+
+    /// [`Verdict::identified`] with a decision margin: the end is the goal only if every other
+    /// grasp is farther than the goal by at least `margin` (degrees RMS); an end about as
+    /// near to another grasp is not told from it.
+    pub fn identified_by(mut self, goal: usize, own: f64, others: &[Nearest], margin: f64) -> Self {
         let own = Nearest {
             grasp: goal,
             deg_rms: own,
         };
-        let nearest = others
+        let other = others
             .iter()
             .copied()
             .filter(|n| n.grasp != goal)
-            .fold(
-                own,
-                |best, n| if n.deg_rms < best.deg_rms { n } else { best },
-            );
+            .min_by(|a, b| a.deg_rms.total_cmp(&b.deg_rms));
+        let nearest = match other {
+            Some(o) if o.deg_rms < own.deg_rms => o,
+            _ => own,
+        };
+        // Strict, so that with no margin the goal wins a tie, as before there was one.
+        let rival = other.filter(|o| o.deg_rms - own.deg_rms < margin);
         self.measures.nearest = Some(nearest);
-        self.measures.identified = Some(nearest.grasp == goal);
-        if self.outcome.success() && nearest.grasp != goal {
+        self.measures.identified = Some(rival.is_none());
+        if let (true, Some(rival)) = (self.outcome.success(), rival) {
             self.outcome = ReplayOutcome::WrongGrasp {
-                nearest: nearest.grasp,
-                deg_rms: nearest.deg_rms,
+                nearest: rival.grasp,
+                deg_rms: rival.deg_rms,
                 goal_deg_rms: own.deg_rms,
             };
         }
@@ -601,6 +616,24 @@ mod tests {
         assert!(v
             .clone()
             .identified(7, 2.0, &[near(7, 0.0)])
+            .outcome
+            .success());
+        // With a margin, a grasp farther than the goal but by less than the margin is not told
+        // from it; one farther by more is.
+        let close = v.clone().identified_by(7, 2.0, &[near(4, 2.5)], 1.0);
+        assert_eq!(close.outcome.reason(), "wrong-grasp");
+        assert!(
+            close
+                .outcome
+                .to_string()
+                .contains("too near to tell it from the goal"),
+            "{}",
+            close.outcome
+        );
+        assert_eq!(close.measures.nearest, Some(near(7, 2.0)));
+        assert!(v
+            .clone()
+            .identified_by(7, 2.0, &[near(4, 2.5)], 0.4)
             .outcome
             .success());
         let failed = judge(

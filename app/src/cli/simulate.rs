@@ -49,6 +49,11 @@ pub(super) struct SimulateArgs {
     /// (0: the joint posture alone).
     #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
     goal_pose_weight: f64,
+    /// The identity test's decision margin (degrees RMS): the end counts as the goal only if
+    /// every other grasp of the object is farther from it than the goal by at least this (0:
+    /// nearest wins).
+    #[arg(long, value_name = "DEGREES", default_value_t = 0.0, value_parser = super::goal_tolerance)]
+    goal_margin: f64,
     /// With --pairs and no --model: the joint-space path replayed, the interpolation between
     /// the recorded grasps, a negative control (stay, open, random, other-object, wrong-grasp)
     /// or the one-step jump (a reference: does the simulator reward smoothness at all?).
@@ -106,6 +111,7 @@ impl SimulateArgs {
             tolerance_deg: self.goal_tolerance,
             test: self.goal_test,
             pose_weight: self.goal_pose_weight,
+            margin_deg: self.goal_margin,
         }
     }
 }

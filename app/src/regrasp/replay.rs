@@ -23,6 +23,9 @@ pub struct Task {
     pub goal_test: GoalTest,
     /// The identity test's weight of the object's position ([`identity_distance`]).
     pub pose_weight: f64,
+    /// The identity test's decision margin (degrees RMS): every other grasp must be farther
+    /// from the end than the goal by at least this.
+    pub margin_deg: f64,
 }
 
 /// How a regrasp's end is judged against its goal.
@@ -34,6 +37,8 @@ pub struct GoalCriterion {
     pub test: GoalTest,
     /// The identity test's weight of the object's position ([`identity_distance`]).
     pub pose_weight: f64,
+    /// The identity test's decision margin ([`Task::margin_deg`]).
+    pub margin_deg: f64,
 }
 
 impl GoalCriterion {
@@ -43,6 +48,7 @@ impl GoalCriterion {
             tolerance_deg,
             test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
+            margin_deg: 0.0,
         }
     }
 }
@@ -75,6 +81,7 @@ impl Task {
             tolerance_deg: criterion.tolerance_deg,
             goal_test: criterion.test,
             pose_weight: criterion.pose_weight,
+            margin_deg: criterion.margin_deg,
         }
     }
 
@@ -86,6 +93,7 @@ impl Task {
             tolerance_deg,
             goal_test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
+            margin_deg: 0.0,
         }
     }
 }
@@ -190,7 +198,7 @@ pub fn verdict(
         task.pose_weight,
     );
     let others = nearer_candidates(ds, scene, task, replay, own)?;
-    Ok(v.identified(task.goal, own, &others))
+    Ok(v.identified_by(task.goal, own, &others, task.margin_deg))
 }
 
 /// The other grasps of the goal's object that could be nearer to the replay's end than the
@@ -212,7 +220,8 @@ fn nearer_candidates(
         .map(|g| (rms_deg(end, ds.grasp(g)), g))
         .collect();
     by_recorded.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut best = goal_distance;
+    // A grasp within the margin of the best so far decides too.
+    let mut best = goal_distance + task.margin_deg;
     let mut out = Vec::new();
     for (recorded, g) in by_recorded {
         if recorded - HELD_OFFSET_BOUND_DEG > best {
@@ -224,7 +233,7 @@ fn nearer_candidates(
             held_state(ds, scene, g)?
         };
         let d = identity_distance(end, &replay.end_pose, &held, task.pose_weight);
-        best = best.min(d);
+        best = best.min(d + task.margin_deg);
         out.push(Nearest {
             grasp: g,
             deg_rms: d,
