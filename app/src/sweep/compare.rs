@@ -268,13 +268,28 @@ pub fn smoothness_across(
     );
     let pa = smoothness_per_pair(&a, first_alg, figure);
     let pb = smoothness_per_pair(&b, second_alg, figure);
-    if pa.len() != pb.len() {
+    lower_is_better(&pa, &pb, (a.len(), b.len()))
+}
+
+/// first − second of per-unit values where lower is better, over the units both have; the
+/// margin is [`SMOOTHNESS_MARGIN`] of the second's mean on those units. `None` when the two
+/// do not cover the same units or share none.
+fn lower_is_better(
+    first: &[Option<f64>],
+    second: &[Option<f64>],
+    cells: (usize, usize),
+) -> Option<Comparison> {
+    if first.len() != second.len() {
         return None;
     }
-    let shared: Vec<f64> = pa.iter().zip(&pb).filter_map(|(x, y)| x.and(*y)).collect();
+    let shared: Vec<f64> = first
+        .iter()
+        .zip(second)
+        .filter_map(|(x, y)| x.and(*y))
+        .collect();
     let margin = SMOOTHNESS_MARGIN * shared.iter().sum::<f64>() / shared.len().max(1) as f64;
-    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
-    Some(Comparison::new(d, false, margin, (a.len(), b.len())))
+    let d = paired_difference(first, second, BOOTSTRAP_SEED)?;
+    Some(Comparison::new(d, false, margin, cells))
 }
 
 /// Held-out reconstruction (degrees² per held-out grasp, lower is better) of `first` against
@@ -300,17 +315,7 @@ pub fn held_out_reconstruction_across(
         )
     };
     let (pa, pb) = (per_grasp(&a), per_grasp(&b));
-    if pa.len() != pb.len() {
-        return None;
-    }
-    let mean_b = pb.iter().flatten().sum::<f64>() / pb.iter().flatten().count().max(1) as f64;
-    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
-    Some(Comparison::new(
-        d,
-        false,
-        SMOOTHNESS_MARGIN * mean_b,
-        (a.len(), b.len()),
-    ))
+    lower_is_better(&pa, &pb, (a.len(), b.len()))
 }
 
 /// The generalisation gap (held-out − training reconstruction MSE, degrees²) of a column's
@@ -358,14 +363,7 @@ pub fn reconstruction_between(
             pb.push(y.reconstruction_mse_deg2);
         }
     }
-    let mean_b = pb.iter().flatten().sum::<f64>() / pb.iter().flatten().count().max(1) as f64;
-    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
-    Some(Comparison::new(
-        d,
-        false,
-        SMOOTHNESS_MARGIN * mean_b,
-        (pa.len(), pb.len()),
-    ))
+    lower_is_better(&pa, &pb, (pa.len(), pb.len()))
 }
 
 #[cfg(test)]

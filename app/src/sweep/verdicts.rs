@@ -56,6 +56,18 @@ fn curve_header() -> (String, String) {
     )
 }
 
+/// A reference row's table line: its label, `before` (empty cells), its successes, `after`
+/// (empty cells), its success by tolerance.
+fn reference_line(r: &ReferenceRow, before: &str, after: &str) -> String {
+    format!(
+        "| {} {before}| {}/{} {after}| {} |\n",
+        r.label(),
+        r.tally.successes,
+        r.tally.pairs,
+        curve(&[&r.tally])
+    )
+}
+
 /// Regrasp success, ranked: per hand, the reference rows (test pairs), then each model column
 /// pooled over its cells against the line and against Original, with success by tolerance;
 /// then the calibration rows and the tolerance they pick.
@@ -87,13 +99,7 @@ pub fn success_section(out: &Path, results: &[CellResult]) -> String {
             "### {hand}\n\n| row | cells | success | Δ vs line (95 % CI), verdict | Δ vs original (95 % CI), verdict | {curve_cols} |\n|---|---|---|---|---|{curve_rule}\n"
         ));
         for r in &test {
-            md.push_str(&format!(
-                "| {} | — | {}/{} | — | — | {} |\n",
-                r.label(),
-                r.tally.successes,
-                r.tally.pairs,
-                curve(&[&r.tally])
-            ));
+            md.push_str(&reference_line(r, "| — ", "| — | — "));
         }
         let kl = first_kl(results, hand);
         let (models, _) = grid_of(results, hand);
@@ -147,13 +153,7 @@ pub fn success_section(out: &Path, results: &[CellResult]) -> String {
                 "Calibration pairs of {hand} (drawn among the grasps the models train on, disjoint from the test pairs):\n\n| row | success | {curve_cols} |\n|---|---|{curve_rule}\n"
             ));
             for r in &calibration {
-                md.push_str(&format!(
-                    "| {} | {}/{} | {} |\n",
-                    r.label(),
-                    r.tally.successes,
-                    r.tally.pairs,
-                    curve(&[&r.tally])
-                ));
+                md.push_str(&reference_line(r, "", ""));
             }
             if let Some((t, l, c)) = calibrated_tolerance(&refs, hand) {
                 md.push_str(&format!(
