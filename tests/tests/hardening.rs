@@ -322,10 +322,9 @@ fn small_generations_work_and_their_table_counts_what_was_written() {
     );
 }
 
-#[test]
-fn model_info_is_plain_text_and_huge_numbers_stay_short() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let model = dir.path().join("m");
+/// A CVAE trained 3 epochs on the fixture into `dir/m`.
+fn tiny_model(dir: &Path) -> std::path::PathBuf {
+    let model = dir.join("m");
     let o = synergy([
         "train",
         "--data",
@@ -337,6 +336,13 @@ fn model_info_is_plain_text_and_huge_numbers_stay_short() {
         "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    model
+}
+
+#[test]
+fn model_info_is_plain_text_and_huge_numbers_stay_short() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = tiny_model(dir.path());
     let info = stdout(&synergy(["model", "info", s(&model)]));
     for debug in ["Some(", "[64, 64]", "{\""] {
         assert!(
@@ -541,18 +547,7 @@ fn zero_workers_and_an_empty_latent_range_are_refused_by_name() {
 #[test]
 fn a_model_with_a_non_finite_weight_is_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let model = dir.path().join("m");
-    let o = synergy([
-        "train",
-        "--data",
-        s(&fixture("icub.csv")),
-        "--out",
-        s(&model),
-        "--epochs",
-        "3",
-        "--quiet",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let model = tiny_model(dir.path());
     // Negative control: the model as trained evaluates.
     let o = synergy(["eval", "--model", s(&model), "--pairs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
