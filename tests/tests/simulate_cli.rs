@@ -596,3 +596,28 @@ fn the_goal_test_tells_the_goal_from_its_nearest_neighbour() {
          (the line {line_tolerance})"
     );
 }
+
+/// `simulate --from-pair … --render DIR` writes the replay's frames and contact sheet (it
+/// used to write nothing and say nothing); the frames show the hand.
+#[test]
+fn a_single_replay_renders_its_frames_when_asked() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("frames");
+    let o = synergy(["simulate", "--from-pair", "130,285", "--render", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("frames and their contact sheet to"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(out.join("sheet.png").is_file());
+    let (hand, w, h) = synergy_tests::hand_pixels(&out.join("frame_000.png"));
+    assert!(
+        hand > (w * h) as usize / 100,
+        "{hand} hand pixels of {w}×{h}"
+    );
+    // Negative control: without --render, no frames are spoken of.
+    let o = synergy(["simulate", "--from-pair", "130,285"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("contact sheet"), "{}", stderr(&o));
+}

@@ -95,9 +95,9 @@ pub(super) struct SimulateArgs {
     /// calibration set disjoint from every test pair (for choosing a tolerance).
     #[arg(long, requires = "pairs")]
     calibration: bool,
-    /// With --pairs: also write each pair's replay as frames and a contact sheet into
-    /// DIR/pair_A_B/.
-    #[arg(long, value_name = "DIR", requires = "pairs")]
+    /// Also write the replay as frames and a contact sheet into DIR (with --pairs, each pair's
+    /// into DIR/pair_A_B/).
+    #[arg(long, value_name = "DIR")]
     render: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
@@ -379,6 +379,15 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
     let task = Task::judged_by(task.0, task.1, args.criterion());
     let (verdict, replay) =
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
+    if let Some(dir) = &args.render {
+        let r = crate::regrasp::render_replay(&ds, task, &targets, dir, (640, 480), &mut |_, _| {})
+            .map_err(anyhow::Error::msg)?;
+        crate::stderr_line!(
+            "wrote {} frames and their contact sheet to {}",
+            r.files.len(),
+            dir.display()
+        );
+    }
     if args.json {
         let list: Vec<_> = replay.steps.iter().map(step_json).collect();
         writeln!(
