@@ -151,13 +151,8 @@ pub fn replay(ds: &Dataset, task: Task, targets: &[Vec<f64>]) -> Result<(Verdict
     Ok((verdict(ds, &mut scene, task, targets, &replay)?, replay))
 }
 
-/// The posture the simulated hand settles in holding grasp `goal` from its recorded state
-/// ([`GraspScene::held_posture`]); `scene` is reused when it holds the goal's object.
-pub fn held_goal(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<Vec<f64>, String> {
-    Ok(held_state(ds, scene, goal)?.posture)
-}
-
-/// [`held_goal`] with the object's pose the hold ends in.
+/// Where the simulated hand settles holding grasp `goal` from its recorded state (posture and
+/// object pose, [`GraspScene::held_state`]); `scene` is reused when it holds the goal's object.
 pub fn held_state(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<HeldState, String> {
     let poses = ds.poses().ok_or("the dataset has no object poses")?;
     if scene.object_id() == ds.labels()[goal].object {

@@ -14,8 +14,8 @@
 
 use crate::eval::paired::Verdict;
 use crate::sweep::compare::{
-    generalisation_gap, reconstruction_between, smoothness_between, success_between, Column,
-    Comparison, Replayed, Smoothness,
+    generalisation_gap, reconstruction_between, smoothness_between, success_between,
+    success_of_replays, Column, Comparison, Replayed, Smoothness,
 };
 use crate::sweep::{CellResult, ModelSpec};
 
@@ -113,13 +113,7 @@ impl Evidence {
 
 /// The hands of the results, in first-seen order.
 fn hands(results: &[CellResult]) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for r in results {
-        if !out.contains(&r.cell.hand) {
-            out.push(r.cell.hand.clone());
-        }
-    }
-    out
+    crate::sweep::hands_and_kls(results).0
 }
 
 /// The model columns of a hand's results among `wanted`, and the KL weight of its CVAE cells.
@@ -310,7 +304,7 @@ fn geodesic_finding(grid: &[CellResult]) -> Finding {
             if grid.iter().any(|r| r.geodesic_simulation.is_some()) {
                 ev.add(
                     format!("{hand} {} geodesic − interpolation success", m.id()),
-                    geodesic_against_interpolation(grid, col),
+                    success_of_replays(grid, col, Replayed::Geodesic, Replayed::Interpolation),
                     Claimed::NotWorse,
                     100.0,
                     " pp",
@@ -322,41 +316,6 @@ fn geodesic_finding(grid: &[CellResult]) -> Finding {
         "Beyond the thesis: geodesic paths are not less smooth than interpolation (Original and metric 3) and not less successful in simulation",
         "no geodesic cells",
     )
-}
-
-/// A column's geodesic replays against its own interpolation replays, per pair.
-fn geodesic_against_interpolation(grid: &[CellResult], col: Column<'_>) -> Option<Comparison> {
-    use crate::eval::paired::{paired_difference, per_pair_mean};
-    let cells: Vec<&CellResult> = grid
-        .iter()
-        .filter(|r| r.error.is_none() && r.cell.hand == col.hand && &r.cell.model == col.model)
-        .filter(|r| r.cell.kl == col.kl)
-        .collect();
-    let per_pair = |kind: Replayed| {
-        per_pair_mean(
-            &cells
-                .iter()
-                .filter_map(|r| kind.of(r))
-                .map(|t| {
-                    t.outcomes
-                        .iter()
-                        .map(|&s| Some(f64::from(u8::from(s))))
-                        .collect()
-                })
-                .collect::<Vec<_>>(),
-        )
-    };
-    let d = paired_difference(
-        &per_pair(Replayed::Geodesic),
-        &per_pair(Replayed::Interpolation),
-        crate::sweep::compare::BOOTSTRAP_SEED,
-    )?;
-    Some(Comparison {
-        verdict: Verdict::of(&d, true, crate::sweep::compare::SUCCESS_MARGIN),
-        difference: d,
-        margin: crate::sweep::compare::SUCCESS_MARGIN,
-        cells: (cells.len(), cells.len()),
-    })
 }
 
 /// Beyond the thesis (a claim an earlier report made): PCA's paths are smoother than the
@@ -486,13 +445,7 @@ mod tests {
             kl: 0.001,
             seed,
         });
-        for alg in [
-            "real-neighbours",
-            "latent-neighbours",
-            "a-star",
-            "interpolation",
-            "geodesic",
-        ] {
+        for alg in crate::eval::paths::Algorithm::ALL.map(|a| a.id()) {
             // Pair-to-pair spread much larger than any model difference: pairing removes it.
             let v: Vec<Option<f64>> = (0..PAIRS)
                 .map(|i| Some(smooth + 50.0 * ((i * 7) % 13) as f64))

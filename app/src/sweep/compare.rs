@@ -207,6 +207,31 @@ fn shared_dzs(
     dzs
 }
 
+/// One column's replays of `first` against its own replays of `second` (the geodesic's
+/// against interpolation's), per pair over its cells.
+pub fn success_of_replays(
+    results: &[CellResult],
+    column: Column<'_>,
+    first: Replayed,
+    second: Replayed,
+) -> Option<Comparison> {
+    let cells = column.cells(results, &[]);
+    let (pa, pb) = (
+        success_per_pair(&cells, first),
+        success_per_pair(&cells, second),
+    );
+    if pa.len() != pb.len() {
+        return None;
+    }
+    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
+    Some(Comparison::new(
+        d,
+        true,
+        SUCCESS_MARGIN,
+        (cells.len(), cells.len()),
+    ))
+}
+
 /// Success of `first` (replaying `kind`) against a reference row on the same pairs.
 pub fn success_against_reference(
     results: &[CellResult],

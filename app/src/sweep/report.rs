@@ -410,6 +410,20 @@ fn paired_success(first: &SimulationTally, second: &SimulationTally, seed: u64) 
     ))
 }
 
+/// A simulated cell's first table cells: hand, model, d_z, KL weight, seed and successes.
+fn cell_and_successes(r: &CellResult, t: &SimulationTally) -> String {
+    format!(
+        "| {} | {} | {} | {} | {} | {}/{}",
+        r.cell.hand,
+        r.cell.model.id(),
+        r.cell.dz,
+        r.cell.kl,
+        r.cell.seed,
+        t.successes,
+        t.pairs
+    )
+}
+
 /// Table 5.1: simulated regrasp successes per cell with Wilson 95 % intervals, and each model
 /// against the Original model of the same hand, d_z, KL weight **and seed** on the same pairs:
 /// the paired difference in success rate with its bootstrap interval, the exact McNemar test,
@@ -448,14 +462,8 @@ fn simulation_section(results: &[CellResult]) -> String {
         .unwrap_or_else(|| "— | — | —".to_string());
         let failures: Vec<String> = t.failures.iter().map(|(k, v)| format!("{v} {k}")).collect();
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {}/{} | {:.0}–{:.0} % | {paired} | {} |\n",
-            r.cell.hand,
-            r.cell.model.id(),
-            r.cell.dz,
-            r.cell.kl,
-            r.cell.seed,
-            t.successes,
-            t.pairs,
+            "{} | {:.0}–{:.0} % | {paired} | {} |\n",
+            cell_and_successes(r, t),
             100.0 * lo,
             100.0 * hi,
             failures.join(", ")
@@ -504,16 +512,7 @@ fn reference_section(out: &Path, results: &[CellResult]) -> String {
             continue;
         }
         if let Some(cells) = paired_success(t, &line.tally, r.cell.seed) {
-            rows.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {}/{} | {cells} |\n",
-                r.cell.hand,
-                r.cell.model.id(),
-                r.cell.dz,
-                r.cell.kl,
-                r.cell.seed,
-                t.successes,
-                t.pairs,
-            ));
+            rows.push_str(&format!("{} | {cells} |\n", cell_and_successes(r, t)));
         }
     }
     if !rows.is_empty() {

@@ -81,13 +81,8 @@ pub fn success_section(out: &Path, results: &[CellResult]) -> String {
         "## Regrasp success, ranked (paired over the test pairs)\n\nEach model column is pooled over its latent sizes and seeds: per test pair, the share of its cells whose decoded interpolation path succeeded. Δ is the mean paired difference in success rate (percentage points) with a bootstrap 95 % interval over pairs; the verdict reads it against a margin of {:.0} points (no detectable difference: the whole interval lies within the margin; better / worse: otherwise, when it excludes 0; inconclusive: neither). The columns on the right give success (%) at each goal tolerance, from each replay's passing tolerance, without replaying.\n\n",
         100.0 * SUCCESS_MARGIN
     );
-    let mut hands: Vec<&str> = Vec::new();
-    for r in results {
-        if !hands.contains(&r.cell.hand.as_str()) {
-            hands.push(&r.cell.hand);
-        }
-    }
-    for hand in hands {
+    let (hands, _) = super::tables::hands_and_kls(results);
+    for hand in hands.iter().map(String::as_str) {
         let test: Vec<&ReferenceRow> = refs
             .iter()
             .filter(|r| r.hand == hand && !r.calibration)
@@ -179,14 +174,9 @@ pub fn smoothness_section(results: &[CellResult]) -> String {
         Smoothness::EndToEnd.text(),
         Smoothness::PerDistance.text()
     );
-    let mut hands: Vec<&str> = Vec::new();
-    for r in results {
-        if !hands.contains(&r.cell.hand.as_str()) {
-            hands.push(&r.cell.hand);
-        }
-    }
+    let (hands, _) = super::tables::hands_and_kls(results);
     let original = ModelSpec::Original;
-    for hand in hands {
+    for hand in hands.iter().map(String::as_str) {
         let kl = first_kl(results, hand);
         let (models, _) = grid_of(results, hand);
         for alg in crate::eval::paths::Algorithm::ALL {
