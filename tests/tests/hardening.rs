@@ -701,6 +701,11 @@ fn a_lock_planted_as_a_link_is_never_followed() {
     ];
     refused(&train, "is a symbolic link: the lock of");
     assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
+    // Nor through a named pipe (it would block, or feed the lock someone's data).
+    std::fs::remove_file(&link).expect("unlink");
+    let made = Command::new("mkfifo").arg(&link).status().expect("mkfifo");
+    assert!(made.success());
+    refused(&train, "is not a plain file: the lock of");
     std::fs::remove_file(&link).expect("unlink");
     let o = synergy(train);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

@@ -616,6 +616,14 @@ fn a_single_replay_renders_its_frames_when_asked() {
         hand > (w * h) as usize / 100,
         "{hand} hand pixels of {w}×{h}"
     );
+    // --calibration needs a split to draw among its trained grasps.
+    let o = synergy(["simulate", "--pairs", "2", "--calibration"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--calibration draws among the grasps a split trains on"),
+        "{}",
+        stderr(&o)
+    );
     // Negative control: without --render, no frames are spoken of.
     let o = synergy(["simulate", "--from-pair", "130,285"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

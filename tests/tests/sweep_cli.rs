@@ -994,4 +994,29 @@ fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
         "{}",
         stderr(&o)
     );
+    // Another split: other held-out grasps, said before the pairs are looked at.
+    let all = sweep("all", "0", "20", &["--holdout", "0"]);
+    let o = synergy(["compare", s(&trained), s(&all)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("hold other grasps out of training"),
+        "{}",
+        stderr(&o)
+    );
+    // Named columns neither folder has: nothing to compare, said so.
+    let o = synergy([
+        "compare",
+        s(&trained),
+        s(&other_seed),
+        "--first-model",
+        "pca",
+        "--second-model",
+        "original",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("have no column in common"),
+        "{}",
+        stderr(&o)
+    );
 }
