@@ -759,3 +759,62 @@ fn a_forced_train_keeps_what_is_not_the_models() {
     );
     assert!(model.join("eval/evaluation.json").is_file(), "eval/ kept");
 }
+
+/// `--joint-scale degrees` weighs each joint's error by its range: the thesis' w_KL = 5, which
+/// collapses the latent on the [0, 1] scale (the control, as above), trains a healthy model;
+/// the manifest records the scale, and the default writes nothing (keys stay as they were).
+#[test]
+fn the_thesis_kl_weight_collapses_on_the_unit_scale_but_not_in_degrees() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let icub = synergy_tests::repo_root().join("data/icub.csv");
+    for (scale, collapsed) in [("unit", true), ("degrees", false), ("radians", true)] {
+        let out = dir.path().join(scale);
+        let o = synergy([
+            "train",
+            "--data",
+            s(&icub),
+            "--out",
+            s(&out),
+            "--dz",
+            "3",
+            "--epochs",
+            "300",
+            "--w-kl",
+            "5",
+            "--joint-scale",
+            scale,
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(
+            stdout(&o).contains("COLLAPSED"),
+            collapsed,
+            "{scale}: {}",
+            stdout(&o)
+        );
+        let manifest: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+        )
+        .expect("JSON");
+        let recorded = &manifest["training"]["joint_scale"];
+        if scale == "unit" {
+            assert!(recorded.is_null(), "{recorded}");
+        } else {
+            assert_eq!(recorded.as_str(), Some(scale), "{manifest}");
+        }
+    }
+    let o = synergy([
+        "train",
+        "--data",
+        s(&icub),
+        "--out",
+        s(&dir.path().join("x")),
+        "--joint-scale",
+        "inches",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unit, degrees, radians"),
+        "{}",
+        stderr(&o)
+    );
+}

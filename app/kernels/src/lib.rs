@@ -79,6 +79,9 @@ pub struct Batch<'a> {
     pub dist: Option<&'a [f32]>,
     /// Distances to the data centre, n.
     pub dist_centre: &'a [f32],
+    /// Per joint (D), the factor from the training scale to the loss's unit; `None` weighs
+    /// every joint 1 (and skips the multiplication).
+    pub units: Option<&'a [f32]>,
 }
 
 /// The metric tensor G (d_z × d_z, row-major) and −2G, the forms the pair terms multiply by.
@@ -634,6 +637,17 @@ impl Step {
         for ((x_hat, diff), x) in ws.x_hat.iter_mut().zip(ws.diff.iter_mut()).zip(batch.x) {
             *x_hat = 1.0 / (1.0 + *x_hat);
             *diff = *x_hat - *x;
+        }
+        // In the loss's unit, `diff` holds (x̂ − x)·u_j, as dfdx's product does.
+        if let Some(units) = batch.units {
+            assert_eq!(units.len(), d, "one unit factor per joint");
+            for row in ws.diff[..n * d].chunks_exact_mut(d) {
+                for (e, u) in row.iter_mut().zip(units) {
+                    *e *= *u;
+                }
+            }
+        }
+        for diff in &ws.diff[..n * d] {
             sq_sum += Float::powi(*diff, 2);
         }
         let mse = (sq_sum * 1.0) * (1.0 / (n * d) as f64) as f32;
@@ -692,8 +706,11 @@ impl Step {
         // ∂/∂x̂ of the reconstruction term, through the output sigmoid.
         let g_sq = (1.0 / (n * d) as f64) as f32 * (weights.recon * 1.0);
         let g_out = &mut ws.grad_h[..n * d];
-        for ((g, diff), x_hat) in g_out.iter_mut().zip(&ws.diff).zip(&ws.x_hat) {
-            let g_diff = (diff + diff) * (g_sq * 1.0);
+        for (k, ((g, diff), x_hat)) in g_out.iter_mut().zip(&ws.diff).zip(&ws.x_hat).enumerate() {
+            let mut g_diff = (diff + diff) * (g_sq * 1.0);
+            if let Some(units) = batch.units {
+                g_diff *= units[k % d];
+            }
             *g = (x_hat * (1.0 - x_hat)) * (1.0 * g_diff);
         }
         let h_dec = ws.dec.h.last().expect("a layer");
@@ -1261,6 +1278,7 @@ mod tests {
             eps: &p.eps,
             dist: Some(&p.dist),
             dist_centre: &p.dist_centre,
+            units: None,
         };
         let t = step.run(params, &mut grads, &batch, &p.metric, &WEIGHTS, codes);
         (t, grads)

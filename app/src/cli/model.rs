@@ -33,6 +33,13 @@ pub(super) struct LossArgs {
     /// use), or the step's sampled `sample` codes z = μ + σε.
     #[arg(long, value_enum, default_value = "mu")]
     pub(super) pair_codes: crate::model::train::PairCodes,
+    /// The unit the loss measures joints in: `unit` (each joint's range is 1, thesis §4.1),
+    /// `degrees` or `radians`. The reconstruction term and the distances D_z and C_z compare
+    /// with are taken in it; the network still reads and writes [0, 1]. On `unit` the thesis'
+    /// w_KL 1–15 collapse the latent, on `degrees` they do not
+    /// (docs/results/joint-scale.md). PCA ignores it.
+    #[arg(long, value_enum, default_value = "unit")]
+    pub(super) joint_scale: crate::model::train::JointScale,
 }
 
 /// The built-in metric or a plugin by name; notes and warnings of the search go to stderr.

@@ -31,6 +31,18 @@ pub(super) struct StudyArgs {
     /// The KL weights of the KL study (metric 3), as in thesis §5.3.
     #[arg(long, value_delimiter = ',', default_value = "1,5,10,15")]
     kl: Vec<f64>,
+    /// The unit the grid's loss measures joints in (as for train; recorded in every cell).
+    #[arg(long, value_enum, default_value = "unit")]
+    joint_scale: crate::model::train::JointScale,
+    /// Run the KL study once on each of these joint scales (`kl/` for unit, `kl-degrees/`
+    /// …): on `unit` the thesis' weights collapse the latent, on `degrees` they do not.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "unit,degrees"
+    )]
+    kl_scales: Vec<crate::model::train::JointScale>,
     /// Epoch cap per cell (default: the sweep's).
     #[arg(long)]
     epochs: Option<usize>,
@@ -61,6 +73,12 @@ impl StudyArgs {
             seeds: self.seeds.clone(),
             dzs: crate::sweep::spec::parse_latent_sizes(&self.dz).map_err(anyhow::Error::msg)?,
             kls: self.kl.clone(),
+            joint_scale: self.joint_scale,
+            kl_scales: {
+                let mut s = self.kl_scales.clone();
+                s.dedup();
+                s
+            },
             epochs: self.epochs,
             pairs: self.pairs,
             holdout: self.holdout.holdout(),

@@ -139,6 +139,7 @@ impl SweepArgs {
             metric_scale: self.loss.metric_scale,
             reconstruction: self.loss.reconstruction,
             pair_codes: self.loss.pair_codes,
+            joint_scale: self.loss.joint_scale,
             holdout: self.holdout.holdout(),
         };
         Ok(SweepSpec {

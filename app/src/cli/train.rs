@@ -190,6 +190,7 @@ pub(super) fn run(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status
         metric_scale: args.loss.metric_scale,
         reconstruction: args.loss.reconstruction,
         pair_codes: args.loss.pair_codes,
+        joint_scale: args.loss.joint_scale,
         holdout: args.holdout.map(|fraction| crate::dataset::Holdout {
             fraction,
             seed: args.split_seed,

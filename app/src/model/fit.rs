@@ -198,6 +198,7 @@ pub fn fit(
                 rows: &prepared.scaled,
                 objects: objects.clone(),
                 centre: &prepared.centre,
+                span_deg: prepared.scaler.span_deg(),
             };
             let (cvae, outcome) = train_cvae(&data, &g, config, on_event, stop)?;
             let record = MetricRecord {

@@ -90,3 +90,57 @@ impl Reconstruction {
         }
     }
 }
+
+/// The unit the loss measures joints in: the reconstruction error and the real-space
+/// distances D_z and C_z compare with. The network always reads and writes the [0, 1] scale
+/// (its output is a sigmoid); only the loss is weighted. On `unit` a joint's whole range
+/// counts 1, so a 1° error on a 90° joint costs 1/8100: the thesis' KL weights 1–15 then
+/// outweigh reconstruction and the latent collapses (docs/results/joint-scale.md).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum JointScale {
+    /// Each joint's range maps onto [0, 1] (the thesis' §4.1 scale).
+    #[default]
+    Unit,
+    /// Degrees: an error counts (range_j · Δ)².
+    Degrees,
+    /// Radians: an error counts (range_j · π/180 · Δ)².
+    Radians,
+}
+
+impl JointScale {
+    /// Whether this is `Unit` (the default, not written to manifests, so keys stay as they
+    /// were before the option existed).
+    pub fn is_unit(&self) -> bool {
+        *self == JointScale::Unit
+    }
+
+    /// The name the CLI and manifests use.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointScale::Unit => "unit",
+            JointScale::Degrees => "degrees",
+            JointScale::Radians => "radians",
+        }
+    }
+
+    /// Per joint, the factor from the [0, 1] scale to this unit, given each joint's range in
+    /// degrees; `None` for `Unit` (every factor 1, and the loss keeps its unweighted form).
+    pub fn factors(self, span_deg: &[f64]) -> Option<Vec<f64>> {
+        match self {
+            JointScale::Unit => None,
+            JointScale::Degrees => Some(span_deg.to_vec()),
+            JointScale::Radians => Some(span_deg.iter().map(|s| s.to_radians()).collect()),
+        }
+    }
+}

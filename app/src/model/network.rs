@@ -249,6 +249,9 @@ pub(crate) struct Batch {
     pub dist_centre: Vect,
     /// n × 1 ones.
     pub ones: Mat,
+    /// n × D: each joint's factor from the training scale to the loss's unit, repeated per
+    /// grasp; `None` on the [0, 1] scale (no product, so its numbers stay as they were).
+    pub units: Option<Mat>,
 }
 
 impl Batch {
@@ -263,6 +266,10 @@ impl Batch {
             dist: parts.dist.map(|d| dev.tensor_from_vec(d, (n, n))),
             dist_centre: dev.tensor_from_vec(parts.dist_centre, (n,)),
             ones: dev.tensor_from_vec(vec![1.0; n], (n, 1)),
+            units: parts.units.map(|u| {
+                let rows: Vec<f32> = (0..n).flat_map(|_| u.iter().copied()).collect();
+                dev.tensor_from_vec(rows, (n, d))
+            }),
         }
     }
 }
@@ -275,6 +282,8 @@ pub(crate) struct BatchParts {
     pub eps: Vec<f32>,
     pub dist: Option<Vec<f32>>,
     pub dist_centre: Vec<f32>,
+    /// Per joint (D), the factor to the loss's unit (`None`: the [0, 1] scale).
+    pub units: Option<Vec<f32>>,
 }
 
 /// The metric tensor in the forms the loss uses.
@@ -327,7 +336,12 @@ pub(crate) fn loss(
     let sampled = (pair_codes == super::loss::PairCodes::Sample).then(|| copy(&z));
     let codes = sampled.as_ref().unwrap_or(&mu);
     let x_hat = net.decode(z, c_dec);
-    let mse = (x_hat - batch.x.clone()).square().mean();
+    let diff = x_hat - batch.x.clone();
+    let diff = match &batch.units {
+        Some(u) => diff * u.clone(),
+        None => diff,
+    };
+    let mse = diff.square().mean();
 
     let mse_v = f64::from(mse.array());
     let mut terms = LossTerms {
@@ -448,6 +462,7 @@ mod tests {
                 eps,
                 dist: Some(dist),
                 dist_centre,
+                units: None,
             },
         );
         // A non-identity SPD metric (eigenvalues about 1.62 and 0.68).

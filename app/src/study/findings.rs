@@ -13,17 +13,21 @@
 //! and no ties broken by name.
 
 use crate::eval::paired::Verdict;
+use crate::model::train::JointScale;
 use crate::sweep::compare::{
     generalisation_gap, reconstruction_between, smoothness_between, success_between,
     success_of_replays, Column, Comparison, Replayed, Smoothness,
 };
 use crate::sweep::{CellResult, ModelSpec};
 
+/// One KL study: the unit its loss measured joints in, and its cells.
+pub type KlPart<'a> = (JointScale, &'a [CellResult]);
+
 /// One thesis finding and what our numbers say.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Finding {
     /// The thesis' claim.
-    pub claim: &'static str,
+    pub claim: String,
     /// `yes`, `no` or `not shown`.
     pub verdict: &'static str,
     /// Every comparison behind it, with its interval and verdict.
@@ -89,7 +93,7 @@ impl Evidence {
         }
     }
 
-    fn finding(self, claim: &'static str, nothing: &str) -> Finding {
+    fn finding(self, claim: impl Into<String>, nothing: &str) -> Finding {
         let verdict = if self.outcomes.is_empty() {
             "not shown"
         } else if self.outcomes.contains(&Some(false)) {
@@ -100,7 +104,7 @@ impl Evidence {
             "not shown"
         };
         Finding {
-            claim,
+            claim: claim.into(),
             verdict,
             evidence: if self.lines.is_empty() {
                 nothing.to_string()
@@ -155,8 +159,10 @@ fn smoothest(grid: &[CellResult], hand: &str, best: &str, alg: &str, ev: &mut Ev
     }
 }
 
-/// The thesis' findings held against the main grid `grid` and the KL study `kl`.
-pub fn findings(grid: &[CellResult], kl: &[CellResult]) -> Vec<Finding> {
+/// The thesis' findings held against the main grid `grid` and the KL studies `kl_parts`
+/// (one per joint scale; the thesis' KL finding is row 4 for the first, and each further
+/// scale and the collapse finding of each come after the others).
+pub fn findings(grid: &[CellResult], kl_parts: &[KlPart<'_>]) -> Vec<Finding> {
     let hands = hands(grid);
     let mut out = Vec::new();
 
@@ -208,8 +214,44 @@ pub fn findings(grid: &[CellResult], kl: &[CellResult]) -> Vec<Finding> {
         "no Shadow cells",
     ));
 
-    // 4. The KL weight changes reconstruction: a jump at w = 15 on iCub, a dip from 1 to 5 on
-    // Shadow. Paired by cell (latent size and seed), a bootstrap over those cells.
+    // 4. The KL weight changes reconstruction (for the first KL study; the others follow).
+    let no_kl: KlPart<'_> = (JointScale::Unit, &[]);
+    out.push(kl_finding(kl_parts.first().unwrap_or(&no_kl)));
+
+    // 5. Table 5.1: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30 — metric 1 the
+    // least successful.
+    let mut ev = Evidence::default();
+    for hand in &hands {
+        let (models, kl) = columns(grid, hand, &RANKED[1..]);
+        let Some(m1) = models.iter().find(|m| m.id() == METRIC1) else {
+            continue;
+        };
+        for other in models.iter().filter(|m| *m != m1) {
+            let col = |model| Column { hand, model, kl };
+            ev.add(
+                format!("{hand} success metric 1 − {}", other.id()),
+                success_between(grid, col(m1), col(other), Replayed::Interpolation),
+                Claimed::Worse,
+                100.0,
+                " pp",
+            );
+        }
+    }
+    out.push(ev.finding(
+        "Table 5.1: metric 1 is the least successful in simulated regrasps (thesis: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30)",
+        "no simulated cells",
+    ));
+
+    out.push(geodesic_finding(grid));
+    out.push(pca_finding(grid));
+    out.extend(kl_parts.iter().skip(1).map(kl_finding));
+    out.extend(kl_parts.iter().map(kl_collapse_finding));
+    out
+}
+
+/// The thesis' KL finding on one KL study: a jump at w = 15 on iCub, a dip from 1 to 5 on
+/// Shadow. Paired by cell (latent size and seed), a bootstrap over those cells.
+fn kl_finding((scale, kl): &KlPart<'_>) -> Finding {
     let mut ev = Evidence::default();
     let metric3 = ModelSpec::parse(METRIC3);
     let at = |hand, kl| Column {
@@ -243,38 +285,66 @@ pub fn findings(grid: &[CellResult], kl: &[CellResult]) -> Vec<Finding> {
             kl.len()
         ));
     }
-    out.push(ev.finding(
-        "The KL weight changes reconstruction: a jump at w_KL = 15 on iCub, a dip from 1 to 5 on Shadow (metric 3)",
+    ev.finding(
+        format!(
+            "The KL weight changes reconstruction: a jump at w_KL = 15 on iCub, a dip from 1 to 5 on Shadow (metric 3; loss on the {} joint scale)",
+            scale.name()
+        ),
         "no KL study cells",
-    ));
+    )
+}
 
-    // 5. Table 5.1: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30 — metric 1 the
-    // least successful.
+/// What the thesis' KL weights need: on one KL study, every hand's reconstruction worse at
+/// the largest w_KL than at the smallest (paired by cell) and no collapsed latent (every cell
+/// keeping at least 80 % of the within-object variance).
+fn kl_collapse_finding((scale, kl): &KlPart<'_>) -> Finding {
+    const KEPT: f64 = 0.8;
     let mut ev = Evidence::default();
-    for hand in &hands {
-        let (models, kl) = columns(grid, hand, &RANKED[1..]);
-        let Some(m1) = models.iter().find(|m| m.id() == METRIC1) else {
-            continue;
-        };
-        for other in models.iter().filter(|m| *m != m1) {
-            let col = |model| Column { hand, model, kl };
-            ev.add(
-                format!("{hand} success metric 1 − {}", other.id()),
-                success_between(grid, col(m1), col(other), Replayed::Interpolation),
-                Claimed::Worse,
-                100.0,
-                " pp",
-            );
+    let metric3 = ModelSpec::parse(METRIC3);
+    for hand in hands(kl) {
+        let mut ws: Vec<f64> = kl
+            .iter()
+            .filter(|r| r.cell.hand == hand)
+            .map(|r| r.cell.kl)
+            .collect();
+        ws.sort_by(f64::total_cmp);
+        ws.dedup();
+        let cells: Vec<&CellResult> = kl.iter().filter(|r| r.cell.hand == hand).collect();
+        let kept: Vec<f64> = cells.iter().filter_map(|r| r.variance_kept).collect();
+        let least = kept.iter().copied().fold(f64::INFINITY, f64::min);
+        let low = kept.iter().filter(|v| **v < KEPT).count();
+        ev.outcomes
+            .push(Some(low == 0 && kept.len() == cells.len()));
+        ev.lines.push(format!(
+            "{hand}: {low} of {} cells keep under {:.0} % of the within-object variance (least {:.1} %)",
+            cells.len(),
+            100.0 * KEPT,
+            100.0 * least
+        ));
+        if let (Some(lo), Some(hi)) = (ws.first(), ws.last()) {
+            if lo < hi {
+                let at = |kl| Column {
+                    hand: &hand,
+                    model: &metric3,
+                    kl,
+                };
+                ev.add(
+                    format!("{hand} reconstruction at w_KL {hi} − at {lo}"),
+                    reconstruction_between(kl, at(*hi), at(*lo)),
+                    Claimed::Worse,
+                    1.0,
+                    " deg²",
+                );
+            }
         }
     }
-    out.push(ev.finding(
-        "Table 5.1: metric 1 is the least successful in simulated regrasps (thesis: Original 29, metric 1 23, metric 2 28, metric 3 29 of 30)",
-        "no simulated cells",
-    ));
-
-    out.push(geodesic_finding(grid));
-    out.push(pca_finding(grid));
-    out
+    ev.finding(
+        format!(
+            "The thesis' KL weights train usable models: no collapse, reconstruction rising with w_KL (metric 3; loss on the {} joint scale)",
+            scale.name()
+        ),
+        "no KL study cells",
+    )
 }
 
 /// Beyond the thesis: the geodesic against interpolation on the Original and metric-3 models:
@@ -535,7 +605,7 @@ mod tests {
             kl.push(kl_cell("icub", 10.0, seed, base + 7.0));
             kl.push(kl_cell("icub", 15.0, seed, base + 16.0 + (seed % 2) as f64));
         }
-        let f = findings(&[], &kl);
+        let f = findings(&[], &[(JointScale::Unit, &kl)]);
         assert_eq!(f[3].verdict, "yes", "{:?}", f[3]);
         // Negative control: w 15 better: "no".
         let flipped: Vec<CellResult> = kl
@@ -548,7 +618,10 @@ mod tests {
                 r
             })
             .collect();
-        assert_eq!(findings(&[], &flipped)[3].verdict, "no");
+        assert_eq!(
+            findings(&[], &[(JointScale::Unit, &flipped)])[3].verdict,
+            "no"
+        );
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! flags into a [`StudyPlan`] and prints what [`run`] returns.
 
 pub mod findings;
+pub mod kl;
 pub mod plan;
 
 pub use findings::{findings, findings_markdown, Finding};

@@ -4,9 +4,12 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::findings::{findings, findings_markdown, Finding};
+use super::findings::{findings, findings_markdown, Finding, KlPart};
+use crate::model::train::JointScale;
 use crate::sweep::spec::{latent_sizes_text, parse_latent_sizes};
-use crate::sweep::{execute, read_results, ModelSpec, Shard, SweepError, SweepObserver, SweepSpec};
+use crate::sweep::{
+    execute, read_results, CellResult, ModelSpec, Shard, SweepError, SweepObserver, SweepSpec,
+};
 
 /// The main grid's model columns.
 pub const GRID_MODELS: &str =
@@ -27,6 +30,10 @@ pub struct StudyPlan {
     pub dzs: Vec<usize>,
     /// The KL weights of the KL study.
     pub kls: Vec<f64>,
+    /// The unit the grid's loss measures joints in.
+    pub joint_scale: JointScale,
+    /// The KL study is run once per unit listed (`kl/` for `unit`, `kl-<unit>/` otherwise).
+    pub kl_scales: Vec<JointScale>,
     /// Epoch cap per cell (the sweep's default when `None`).
     pub epochs: Option<usize>,
     /// Same-object test pairs per cell.
@@ -50,6 +57,8 @@ impl StudyPlan {
             seeds: vec![0, 1, 2],
             dzs: parse_latent_sizes("2..=9").unwrap_or_default(),
             kls: vec![1.0, 5.0, 10.0, 15.0],
+            joint_scale: JointScale::Unit,
+            kl_scales: vec![JointScale::Unit, JointScale::Degrees],
             epochs: None,
             pairs: crate::sweep::spec::defaults::PAIRS,
             holdout: Some(crate::dataset::Holdout {
@@ -106,14 +115,25 @@ impl StudyPlan {
         let mut s = self.common(self.out.join("grid"));
         s.models = GRID_MODELS.split(',').map(ModelSpec::parse).collect();
         s.simulate = true;
+        s.train.joint_scale = self.joint_scale;
         s
     }
 
-    /// The KL study: metric 3 at each KL weight.
-    pub fn kl_study(&self) -> SweepSpec {
-        let mut s = self.common(self.out.join("kl"));
+    /// The KL study's folder name for a joint scale: `kl` on the [0, 1] scale (as before
+    /// the option existed), `kl-degrees` and `kl-radians` otherwise.
+    pub fn kl_folder(scale: JointScale) -> String {
+        match scale {
+            JointScale::Unit => "kl".into(),
+            other => format!("kl-{}", other.name()),
+        }
+    }
+
+    /// The KL study on one joint scale: metric 3 at each KL weight.
+    pub fn kl_study(&self, scale: JointScale) -> SweepSpec {
+        let mut s = self.common(self.out.join(Self::kl_folder(scale)));
         s.models = vec![ModelSpec::parse(KL_MODEL)];
         s.kls = self.kls.clone();
+        s.train.joint_scale = scale;
         s
     }
 }
@@ -138,27 +158,47 @@ pub fn run(
 ) -> Result<StudyOutcome, SweepError> {
     let mut failed = false;
     let mut times = Vec::new();
-    let parts = [("grid", plan.grid()), ("KL study", plan.kl_study())];
+    let mut parts = vec![("grid".to_string(), plan.grid())];
+    for &scale in &plan.kl_scales {
+        parts.push((
+            format!("KL study ({} joint scale)", scale.name()),
+            plan.kl_study(scale),
+        ));
+    }
     for (name, spec) in &parts {
         on_part(name);
         let t = Instant::now();
         let results = execute(spec, observer)?;
         failed |= results.iter().any(|r| r.error.is_some());
-        times.push((*name, t.elapsed().as_secs_f64()));
+        times.push((name.clone(), t.elapsed().as_secs_f64()));
     }
     let grid = read_results(&parts[0].1.out).map_err(SweepError::Run)?;
-    let kl = read_results(&parts[1].1.out).map_err(SweepError::Run)?;
-    let found = findings(&grid, &kl);
+    let mut kl_results = Vec::new();
+    for (&scale, (_, spec)) in plan.kl_scales.iter().zip(&parts[1..]) {
+        kl_results.push((scale, read_results(&spec.out).map_err(SweepError::Run)?));
+    }
+    let kl_parts: Vec<KlPart<'_>> = kl_results.iter().map(|(s, r)| (*s, r.as_slice())).collect();
+    let kl: Vec<CellResult> = kl_results.iter().flat_map(|(_, r)| r.clone()).collect();
+    let found = findings(&grid, &kl_parts);
     let table = findings_markdown(&found);
     let mut md = String::from("# Study: thesis chapter 5 on the bundled hands\n\n");
     md.push_str(&format!(
-        "Made by `synergy study --out {}` (seeds {:?}, d_z {}, {} pairs per cell). The main grid — PCA, Original and metrics 1–3, simulated for Table 5.1 — is in [`grid/report.md`](grid/report.md) ({} cells); the KL study — metric 3 × w_KL {:?} — in [`kl/report.md`](kl/report.md) ({} cells). Compute time, summed over cells (one core each): grid {:.1} min, KL study {:.1} min; this invocation took {} (cells already done are reused).\n\n",
+        "Made by `synergy study --out {}` (seeds {:?}, d_z {}, {} pairs per cell). The main grid — PCA, Original and metrics 1–3, simulated for Table 5.1, loss on the {} joint scale — is in [`grid/report.md`](grid/report.md) ({} cells); the KL study — metric 3 × w_KL {:?} — in {} ({} cells). Compute time, summed over cells (one core each): grid {:.1} min, KL studies {:.1} min; this invocation took {} (cells already done are reused).\n\n",
         plan.out.display(),
         plan.seeds,
         latent_sizes_text(&plan.dzs),
         plan.pairs,
+        plan.joint_scale.name(),
         grid.len(),
         plan.kls,
+        plan.kl_scales
+            .iter()
+            .map(|s| {
+                let f = StudyPlan::kl_folder(*s);
+                format!("[`{f}/report.md`]({f}/report.md) ({} joint scale)", s.name())
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
         kl.len(),
         grid.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
         kl.iter().map(|r| r.seconds).sum::<f64>() / 60.0,
@@ -187,6 +227,7 @@ pub fn run(
         md.push_str("\n## Generalisation gap\n\nReconstruction on the held-out grasps against the grasps trained on, per model column (mean over its cells, bootstrap interval over cells):\n\n");
         md.push_str(&gap);
     }
+    md.push_str(&super::kl::kl_section(&plan.out, &kl_parts)?);
     md.push('\n');
     md.push_str(&crate::sweep::verdicts::success_section(
         &parts[0].1.out,

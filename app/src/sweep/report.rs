@@ -116,10 +116,10 @@ fn left_out_note(
 }
 
 /// Width and height of the report's plots, in pixels.
-const PLOT_SIZE: (u32, u32) = (960, 540);
+pub(crate) const PLOT_SIZE: (u32, u32) = (960, 540);
 
 /// A figure's image and its legend in words, or why there is no image.
-fn figure_image(
+pub(crate) fn figure_image(
     png: &str,
     what: &str,
     series: &[crate::plot::Series],

@@ -443,6 +443,11 @@ mod tests {
         let metric = ModelSpec::Metric("fake".into());
         assert_ne!(key_in(&spec, metric, 3, 0, "bb"), pinned[2]);
         assert_eq!(key_in(&spec, ModelSpec::Pca, 2, 0, "bb"), pinned[0]);
+        // The loss on degrees is another CVAE cell; PCA ignores the joint scale.
+        let mut degrees = spec.clone();
+        degrees.train.joint_scale = crate::model::train::JointScale::Degrees;
+        assert_ne!(key_in(&degrees, ModelSpec::Original, 2, 1, "aa"), pinned[1]);
+        assert_eq!(key_in(&degrees, ModelSpec::Pca, 2, 0, "aa"), pinned[0]);
     }
 
     #[test]

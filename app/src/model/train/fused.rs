@@ -62,6 +62,7 @@ impl FusedState {
             eps: &parts.eps,
             dist: parts.dist.as_deref(),
             dist_centre: &parts.dist_centre,
+            units: parts.units.as_deref(),
         };
         let t = self.step.run(
             &self.params,

@@ -1,6 +1,6 @@
 //! How to train a CVAE: the settings, their defaults and their checks.
 
-use super::super::loss::{LossWeights, PairCodes, Reconstruction};
+use super::super::loss::{JointScale, LossWeights, PairCodes, Reconstruction};
 
 /// How to train a CVAE.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -35,6 +35,10 @@ pub struct TrainConfig {
     /// keyed on a configuration stay the same as before the option existed).
     #[serde(default, skip_serializing_if = "PairCodes::is_mu")]
     pub pair_codes: PairCodes,
+    /// The unit the loss measures joints in. Absent means `unit` (not written then, so keys
+    /// of results trained on the [0, 1] scale stay as they were).
+    #[serde(default, skip_serializing_if = "JointScale::is_unit")]
+    pub joint_scale: JointScale,
     /// Grasps kept out of training (`None`: train on all). Not written when absent, so the
     /// keys of results trained on everything stay as they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -143,6 +147,7 @@ impl Default for TrainConfig {
             metric_scale: MetricScale::Unit,
             reconstruction: Reconstruction::Sum,
             pair_codes: PairCodes::Mu,
+            joint_scale: JointScale::Unit,
             holdout: None,
         }
     }

@@ -27,6 +27,9 @@ pub struct TrainData<'a> {
     pub objects: Vec<u8>,
     /// The data centre (training scale).
     pub centre: &'a DVector<f64>,
+    /// Each joint's range in degrees (the training scale's divisors), which
+    /// [`TrainConfig::joint_scale`] turns into the loss's unit.
+    pub span_deg: &'a [f64],
 }
 
 /// Threads one training uses for dfdx's matrix products. The matrices are small (N × 64):
@@ -117,11 +120,31 @@ fn train_in_pool(
     let x: Vec<f32> = (0..n)
         .flat_map(|i| (0..d).map(move |j| data.rows[(i, j)] as f32))
         .collect();
+    // The loss's unit: reconstruction weighs each joint by its factor, and D_z and C_z compare
+    // with distances between grasps measured in that unit.
+    let units = config.joint_scale.factors(data.span_deg);
+    if units.as_ref().is_some_and(|u| u.len() != d) {
+        return Err(TrainError::Config(format!(
+            "{} joint ranges for {d} joints",
+            data.span_deg.len()
+        )));
+    }
+    let in_unit = |m: &DMatrix<f64>| -> DMatrix<f64> {
+        match &units {
+            Some(u) => DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * u[j]),
+            None => m.clone(),
+        }
+    };
+    let real_rows = in_unit(data.rows);
+    let real_centre = in_unit(&DMatrix::from_row_slice(1, d, data.centre.as_slice()));
+    let units32: Option<Vec<f32>> = units
+        .as_ref()
+        .map(|u| u.iter().map(|v| *v as f32).collect());
     let one_hot = model
         .one_hot(&data.objects)
         .map_err(|e| TrainError::Config(e.to_string()))?;
     let centre_dist: Vec<f32> = (0..n)
-        .map(|i| (data.rows.row(i).transpose() - data.centre).norm() as f32)
+        .map(|i| (real_rows.row(i) - real_centre.row(0)).norm() as f32)
         .collect();
     let dev = model.net.dev.clone();
     // Reuse buffers between steps instead of asking the allocator (and the kernel) each time.
@@ -142,11 +165,12 @@ fn train_in_pool(
         };
         // The b × b real-space distances only when D_z uses them: memory stays linear in N
         // without pair terms (computed in f64 as before, then rounded).
+        let real = &real_rows;
         let dist = pair_term.then(|| {
             idx.iter()
                 .flat_map(|&i| {
                     idx.iter()
-                        .map(move |&j| (data.rows.row(i) - data.rows.row(j)).norm() as f32)
+                        .map(move |&j| (real.row(i) - real.row(j)).norm() as f32)
                 })
                 .collect()
         });
@@ -156,6 +180,7 @@ fn train_in_pool(
             eps,
             dist,
             dist_centre: take(&centre_dist, 1),
+            units: units32.clone(),
         }
     };
     let to_tensors = |parts: BatchParts| Batch::new(&dev, d, c, dz, parts);
@@ -299,7 +324,7 @@ mod tests {
     use super::*;
     use crate::dataset::prepare::Prepared;
     use crate::dataset::{csv, LoadOptions};
-    use crate::model::loss::{LossWeights, PairCodes, Reconstruction};
+    use crate::model::loss::{JointScale, LossWeights, PairCodes, Reconstruction};
     use crate::model::train::MetricScale;
 
     fn fixture() -> crate::dataset::Dataset {
@@ -319,6 +344,7 @@ mod tests {
             rows: &p.scaled,
             objects: ds.labels().iter().map(|l| l.object).collect(),
             centre: &p.centre,
+            span_deg: p.scaler.span_deg(),
         };
         train_cvae(&data, &g, config, &mut |_| {}, stop)
     }
@@ -338,6 +364,7 @@ mod tests {
             rows: &p.scaled,
             objects: ds.labels().iter().map(|l| l.object).collect(),
             centre: &p.centre,
+            span_deg: p.scaler.span_deg(),
         };
         let mut seen = Vec::new();
         let mut on_event = |e: &TrainEvent| {
@@ -408,6 +435,33 @@ mod tests {
                 pair_codes: PairCodes::Sample,
                 ..TrainConfig::default()
             },
+            // The loss in degrees and in radians: weighted reconstruction, distances in the unit.
+            TrainConfig {
+                dz: 3,
+                epochs: 12,
+                hidden: vec![16, 16],
+                weights: LossWeights {
+                    kl: 5.0,
+                    dz: 0.7,
+                    cz: 0.5,
+                },
+                joint_scale: JointScale::Degrees,
+                ..TrainConfig::default()
+            },
+            TrainConfig {
+                dz: 3,
+                epochs: 6,
+                hidden: vec![12, 8],
+                batch: Some(16),
+                weights: LossWeights {
+                    kl: 1.0,
+                    dz: 1.0,
+                    cz: 0.0,
+                },
+                pair_codes: PairCodes::Sample,
+                joint_scale: JointScale::Radians,
+                ..TrainConfig::default()
+            },
         ];
         for config in &configs {
             let (w_ref, out_ref, terms_ref) = train_on(Engine::Dfdx, &g, config);
@@ -425,6 +479,19 @@ mod tests {
         let (w_ref, _, _) = train_on(Engine::Dfdx, &g, &configs[1]);
         let (w, _, _) = train_on(Engine::Fused, &g, &nudged);
         assert_ne!(w, w_ref, "a nudged learning rate must show");
+        // The joint scale is not a no-op: the degree-scale config at `unit` trains otherwise.
+        let on_unit = TrainConfig {
+            joint_scale: JointScale::Unit,
+            ..configs[4].clone()
+        };
+        let (w_unit, _, terms_unit) = train_on(Engine::Fused, &g, &on_unit);
+        let (w_deg, _, terms_deg) = train_on(Engine::Fused, &g, &configs[4]);
+        assert_ne!(w_unit, w_deg);
+        // Reconstruction is reported in the unit: deg² per element is about range² larger.
+        assert!(
+            terms_deg[0].mse > 100.0 * terms_unit[0].mse,
+            "{terms_deg:?}"
+        );
     }
 
     #[test]
