@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 use synergy_hands::HandKind;
 
-use super::{eval, model, plugins, render, simulate, study, sweep, train, tui};
+use super::{eval, model, plugins, render, sample, simulate, study, sweep, train, tui};
 use crate::dataset::LoadOptions;
 
 /// Learn and use hand synergy spaces: grasp datasets, latent models, metric plugins, regrasp
@@ -77,6 +77,9 @@ pub(super) enum Command {
     Render(render::RenderArgs),
     /// Replay regrasps in MuJoCo from recorded grasps and judge them by contact.
     Simulate(simulate::SimulateArgs),
+    /// The generative test: draw codes from a model, decode a grasp per object and hold it to
+    /// the dataset generator's hold test in MuJoCo, beside held-out, random and mean+noise rows.
+    Sample(sample::SampleArgs),
     /// Print a sweep's tables and write its report.md with the plots.
     Report {
         /// The sweep's results folder (with --merge: the folder to join the shards into).

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use super::args::{Cli, Command, ModelCommand};
-use super::{data, eval, hands, model, plugins, render, simulate, study, sweep, train, tui};
+use super::{
+    data, eval, hands, model, plugins, render, sample, simulate, study, sweep, train, tui,
+};
 
 /// What a finished command reports to `main`.
 pub(crate) enum Status {
@@ -84,6 +86,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
             out,
         ),
         Command::Simulate(args) => simulate::run(args, out),
+        Command::Sample(args) => sample::run(args, out),
         Command::Compare(args) => sweep::compare(args, out),
         Command::PluginWorker { file } => {
             // Reached only through clap when arguments were odd; the fast path is in `main`.

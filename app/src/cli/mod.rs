@@ -20,6 +20,7 @@ mod inputs;
 mod model;
 mod plugins;
 mod render;
+mod sample;
 mod simulate;
 mod study;
 mod sweep;

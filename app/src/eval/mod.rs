@@ -12,6 +12,7 @@ pub mod geodesic;
 pub mod paired;
 pub mod paths;
 pub mod report;
+pub mod sample;
 pub mod simulate;
 pub mod stats;
 

@@ -145,3 +145,23 @@ pub fn generate(
     }
     Ok((kept, tally))
 }
+
+/// The generator's test applied to a posture it did not choose (a model's sample, a random
+/// posture): the object at the placement point without jitter, the fingers closing from the
+/// posture's open pre-shape toward the posture squeezed ([`squeeze_targets`], as a recorded
+/// grasp is held: the generator too aims past contact, at the closed pre-shape), a settle,
+/// then — as for every generated grasp — the re-simulation from the recorded state with the
+/// squeeze and the hold test. The grasp as held (posture and object pose), or `None` when
+/// fewer than two fingers touch or the hold test fails. Aims outside a joint's range are
+/// clamped to it.
+pub fn hold_posture(scene: &mut GraspScene, degrees: &[f64]) -> Option<(Vec<f64>, [f64; 7])> {
+    let spec = scene.hand.spec();
+    let closed: Vec<f64> = squeeze_targets(scene.hand, degrees)
+        .iter()
+        .zip(spec.joints)
+        .map(|(d, j)| ((d - j.min_deg) / j.span_deg()).clamp(0.0, 1.0))
+        .collect();
+    let object = crate::catalogue::object(scene.object_id)?;
+    let (_, half_depth, _) = object_geom(object, scene.hand);
+    scene.attempt(&closed, [0.0; 3], [1.0, 0.0, 0.0, 0.0], half_depth)
+}

@@ -22,7 +22,7 @@ mod scene;
 #[cfg(test)]
 mod tests;
 
-pub use generate::{generate, Generated, Tally, ATTEMPTS_PER_SHARE};
+pub use generate::{generate, hold_posture, Generated, Tally, ATTEMPTS_PER_SHARE};
 pub use preshape::{
     object_scale, squeeze_targets, suitable_grasps, MAX_DRIFT_M, PRESHAPE_MIN_DISTANCE_DEG,
     SQUEEZE_DEG,
