@@ -58,6 +58,10 @@ pub(super) struct StudyArgs {
     /// Also look for metric plugins here (repeatable).
     #[arg(long = "plugins", value_name = "DIR", value_parser = super::plugin_folder)]
     plugin_dirs: Vec<PathBuf>,
+    /// Postures per object and source of the sample test on the grid's middle latent size and
+    /// first seed (0: no sample section).
+    #[arg(long, default_value_t = crate::study::sample::PER_OBJECT)]
+    sample_per_object: usize,
     /// Run only slice K of N of each part's cells (as `sweep --shard`); the sweep bench times
     /// one slice to project the whole study.
     #[arg(long, value_name = "K/N")]
@@ -85,6 +89,7 @@ impl StudyArgs {
             jobs: self.jobs,
             plugin_dirs: self.plugin_dirs.clone(),
             shard: self.shard,
+            sample_per_object: self.sample_per_object,
         })
     }
 }

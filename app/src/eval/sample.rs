@@ -17,7 +17,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use synergy_hands::judge::rms_deg;
 
 use super::paired::{paired_difference, Difference, Verdict};
@@ -27,7 +27,7 @@ use crate::model::checkpoint::TrainedModel;
 use crate::model::Model;
 
 /// Where a model's codes are drawn from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Draw {
     /// The prior: z ~ N(0, I) for a CVAE; for PCA, N(0, diag(component variances)).
@@ -71,7 +71,7 @@ pub struct Candidates {
 }
 
 /// One object's figures for one source.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectFigures {
     /// Object id.
     pub object: u8,
@@ -101,7 +101,7 @@ impl ObjectFigures {
 }
 
 /// One source's row: pooled figures and each object's.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SourceReport {
     /// `model` or `ref: …`.
     pub name: String,
@@ -123,7 +123,7 @@ pub struct SourceReport {
 }
 
 /// A paired comparison of valid shares, object by object.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ValidComparison {
     /// The first source.
     pub first: String,
@@ -136,7 +136,7 @@ pub struct ValidComparison {
 }
 
 /// Everything a sample run found.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleReport {
     /// Hand id.
     pub hand: String,

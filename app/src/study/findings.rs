@@ -491,6 +491,38 @@ pub fn findings_markdown(findings: &[Finding]) -> String {
     md
 }
 
+/// Beyond the thesis: a synergy space's own use, producing grasps. For each model column,
+/// samples of its prior hold as often as the held-out grasps (not worse by more than 10
+/// points, paired object by object). `runs`: (hand, model, the prior draw's report).
+pub fn sample_finding(runs: &[(String, String, crate::eval::sample::SampleReport)]) -> Finding {
+    let mut ev = Evidence::default();
+    for (hand, model, r) in runs {
+        let Some(c) = r
+            .comparisons
+            .iter()
+            .find(|c| c.first == r.sources[0].name && c.second.starts_with("ref: held-out"))
+        else {
+            continue;
+        };
+        ev.outcomes.push(match c.verdict {
+            Verdict::Better | Verdict::NoDetectableDifference => Some(true),
+            Verdict::Worse => Some(false),
+            Verdict::Inconclusive => None,
+        });
+        ev.lines.push(format!(
+            "{hand} {model} prior samples − held-out grasps, valid share: {:+.1} pp ({:+.1} to {:+.1}), {}",
+            100.0 * c.difference.mean,
+            100.0 * c.difference.lo,
+            100.0 * c.difference.hi,
+            c.verdict.text()
+        ));
+    }
+    ev.finding(
+        "Beyond the thesis: every model's prior yields grasps that hold as often as held-out grasps (the sample test, not worse by more than 10 points)",
+        "no sample test",
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,6 +9,7 @@
 pub mod findings;
 pub mod kl;
 pub mod plan;
+pub mod sample;
 
 pub use findings::{findings, findings_markdown, Finding};
 pub use plan::{run, StudyOutcome, StudyPlan};

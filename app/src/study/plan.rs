@@ -46,6 +46,9 @@ pub struct StudyPlan {
     pub plugin_dirs: Vec<PathBuf>,
     /// Run only this slice of each part's cells.
     pub shard: Option<Shard>,
+    /// Postures per object and source of the sample test on the grid's middle latent size
+    /// (0: no sample section).
+    pub sample_per_object: usize,
 }
 
 impl StudyPlan {
@@ -68,6 +71,7 @@ impl StudyPlan {
             jobs: None,
             plugin_dirs: Vec::new(),
             shard: None,
+            sample_per_object: super::sample::PER_OBJECT,
         }
     }
 
@@ -179,7 +183,30 @@ pub fn run(
     }
     let kl_parts: Vec<KlPart<'_>> = kl_results.iter().map(|(s, r)| (*s, r.as_slice())).collect();
     let kl: Vec<CellResult> = kl_results.iter().flat_map(|(_, r)| r.clone()).collect();
-    let found = findings(&grid, &kl_parts);
+    // The sample test on the grid's middle latent size (before the findings: it adds one).
+    let (sample_md, sample_runs) = match (plan.dzs.get(plan.dzs.len() / 2), plan.seeds.first()) {
+        (Some(&dz), Some(&seed)) if plan.sample_per_object > 0 && plan.shard.is_none() => {
+            on_part("sample test");
+            super::sample::sample_section(
+                &plan.out,
+                &parts[0].1.out,
+                &grid,
+                dz,
+                seed,
+                plan.sample_per_object,
+                &|m| on_part(&format!("sample test: {m}")),
+            )?
+        }
+        _ => (String::new(), Vec::new()),
+    };
+    let mut found = findings(&grid, &kl_parts);
+    if !sample_runs.is_empty() {
+        let priors: Vec<_> = sample_runs
+            .iter()
+            .filter_map(|(h, m, r)| Some((h.clone(), m.clone(), r.first()?.clone())))
+            .collect();
+        found.push(super::findings::sample_finding(&priors));
+    }
     let table = findings_markdown(&found);
     let mut md = String::from("# Study: thesis chapter 5 on the bundled hands\n\n");
     md.push_str(&format!(
@@ -228,6 +255,7 @@ pub fn run(
         md.push_str(&gap);
     }
     md.push_str(&super::kl::kl_section(&plan.out, &kl_parts)?);
+    md.push_str(&sample_md);
     md.push('\n');
     md.push_str(&crate::sweep::verdicts::success_section(
         &parts[0].1.out,
