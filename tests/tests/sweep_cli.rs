@@ -358,9 +358,13 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
         "4",
         "--jobs",
         "2",
+        "--sample-per-object",
+        "2",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(out.join("grid/results.csv").exists() && out.join("kl/results.csv").exists());
+    // The KL study once per joint scale, the loss in degrees recorded in its cells' keys.
+    assert!(out.join("kl-degrees/results.csv").exists());
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
     assert!(
         report.contains("| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs, verdict) |"),
@@ -370,7 +374,33 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
         .lines()
         .filter(|l| l.starts_with("| ") && l.contains("| **"))
         .collect();
-    assert_eq!(rows.len(), 7, "{report}");
+    // The thesis' seven, the KL finding on the second scale, the collapse finding on each,
+    // and the sample test's.
+    assert_eq!(rows.len(), 11, "{report}");
+    assert!(
+        report.contains("(metric 3; loss on the degrees joint scale)"),
+        "{report}"
+    );
+    assert!(report.contains("## KL weight and joint scale"), "{report}");
+    assert!(out.join("kl_reconstruction_icub.png").exists());
+    // The sample test: every grid column at the one latent size, both draws, beside the
+    // reference rows, each run kept.
+    assert!(
+        report.contains("## Sampling grasps (the generative test)"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| ref: uniform random postures (floor) | — |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| metric3-nearest-neighbour | posterior |"),
+        "{report}"
+    );
+    let kept = std::fs::read_dir(out.join("sample"))
+        .expect("sample runs")
+        .count();
+    assert_eq!(kept, 10, "5 columns × 2 draws");
     assert!(
         report.contains("| Beyond the thesis: geodesic paths are not less smooth"),
         "{report}"
