@@ -226,6 +226,10 @@ pub struct Measures {
     pub rotation_deg: f64,
     /// Deepest interpenetration of the object with the hand during the replay (mm).
     pub max_penetration_mm: f64,
+    /// The largest total normal force on the object during the replay (N).
+    pub max_grip_force_n: f64,
+    /// The mean over control steps of each step's largest total normal force (N).
+    pub mean_grip_force_n: f64,
     /// Fingers holding the object after the final hold test.
     pub hold_fingers: usize,
     /// The object's largest drift during the final hold test (mm).
@@ -299,6 +303,13 @@ pub fn judge(
             .map(|s| s.penetration)
             .fold(0.0, f64::max)
             * 1000.0,
+        max_grip_force_n: replay
+            .steps
+            .iter()
+            .map(|s| s.grip_force)
+            .fold(0.0, f64::max),
+        mean_grip_force_n: replay.steps.iter().map(|s| s.grip_force).sum::<f64>()
+            / replay.steps.len().max(1) as f64,
         hold_fingers: replay.hold.fingers,
         hold_drift_mm: replay.hold.drift * 1000.0,
         nearest: None,
@@ -407,6 +418,7 @@ mod tests {
             fingers: min_fingers,
             drift,
             penetration: 0.001,
+            grip_force: 2.0,
             unstable: false,
         }
     }

@@ -629,3 +629,80 @@ fn a_single_replay_renders_its_frames_when_asked() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(!stderr(&o).contains("contact sheet"), "{}", stderr(&o));
 }
+
+/// `--physics` changes the simulation and says so: a frictionless object slips out of every
+/// joint-space regrasp of the line, which under the default physics succeeds on several of
+/// the same 30 held-out pairs (the control); the JSON records the setting, and the text
+/// closes with the replays' penetration and grip force.
+#[test]
+fn a_frictionless_object_fails_every_regrasp_and_the_physics_is_recorded() {
+    let run = |physics: &str| -> serde_json::Value {
+        let o = synergy([
+            "simulate",
+            "--data",
+            "data/icub.csv",
+            "--pairs",
+            "30",
+            "--holdout",
+            "0.2",
+            "--physics",
+            physics,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).expect("JSON")
+    };
+    let default = run("default");
+    let frictionless = run("friction=0");
+    assert_eq!(default["physics"], "default");
+    assert_eq!(frictionless["physics"], "friction=0");
+    let ok = |v: &serde_json::Value| v["successful"].as_u64().expect("a count");
+    assert!(ok(&default) >= 4, "default physics: {}", ok(&default));
+    assert_eq!(ok(&frictionless), 0, "frictionless successes");
+    // Every replay says how hard the hand gripped.
+    let grips: Vec<f64> = default["pairs"]
+        .as_array()
+        .expect("pairs")
+        .iter()
+        .filter_map(|p| p["outcome"]["measures"]["max_grip_force_n"].as_f64())
+        .collect();
+    assert_eq!(grips.len(), 30, "a grip force per replay");
+    assert!(grips.iter().all(|g| g.is_finite() && *g >= 0.0) && grips.iter().any(|g| *g > 1.0));
+
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        "3",
+        "--physics",
+        "friction=0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("largest grip force median"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stdout(&o).contains("physics friction=0.5"),
+        "{}",
+        stdout(&o)
+    );
+
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        "3",
+        "--physics",
+        "gravity=down",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("gravity=down: expected push, off, palm-up or sideways"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -225,6 +225,14 @@ pub(super) fn pose_weight(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--physics`: `default`, or overrides `key=value,…` onto the default physics.
+pub(super) fn physics(s: &str) -> Result<synergy_hands::grasp::Physics, String> {
+    if s.trim() == "default" {
+        return Ok(synergy_hands::grasp::Physics::default());
+    }
+    synergy_hands::grasp::Physics::parse(s)
+}
+
 /// `--plugins DIR`: a folder that exists (a mistyped one would silently find nothing).
 pub(super) fn plugin_folder(s: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(s);

@@ -54,6 +54,13 @@ pub(super) struct SimulateArgs {
     /// nearest wins).
     #[arg(long, value_name = "DEGREES", default_value_t = 0.0, value_parser = super::goal_tolerance)]
     goal_margin: f64,
+    /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
+    /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`
+    /// (the default: the object's weight pushed along −z during a replay), `off`, `palm-up` or
+    /// `sideways` (real gravity), `settle=` seconds per control step (0.2). Recorded in the
+    /// output and, when not default, in cell keys.
+    #[arg(long, value_name = "K=V,...", default_value = "default", value_parser = super::physics)]
+    physics: synergy_hands::grasp::Physics,
     /// With --pairs and no --model: the joint-space path replayed, the interpolation between
     /// the recorded grasps, a negative control (stay, open, random, other-object, wrong-grasp)
     /// or the one-step jump (a reference: does the simulator reward smoothness at all?).
@@ -112,6 +119,7 @@ impl SimulateArgs {
             test: self.goal_test,
             pose_weight: self.goal_pose_weight,
             margin_deg: self.goal_margin,
+            physics: self.physics,
         }
     }
 }
@@ -189,6 +197,31 @@ fn render_pairs(
     Ok(())
 }
 
+/// The replays' deepest penetrations and grip forces (median and largest over replays), and
+/// the physics they ran under.
+fn contact_summary(
+    simulated: &[crate::regrasp::SimulatedPair],
+    physics: &synergy_hands::grasp::Physics,
+) -> String {
+    let of = |f: &dyn Fn(&Verdict) -> f64| -> (f64, f64) {
+        let mut v: Vec<f64> = simulated
+            .iter()
+            .filter_map(|p| p.verdict.as_ref().map(f))
+            .collect();
+        v.sort_by(f64::total_cmp);
+        match v.len() {
+            0 => (f64::NAN, f64::NAN),
+            n => (v[n / 2], v[n - 1]),
+        }
+    };
+    let pen = of(&|v| v.measures.max_penetration_mm);
+    let grip = of(&|v| v.measures.max_grip_force_n);
+    format!(
+        "per replay: deepest penetration median {:.1} mm (largest {:.1}), largest grip force median {:.2} N (largest {:.2}); physics {physics}",
+        pen.0, pen.1, grip.0, grip.1
+    )
+}
+
 fn measure_cells(v: Option<&Verdict>) -> Vec<String> {
     match v {
         Some(v) => {
@@ -200,19 +233,21 @@ fn measure_cells(v: Option<&Verdict>) -> Vec<String> {
                 format!("{:.1}", m.displacement_mm),
                 format!("{:.1}", m.rotation_deg),
                 format!("{:.1}", m.max_penetration_mm),
+                format!("{:.2}", m.max_grip_force_n),
             ]
         }
-        None => vec!["-".into(); 6],
+        None => vec!["-".into(); MEASURE_HEADERS.len()],
     }
 }
 
-const MEASURE_HEADERS: [&str; 6] = [
+const MEASURE_HEADERS: [&str; 7] = [
     ">start °RMS",
     ">goal °RMS",
     ">min fingers",
     ">moved mm",
     ">turned °",
     ">pen. mm",
+    ">grip N",
 ];
 
 fn run_pairs(
@@ -297,6 +332,7 @@ fn run_pairs(
             "{}",
             serde_json::to_string_pretty(&json!({
                 "paths": what,
+                "physics": args.physics.to_string(),
                 "goal_tolerance_deg_rms": tol,
                 "pairs": list,
                 "successful": ok,
@@ -345,6 +381,7 @@ fn run_pairs(
                 .collect::<Vec<_>>()
                 .join(", ")
         )?;
+        writeln!(out, "{}", contact_summary(&simulated, &args.physics))?;
     }
     Ok(Status::Done)
 }
@@ -397,6 +434,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
                 "start": task.start,
                 "goal": task.goal,
                 "goal_tolerance_deg_rms": task.tolerance_deg,
+                "physics": task.physics.to_string(),
                 "outcome": verdict_json(Some(&verdict)),
                 "steps": list,
                 "end_posture_deg": replay.end_posture,
@@ -409,6 +447,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
             ">fingers at end",
             ">drift mm",
             ">pen. mm",
+            ">grip N",
         ]);
         for (k, s) in replay.steps.iter().enumerate() {
             t.row(vec![
@@ -417,6 +456,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
                 s.fingers.to_string(),
                 format!("{:.1}", s.drift * 1000.0),
                 format!("{:.1}", s.penetration * 1000.0),
+                format!("{:.2}", s.grip_force),
             ]);
         }
         write!(out, "{t}")?;
@@ -447,5 +487,5 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
 
 fn step_json(s: &ReplayStep) -> serde_json::Value {
     json!({"min_fingers": s.min_fingers, "fingers": s.fingers, "drift_m": s.drift,
-        "penetration_m": s.penetration})
+        "penetration_m": s.penetration, "grip_force_n": s.grip_force})
 }

@@ -116,6 +116,13 @@ pub(super) struct SweepArgs {
     /// joint RMS per millimetre; see `simulate --goal-pose-weight`).
     #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
     goal_pose_weight: f64,
+    /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
+    /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`
+    /// (the default: the object's weight pushed along −z during a replay), `off`, `palm-up` or
+    /// `sideways` (real gravity), `settle=` seconds per control step (0.2). Recorded in the
+    /// output and, when not default, in cell keys.
+    #[arg(long, value_name = "K=V,...", default_value = "default", value_parser = super::physics)]
+    physics: synergy_hands::grasp::Physics,
 }
 
 impl SweepArgs {
@@ -167,6 +174,7 @@ impl SweepArgs {
                 },
                 tolerance_deg: self.goal_tolerance,
                 pose_weight: self.goal_pose_weight,
+                physics: self.physics,
             },
             jobs: self
                 .jobs

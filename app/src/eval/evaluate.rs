@@ -193,6 +193,10 @@ pub struct EvalSettings {
     /// The simulated goal test's weight of the object's position
     /// ([`crate::regrasp::identity_distance`]).
     pub pose_weight: f64,
+    /// The physics simulated regrasps run under (not written when default, so keys of
+    /// results under the default physics stay as they were).
+    #[serde(skip_serializing_if = "synergy_hands::grasp::Physics::is_default")]
+    pub physics: synergy_hands::grasp::Physics,
 }
 
 impl EvalSettings {
@@ -201,6 +205,7 @@ impl EvalSettings {
     pub fn criterion(&self) -> crate::regrasp::GoalCriterion {
         crate::regrasp::GoalCriterion {
             pose_weight: self.pose_weight,
+            physics: self.physics,
             ..crate::regrasp::GoalCriterion::identity(self.tolerance_deg)
         }
     }
@@ -216,6 +221,7 @@ impl Default for EvalSettings {
             paths: PathSettings::default(),
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
             pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
+            physics: synergy_hands::grasp::Physics::default(),
         }
     }
 }

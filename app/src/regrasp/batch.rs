@@ -55,11 +55,24 @@ pub fn simulate_targets(
         .poses()
         .ok_or("the dataset has no object poses: a regrasp starts from a recorded grasp")?;
     let object = dataset.labels()[task.start].object;
+    // One scene per object, under the task's physics (a task under other physics gets a
+    // new one).
+    if scenes
+        .get(&object)
+        .is_some_and(|s| s.physics() != task.physics)
+    {
+        scenes.remove(&object);
+    }
     let scene = match scenes.entry(object) {
         std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
         std::collections::btree_map::Entry::Vacant(e) => {
             let o = synergy_hands::object(object).ok_or("unknown object")?;
-            e.insert(GraspScene::new(dataset.hand(), o)?)
+            e.insert(GraspScene::with_physics(
+                dataset.hand(),
+                o,
+                synergy_hands::mjcf::Quality::Fast,
+                task.physics,
+            )?)
         }
     };
     let replay = scene.replay(dataset.grasp(task.start), &poses[task.start], &targets);

@@ -34,7 +34,7 @@ pub fn render_replay(
     (width, height): (u32, u32),
     on_progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Rendered, String> {
-    let (mut scene, pose) = scene_of(ds, task.start)?;
+    let (mut scene, pose) = scene_of(ds, task.start, task.physics)?;
     let mut renderer = scene.renderer(width, height).map_err(|e| e.to_string())?;
     let (replay, frames) = scene
         .replay_frames_with_progress(

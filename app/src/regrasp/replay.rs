@@ -3,8 +3,9 @@
 //! throughout, held at the end, goal reached).
 
 use nalgebra::DMatrix;
-use synergy_hands::grasp::{GraspScene, HeldState, Replay};
+use synergy_hands::grasp::{GraspScene, HeldState, Physics, Replay};
 use synergy_hands::judge::{judge, rms_deg, Goal, Nearest, Verdict};
+use synergy_hands::mjcf::Quality;
 
 use crate::dataset::Dataset;
 
@@ -26,6 +27,8 @@ pub struct Task {
     /// The identity test's decision margin (degrees RMS): every other grasp must be farther
     /// from the end than the goal by at least this.
     pub margin_deg: f64,
+    /// The physics the replay, the held goal and its neighbours are simulated under.
+    pub physics: Physics,
 }
 
 /// How a regrasp's end is judged against its goal.
@@ -39,6 +42,8 @@ pub struct GoalCriterion {
     pub pose_weight: f64,
     /// The identity test's decision margin ([`Task::margin_deg`]).
     pub margin_deg: f64,
+    /// The physics everything is simulated under ([`Task::physics`]).
+    pub physics: Physics,
 }
 
 impl GoalCriterion {
@@ -49,6 +54,7 @@ impl GoalCriterion {
             test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
+            physics: Physics::default(),
         }
     }
 }
@@ -82,6 +88,7 @@ impl Task {
             goal_test: criterion.test,
             pose_weight: criterion.pose_weight,
             margin_deg: criterion.margin_deg,
+            physics: criterion.physics,
         }
     }
 
@@ -94,6 +101,7 @@ impl Task {
             goal_test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
+            physics: Physics::default(),
         }
     }
 }
@@ -121,6 +129,11 @@ pub const TOLERANCE_CURVE_DEG: [f64; 8] = [3.0, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5
 /// the identity test simulates only grasps within that bound.
 pub const HELD_OFFSET_BOUND_DEG: f64 = synergy_hands::grasp::SQUEEZE_DEG + 5.0;
 
+/// [`HELD_OFFSET_BOUND_DEG`] under a physics' squeeze.
+pub fn held_offset_bound_deg(physics: &Physics) -> f64 {
+    physics.squeeze_deg + (HELD_OFFSET_BOUND_DEG - synergy_hands::grasp::SQUEEZE_DEG)
+}
+
 /// Decoded path rows (degrees) as joint targets, clamped to the hand's joint ranges: a decoder
 /// may overshoot a limit slightly, and the simulated hand cannot go there either.
 pub fn targets_within_limits(ds: &Dataset, grasps: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -135,18 +148,23 @@ pub fn targets_within_limits(ds: &Dataset, grasps: &DMatrix<f64>) -> Vec<Vec<f64
         .collect()
 }
 
-/// The scene of grasp `start`'s object, with its recorded object pose.
-pub(super) fn scene_of(ds: &Dataset, start: usize) -> Result<(GraspScene, [f64; 7]), String> {
+/// The scene of grasp `start`'s object under `physics`, with its recorded object pose.
+pub(super) fn scene_of(
+    ds: &Dataset,
+    start: usize,
+    physics: Physics,
+) -> Result<(GraspScene, [f64; 7]), String> {
     let poses = ds.poses().ok_or(
         "the dataset has no object poses (obj_* columns): a regrasp starts from a recorded grasp",
     )?;
     let object = synergy_hands::object(ds.labels()[start].object).ok_or("unknown object")?;
-    Ok((GraspScene::new(ds.hand(), object)?, poses[start]))
+    let scene = GraspScene::with_physics(ds.hand(), object, Quality::Fast, physics)?;
+    Ok((scene, poses[start]))
 }
 
 /// Replay `targets` (degrees) for `task` and judge it.
 pub fn replay(ds: &Dataset, task: Task, targets: &[Vec<f64>]) -> Result<(Verdict, Replay), String> {
-    let (mut scene, pose) = scene_of(ds, task.start)?;
+    let (mut scene, pose) = scene_of(ds, task.start, task.physics)?;
     let replay = scene.replay(ds.grasp(task.start), &pose, targets);
     Ok((verdict(ds, &mut scene, task, targets, &replay)?, replay))
 }
@@ -158,7 +176,7 @@ pub fn held_state(ds: &Dataset, scene: &mut GraspScene, goal: usize) -> Result<H
     if scene.object_id() == ds.labels()[goal].object {
         Ok(scene.held_state(ds.grasp(goal), &poses[goal]))
     } else {
-        let (mut other, pose) = scene_of(ds, goal)?;
+        let (mut other, pose) = scene_of(ds, goal, scene.physics())?;
         Ok(other.held_state(ds.grasp(goal), &pose))
     }
 }
@@ -219,7 +237,7 @@ fn nearer_candidates(
     let mut best = goal_distance + task.margin_deg;
     let mut out = Vec::new();
     for (recorded, g) in by_recorded {
-        if recorded - HELD_OFFSET_BOUND_DEG > best {
+        if recorded - held_offset_bound_deg(&task.physics) > best {
             break;
         }
         let held = if scene.object_id() == object {

@@ -156,7 +156,8 @@ pub fn generate(
 /// clamped to it.
 pub fn hold_posture(scene: &mut GraspScene, degrees: &[f64]) -> Option<(Vec<f64>, [f64; 7])> {
     let spec = scene.hand.spec();
-    let closed: Vec<f64> = squeeze_targets(scene.hand, degrees)
+    let closed: Vec<f64> = scene
+        .squeeze(degrees)
         .iter()
         .zip(spec.joints)
         .map(|(d, j)| ((d - j.min_deg) / j.span_deg()).clamp(0.0, 1.0))

@@ -16,6 +16,7 @@
 //! - `replay`: [`GraspScene::replay`] and what it observed ([`Replay`]).
 
 mod generate;
+mod physics;
 mod preshape;
 mod replay;
 mod scene;
@@ -23,9 +24,10 @@ mod scene;
 mod tests;
 
 pub use generate::{generate, hold_posture, Generated, Tally, ATTEMPTS_PER_SHARE};
+pub use physics::{Gravity, Physics, TIMESTEP_S};
 pub use preshape::{
-    object_scale, squeeze_targets, suitable_grasps, MAX_DRIFT_M, PRESHAPE_MIN_DISTANCE_DEG,
-    SQUEEZE_DEG,
+    object_scale, squeeze_targets, squeeze_targets_by, suitable_grasps, MAX_DRIFT_M,
+    PRESHAPE_MIN_DISTANCE_DEG, SQUEEZE_DEG,
 };
 pub use replay::{HeldState, Replay, ReplayStep, DROP_M, SETTLE_STEPS};
 pub use scene::{GraspScene, Hold};

@@ -250,13 +250,18 @@ pub(super) fn is_flexion(hand: HandKind, j: usize) -> bool {
 
 /// The targets that hold a recorded posture: flexion joints aim [`SQUEEZE_DEG`] further.
 pub fn squeeze_targets(hand: HandKind, degrees: &[f64]) -> Vec<f64> {
+    squeeze_targets_by(hand, degrees, SQUEEZE_DEG)
+}
+
+/// [`squeeze_targets`] with another squeeze (degrees).
+pub fn squeeze_targets_by(hand: HandKind, degrees: &[f64], squeeze_deg: f64) -> Vec<f64> {
     hand.spec()
         .joints
         .iter()
         .enumerate()
         .map(|(j, joint)| {
             let extra = if is_flexion(hand, j) {
-                SQUEEZE_DEG
+                squeeze_deg
             } else {
                 0.0
             };

@@ -5,13 +5,13 @@ use std::sync::Arc;
 
 use mujoco_rs::prelude::{MjData, MjModel};
 
-use super::preshape::*;
 use super::scene::*;
 
 /// Object displacement that counts as dropped (metres).
 pub const DROP_M: f64 = 0.05;
 
-/// Simulation steps of settling per control step (0.2 s).
+/// Simulation steps of settling per control step under the default physics (0.2 s; see
+/// [`super::Physics::settle_steps`]).
 pub const SETTLE_STEPS: usize = 100;
 
 /// One control step of a replay.
@@ -25,6 +25,9 @@ pub struct ReplayStep {
     pub drift: f64,
     /// Deepest interpenetration of the object with the hand seen during the step (metres).
     pub penetration: f64,
+    /// The largest total normal force on the object seen during the step (newtons): how
+    /// hard the hand grips.
+    pub grip_force: f64,
     /// Whether MuJoCo found the physics diverging during the step and reset the state
     /// (its bad-acceleration warning): the step's other numbers then measure nothing.
     pub unstable: bool,
@@ -149,6 +152,22 @@ impl GraspScene {
             .fold(0.0, f64::max)
     }
 
+    /// The total normal force of every contact on the object (newtons).
+    pub(super) fn object_normal_force(&self) -> f64 {
+        let bodyid = self.model.geom_bodyid();
+        self.data
+            .contact()
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| {
+                bodyid[c.geom[0] as usize] as usize == self.object_body
+                    || bodyid[c.geom[1] as usize] as usize == self.object_body
+            })
+            // The contact frame's first axis is the normal.
+            .map(|(i, _)| self.data.contact_force(i)[0].abs())
+            .sum()
+    }
+
     pub(super) fn replay_observed(
         &mut self,
         start: &[f64],
@@ -157,22 +176,28 @@ impl GraspScene {
         observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>),
     ) -> Replay {
         self.set_state(start, pose);
-        self.set_targets(&squeeze_targets(self.hand, start));
+        self.set_targets(&self.squeeze(start));
         self.step(50);
         let origin = self.object_pos();
+        // Gravity as a push of the object's weight along −z, unless the physics says otherwise
+        // (off, or real gravity in the scene).
         let weight = self.mass * 9.81;
-        self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
+        if self.physics.gravity == super::physics::Gravity::Push {
+            self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
+        }
         observe(&mut self.data);
         let mut steps = Vec::with_capacity(targets.len());
         for t in targets {
-            self.set_targets(&squeeze_targets(self.hand, t));
+            self.set_targets(&self.squeeze(t));
             let mut min_fingers = usize::MAX;
             let mut penetration: f64 = 0.0;
+            let mut grip_force: f64 = 0.0;
             let resets = self.instability_resets();
-            for _ in 0..SETTLE_STEPS / 10 {
+            for _ in 0..self.physics.settle_steps() / 10 {
                 self.step(10);
                 min_fingers = min_fingers.min(self.finger_contacts());
                 penetration = penetration.max(self.object_penetration());
+                grip_force = grip_force.max(self.object_normal_force());
             }
             let p = self.object_pos();
             let drift = ((p[0] - origin[0]).powi(2)
@@ -184,6 +209,7 @@ impl GraspScene {
                 fingers: self.finger_contacts(),
                 drift,
                 penetration,
+                grip_force,
                 unstable: self.instability_resets() > resets,
             });
             observe(&mut self.data);

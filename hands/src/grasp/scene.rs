@@ -32,8 +32,10 @@ pub struct GraspScene {
     pub(super) held: Vec<usize>,
     pub(super) finger_bodies: Vec<(usize, usize)>,
     /// A hash of the scene's MJCF text: scenes compiled from the same text simulate alike, so
-    /// their held postures are shared ([`held_memo`]).
+    /// their held postures are shared ([`held_memo`]). It covers the physics too.
     pub(super) scene_hash: u64,
+    /// The physical settings it simulates under.
+    pub(super) physics: super::physics::Physics,
 }
 
 /// A held posture's key: the scene's MJCF hash and the exact bits of the recorded posture and
@@ -77,7 +79,27 @@ impl GraspScene {
 
     /// [`GraspScene::new`] with the scene's rendering quality chosen, for frames.
     pub fn with_quality(hand: HandKind, object: &Object, quality: Quality) -> Result<Self, String> {
+        Self::with_physics(hand, object, quality, super::physics::Physics::default())
+    }
+
+    /// [`GraspScene::with_quality`] under other physical settings.
+    pub fn with_physics(
+        hand: HandKind,
+        object: &Object,
+        quality: Quality,
+        physics: super::physics::Physics,
+    ) -> Result<Self, String> {
         let (geom, _, mass) = object_geom(object, hand);
+        let mass = mass * physics.mass;
+        let mu = physics.friction;
+        // MuJoCo mixes two geoms' friction by taking the larger, so the hand's μ = 1 would
+        // hide a slipperier object: under another friction the object's geom takes priority
+        // and its own contact parameters are used (not under the default, whose numbers stay).
+        let priority = if mu == super::physics::Physics::default().friction {
+            ""
+        } else {
+            r#" priority="1""#
+        };
         let [r, g, b] = object.colour();
         // The contact softness of MuJoCo Menagerie's hands, so grasps hold without jitter: our
         // iCub scene gives it to every geom by default; on the Shadow model, whose files we
@@ -87,13 +109,24 @@ impl GraspScene {
             HandKind::ICub => "",
         };
         let body = format!(
-            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="1 0.02 0.002"{softness}/></body>"#
+            r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="{mu} 0.02 0.002"{softness}{priority}/></body>"#
         );
-        let xml = scene_with_object(hand, quality, &body).map_err(|e| e.to_string())?;
+        let mut xml = scene_with_object(hand, quality, &body).map_err(|e| e.to_string())?;
+        // Object scenes are written without gravity (a replay pushes the object instead);
+        // the physics may turn it on.
+        let g = physics.gravity.vector(hand);
+        if g != [0.0; 3] {
+            let off = r#"gravity="0 0 0""#;
+            if !xml.contains(off) {
+                return Err("the scene has no gravity option to set".into());
+            }
+            xml = xml.replacen(off, &format!(r#"gravity="{} {} {}""#, g[0], g[1], g[2]), 1);
+        }
         let scene_hash = {
             use std::hash::{Hash, Hasher};
             let mut h = std::collections::hash_map::DefaultHasher::new();
             xml.hash(&mut h);
+            physics.to_string().hash(&mut h);
             h.finish()
         };
         let model = Arc::new(MjModel::from_xml_string(&xml).map_err(|e| format!("MuJoCo: {e}"))?);
@@ -190,7 +223,18 @@ impl GraspScene {
             held,
             finger_bodies,
             scene_hash,
+            physics,
         })
+    }
+
+    /// The physical settings the scene simulates under.
+    pub fn physics(&self) -> super::physics::Physics {
+        self.physics
+    }
+
+    /// The targets that hold `degrees` under this scene's squeeze.
+    pub(super) fn squeeze(&self, degrees: &[f64]) -> Vec<f64> {
+        squeeze_targets_by(self.hand, degrees, self.physics.squeeze_deg)
     }
 
     /// The catalogue id of the scene's object.
@@ -427,7 +471,7 @@ impl GraspScene {
         let pose = self.object_pose();
         // Keep it only if it also holds when re-simulated from the recorded state alone.
         self.set_state(&posture, &pose);
-        self.set_targets(&squeeze_targets(self.hand, &posture));
+        self.set_targets(&self.squeeze(&posture));
         self.step(50);
         self.hold_test().held().then_some((posture, pose))
     }
@@ -435,7 +479,7 @@ impl GraspScene {
     /// Re-simulate a recorded grasp (posture, pose) with the squeeze rule and run the hold test.
     pub fn resimulate(&mut self, posture: &[f64], pose: &[f64; 7]) -> Hold {
         self.set_state(posture, pose);
-        self.set_targets(&squeeze_targets(self.hand, posture));
+        self.set_targets(&self.squeeze(posture));
         self.step(50);
         self.hold_test()
     }
