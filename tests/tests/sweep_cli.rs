@@ -1050,3 +1050,62 @@ fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
         stderr(&o)
     );
 }
+
+/// `synergy sensitivity` reruns the slice under each physics setting (default first, the
+/// frictionless control last), each a sweep whose cells record the setting, and reports per
+/// setting with the command that reruns it and whether each verdict holds across settings.
+#[test]
+fn sensitivity_reruns_the_slice_under_each_physics_with_a_frictionless_control() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("physics");
+    let icub = synergy_tests::repo_root().join("data/icub.csv");
+    let o = synergy([
+        "sensitivity",
+        "--data",
+        s(&icub),
+        "--out",
+        s(&out),
+        "--physics",
+        "mass=2",
+        "--dz",
+        "3",
+        "--seeds",
+        "0",
+        "--pairs",
+        "4",
+        "--jobs",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for folder in ["default", "mass-2", "friction-0"] {
+        assert!(out.join(folder).join("results.csv").exists(), "{folder}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    for row in ["| `default` |", "| `mass=2` |", "| `friction=0` | 0 % |"] {
+        assert!(report.contains(row), "{row}: {report}");
+    }
+    assert!(
+        report.contains("--simulate --physics mass=2 --out"),
+        "{report}"
+    );
+    assert!(report.contains("| icub | original vs line |"), "{report}");
+    assert!(
+        report.contains("Negative control (`friction=0`): every row at or below 10 %, passed."),
+        "{report}"
+    );
+    // The setting is in the cells' keys: the default sweep's cells and the mass sweep's differ.
+    let keys = |f: &str| -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(f).join("results.json")).expect("results"),
+        )
+        .expect("JSON");
+        v.as_array()
+            .expect("rows")
+            .iter()
+            .map(|r| r["key"].as_str().expect("key").to_string())
+            .collect()
+    };
+    let (a, b) = (keys("default"), keys("mass-2"));
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().all(|k| !b.contains(k)), "{a:?} {b:?}");
+}

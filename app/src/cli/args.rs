@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 use synergy_hands::HandKind;
 
-use super::{eval, model, plugins, render, sample, simulate, study, sweep, train, tui};
+use super::{
+    eval, model, plugins, render, sample, sensitivity, simulate, study, sweep, train, tui,
+};
 use crate::dataset::LoadOptions;
 
 /// Learn and use hand synergy spaces: grasp datasets, latent models, metric plugins, regrasp
@@ -80,6 +82,9 @@ pub(super) enum Command {
     /// The generative test: draw codes from a model, decode a grasp per object and hold it to
     /// the dataset generator's hold test in MuJoCo, beside held-out, random and mean+noise rows.
     Sample(sample::SampleArgs),
+    /// Rerun the study's slice (PCA, Original, metric 3, the line) under several physics
+    /// settings and say whether each verdict holds across them (a frictionless control last).
+    Sensitivity(sensitivity::SensitivityArgs),
     /// Print a sweep's tables and write its report.md with the plots.
     Report {
         /// The sweep's results folder (with --merge: the folder to join the shards into).

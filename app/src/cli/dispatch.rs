@@ -7,7 +7,8 @@ use clap::Parser;
 
 use super::args::{Cli, Command, ModelCommand};
 use super::{
-    data, eval, hands, model, plugins, render, sample, simulate, study, sweep, train, tui,
+    data, eval, hands, model, plugins, render, sample, sensitivity, simulate, study, sweep, train,
+    tui,
 };
 
 /// What a finished command reports to `main`.
@@ -87,6 +88,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         ),
         Command::Simulate(args) => simulate::run(args, out),
         Command::Sample(args) => sample::run(args, out),
+        Command::Sensitivity(args) => sensitivity::run(args, out),
         Command::Compare(args) => sweep::compare(args, out),
         Command::PluginWorker { file } => {
             // Reached only through clap when arguments were odd; the fast path is in `main`.

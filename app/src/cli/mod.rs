@@ -21,6 +21,7 @@ mod model;
 mod plugins;
 mod render;
 mod sample;
+mod sensitivity;
 mod simulate;
 mod study;
 mod sweep;

@@ -34,6 +34,10 @@ pub(super) struct StudyArgs {
     /// The unit the grid's loss measures joints in (as for train; recorded in every cell).
     #[arg(long, value_enum, default_value = "unit")]
     joint_scale: crate::model::train::JointScale,
+    /// Physics overrides for the grid's simulated regrasps (as for simulate --physics;
+    /// recorded in every cell key when not default).
+    #[arg(long, value_name = "K=V,...", default_value = "default", value_parser = super::physics)]
+    physics: synergy_hands::grasp::Physics,
     /// Run the KL study once on each of these joint scales (`kl/` for unit, `kl-degrees/`
     /// …): on `unit` the thesis' weights collapse the latent, on `degrees` they do not.
     #[arg(
@@ -78,6 +82,7 @@ impl StudyArgs {
             dzs: crate::sweep::spec::parse_latent_sizes(&self.dz).map_err(anyhow::Error::msg)?,
             kls: self.kl.clone(),
             joint_scale: self.joint_scale,
+            physics: self.physics,
             kl_scales: {
                 let mut s = self.kl_scales.clone();
                 s.dedup();

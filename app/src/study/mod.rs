@@ -10,6 +10,7 @@ pub mod findings;
 pub mod kl;
 pub mod plan;
 pub mod sample;
+pub mod sensitivity;
 
 pub use findings::{findings, findings_markdown, Finding};
 pub use plan::{run, StudyOutcome, StudyPlan};

@@ -32,6 +32,8 @@ pub struct StudyPlan {
     pub kls: Vec<f64>,
     /// The unit the grid's loss measures joints in.
     pub joint_scale: JointScale,
+    /// The physics the grid's regrasps are simulated under.
+    pub physics: synergy_hands::grasp::Physics,
     /// The KL study is run once per unit listed (`kl/` for `unit`, `kl-<unit>/` otherwise).
     pub kl_scales: Vec<JointScale>,
     /// Epoch cap per cell (the sweep's default when `None`).
@@ -61,6 +63,7 @@ impl StudyPlan {
             dzs: parse_latent_sizes("2..=9").unwrap_or_default(),
             kls: vec![1.0, 5.0, 10.0, 15.0],
             joint_scale: JointScale::Unit,
+            physics: synergy_hands::grasp::Physics::default(),
             kl_scales: vec![JointScale::Unit, JointScale::Degrees],
             epochs: None,
             pairs: crate::sweep::spec::defaults::PAIRS,
@@ -120,6 +123,7 @@ impl StudyPlan {
         s.models = GRID_MODELS.split(',').map(ModelSpec::parse).collect();
         s.simulate = true;
         s.train.joint_scale = self.joint_scale;
+        s.eval.physics = self.physics;
         s
     }
 
