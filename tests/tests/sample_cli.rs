@@ -69,8 +69,18 @@ fn the_sample_test_ranks_floors_ceiling_and_training_apart() {
             "--quiet",
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        reports.push(sample(&out, &[]));
+        let sheet = dir.path().join(format!("sheet-{epochs}.png"));
+        reports.push(sample(&out, &["--sheet", s(&sheet)]));
     }
+    // The converged model's sheet: a tile per object with a held sample, the hand in each
+    // (checked by its colour, not by the file's existence alone).
+    let (hand, w, h) = synergy_tests::hand_pixels(&dir.path().join("sheet-1500.png"));
+    assert!(w >= 320 * 4 && h >= 240 * 4, "{w}×{h}: a tile per object");
+    assert!(
+        hand > (w * h / 50) as usize,
+        "{hand} hand pixels of {}",
+        w * h
+    );
     let (short, converged) = (&reports[0], &reports[1]);
     let ceiling = ci(source(converged, "ref: held-out"));
     let floor = ci(source(converged, "ref: uniform"));

@@ -8,7 +8,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use clap::Args;
 
 use super::{LoadArgs, Status};
-use crate::eval::sample::{sample_test, Draw, SampleReport, SampleSettings};
+use crate::eval::sample::{render_sheet, sample_run, Draw, SampleReport, SampleSettings};
+
+/// Pixels of one tile of a sample sheet.
+pub(crate) const SHEET_TILE: (u32, u32) = (320, 240);
 use crate::model::checkpoint::TrainedModel;
 
 /// `synergy sample` arguments.
@@ -36,6 +39,10 @@ pub(super) struct SampleArgs {
     /// Also write sample.json (everything below, per object) into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also render a sheet to this PNG: per object, the model's first sample the test kept,
+    /// as the hand holds it.
+    #[arg(long, value_name = "PNG")]
+    sheet: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -76,11 +83,16 @@ pub(super) fn run(args: SampleArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     let objects = ds.grasps_by_object().len();
     let total = objects * settings.per_object * 4;
     let done = AtomicUsize::new(0);
-    let report = sample_test(&model, &ds, &split, &settings, &|k| {
+    let (report, sources, held) = sample_run(&model, &ds, &split, &settings, &|k| {
         let now = done.fetch_add(k, Ordering::Relaxed) + k;
         crate::stderr_line!("sample: {now} of about {total} postures held to the test");
     })
     .map_err(anyhow::Error::msg)?;
+    if let Some(file) = &args.sheet {
+        let drawn = render_sheet(ds.hand(), &sources[0], &held[0], file, SHEET_TILE)
+            .map_err(anyhow::Error::msg)?;
+        crate::stderr_line!("sample: {} held samples drawn to {}", drawn, file.display());
+    }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)?;
         let file = dir.join("sample.json");

@@ -303,20 +303,24 @@ pub fn reference_candidates(
     ]
 }
 
-/// Whether each candidate of each source holds, by the generator's hold test: one scene per
-/// object, objects in parallel. `on_tested(k)` hears each object's count as it finishes.
+/// A candidate the hold test kept, as the hand holds it: posture (degrees) and object pose.
+pub type HeldGrasp = (Vec<f64>, [f64; 7]);
+
+/// Each candidate of each source as the generator's hold test leaves it (`None`: not held):
+/// one scene per object, objects in parallel. `on_tested(k)` hears each object's count as it
+/// finishes.
 pub fn hold_tests(
     hand: synergy_hands::HandKind,
     sources: &[Candidates],
     on_tested: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Vec<bool>>, String> {
+) -> Result<Vec<Vec<Option<HeldGrasp>>>, String> {
     let mut objects: BTreeSet<u8> = BTreeSet::new();
     for s in sources {
         objects.extend(s.postures.iter().map(|(o, _)| *o));
     }
     let objects: Vec<u8> = objects.into_iter().collect();
-    // Per object: whether each (source, candidate) of it held.
-    type Held = BTreeMap<(usize, usize), bool>;
+    // Per object: how each (source, candidate) of it held.
+    type Held = BTreeMap<(usize, usize), Option<HeldGrasp>>;
     let per_object: Vec<Result<Held, String>> = objects
         .par_iter()
         .map(|&o| {
@@ -333,7 +337,7 @@ pub fn hold_tests(
                 {
                     held.insert(
                         (s, k),
-                        synergy_hands::grasp::hold_posture(&mut scene, posture).is_some(),
+                        synergy_hands::grasp::hold_posture(&mut scene, posture),
                     );
                 }
             }
@@ -341,9 +345,9 @@ pub fn hold_tests(
             Ok(held)
         })
         .collect();
-    let mut out: Vec<Vec<bool>> = sources
+    let mut out: Vec<Vec<Option<HeldGrasp>>> = sources
         .iter()
-        .map(|s| vec![false; s.postures.len()])
+        .map(|s| vec![None; s.postures.len()])
         .collect();
     for held in per_object {
         for ((s, k), h) in held? {
@@ -482,9 +486,25 @@ pub fn sample_test(
     settings: &SampleSettings,
     on_tested: &(dyn Fn(usize) + Sync),
 ) -> Result<SampleReport, String> {
+    Ok(sample_run(model, ds, split, settings, on_tested)?.0)
+}
+
+/// A sample run: the report, every source's candidates and their hold tests.
+pub type SampleRun = (SampleReport, Vec<Candidates>, Vec<Vec<Option<HeldGrasp>>>);
+
+/// [`sample_test`] with its candidates and their hold tests (for renders).
+pub fn sample_run(
+    model: &TrainedModel,
+    ds: &Dataset,
+    split: &Split,
+    settings: &SampleSettings,
+    on_tested: &(dyn Fn(usize) + Sync),
+) -> Result<SampleRun, String> {
     let mut sources = vec![model_candidates(model, ds, split, settings)?];
     sources.extend(reference_candidates(ds, split, settings));
-    report_of(model, ds, split, settings, &sources, on_tested)
+    let held = hold_tests(ds.hand(), &sources, on_tested)?;
+    let report = report_from(model, ds, split, settings, &sources, &held);
+    Ok((report, sources, held))
 }
 
 /// [`sample_test`] on given candidates (the model's first): tests plant their own.
@@ -497,10 +517,25 @@ pub fn report_of(
     on_tested: &(dyn Fn(usize) + Sync),
 ) -> Result<SampleReport, String> {
     let held = hold_tests(ds.hand(), sources, on_tested)?;
+    Ok(report_from(model, ds, split, settings, sources, &held))
+}
+
+/// The report from candidates and their hold tests.
+pub fn report_from(
+    model: &TrainedModel,
+    ds: &Dataset,
+    split: &Split,
+    settings: &SampleSettings,
+    sources: &[Candidates],
+    held: &[Vec<Option<HeldGrasp>>],
+) -> SampleReport {
     let reports: Vec<SourceReport> = sources
         .iter()
-        .zip(&held)
-        .map(|(s, h)| summarise(ds, split, s, h))
+        .zip(held)
+        .map(|(s, h)| {
+            let kept: Vec<bool> = h.iter().map(Option::is_some).collect();
+            summarise(ds, split, s, &kept)
+        })
         .collect();
     let mut comparisons = Vec::new();
     for r in &reports[1..] {
@@ -510,7 +545,7 @@ pub fn report_of(
     for floor in reports.iter().skip(2) {
         comparisons.extend(compare_valid(&reports[1], floor, settings.seed));
     }
-    Ok(SampleReport {
+    SampleReport {
         hand: ds.hand().id().into(),
         model: format!("{} d_z {}", model.model.kind(), model.model.dz()),
         draw: settings.draw,
@@ -518,7 +553,49 @@ pub fn report_of(
         seed: settings.seed,
         sources: reports,
         comparisons,
-    })
+    }
+}
+
+/// Render one frame per object of the first candidate of `source` the hold test kept, as
+/// the hand holds it, and tile them into `file` (PNG); objects with none held are left out.
+/// Returns how many objects were drawn (0: no sheet written).
+pub fn render_sheet(
+    hand: synergy_hands::HandKind,
+    source: &Candidates,
+    held: &[Option<HeldGrasp>],
+    file: &std::path::Path,
+    (width, height): (u32, u32),
+) -> Result<usize, String> {
+    let mut firsts: BTreeMap<u8, &HeldGrasp> = BTreeMap::new();
+    for ((o, _), h) in source.postures.iter().zip(held) {
+        if let Some(h) = h {
+            firsts.entry(*o).or_insert(h);
+        }
+    }
+    let mut frames = Vec::new();
+    for (o, (posture, pose)) in &firsts {
+        let object = synergy_hands::object(*o).ok_or_else(|| format!("no catalogue object {o}"))?;
+        let mut scene = synergy_hands::grasp::GraspScene::with_quality(
+            hand,
+            object,
+            synergy_hands::mjcf::Quality::Default,
+        )?;
+        let mut renderer = scene.renderer(width, height).map_err(|e| e.to_string())?;
+        scene.set_state(posture, pose);
+        frames.push(scene.frame(&mut renderer).map_err(|e| e.to_string())?);
+    }
+    let cols = (frames.len() as f64).sqrt().ceil() as usize;
+    match synergy_hands::render::contact_sheet(&frames, cols.max(1), 1) {
+        Some(sheet) => {
+            if let Some(dir) = file.parent() {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            }
+            sheet.save_png(file).map_err(|e| e.to_string())?;
+            Ok(frames.len())
+        }
+        None => Ok(0),
+    }
 }
 
 #[cfg(test)]

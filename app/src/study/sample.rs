@@ -8,7 +8,12 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::LoadOptions;
-use crate::eval::sample::{sample_test, Draw, SampleReport, SampleSettings, SourceReport};
+use crate::eval::sample::{
+    render_sheet, sample_run, Draw, SampleReport, SampleSettings, SourceReport,
+};
+
+/// Pixels of one tile of a sample sheet.
+const SHEET_TILE: (u32, u32) = (240, 180);
 use crate::model::checkpoint::TrainedModel;
 use crate::sweep::plan::cell_folder;
 use crate::sweep::{CellResult, ModelSpec, SweepError};
@@ -30,6 +35,7 @@ struct Stored {
 /// One model column's runs in the section.
 struct Row {
     model: String,
+    folder: String,
     reports: Vec<SampleReport>,
 }
 
@@ -75,15 +81,18 @@ pub fn sample_section(
                 settings.seed
             );
             let file = dir.join(format!("{folder}-{}.json", draw.name()));
+            // The prior draw's sheet: per object, the first sample the test kept.
+            let sheet = (draw == Draw::Prior).then(|| dir.join(sheet_name(&folder)));
             let old: Option<Stored> = std::fs::read_to_string(&file)
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok())
-                .filter(|s: &Stored| s.key == key);
+                .filter(|s: &Stored| s.key == key)
+                .filter(|_| sheet.as_ref().is_none_or(|f| f.exists()));
             let report = match old {
                 Some(s) => s.report,
                 None => {
                     on_model(&format!("{folder} ({} codes)", draw.name()));
-                    let report = run_one(grid_out, r, &folder, &settings)?;
+                    let report = run_one(grid_out, r, &folder, &settings, sheet.as_deref())?;
                     let text = serde_json::to_string_pretty(&Stored {
                         key,
                         report: report.clone(),
@@ -99,6 +108,7 @@ pub fn sample_section(
         }
         let row = Row {
             model: r.cell.model.id().to_string(),
+            folder: folder.clone(),
             reports,
         };
         match by_hand.iter_mut().find(|(h, _)| *h == r.cell.hand) {
@@ -116,11 +126,17 @@ pub fn sample_section(
     Ok((markdown(&by_hand, dz, seed, per_object), runs))
 }
 
+/// The file name of a cell's sample sheet (in `sample/`).
+fn sheet_name(folder: &str) -> String {
+    format!("{folder}-prior.png")
+}
+
 fn run_one(
     grid_out: &Path,
     r: &CellResult,
     folder: &str,
     settings: &SampleSettings,
+    sheet: Option<&Path>,
 ) -> Result<SampleReport, SweepError> {
     let fail = |e: String| SweepError::Run(format!("sample test of {folder}: {e}"));
     let model =
@@ -133,7 +149,12 @@ fn run_one(
     let ds = crate::dataset::load(Path::new(&r.dataset), &LoadOptions::default())
         .map_err(|e| fail(e.to_string()))?;
     let split = holdout.split(ds.labels());
-    sample_test(&model, &ds, &split, settings, &|_| {}).map_err(fail)
+    let (report, sources, held) =
+        sample_run(&model, &ds, &split, settings, &|_| {}).map_err(fail)?;
+    if let Some(file) = sheet {
+        render_sheet(ds.hand(), &sources[0], &held[0], file, SHEET_TILE).map_err(fail)?;
+    }
+    Ok(report)
 }
 
 fn cells(s: &SourceReport) -> String {
@@ -196,7 +217,15 @@ fn markdown(by_hand: &[(String, Vec<Row>)], dz: usize, seed: u64, per_object: us
                 ));
             }
         }
-        md.push('\n');
+        md.push_str(&format!("\nSample sheets of {hand} (prior codes; per object the first sample the test kept, as the hand holds it; objects with none held are left out):\n\n"));
+        for row in rows {
+            md.push_str(&format!(
+                "**{}**\n\n![{} prior samples of {hand}](sample/{})\n\n",
+                row.model,
+                row.model,
+                sheet_name(&row.folder)
+            ));
+        }
     }
     md
 }
