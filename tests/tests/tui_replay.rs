@@ -144,7 +144,7 @@ fn train_read_results_pick_a_pair_simulate_and_render() {
          s\nwait\nassert finished: see the run below\ndump train\n\
          4\nassert run 1\nl l l l l s\nassert sorted by MSE\nx\nC-u\ntype {}\nEnter\n\
          assert wrote 1 rows\nx\nC-u\ntype {}\nEnter\nassert exists and was kept\ndump results\n\
-         o\nEnter\nassert (54 cells)\nassert sweep  shadow\nj\nassert Sweep cell\n\
+         o\nEnter\nassert (78 cells)\nassert sweep  shadow\nj\nassert Sweep cell\n\
          5\nr\nassert Paths\nassert a-star\nassert geodesic\ndump latent\n\
          6\na a\nassert using the geodesic path\ns\nwait\nassert simulated:\ndump simulated\n\
          r\nwait\nassert frames rendered\n] ]\ndump rendered\n",
@@ -478,13 +478,13 @@ fn results_page_jump_and_filter_a_sweep() {
     let dir = tempfile::tempdir().expect("tempdir");
     let grid = repo_root().join("docs/results/study/grid");
     let script = format!(
-        "4\no\nC-u\ntype {}\nEnter\nassert opened 54 cells\n\
+        "4\no\nC-u\ntype {}\nEnter\nassert opened 78 cells\n\
          assert ━ shadow m3-nearest-neighbour\nassert ━ icub original\nassert  m1-object-spread \n\
-         /\ntype shadow\nEnter\nassert 31 of 62 rows contain 'shadow'\nassert 31 rows with 'shadow'\n\
+         /\ntype shadow\nEnter\nassert 43 of 86 rows contain 'shadow'\nassert 43 rows with 'shadow'\n\
          assert-not sweep  icub\nl l l s\nassert sorted by d_z (ascending)\n\
          G\nassert Reference row\nassert shadow stay: the same test pairs\ng\nassert -dz2-kl\n\
          PageDown\nassert -dz5-kl\nEnd\nassert Reference row\nHome\nassert -dz2-kl\n\
-         /\nC-u\nEnter\nassert all 62 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n\
+         /\nC-u\nEnter\nassert all 86 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n\
          /\ntype a-filter-long-enough-to-need-two-rows-of-the-status-line-at-120-columns-so-that-it-wraps-onto-a-second-row-end\nEnter\n\
          assert onto-a-second-row-end'\n",
         s(&grid)
@@ -524,7 +524,7 @@ fn the_mouse_opens_tabs_and_its_wheel_moves_in_lists() {
     // 38 "4 Results".
     let script = format!(
         "click 14 0\nassert euclidean\nclick 11 0\nassert euclidean\nclick 38 0\nassert MSE°²\n\
-         o\nC-u\ntype {}\nEnter\nassert opened 54 cells\nassert j/k selects a row\n\
+         o\nC-u\ntype {}\nEnter\nassert opened 78 cells\nassert j/k selects a row\n\
          scroll down\nassert-not j/k selects a row\nassert cell icub-\n\
          click 10 5\nassert cell icub-pca-dz9-\n\
          click 3 0\nassert ▸ Grasps per object\nscroll down 100 10\nassert ▸ Joint ranges\n",
@@ -578,8 +578,8 @@ fn a_run_of_an_earlier_session_opens_as_a_run() {
          m\nC-u\ntype {}\nEnter\nassert is open already, as run 7\nEsc\n\
          m\nC-u\ntype {}\nEnter\nwait\nassert cannot read the model manifest\n\
          5\nassert Run 7 codes\n\
-         4\nb\nassert run and sweep folder(s) found\nassert pca icub d_z 3\nassert sweep of 54 cells\n\
-         assert sweep of 48 cells\nEsc\nassert-not Runs and sweeps in\n\
+         4\nb\nassert run and sweep folder(s) found\nassert pca icub d_z 3\nassert sweep of 78 cells\n\
+         assert sweep of 72 cells\nEsc\nassert-not Runs and sweeps in\n\
          b\nj\nEnter\nassert opened\nassert-not Runs and sweeps in\n",
         s(&model),
         s(&model),
@@ -630,7 +630,7 @@ fn the_results_say_which_row_is_chosen() {
     let dir = tempfile::tempdir().expect("tempdir");
     let grid = repo_root().join("docs/results/study/grid");
     let script = format!(
-        "4\nassert-not /62\no\nC-u\ntype {}\nEnter\nj j j\nassert row 3/62\nG\nassert row 62/62\n",
+        "4\nassert-not /86\no\nC-u\ntype {}\nEnter\nj j j\nassert row 3/86\nG\nassert row 86/86\n",
         s(&grid)
     );
     let o = replay(dir.path(), &script, "120x40", &[]);
