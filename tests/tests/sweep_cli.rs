@@ -400,7 +400,8 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
     let kept = std::fs::read_dir(out.join("sample"))
         .expect("sample runs")
         .count();
-    assert_eq!(kept, 10, "5 columns × 2 draws");
+    assert_eq!(kept, 15, "5 columns × 2 draws, and a sheet per column");
+    assert!(report.contains("Sample sheets of icub"), "{report}");
     assert!(
         report.contains("| Beyond the thesis: geodesic paths are not less smooth"),
         "{report}"

@@ -123,7 +123,7 @@ pub fn sample_section(
                 .map(|r| (hand.clone(), r.model.clone(), r.reports.clone()))
         })
         .collect();
-    Ok((markdown(&by_hand, dz, seed, per_object), runs))
+    Ok((markdown(out, &by_hand, dz, seed, per_object), runs))
 }
 
 /// The file name of a cell's sample sheet (in `sample/`).
@@ -191,7 +191,13 @@ fn comparison(r: &SampleReport, second_prefix: &str) -> String {
         })
 }
 
-fn markdown(by_hand: &[(String, Vec<Row>)], dz: usize, seed: u64, per_object: usize) -> String {
+fn markdown(
+    out: &Path,
+    by_hand: &[(String, Vec<Row>)],
+    dz: usize,
+    seed: u64,
+    per_object: usize,
+) -> String {
     if by_hand.is_empty() {
         return String::new();
     }
@@ -217,8 +223,14 @@ fn markdown(by_hand: &[(String, Vec<Row>)], dz: usize, seed: u64, per_object: us
                 ));
             }
         }
-        md.push_str(&format!("\nSample sheets of {hand} (prior codes; per object the first sample the test kept, as the hand holds it; objects with none held are left out):\n\n"));
-        for row in rows {
+        let sheets: Vec<&Row> = rows
+            .iter()
+            .filter(|r| out.join("sample").join(sheet_name(&r.folder)).exists())
+            .collect();
+        if !sheets.is_empty() {
+            md.push_str(&format!("\nSample sheets of {hand} (prior codes; per object the first sample the test kept, as the hand holds it; objects with none held are left out):\n\n"));
+        }
+        for row in sheets {
             md.push_str(&format!(
                 "**{}**\n\n![{} prior samples of {hand}](sample/{})\n\n",
                 row.model,
