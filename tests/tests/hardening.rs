@@ -711,3 +711,42 @@ fn a_lock_planted_as_a_link_is_never_followed() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
 }
+
+/// A 10 MB field is quoted cut, with its length, not whole: the message stays short. The
+/// control: a short bad field is quoted whole.
+#[test]
+fn a_huge_bad_field_is_quoted_cut_with_its_length() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(fixture("icub.csv")).expect("fixture");
+    let lines: Vec<&str> = text.lines().collect();
+    let header = lines
+        .iter()
+        .position(|l| l.starts_with("object,"))
+        .expect("header");
+    let row: Vec<&str> = lines[header + 1].split(',').collect();
+    let huge = "9x".repeat(5 * 1024 * 1024);
+    for (name, field, says) in [
+        ("huge.csv", huge.as_str(), "…' (10485760 bytes)"),
+        ("short.csv", "abc", "expected a number, found 'abc'"),
+    ] {
+        let mut bad = row.clone();
+        bad[3] = field;
+        let mut out: Vec<String> = lines[..=header].iter().map(|l| l.to_string()).collect();
+        out.push(bad.join(","));
+        let file = dir.path().join(name);
+        std::fs::write(&file, out.join("\n") + "\n").expect("write");
+        let o = synergy(["data", "check", s(&file)]);
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        let said = stdout(&o) + &stderr(&o);
+        assert!(
+            said.contains(says),
+            "{name}: {}",
+            &said[..said.len().min(400)]
+        );
+        assert!(
+            said.len() < 4096,
+            "{name}: {} bytes of messages",
+            said.len()
+        );
+    }
+}

@@ -243,7 +243,11 @@ impl Columns {
                 problems.push(Problem::new(
                     path,
                     at(i, name),
-                    format!("duplicate column: '{name}' is also column {}", first + 1),
+                    format!(
+                        "duplicate column: {} is also column {}",
+                        problem::quoted(name),
+                        first + 1
+                    ),
                 ));
             }
         }
@@ -316,8 +320,9 @@ impl Columns {
                 path,
                 at(i, name),
                 format!(
-                    "unknown column '{name}' for the {} hand{hint}: expected object, grasp, its \
+                    "unknown column {} for the {} hand{hint}: expected object, grasp, its \
                      {} joints ({}) and optionally {}",
+                    problem::quoted(name),
                     spec.name,
                     spec.dof(),
                     joined(spec),
@@ -411,8 +416,11 @@ fn parse_number(field: &str) -> Result<f64, String> {
     }
     match t.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("expected a finite number, found '{t}'")),
-        Err(_) => Err(format!("expected a number, found '{t}'")),
+        Ok(_) => Err(format!(
+            "expected a finite number, found {}",
+            problem::quoted(t)
+        )),
+        Err(_) => Err(format!("expected a number, found {}", problem::quoted(t))),
     }
 }
 
@@ -427,7 +435,7 @@ fn parse_int(field: &str) -> Result<i64, String> {
     }
     match t.parse::<f64>() {
         Ok(v) if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 => Ok(v as i64),
-        _ => Err(format!("found '{t}'")),
+        _ => Err(format!("found {}", problem::quoted(t))),
     }
 }
 

@@ -9,6 +9,31 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+/// Characters of a field a message quotes at most; a longer one is cut, with its length said.
+pub const QUOTED_CHARS: usize = 40;
+
+/// `text` in quotes for a message, cut to [`QUOTED_CHARS`] characters with its length said
+/// (`'abcd…' (10485760 bytes)`), and control characters shown escaped: a 10 MB field or a
+/// NUL-padded line must not become a 10 MB message.
+pub fn quoted(text: &str) -> String {
+    let shown: String = text
+        .chars()
+        .take(QUOTED_CHARS)
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    if text.chars().nth(QUOTED_CHARS).is_some() {
+        format!("'{shown}…' ({} bytes)", text.len())
+    } else {
+        format!("'{shown}'")
+    }
+}
+
 /// Where in a file a problem is.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -170,5 +195,27 @@ pub(crate) fn single(file: &Path, place: Place, message: impl Into<String>) -> D
     DatasetError {
         problems: vec![Problem::new(file, place, message)],
         omitted: 0,
+    }
+}
+
+#[cfg(test)]
+mod quoted_tests {
+    use super::*;
+
+    #[test]
+    fn long_fields_are_cut_and_control_characters_escaped() {
+        assert_eq!(quoted("abc"), "'abc'");
+        let long = "x".repeat(10 * 1024 * 1024);
+        let q = quoted(&long);
+        assert_eq!(
+            q,
+            format!("'{}…' (10485760 bytes)", "x".repeat(QUOTED_CHARS))
+        );
+        assert_eq!(quoted("a\0\0b"), "'a\\u{0}\\u{0}b'");
+        // Exactly the limit: whole, no length.
+        assert_eq!(
+            quoted(&"y".repeat(QUOTED_CHARS)),
+            format!("'{}'", "y".repeat(QUOTED_CHARS))
+        );
     }
 }
