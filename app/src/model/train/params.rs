@@ -81,6 +81,16 @@ impl MetricScale {
     }
 }
 
+/// A number for a message: as written for ordinary magnitudes, in exponent form beyond them
+/// (1e308 is not printed as a 309-digit integer).
+pub fn number_text(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-6..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Default of [`TrainConfig::min_gain`]: 0.1 % of the best total loss.
 pub const DEFAULT_MIN_GAIN: f64 = 1e-3;
 
@@ -172,7 +182,10 @@ impl TrainConfig {
             return Err("epochs must be at least 1".into());
         }
         if !(self.lr > 0.0 && self.lr.is_finite()) {
-            return Err(format!("learning rate must be positive, got {}", self.lr));
+            return Err(format!(
+                "learning rate must be positive, got {}",
+                number_text(self.lr)
+            ));
         }
         if self.batch.is_some_and(|b| b < 2) {
             return Err("batch size must be at least 2 (pair terms need pairs)".into());
@@ -180,7 +193,10 @@ impl TrainConfig {
         let w = &self.weights;
         for (name, v) in [("w-kl", w.kl), ("w-dz", w.dz), ("w-cz", w.cz)] {
             if !(v >= 0.0 && v.is_finite()) {
-                return Err(format!("{name} must be a finite weight >= 0, got {v}"));
+                return Err(format!(
+                    "{name} must be a finite weight >= 0, got {}",
+                    number_text(v)
+                ));
             }
         }
         if self.early_stop == Some(0) {
@@ -189,9 +205,31 @@ impl TrainConfig {
         if !(0.0..1.0).contains(&self.min_gain) {
             return Err(format!(
                 "min-gain must be a relative gain in 0..1, got {}",
-                self.min_gain
+                number_text(self.min_gain)
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(number_text(1e308), "1e308");
+        assert_eq!(number_text(0.001), "0.001");
+        assert_eq!(number_text(3.0), "3");
+        assert_eq!(number_text(-2.5e-9), "-2.5e-9");
+        assert_eq!(number_text(f64::NAN), "NaN");
+        let c = TrainConfig {
+            min_gain: 1e308,
+            ..TrainConfig::default()
+        };
+        assert_eq!(
+            c.check(),
+            Err("min-gain must be a relative gain in 0..1, got 1e308".into())
+        );
     }
 }
