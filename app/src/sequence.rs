@@ -8,6 +8,22 @@ use std::path::Path;
 use anyhow::{bail, Context as _};
 use synergy_hands::HandSpec;
 
+/// The most targets a sequence may hold: each settles 0.2 s of simulated time and, rendered,
+/// makes a frame, so 10 000 are already over half an hour of simulation.
+pub const MAX_TARGETS: usize = 10_000;
+
+/// Refuse a sequence longer than [`MAX_TARGETS`], saying how long it is.
+fn capped(path: &Path, rows: Vec<Vec<f64>>) -> anyhow::Result<Vec<Vec<f64>>> {
+    if rows.len() > MAX_TARGETS {
+        bail!(
+            "{}: {} targets, at most {MAX_TARGETS} (each settles 0.2 s of simulation and makes a frame): split the sequence",
+            path.display(),
+            rows.len()
+        );
+    }
+    Ok(rows)
+}
+
 /// Read a sequence for a hand: one target (hand column order) per row.
 pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
     let text =
@@ -16,7 +32,7 @@ pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"))
     {
-        return from_json(path, &text, spec);
+        return capped(path, from_json(path, &text, spec)?);
     }
     let mut lines = text
         .lines()
@@ -62,12 +78,12 @@ pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
                 .filter(|v: &f64| v.is_finite())
                 .with_context(|| {
                     format!(
-                        "{}:{}:{} ({}): expected a number of degrees, found '{}'",
+                        "{}:{}:{} ({}): expected a number of degrees, found {}",
                         path.display(),
                         i + 1,
                         c + 1,
                         spec.joints[j].name,
-                        f[c]
+                        crate::dataset::problem::quoted(f[c])
                     )
                 })?;
             row.push(v);
@@ -77,7 +93,7 @@ pub fn read(path: &Path, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {
     if rows.is_empty() {
         bail!("{}: no targets after the header", path.display());
     }
-    Ok(rows)
+    capped(path, rows)
 }
 
 fn from_json(path: &Path, text: &str, spec: &HandSpec) -> anyhow::Result<Vec<Vec<f64>>> {

@@ -750,3 +750,58 @@ fn a_huge_bad_field_is_quoted_cut_with_its_length() {
         );
     }
 }
+
+/// A sequence over the cap is refused before anything is simulated, with its length and the
+/// fix; one at the cap's scale below it (the control) reads.
+#[test]
+fn an_overlong_sequence_is_refused_with_its_length() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let spec = synergy_hands::HandKind::ICub.spec();
+    let header = spec.joint_names().collect::<Vec<_>>().join(",");
+    let row = spec
+        .joints
+        .iter()
+        .map(|j| format!("{}", j.min_deg))
+        .collect::<Vec<_>>()
+        .join(",");
+    let file = dir.path().join("long.csv");
+    let body: String =
+        std::iter::repeat_n(format!("{row}\n"), synergy::sequence::MAX_TARGETS + 1).collect();
+    std::fs::write(&file, format!("{header}\n{body}")).expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--sequence",
+        s(&file),
+        "--start",
+        "0",
+        "--goal",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("10001 targets, at most 10000"),
+        "{}",
+        stderr(&o)
+    );
+    let short = dir.path().join("short.csv");
+    std::fs::write(&short, format!("{header}\n{row}\n{row}\n")).expect("write");
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--sequence",
+        s(&short),
+        "--start",
+        "0",
+        "--goal",
+        "1",
+    ]);
+    assert!(!stderr(&o).contains("at most 10000"), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("fewest fingers"),
+        "replayed: {}",
+        stdout(&o)
+    );
+}

@@ -55,6 +55,20 @@ pub fn render_replay(
     })
 }
 
+/// Frames a contact sheet shows at most.
+pub const SHEET_FRAMES: usize = 64;
+
+/// Which of `n` frames a contact sheet shows: all up to [`SHEET_FRAMES`], else that many
+/// evenly spaced, the first and the last among them.
+pub fn sheet_frames(n: usize) -> Vec<usize> {
+    if n <= SHEET_FRAMES {
+        return (0..n).collect();
+    }
+    (0..SHEET_FRAMES)
+        .map(|k| (k as f64 * (n - 1) as f64 / (SHEET_FRAMES - 1) as f64).round() as usize)
+        .collect()
+}
+
 /// Write frames to `dir` (created) as `frame_000.png`, … and a contact sheet `sheet.png` (for
 /// a single frame too); `on_saved(k, total, file)` hears of each frame file written, in the
 /// order they finish (frames are encoded on every core).
@@ -71,14 +85,35 @@ pub fn write_frames(
         on_saved(k, frames.len(), &files[k])
     })
     .map_err(|e| e.to_string())?;
-    // A contact sheet for every render, a single frame too (shrunk like the others).
+    // A contact sheet for every render, a single frame too (shrunk like the others), of at
+    // most SHEET_FRAMES frames evenly spaced (first and last kept): a long sequence's sheet
+    // stays a picture, not gigabytes.
     if !frames.is_empty() {
-        let cols = (frames.len() as f64).sqrt().ceil() as usize;
-        if let Some(sheet) = synergy_hands::render::contact_sheet(frames, cols, 2) {
+        let picked: Vec<Frame> = sheet_frames(frames.len())
+            .into_iter()
+            .map(|k| frames[k].clone())
+            .collect();
+        let cols = (picked.len() as f64).sqrt().ceil() as usize;
+        if let Some(sheet) = synergy_hands::render::contact_sheet(&picked, cols, 2) {
             sheet
                 .save_png(&dir.join("sheet.png"))
                 .map_err(|e| e.to_string())?;
         }
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_render_sheet_shows_evenly_spaced_frames_with_both_ends() {
+        assert_eq!(sheet_frames(3), vec![0, 1, 2]);
+        assert_eq!(sheet_frames(SHEET_FRAMES).len(), SHEET_FRAMES);
+        let picked = sheet_frames(100_000);
+        assert_eq!(picked.len(), SHEET_FRAMES);
+        assert_eq!((picked[0], picked[SHEET_FRAMES - 1]), (0, 99_999));
+        assert!(picked.windows(2).all(|w| w[1] > w[0]));
+    }
 }
