@@ -200,16 +200,41 @@ pub struct Clustering {
     pub by_object: Option<f64>,
     /// Silhouette of μ grouped by grasp type.
     pub by_grasp_type: Option<f64>,
+    /// The grasps the scores were computed on when there were more than
+    /// [`SILHOUETTE_SAMPLE`] (a seeded sample of that many; `None`: all of them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampled_of: Option<usize>,
 }
+
+/// Grasps the silhouette is computed on at most: it is O(N²), so above this a seeded sample
+/// of this many stands in (50 000 rows took 25 s of a 28 s `train` before).
+pub const SILHOUETTE_SAMPLE: usize = 4000;
 
 impl Clustering {
     /// The clustering of codes `mu` of a dataset with these labels.
     pub fn of(mu: &DMatrix<f64>, labels: &[crate::dataset::Label]) -> Self {
-        let objects: Vec<u8> = labels.iter().map(|l| l.object).collect();
-        let grasps: Vec<u8> = labels.iter().map(|l| l.grasp).collect();
+        let n = mu.nrows().min(labels.len());
+        let rows: Vec<usize> = if n > SILHOUETTE_SAMPLE {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+            let mut all: Vec<usize> = (0..n).collect();
+            for k in 0..SILHOUETTE_SAMPLE {
+                let j = rng.gen_range(k..n);
+                all.swap(k, j);
+            }
+            let mut picked = all[..SILHOUETTE_SAMPLE].to_vec();
+            picked.sort_unstable();
+            picked
+        } else {
+            (0..n).collect()
+        };
+        let points = mu.select_rows(&rows);
+        let objects: Vec<u8> = rows.iter().map(|&i| labels[i].object).collect();
+        let grasps: Vec<u8> = rows.iter().map(|&i| labels[i].grasp).collect();
         Self {
-            by_object: silhouette(mu, &objects),
-            by_grasp_type: silhouette(mu, &grasps),
+            by_object: silhouette(&points, &objects),
+            by_grasp_type: silhouette(&points, &grasps),
+            sampled_of: (n > SILHOUETTE_SAMPLE).then_some(n),
         }
     }
 
@@ -217,9 +242,12 @@ impl Clustering {
     pub fn text(&self) -> String {
         let f = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.3}"));
         format!(
-            "silhouette of μ (1 = tight separate groups, 0 = none): by object {}, by grasp type {}",
+            "silhouette of μ (1 = tight separate groups, 0 = none): by object {}, by grasp type {}{}",
             f(self.by_object),
-            f(self.by_grasp_type)
+            f(self.by_grasp_type),
+            self.sampled_of.map_or(String::new(), |n| format!(
+                " (on a seeded sample of {SILHOUETTE_SAMPLE} of the {n} grasps)"
+            ))
         )
     }
 }
@@ -247,6 +275,42 @@ mod tests {
             variance_kept(&|i| vec![data[i]], &|i| vec![data[i]], &groups),
             1.0
         );
+    }
+
+    /// Above the sample size the scores come from a seeded sample, said in the record and the
+    /// text, and they stay near the full computation's; below it nothing changes.
+    #[test]
+    fn a_large_set_of_codes_is_scored_on_a_seeded_sample() {
+        use rand::{Rng, SeedableRng};
+        let n = SILHOUETTE_SAMPLE + 1000;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let labels: Vec<crate::dataset::Label> = (0..n)
+            .map(|i| crate::dataset::Label {
+                object: (i % 4) as u8 + 1,
+                grasp: (i % 3) as u8 + 1,
+            })
+            .collect();
+        // Objects offset along the first axis, noise on both.
+        let mu = DMatrix::from_fn(n, 2, |i, k| {
+            let centre = if k == 0 { (i % 4) as f64 } else { 0.0 };
+            centre + rng.gen_range(-0.6..0.6)
+        });
+        let c = Clustering::of(&mu, &labels);
+        assert_eq!(c.sampled_of, Some(n));
+        assert!(c
+            .text()
+            .contains("on a seeded sample of 4000 of the 5000 grasps"));
+        let objects: Vec<u8> = labels.iter().map(|l| l.object).collect();
+        let full = silhouette(&mu, &objects).expect("labels");
+        let sampled = c.by_object.expect("labels");
+        assert!(
+            (full - sampled).abs() < 0.02,
+            "full {full}, sampled {sampled}"
+        );
+        assert_eq!(Clustering::of(&mu, &labels), c, "seeded");
+        let small = Clustering::of(&mu.rows(0, 100).into_owned(), &labels[..100]);
+        assert_eq!(small.sampled_of, None);
+        assert!(!small.text().contains("sample"));
     }
 
     #[test]
