@@ -224,3 +224,82 @@ fn a_sweep_killed_between_a_cells_model_and_its_result_resumes_to_the_same_resul
     assert_eq!(rows(&killed), rows(&clean));
     assert_eq!(rows(&clean).len(), 2);
 }
+
+/// A render is written whole: killed after its frames are staged, the earlier render stays as
+/// it was (all its frames, its sheet); the next render cleans the leftovers and replaces it.
+/// A second render into a folder another one is writing is refused with the holder's pid.
+#[test]
+fn a_killed_render_leaves_the_earlier_render_whole() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("frames");
+    let render = |steps: &str, fault: Option<&str>| {
+        let mut cmd = std::process::Command::new(synergy_tests::synergy_bin());
+        cmd.args([
+            "render",
+            "--data",
+            "data/icub.csv",
+            "--from-pair",
+            "0,11",
+            "--steps",
+            steps,
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(synergy_tests::repo_root());
+        if let Some(f) = fault {
+            cmd.env("SYNERGY_FAULT", f);
+        }
+        cmd.output().expect("runs")
+    };
+    let frames = || -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&out)
+            .expect("list")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let o = render("4", None);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let first = frames();
+    let first_bytes = std::fs::read(out.join("frame_004.png")).expect("frame");
+    let o = render("2", Some("folder-staged"));
+    assert_ne!(o.status.code(), Some(0), "the fault should stop it");
+    assert_eq!(frames(), first, "the earlier render, whole");
+    assert_eq!(
+        std::fs::read(out.join("frame_004.png")).expect("frame"),
+        first_bytes
+    );
+    let o = render("2", None);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        frames(),
+        [
+            "frame_000.png",
+            "frame_001.png",
+            "frame_002.png",
+            "sheet.png"
+        ]
+    );
+    let mut beside: Vec<String> = std::fs::read_dir(dir.path())
+        .expect("list")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    beside.sort();
+    assert_eq!(beside, [".frames.lock", "frames"], "no staging leftovers");
+
+    // A writer holding the folder: a second render is refused, naming it.
+    let lock = synergy::folder::FolderLock::acquire(&out).expect("lock");
+    let o = render("2", None);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("pid {}", std::process::id())),
+        "{}",
+        stderr(&o)
+    );
+    drop(lock);
+}

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _};
+use anyhow::bail;
 use clap::Args;
 use synergy_hands::mjcf::Quality;
 use synergy_hands::render::Renderer;
@@ -115,7 +115,9 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         "high" => Quality::High,
         _ => Quality::Fast,
     };
-    clear_render_out(&args.out)?;
+    // One writer per folder for the whole render, and an earlier render replaced whole.
+    let _lock = crate::folder::FolderLock::acquire(&args.out).map_err(anyhow::Error::msg)?;
+    check_render_out(&args.out)?;
     let hand = ds.hand();
     // With recorded object poses, a single grasp is shown holding its object.
     let held = match (args.grasp, ds.poses()) {
@@ -188,38 +190,9 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     Ok(Status::Done)
 }
 
-/// Whether a file name is one a render writes.
-fn is_render_file(name: &str) -> bool {
-    name == "sheet.png"
-        || name
-            .strip_prefix("frame_")
-            .and_then(|n| n.strip_suffix(".png"))
-            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
-}
-
-/// Make `dir` ready for a render: created if new; an earlier render's frames removed, so a
-/// shorter render leaves no stale extra frames; a folder holding anything else refused.
-fn clear_render_out(dir: &std::path::Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let entries: Vec<std::fs::DirEntry> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read {}", dir.display()))?
-        .collect::<Result<_, _>>()?;
-    if let Some(other) = entries
-        .iter()
-        .find(|e| !is_render_file(&e.file_name().to_string_lossy()))
-    {
-        bail!(
-            "--out {} holds {}, which is not a frame of an earlier render: choose a new or \
-             empty folder",
-            dir.display(),
-            other.file_name().to_string_lossy()
-        );
-    }
-    for e in entries {
-        std::fs::remove_file(e.path())
-            .with_context(|| format!("cannot remove the old {}", e.path().display()))?;
-    }
-    Ok(())
+/// Refuse an `--out` a render must not replace ([`crate::regrasp::check_render_folder`]).
+fn check_render_out(dir: &std::path::Path) -> anyhow::Result<()> {
+    crate::regrasp::check_render_folder(dir).map_err(|e| anyhow::anyhow!("--out {e}"))
 }
 
 /// Write frame_000.png … and sheet.png, one progress line each.

@@ -183,6 +183,8 @@ fn render_pairs(
     criterion: GoalCriterion,
 ) -> anyhow::Result<()> {
     ds.poses().context("the dataset has no object poses")?;
+    // One writer for the folder; each pair's render replaces its subfolder whole.
+    let _lock = crate::folder::FolderLock::acquire(dir).map_err(anyhow::Error::msg)?;
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
         let task = Task::judged_by(p.a, p.b, criterion);
@@ -417,6 +419,7 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
     let (verdict, replay) =
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
     if let Some(dir) = &args.render {
+        let _lock = crate::folder::FolderLock::acquire(dir).map_err(anyhow::Error::msg)?;
         let r = crate::regrasp::render_replay(&ds, task, &targets, dir, (640, 480), &mut |_, _| {})
             .map_err(anyhow::Error::msg)?;
         crate::stderr_line!(

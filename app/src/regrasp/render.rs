@@ -55,6 +55,39 @@ pub fn render_replay(
     })
 }
 
+/// Whether a file name is one a render writes.
+fn is_render_file(name: &str) -> bool {
+    name == "sheet.png"
+        || name
+            .strip_prefix("frame_")
+            .and_then(|n| n.strip_suffix(".png"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Refuse a folder a render must not replace: one holding anything but an earlier render's
+/// frames and sheet (a render replaces its folder whole, so a shorter one leaves no stale
+/// frames, and nothing of the user's may go with it). A folder that does not exist is fine.
+pub fn check_render_folder(dir: &Path) -> Result<(), String> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return if dir.exists() {
+            Err(format!("{} cannot be read", dir.display()))
+        } else {
+            Ok(())
+        };
+    };
+    for e in entries {
+        let e = e.map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if !is_render_file(&name) {
+            return Err(format!(
+                "{} holds {name}, which is not a frame of an earlier render: choose a new or empty folder",
+                dir.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Frames a contact sheet shows at most.
 pub const SHEET_FRAMES: usize = 64;
 
@@ -69,22 +102,40 @@ pub fn sheet_frames(n: usize) -> Vec<usize> {
         .collect()
 }
 
-/// Write frames to `dir` (created) as `frame_000.png`, … and a contact sheet `sheet.png` (for
-/// a single frame too); `on_saved(k, total, file)` hears of each frame file written, in the
-/// order they finish (frames are encoded on every core).
+/// Write frames to `dir` as `frame_000.png`, … and a contact sheet `sheet.png` (for a single
+/// frame too), as a whole: into a hidden staging sibling that then takes `dir`'s place
+/// ([`crate::folder::replace_folder`]), so a kill or a full disk leaves the earlier render
+/// whole and a new one appears complete or not at all. The caller should hold `dir`'s
+/// [`crate::folder::FolderLock`]. `on_saved(k, total, file)` hears of each frame written (by
+/// its final name), in the order they finish (frames are encoded on every core).
 pub fn write_frames(
     dir: &Path,
     frames: &[Frame],
     on_saved: &mut dyn FnMut(usize, usize, &Path),
 ) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    check_render_folder(dir)?;
     let files: Vec<PathBuf> = (0..frames.len())
         .map(|k| dir.join(format!("frame_{k:03}.png")))
         .collect();
-    synergy_hands::render::save_pngs(frames, &files, &mut |k| {
+    crate::folder::replace_folder(dir, |stage| write_into(stage, frames, &files, on_saved))?;
+    Ok(files)
+}
+
+/// The frames and the sheet written into `stage`; `files` are their final names.
+fn write_into(
+    stage: &Path,
+    frames: &[Frame],
+    files: &[PathBuf],
+    on_saved: &mut dyn FnMut(usize, usize, &Path),
+) -> Result<(), String> {
+    let staged: Vec<PathBuf> = (0..frames.len())
+        .map(|k| stage.join(format!("frame_{k:03}.png")))
+        .collect();
+    synergy_hands::render::save_pngs(frames, &staged, &mut |k| {
         on_saved(k, frames.len(), &files[k])
     })
     .map_err(|e| e.to_string())?;
+    let dir = stage;
     // A contact sheet for every render, a single frame too (shrunk like the others), of at
     // most SHEET_FRAMES frames evenly spaced (first and last kept): a long sequence's sheet
     // stays a picture, not gigabytes.
@@ -100,7 +151,7 @@ pub fn write_frames(
                 .map_err(|e| e.to_string())?;
         }
     }
-    Ok(files)
+    Ok(())
 }
 
 #[cfg(test)]
