@@ -239,6 +239,12 @@ pub fn run(
             .collect::<Vec<_>>()
             .join(", ")
     ));
+    if !plan.physics.is_default() {
+        md.push_str(&format!(
+            "Physics of the grid's simulated regrasps: `{}` (not the default; see the README's *Physics*).\n\n",
+            plan.physics
+        ));
+    }
     md.push_str(&format!(
         "Test pairs: {}. The goal test: at least two fingers on the object throughout, held at the end, the end posture within the goal tolerance of the goal as the hand holds it, and nearer to it than to any other recorded grasp of the object.\n\n",
         match plan.holdout {
