@@ -478,21 +478,11 @@ pub fn compare_valid(
     })
 }
 
-/// The whole test: the model's candidates and the references, held, summarised, compared.
-pub fn sample_test(
-    model: &TrainedModel,
-    ds: &Dataset,
-    split: &Split,
-    settings: &SampleSettings,
-    on_tested: &(dyn Fn(usize) + Sync),
-) -> Result<SampleReport, String> {
-    Ok(sample_run(model, ds, split, settings, on_tested)?.0)
-}
-
 /// A sample run: the report, every source's candidates and their hold tests.
 pub type SampleRun = (SampleReport, Vec<Candidates>, Vec<Vec<Option<HeldGrasp>>>);
 
-/// [`sample_test`] with its candidates and their hold tests (for renders).
+/// The whole test: the model's candidates and the references, held, summarised and
+/// compared; with every source's candidates and how each held (for renders).
 pub fn sample_run(
     model: &TrainedModel,
     ds: &Dataset,
@@ -505,19 +495,6 @@ pub fn sample_run(
     let held = hold_tests(ds.hand(), &sources, on_tested)?;
     let report = report_from(model, ds, split, settings, &sources, &held);
     Ok((report, sources, held))
-}
-
-/// [`sample_test`] on given candidates (the model's first): tests plant their own.
-pub fn report_of(
-    model: &TrainedModel,
-    ds: &Dataset,
-    split: &Split,
-    settings: &SampleSettings,
-    sources: &[Candidates],
-    on_tested: &(dyn Fn(usize) + Sync),
-) -> Result<SampleReport, String> {
-    let held = hold_tests(ds.hand(), sources, on_tested)?;
-    Ok(report_from(model, ds, split, settings, sources, &held))
 }
 
 /// The report from candidates and their hold tests.
