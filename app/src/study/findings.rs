@@ -58,8 +58,8 @@ enum Claimed {
 
 /// Whether a comparison bears a claim out (`Some(true)`), contradicts it (`Some(false)`) or
 /// shows neither (`None`).
-fn holds(c: &Comparison, claimed: Claimed) -> Option<bool> {
-    match (claimed, c.verdict) {
+fn holds(verdict: Verdict, claimed: Claimed) -> Option<bool> {
+    match (claimed, verdict) {
         (Claimed::Better, Verdict::Better) | (Claimed::Worse, Verdict::Worse) => Some(true),
         (Claimed::Better, Verdict::Worse) | (Claimed::Worse, Verdict::Better) => Some(false),
         (Claimed::NotWorse, Verdict::Better | Verdict::NoDetectableDifference) => Some(true),
@@ -86,7 +86,7 @@ impl Evidence {
     ) {
         match c {
             Some(c) => {
-                self.outcomes.push(holds(&c, claimed));
+                self.outcomes.push(holds(c.verdict, claimed));
                 self.lines.push(format!("{what}: {}", c.text(scale, unit)));
             }
             None => self.lines.push(format!("{what}: no shared pairs")),
@@ -504,11 +504,7 @@ pub fn sample_finding(runs: &[(String, String, crate::eval::sample::SampleReport
         else {
             continue;
         };
-        ev.outcomes.push(match c.verdict {
-            Verdict::Better | Verdict::NoDetectableDifference => Some(true),
-            Verdict::Worse => Some(false),
-            Verdict::Inconclusive => None,
-        });
+        ev.outcomes.push(holds(c.verdict, Claimed::NotWorse));
         ev.lines.push(format!(
             "{hand} {model} prior samples − held-out grasps, valid share: {:+.1} pp ({:+.1} to {:+.1}), {}",
             100.0 * c.difference.mean,

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use super::findings::KlPart;
+use crate::eval::Stats;
 use crate::plot::{Chart, Series};
 use crate::sweep::report::{figure_image, PLOT_SIZE};
 use crate::sweep::{CellResult, SweepError};
@@ -15,18 +16,6 @@ fn weights(cells: &[&CellResult]) -> Vec<f64> {
     ws.sort_by(f64::total_cmp);
     ws.dedup();
     ws
-}
-
-/// Mean and sample standard deviation (0 for one value).
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n.max(1.0);
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
 }
 
 /// The section's Markdown; writes `kl_reconstruction_<hand>.png` into `out`. Empty when no
@@ -75,26 +64,17 @@ pub fn kl_section(out: &Path, parts: &[KlPart<'_>]) -> Result<String, SweepError
                     .filter_map(|r| r.split_reconstruction_mse_deg2.map(|s| s.held_out))
                     .collect();
                 let kept: Vec<f64> = at.iter().filter_map(|r| r.variance_kept).collect();
-                let (m, sd) = mean_sd(&rec);
-                s.points.push((w, (!rec.is_empty()).then_some(m)));
-                s.spread.push((rec.len() > 1).then_some(sd));
+                let rec = Stats::of(&rec);
+                let (m, sd) = rec.map_or((f64::NAN, f64::NAN), |r| (r.mean, r.std));
+                s.points.push((w, rec.map(|r| r.mean)));
+                s.spread.push(rec.filter(|r| r.count > 1).map(|r| r.std));
                 table.push_str(&format!(
                     "| {hand} | {} | {w} | {} | {m:.2} ± {sd:.2} | {} | {} | {} of {} |\n",
                     scale.name(),
                     at.len(),
-                    if held.is_empty() {
-                        "–".to_string()
-                    } else {
-                        format!("{:.2}", mean_sd(&held).0)
-                    },
-                    if kept.is_empty() {
-                        "–".to_string()
-                    } else {
-                        format!(
-                            "{:.1} %",
-                            100.0 * kept.iter().copied().fold(f64::INFINITY, f64::min)
-                        )
-                    },
+                    Stats::of(&held).map_or("–".to_string(), |h| format!("{:.2}", h.mean)),
+                    Stats::of(&kept)
+                        .map_or("–".to_string(), |k| format!("{:.1} %", 100.0 * k.min)),
                     at.iter().filter(|r| r.collapsed == Some(true)).count(),
                     at.len()
                 ));

@@ -244,10 +244,14 @@ fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
         }
         md.push_str("---|\n");
         let mut commands = String::new();
-        for s in settings {
+        // Every setting's rows, computed once (each holds bootstrap comparisons).
+        let table: Vec<Vec<Row>> = settings
+            .iter()
+            .map(|s| models.iter().map(|m| row(s, hand, m)).collect())
+            .collect();
+        for (s, rows) in settings.iter().zip(&table) {
             let line_share =
                 line(s, hand).map(|l| l.tally.successes as f64 / l.tally.pairs.max(1) as f64);
-            let rows: Vec<Row> = models.iter().map(|m| row(s, hand, m)).collect();
             if Some(s.physics) == broken {
                 let worst = rows
                     .iter()
@@ -257,7 +261,7 @@ fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
                 control_ok &= worst <= BROKEN_CEILING;
             }
             md.push_str(&format!("| `{}` | {} | ", s.physics, pct(line_share)));
-            for r in &rows {
+            for r in rows {
                 md.push_str(&format!(
                     "{} | {} | ",
                     pct(r.success),
@@ -277,7 +281,7 @@ fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
         }
         md.push_str(&format!("\nCommands:\n\n{commands}\n"));
         // Verdicts across settings.
-        let Some(base) = settings.first() else {
+        let Some(base) = table.first() else {
             continue;
         };
         for (k, m) in models.iter().enumerate() {
@@ -286,14 +290,16 @@ fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
                 ("vs Original", |r| r.vs_original),
             ];
             for (what, pick) in picks {
-                let Some(v0) = pick(&row(base, hand, m)) else {
+                let Some(v0) = pick(&base[k]) else {
                     continue;
                 };
-                let differs: Vec<String> = settings[1..]
+                let differs: Vec<String> = settings
                     .iter()
-                    .filter(|s| Some(s.physics) != broken)
-                    .filter_map(|s| {
-                        let v = pick(&row(s, hand, &models[k]))?;
+                    .zip(&table)
+                    .skip(1)
+                    .filter(|(s, _)| Some(s.physics) != broken)
+                    .filter_map(|(s, rows)| {
+                        let v = pick(&rows[k])?;
                         (v != v0).then(|| format!("`{}`: {}", s.physics, v.text()))
                     })
                     .collect();
