@@ -12,7 +12,7 @@ use synergy::dataset::prepare::Prepared;
 use synergy::dataset::{self, LoadOptions};
 use synergy::model::MetricInput;
 use synergy::plugins::{self, worker};
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 const CALLS: usize = 15;
 
@@ -40,7 +40,10 @@ fn main() {
         "{:<8} {:<28} {:>14} {:>16} {:>7} {:>12}",
         "hand", "plugin", "in process ms", "out of process ms", "ratio", "overhead ms"
     );
-    for hand in [HandKind::ICub, HandKind::Shadow] {
+    for hand in [
+        Hand::named("icub").expect("bundled"),
+        Hand::named("shadow").expect("bundled"),
+    ] {
         let ds = dataset::load(&dataset::bundled(hand), &LoadOptions::default()).expect("data");
         let prepared = Prepared::new(&ds);
         let input = MetricInput {

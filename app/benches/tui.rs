@@ -176,12 +176,12 @@ fn main() {
         let (hand, path) = if k % 2 == 0 {
             (
                 "Shadow · N=438",
-                synergy::dataset::bundled(synergy_hands::HandKind::Shadow),
+                synergy::dataset::bundled(synergy_hands::Hand::named("shadow").expect("bundled")),
             )
         } else {
             (
                 "iCub · N=536",
-                synergy::dataset::bundled(synergy_hands::HandKind::ICub),
+                synergy::dataset::bundled(synergy_hands::Hand::named("icub").expect("bundled")),
             )
         };
         let t0 = Instant::now();

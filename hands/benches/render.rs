@@ -12,13 +12,13 @@ use std::time::Instant;
 use synergy_hands::mjcf::{scene, Quality};
 use synergy_hands::render::Renderer;
 use synergy_hands::sim::Simulation;
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 const STEPS: usize = 9;
 const ROUNDS: usize = 3;
 
 /// A 9-step joint-space interpolation from the hand's lower limits to mid-range.
-fn sequence(hand: HandKind) -> Vec<Vec<f64>> {
+fn sequence(hand: Hand) -> Vec<Vec<f64>> {
     let joints = hand.spec().joints;
     (0..STEPS)
         .map(|k| {
@@ -31,7 +31,7 @@ fn sequence(hand: HandKind) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn ours(hand: HandKind, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
+fn ours(hand: Hand, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
     let mut sim = Simulation::hand(hand, quality).expect("scene");
     let mut r = Renderer::new(&sim, 640, 480).expect("renderer");
     let seq = sequence(hand);
@@ -61,24 +61,19 @@ fn ours(hand: HandKind, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
 }
 
 /// A posture as the scene's joint angles by name (radians): what the Python peer sets.
-fn model_joints(hand: HandKind, degrees: &[f64]) -> Vec<(String, f64)> {
-    match hand {
-        HandKind::Shadow => synergy_hands::openai_shadow::to_model(degrees)
-            .expect("posture")
-            .joints
-            .into_iter()
-            .map(|(n, r)| (n.to_string(), r))
-            .collect(),
-        HandKind::ICub => synergy_hands::icub::moving_joint_angles(degrees)
-            .into_iter()
-            .map(|(n, d)| (n.to_string(), d.to_radians()))
-            .collect(),
-    }
+fn model_joints(hand: Hand, degrees: &[f64]) -> Vec<(String, f64)> {
+    hand.spec()
+        .to_model(degrees)
+        .expect("posture")
+        .joints
+        .into_iter()
+        .map(|(n, r)| (n.to_string(), r))
+        .collect()
 }
 
 /// Frames per second rendering the sequence on every core at once, one simulation and one
 /// OSMesa context per thread (frames of a posture sequence are independent), PNG included.
-fn ours_parallel(hand: HandKind, quality: Quality, dir: &std::path::Path) -> f64 {
+fn ours_parallel(hand: Hand, quality: Quality, dir: &std::path::Path) -> f64 {
     let seq = sequence(hand);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Every thread sets up its scene and context and renders its share once before the clock
@@ -110,7 +105,7 @@ fn ours_parallel(hand: HandKind, quality: Quality, dir: &std::path::Path) -> f64
     })
 }
 
-fn python_fps(hand: HandKind, quality: Quality, dir: &std::path::Path) -> Result<f64, String> {
+fn python_fps(hand: Hand, quality: Quality, dir: &std::path::Path) -> Result<f64, String> {
     let python = std::env::var("SYNERGY_BENCH_PYTHON").unwrap_or_else(|_| "python3".into());
     let xml = dir.join("scene.xml");
     let text = scene(hand, quality).map_err(|e| e.to_string())?;
@@ -180,7 +175,7 @@ fn main() {
         "ratio",
         "parallel"
     );
-    for hand in HandKind::ALL {
+    for hand in Hand::all() {
         for (q, name) in [
             (Quality::Fast, "fast"),
             (Quality::Default, "default"),
@@ -207,7 +202,7 @@ fn main() {
         }
     }
     println!();
-    for hand in HandKind::ALL {
+    for hand in Hand::all() {
         let mut sim = Simulation::hand(hand, Quality::Fast).expect("scene");
         let t = Instant::now();
         sim.step(20_000);

@@ -1,25 +1,23 @@
-//! MJCF scenes of both hands. The Shadow hand is OpenAI's model with its meshes
-//! ([`crate::openai_shadow`]); the iCub hand is our own, built from primitives (capsules,
-//! boxes) with its published kinematics: link offsets, joint axes and ranges.
+//! The MJCF scene of a hand: the model files its hand file names, mounted so that the palm
+//! frame sits at the hand file's palm position with the world's axes, with the workbench's
+//! lights, cameras (`front` facing the palm, `side`), floor and, for grasps, an object. And
+//! [`check_model`]: a hand file checked against its compiled model.
 //!
-//! Each scene has a floor, lights and two cameras that frame the hand: `front` (facing the
-//! palm) and `side`. The iCub scene's joints carry the iCub's 20 physical joint names
-//! (`thumb_0` …, see [`crate::icub::COUPLED_JOINTS`]), tied to its 9 axes by joint equalities
-//! (middle_0 is fixed and left out); its angles are degrees (`<compiler angle="degree">`).
+//! Contact choices, made so that grasps hold without jitter: `impratio 10` with elliptic
+//! cones for less slip; the hands' geoms carry MuJoCo Menagerie's hand contact softness
+//! (`solref 0.005 1`, `solimp 0.5 0.99 0.0001`), in the model's defaults or, for a model left
+//! as published, on the object ([`crate::spec::Model::object_contact`]); objects have
+//! `condim 4` (torsional friction) and friction (1, 0.02, 0.002).
 
-//!
-//! Contact choices, made so that grasps hold without jitter: MuJoCo Menagerie's hand contact
-//! softness (`solref 0.005 1`, `solimp 0.5 0.99 0.0001`), friction 1 on the hand, objects with
-//! `condim 4` (torsional friction) and friction (1, 0.02, 0.002), `impratio 10` with elliptic
-//! cones for less slip, and contype/conaffinity so that hand geoms touch only the object: the
-//! capsules of these primitive models overlap the palm where the real links are nested.
+use std::collections::{HashMap, HashSet};
+use std::sync::Mutex;
 
-use std::fmt::Write as _;
+use mujoco_rs::prelude::MjModel;
+use mujoco_rs::wrappers::mj_model::{MjtJoint, MjtObjBase};
 
-use crate::icub::COUPLED_JOINTS;
-use crate::openai_shadow;
-use crate::sim::SimError;
-use crate::spec::HandKind;
+use crate::error::SimError;
+use crate::handfile::HandFileError;
+use crate::spec::{Hand, HandSpec, PartPlace};
 
 /// Rendering quality, a property of the scene (shadow map size and multisampling).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,298 +40,497 @@ impl Quality {
     }
 }
 
-/// The floor's checker colours: warm sand, so that neither hand's colour (the iCub's blue,
+/// The floor's checker colours: warm sand, so that no hand's colour (the iCub's grey-blue,
 /// the Shadow hand's white) appears on it ([`crate::render::is_hand_colour`]).
 pub const FLOOR_RGB: (&str, &str) = ("0.80 0.73 0.60", "0.70 0.63 0.50");
 
 /// Largest frame the scenes allow (MuJoCo's offscreen buffer size).
 pub const MAX_FRAME: (u32, u32) = (1920, 1440);
 
-fn header(name: &str, quality: Quality, camera: &str) -> String {
-    let (shadow, samples) = quality.visual();
-    format!(
-        r#"<mujoco model="{name}">
-  <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" impratio="10" cone="elliptic"/>
-  <visual>
-    <global offwidth="{}" offheight="{}"/>
-    <quality shadowsize="{shadow}" offsamples="{samples}"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
-  </visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="{}" rgb2="{}" width="256" height="256"/>
-    <material name="floor" texture="grid" texrepeat="8 8"/>
-    <material name="hand" rgba="0.84 0.84 0.86 1"/>
-    <material name="palm" rgba="0.72 0.72 0.75 1"/>
-  </asset>
-  <default>
-    <joint damping="0.05" armature="0.0002" frictionloss="0.01"/>
-    <geom material="hand" solref="0.005 1" solimp="0.5 0.99 0.0001" friction="1 0.005 0.0001" contype="1" conaffinity="0"/>
-  </default>
-  <worldbody>
-    <light name="key" pos="0.3 -0.5 0.8" dir="-0.3 0.5 -0.8" diffuse="0.8 0.8 0.8" castshadow="true"/>
-    <light name="fill" pos="-0.4 -0.3 0.6" dir="0.4 0.3 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>
-    <geom name="floor" type="plane" size="1 1 0.05" material="floor" contype="2" conaffinity="2"/>
-    {camera}
-"#,
-        MAX_FRAME.0, MAX_FRAME.1, FLOOR_RGB.0, FLOOR_RGB.1
-    )
-}
+/// The scene's lights, relative to the palm (metres): a key light casting shadows and a fill.
+const KEY_LIGHT: [f64; 3] = [0.3, -0.5, 0.74];
+const FILL_LIGHT: [f64; 3] = [-0.4, -0.3, 0.54];
 
-/// The scene of a hand holding nothing.
-pub fn scene(hand: HandKind, quality: Quality) -> Result<String, SimError> {
-    match hand {
-        HandKind::Shadow => openai_shadow::scene_xml(quality, None),
-        HandKind::ICub => Ok(icub(quality)),
-    }
+/// The scene of a hand holding nothing (gravity on).
+pub fn scene(hand: Hand, quality: Quality) -> Result<String, SimError> {
+    checked(hand)?;
+    build(hand.spec(), quality, None).map_err(load_error)
 }
 
 /// The scene of a hand with a free object body `object` (MJCF `<body>` text), placed in the
 /// world body. Gravity is off: the grasp tests apply the object's weight as an external force
-/// in chosen directions. Hand geoms collide only with the object (contype 1, conaffinity 0;
-/// the object has contype 2, conaffinity 1), never with each other or the floor.
-///
-/// Angles in `object` are in the scene's unit: degrees for the iCub, radians for the Shadow
-/// model.
-pub fn scene_with_object(
-    hand: HandKind,
-    quality: Quality,
-    object: &str,
-) -> Result<String, SimError> {
-    match hand {
-        HandKind::Shadow => openai_shadow::scene_xml(quality, Some(object)),
-        HandKind::ICub => {
-            let s = icub(quality).replacen(
-                r#"<option timestep="0.002""#,
-                r#"<option gravity="0 0 0" timestep="0.002""#,
-                1,
-            );
-            Ok(s.replacen("  </worldbody>", &format!("{object}\n  </worldbody>"), 1))
+/// in chosen directions. The object's angles are in the scene's unit
+/// ([`crate::spec::Model::angle`]).
+pub fn scene_with_object(hand: Hand, quality: Quality, object: &str) -> Result<String, SimError> {
+    checked(hand)?;
+    build(hand.spec(), quality, Some(object)).map_err(load_error)
+}
+
+/// A hand file's error as a load error of its scene.
+fn load_error(e: HandFileError) -> SimError {
+    SimError::Load(e.to_string())
+}
+
+/// [`check_model`] once per hand and process.
+fn checked(hand: Hand) -> Result<(), SimError> {
+    static DONE: Mutex<Option<HashMap<&'static str, Result<(), HandFileError>>>> = Mutex::new(None);
+    let mut done = DONE
+        .lock()
+        .map_err(|_| SimError::Load("hand checks poisoned".into()))?;
+    let done = done.get_or_insert_with(HashMap::new);
+    let result = match done.get(hand.id()) {
+        Some(r) => r.clone(),
+        None => {
+            let r = check_model(hand.spec());
+            done.insert(hand.id(), r.clone());
+            r
         }
+    };
+    result.map_err(load_error)
+}
+
+fn file_error(spec: &HandSpec, field: &str, message: String) -> HandFileError {
+    HandFileError {
+        file: spec.file.clone(),
+        line: spec.line_of(field),
+        field: field.to_string(),
+        message,
     }
 }
 
-fn capsule(from: [f64; 3], to: [f64; 3], r: f64) -> String {
-    format!(
-        r#"<geom type="capsule" fromto="{} {} {} {} {} {}" size="{r}"/>"#,
-        from[0], from[1], from[2], to[0], to[1], to[2]
-    )
+const SETUP_HINT: &str = "run scripts/setup, which fetches the published hand models";
+
+/// The inside of a document's `<mujoco …>` element.
+fn inside_mujoco(text: &str) -> Option<&str> {
+    let open = text.find("<mujoco")?;
+    let start = open + text[open..].find('>')? + 1;
+    let end = text.rfind("</mujoco>")?;
+    (start <= end).then(|| &text[start..end])
 }
 
-/// (name, parent, pos, quat) of the iCub links, docs/hands.md (r_hand frame: fingers
-/// along -x, palm facing -y; every joint turns about its link's local z). The quaternions are
-/// the table's four-digit values (MuJoCo normalises them), not approximations of constants.
-#[allow(clippy::approx_constant)]
-const ICUB_LINKS: [(&str, &str, [f64; 3], [f64; 4]); 20] = [
-    (
-        "thumb_0",
-        "palm",
-        [-0.03185, -0.00406, 0.01920],
-        [0.0383, 0.6149, -0.0162, 0.7875],
-    ),
-    (
-        "thumb_1",
-        "thumb_0",
-        [0.0211, 0.0049, 0.0],
-        [0.7071, -0.7071, 0.0, 0.0],
-    ),
-    (
-        "thumb_2",
-        "thumb_1",
-        [0.026, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "thumb_3",
-        "thumb_2",
-        [0.022, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "index_0",
-        "palm",
-        [-0.05256, 0.00514, 0.03947],
-        [0.1201, 0.1143, -0.7273, 0.6659],
-    ),
-    (
-        "index_1",
-        "index_0",
-        [0.0148, 0.00175, 0.0],
-        [0.7071, 0.7071, 0.0, 0.0],
-    ),
-    (
-        "index_2",
-        "index_1",
-        [0.0259, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "index_3",
-        "index_2",
-        [0.022, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "middle_0",
-        "palm",
-        [-0.05754, 0.00604, 0.02378],
-        [0.0923, 0.0923, -0.7011, 0.7011],
-    ),
-    (
-        "middle_1",
-        "middle_0",
-        [0.0153, 0.0022, 0.0],
-        [0.7071, 0.7071, 0.0, 0.0],
-    ),
-    (
-        "middle_2",
-        "middle_1",
-        [0.0258, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "middle_3",
-        "middle_2",
-        [0.024, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "ring_0",
-        "palm",
-        [-0.06069, 0.00544, 0.00866],
-        [0.0851, 0.0245, -0.6987, 0.7100],
-    ),
-    (
-        "ring_1",
-        "ring_0",
-        [0.0148, 0.00175, 0.0],
-        [0.7071, 0.7071, 0.0, 0.0],
-    ),
-    ("ring_2", "ring_1", [0.0259, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
-    ("ring_3", "ring_2", [0.022, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
-    (
-        "little_0",
-        "palm",
-        [-0.06363, 0.00444, -0.01011],
-        [0.0851, 0.0245, -0.6987, 0.7100],
-    ),
-    (
-        "little_1",
-        "little_0",
-        [0.0148, -0.00175, 0.0],
-        [0.7071, 0.7071, 0.0, 0.0],
-    ),
-    (
-        "little_2",
-        "little_1",
-        [0.0219, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-    (
-        "little_3",
-        "little_2",
-        [0.019, 0.0, 0.0],
-        [1.0, 0.0, 0.0, 0.0],
-    ),
-];
-
-/// Length and radius of each link's capsule along its +x (collision-mesh bounding boxes, docs/hands.md).
-fn icub_capsule(name: &str) -> (f64, f64) {
-    match name {
-        "thumb_0" => (0.021, 0.0065),
-        "thumb_1" | "index_1" | "ring_1" | "middle_1" => (0.026, 0.0065),
-        "little_1" => (0.022, 0.0065),
-        "thumb_2" | "index_2" | "ring_2" => (0.022, 0.006),
-        "middle_2" => (0.024, 0.006),
-        "little_2" => (0.019, 0.006),
-        "index_0" | "ring_0" | "little_0" | "middle_0" => (0.015, 0.006),
-        _ => (0.018, 0.0065), // distal links (x_3)
-    }
-}
-
-fn icub(quality: Quality) -> String {
-    let camera = r#"<camera name="front" pos="-0.02 -0.26 0.16" xyaxes="1 0 0 0 0.3 1"/>
-    <camera name="side" pos="-0.05 0.05 0.45" xyaxes="1 0 0 0 1 0.5"/>"#;
-    let mut s = header("icub_hand", quality, camera);
-    s.push_str(
-        r#"    <body name="palm" pos="0.02 0 0.08">
-      <geom name="palm" type="box" size="0.0394 0.0335 0.0149" pos="-0.0257 0.0063 0.0067" quat="0.7011 -0.7011 0.0923 0.0923" material="palm"/>
-"#,
-    );
-    // Nest the links: write each body, recursing into its children.
-    fn write_body(s: &mut String, name: &str, depth: usize) {
-        let Some((_, _, pos, quat)) = ICUB_LINKS.iter().find(|l| l.0 == name) else {
-            return;
+/// Remove every `<tag …/>` and `<tag …>…</tag>` element from `text`; the insides of the
+/// removed elements, in order.
+fn take_elements(text: &mut String, tag: &str) -> Vec<String> {
+    let mut taken = Vec::new();
+    let open = format!("<{tag}");
+    let close = format!("</{tag}>");
+    let mut from = 0;
+    while let Some(rel) = text[from..].find(&open) {
+        let a = from + rel;
+        // `<tag` must end the name (`<asset>` is not `<assets>`).
+        let next = text[a + open.len()..].chars().next();
+        if !matches!(next, Some('>' | ' ' | '/' | '\n' | '\t' | '\r')) {
+            from = a + open.len();
+            continue;
+        }
+        let Some(gt) = text[a..].find('>') else { break };
+        let tag_end = a + gt + 1;
+        if text[..tag_end].ends_with("/>") {
+            text.replace_range(a..tag_end, "");
+            from = a;
+            continue;
+        }
+        let Some(c) = text[tag_end..].find(&close) else {
+            break;
         };
-        let pad = "  ".repeat(depth + 3);
-        // middle_0 is fixed at 0 (no axis drives it): a body without a joint.
-        let joint = COUPLED_JOINTS
-            .iter()
-            .find(|j| j.name == name && j.axis.is_some());
-        let range = match name {
-            "index_0" => "-20 0".to_string(),
-            "ring_0" | "little_0" => "0 20".to_string(),
-            _ => "0 90".to_string(),
-        };
-        let (len, r) = icub_capsule(name);
-        let _ = writeln!(
-            s,
-            r#"{pad}<body name="{name}" pos="{} {} {}" quat="{} {} {} {}">"#,
-            pos[0], pos[1], pos[2], quat[0], quat[1], quat[2], quat[3]
-        );
-        if joint.is_some() {
-            let _ = writeln!(
-                s,
-                r#"{pad}  <joint name="{name}" axis="0 0 1" range="{range}"/>"#
+        let end = tag_end + c + close.len();
+        taken.push(text[tag_end..tag_end + c].to_string());
+        text.replace_range(a..end, "");
+        from = a;
+    }
+    taken
+}
+
+/// The mount body's start tag with its pose replaced by `pos` and `quat` (none: the
+/// model's own orientation dropped, the world's axes).
+fn remount(text: &str, body: &str, pos: [f64; 3], quat: Option<[f64; 4]>) -> Option<String> {
+    let name = format!("name=\"{body}\"");
+    let mut from = 0;
+    while let Some(rel) = text[from..].find("<body") {
+        let a = from + rel;
+        let end = a + text[a..].find('>')?;
+        let tag = &text[a..end];
+        if tag.contains(&name) {
+            let self_closing = tag.ends_with('/');
+            let mut attrs = String::new();
+            let mut rest = tag["<body".len()..].trim_end_matches('/');
+            while let Some(eq) = rest.find("=\"") {
+                let key = rest[..eq].trim();
+                let after = &rest[eq + 2..];
+                let q = after.find('"')?;
+                let value = &after[..q];
+                if !matches!(
+                    key,
+                    "pos" | "quat" | "euler" | "axisangle" | "xyaxes" | "zaxis"
+                ) {
+                    attrs.push_str(&format!(" {key}=\"{value}\""));
+                }
+                rest = &after[q + 1..];
+            }
+            let quat = quat.map_or(String::new(), |q| {
+                format!(" quat=\"{} {} {} {}\"", q[0], q[1], q[2], q[3])
+            });
+            let new = format!(
+                "<body{attrs} pos=\"{} {} {}\"{quat}{}",
+                pos[0],
+                pos[1],
+                pos[2],
+                if self_closing { "/" } else { "" }
             );
+            return Some(format!("{}{}{}", &text[..a], new, &text[end..]));
         }
-        let _ = writeln!(s, "{pad}  {}", capsule([0.0; 3], [len, 0.0, 0.0], r));
-        for child in ICUB_LINKS.iter().filter(|l| l.1 == name) {
-            write_body(s, child.0, depth + 1);
+        from = end;
+    }
+    None
+}
+
+/// The `<material name="…">` element of `text` with its rgba set.
+fn recolour(text: &str, name: &str, rgba: [f64; 4]) -> Option<String> {
+    let a = text.find(&format!("<material name=\"{name}\""))?;
+    let end = a + text[a..].find('>')?;
+    let tag = &text[a..end];
+    let colour = format!("rgba=\"{} {} {} {}\"", rgba[0], rgba[1], rgba[2], rgba[3]);
+    let new = match tag.find("rgba=\"") {
+        Some(r) => {
+            let close = r + 6 + tag[r + 6..].find('"')?;
+            format!("{}{colour}{}", &tag[..r], &tag[close + 1..])
         }
-        let _ = writeln!(s, "{pad}</body>");
+        None => format!(
+            "{} {colour}{}",
+            tag.trim_end_matches('/'),
+            if tag.ends_with('/') { "/" } else { "" }
+        ),
+    };
+    Some(format!("{}{new}{}", &text[..a], &text[end..]))
+}
+
+/// The scene's MJCF text.
+fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<String, HandFileError> {
+    let m = &spec.sim;
+    m.root.canonicalize().map_err(|e| {
+        file_error(
+            spec,
+            "model.root",
+            format!("{}: {e}; {SETUP_HINT}", m.root.display()),
+        )
+    })?;
+    let (mut top, mut asset, mut body) = (String::new(), String::new(), String::new());
+    for part in &m.parts {
+        let text = std::fs::read_to_string(&part.file).map_err(|e| {
+            file_error(
+                spec,
+                "model.parts",
+                format!("{}: {e}; {SETUP_HINT}", part.file.display()),
+            )
+        })?;
+        let inner = inside_mujoco(&text).ok_or_else(|| {
+            file_error(
+                spec,
+                "model.parts",
+                format!("{}: no <mujoco> element", part.file.display()),
+            )
+        })?;
+        let mut inner = inner.to_string();
+        // The scene's own <visual> wins (one per document: frame size and quality are ours).
+        take_elements(&mut inner, "visual");
+        match part.place {
+            PartPlace::Top => top.push_str(&inner),
+            PartPlace::Asset => asset.push_str(&inner),
+            PartPlace::Worldbody => body.push_str(&inner),
+            PartPlace::Model => {
+                for tag in ["compiler", "option"] {
+                    take_elements(&mut inner, tag);
+                }
+                for a in take_elements(&mut inner, "asset") {
+                    asset.push_str(&a);
+                }
+                for w in take_elements(&mut inner, "worldbody") {
+                    body.push_str(&w);
+                }
+                top.push_str(&inner);
+            }
+        }
     }
-    for root in ICUB_LINKS.iter().filter(|l| l.1 == "palm") {
-        write_body(&mut s, root.0, 0);
-    }
-    s.push_str("    </body>\n  </worldbody>\n  <equality>\n");
-    // The couplingICubHandMk2 law as joint equalities (joint1 = polycoef(joint2)).
-    let ties = [
-        ("thumb_3", "thumb_2", 1.0),
-        ("index_3", "index_2", 1.0),
-        ("middle_3", "middle_2", 1.0),
-        ("ring_0", "index_0", -1.0),
-        ("little_0", "ring_0", 1.0),
-        ("ring_2", "ring_1", 1.0),
-        ("ring_3", "ring_1", 1.0),
-        ("little_1", "ring_1", 1.0),
-        ("little_2", "ring_1", 1.0),
-        ("little_3", "ring_1", 1.0),
+    let palm = m.palm;
+    let mount = [
+        palm[0] - m.palm_in_mount[0],
+        palm[1] - m.palm_in_mount[1],
+        palm[2] - m.palm_in_mount[2],
     ];
-    for (a, b, k) in ties {
-        let _ = writeln!(
-            s,
-            r#"    <joint joint1="{a}" joint2="{b}" polycoef="0 {k} 0 0 0"/>"#
-        );
+    let body = remount(&body, m.mount, mount, m.mount_quat).ok_or_else(|| {
+        file_error(
+            spec,
+            "model.mount",
+            format!(
+                "the model has no body named '{}' to mount the hand by",
+                m.mount
+            ),
+        )
+    })?;
+    for (name, rgba) in &m.materials {
+        asset = recolour(&asset, name, *rgba).ok_or_else(|| {
+            file_error(
+                spec,
+                "model.materials",
+                format!("the model has no material '{name}' to recolour"),
+            )
+        })?;
     }
-    s.push_str("  </equality>\n  <actuator>\n");
-    // The 9 axes drive their leader joints (the equalities carry the followers).
-    for (axis, leader) in [
-        ("hand_finger", "index_0"),
-        ("thumb_oppose", "thumb_0"),
-        ("thumb_proximal", "thumb_1"),
-        ("thumb_distal", "thumb_2"),
-        ("index_proximal", "index_1"),
-        ("index_distal", "index_2"),
-        ("middle_proximal", "middle_1"),
-        ("middle_distal", "middle_2"),
-        ("pinky", "ring_1"),
-    ] {
-        let _ = writeln!(
-            s,
-            r#"    <position name="{axis}" joint="{leader}" kp="0.5" forcerange="-2 2"/>"#
-        );
+    let dir = |d: &Option<std::path::PathBuf>, attr: &str| {
+        d.as_ref().map_or(String::new(), |d| {
+            let d = d.canonicalize().unwrap_or_else(|_| d.clone());
+            format!(r#" {attr}="{}""#, d.display())
+        })
+    };
+    let (shadow, samples) = quality.visual();
+    let gravity = if object.is_some() {
+        "0 0 0"
+    } else {
+        "0 0 -9.81"
+    };
+    let near = |rel: [f64; 3]| {
+        format!(
+            "{} {} {}",
+            palm[0] + rel[0],
+            palm[1] + rel[1],
+            palm[2] + rel[2]
+        )
+    };
+    let cameras: String = m
+        .cameras
+        .iter()
+        .map(|c| {
+            let xy: Vec<String> = c.xyaxes.iter().map(|v| v.to_string()).collect();
+            format!(
+                "    <camera name=\"{}\" pos=\"{}\" xyaxes=\"{}\"/>\n",
+                c.name,
+                near(c.pos),
+                xy.join(" ")
+            )
+        })
+        .collect();
+    Ok(format!(
+        r#"<mujoco model="{id}_hand">
+  <compiler angle="{angle}" autolimits="true"{meshdir}{texturedir}/>
+  <option timestep="0.002" gravity="{gravity}" impratio="10" cone="elliptic"/>
+  <visual>
+    <global offwidth="{w}" offheight="{h}"/>
+    <quality shadowsize="{shadow}" offsamples="{samples}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
+  </visual>
+{top}
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="{rgb1}" rgb2="{rgb2}" width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="8 8"/>
+{asset}
+  </asset>
+  <worldbody>
+    <light name="key" pos="{key}" dir="-0.3 0.5 -0.8" diffuse="0.8 0.8 0.8" castshadow="true"/>
+    <light name="fill" pos="{fill}" dir="0.4 0.3 -0.6" diffuse="0.3 0.3 0.3" castshadow="false"/>
+    <geom name="floor" type="plane" size="1 1 0.05" material="floor" contype="2" conaffinity="2"/>
+{cameras}{body}
+{object}
+  </worldbody>
+</mujoco>
+"#,
+        id = spec.id,
+        angle = m.angle.name(),
+        meshdir = dir(&m.meshdir, "meshdir"),
+        texturedir = dir(&m.texturedir, "texturedir"),
+        w = MAX_FRAME.0,
+        h = MAX_FRAME.1,
+        rgb1 = FLOOR_RGB.0,
+        rgb2 = FLOOR_RGB.1,
+        key = near(KEY_LIGHT),
+        fill = near(FILL_LIGHT),
+        object = object.unwrap_or(""),
+    ))
+}
+
+/// Check a hand file against its compiled model: the files compile (meshes readable), every
+/// column's joints, read-back joints and actuator exist, each column's range maps inside its
+/// joints' ranges (to 0.1°), every held joint exists, every hinge or slide joint of the model
+/// is driven by a column or held, and every finger's contact prefix names a body.
+pub fn check_model(spec: &HandSpec) -> Result<(), HandFileError> {
+    let xml = build(spec, Quality::Fast, None)?;
+    let model = MjModel::from_xml_string(&xml).map_err(|e| {
+        let msg = e.to_string();
+        let lower = msg.to_ascii_lowercase();
+        let about_mesh = [".stl", ".obj", ".msh", "mesh"]
+            .iter()
+            .any(|w| lower.contains(w))
+            || spec
+                .sim
+                .meshdir
+                .as_ref()
+                .is_some_and(|d| msg.contains(&d.display().to_string()));
+        let field = if about_mesh && spec.sim.meshdir.is_some() {
+            "model.meshdir"
+        } else {
+            "model.parts"
+        };
+        let what = if field == "model.meshdir" {
+            "MuJoCo cannot read a mesh of the model"
+        } else {
+            "MuJoCo cannot compile the model"
+        };
+        file_error(spec, field, format!("{what}: {msg}"))
+    })?;
+    let joint = |name: &str| model.name_to_id(MjtObjBase::mjOBJ_JOINT, name);
+    let mut covered: HashSet<&str> = HashSet::new();
+    for (k, j) in spec.joints.iter().enumerate() {
+        let field = |f: &str| format!("column[{k}].{f}");
+        for d in &j.drives {
+            let Some(id) = joint(d.joint) else {
+                return Err(file_error(
+                    spec,
+                    &field("joints"),
+                    format!("column '{}': the model has no joint '{}'", j.name, d.joint),
+                ));
+            };
+            covered.insert(d.joint);
+            let kind = model.jnt_type()[id];
+            if !matches!(kind, MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE) {
+                return Err(file_error(
+                    spec,
+                    &field("joints"),
+                    format!(
+                        "column '{}': joint '{}' is not a hinge or slide",
+                        j.name, d.joint
+                    ),
+                ));
+            }
+            if model.jnt_limited()[id] {
+                let r = model.jnt_range()[id];
+                let (lo, hi) = if kind == MjtJoint::mjJNT_HINGE {
+                    (r[0].to_degrees(), r[1].to_degrees())
+                } else {
+                    (r[0], r[1])
+                };
+                let (a, b) = (d.joint_deg(j.min_deg), d.joint_deg(j.max_deg));
+                let (a, b) = (a.min(b), a.max(b));
+                if a < lo - 0.1 || b > hi + 0.1 {
+                    return Err(file_error(
+                        spec,
+                        &field("range"),
+                        format!(
+                            "column '{}' {}..{}° drives joint '{}' over {a:.1}..{b:.1}°, outside \
+                             the model's range {lo:.1}..{hi:.1}°",
+                            j.name, j.min_deg, j.max_deg, d.joint
+                        ),
+                    ));
+                }
+            }
+        }
+        for r in &j.read.joints {
+            if joint(r).is_none() {
+                return Err(file_error(
+                    spec,
+                    &field("read"),
+                    format!("column '{}': the model has no joint '{r}' to read", j.name),
+                ));
+            }
+        }
+        for a in j.drives.iter().filter_map(|d| d.actuator) {
+            if model.name_to_id(MjtObjBase::mjOBJ_ACTUATOR, a).is_none() {
+                return Err(file_error(
+                    spec,
+                    &field("joints"),
+                    format!("column '{}': the model has no actuator '{a}'", j.name),
+                ));
+            }
+        }
     }
-    s.push_str("  </actuator>\n</mujoco>\n");
-    s
+    // The palm sits where the file says (a model whose bodies moved would put every object
+    // and camera beside the hand).
+    if let Some(b) = spec.sim.palm_body {
+        let Some(id) = model.name_to_id(MjtObjBase::mjOBJ_BODY, b) else {
+            return Err(file_error(
+                spec,
+                "model.palm_body",
+                format!("the model has no body '{b}'"),
+            ));
+        };
+        let mut data = mujoco_rs::prelude::MjData::new(&model);
+        data.forward();
+        let at = data.xpos()[id];
+        let want = spec.sim.palm;
+        let off = (0..3)
+            .map(|i| (at[i] - want[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if off > 0.001 {
+            return Err(file_error(
+                spec,
+                "model.palm_body",
+                format!(
+                    "body '{b}' is at ({:.4}, {:.4}, {:.4}) in the scene, {:.1} mm from the palm \
+                     position ({}, {}, {}): palm_in_mount does not match the model",
+                    at[0],
+                    at[1],
+                    at[2],
+                    off * 1000.0,
+                    want[0],
+                    want[1],
+                    want[2]
+                ),
+            ));
+        }
+    }
+    for (k, h) in spec.sim.held.iter().enumerate() {
+        let field = format!("model.held[{k}]");
+        if joint(h.joint).is_none() {
+            return Err(file_error(
+                spec,
+                &field,
+                format!("the model has no joint '{}' to hold", h.joint),
+            ));
+        }
+        covered.insert(h.joint);
+        if let Some(a) = h.actuator {
+            if model.name_to_id(MjtObjBase::mjOBJ_ACTUATOR, a).is_none() {
+                return Err(file_error(
+                    spec,
+                    &field,
+                    format!("the model has no actuator '{a}'"),
+                ));
+            }
+        }
+    }
+    for id in 0..model.ffi().njnt as usize {
+        if !matches!(
+            model.jnt_type()[id],
+            MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE
+        ) {
+            continue;
+        }
+        let name = model.id_to_name(MjtObjBase::mjOBJ_JOINT, id).unwrap_or("");
+        if !covered.contains(name) {
+            return Err(file_error(
+                spec,
+                "model",
+                format!(
+                    "the model's joint '{name}' is missing from the hand file: no column drives \
+                     it and model.held does not hold it"
+                ),
+            ));
+        }
+    }
+    let bodies: Vec<String> = (0..model.ffi().nbody as usize)
+        .filter_map(|b| model.id_to_name(MjtObjBase::mjOBJ_BODY, b))
+        .map(|n| n.to_ascii_lowercase())
+        .collect();
+    for (finger, prefixes) in &spec.contacts {
+        for p in prefixes {
+            let p = p.to_ascii_lowercase();
+            if !bodies.iter().any(|b| b.starts_with(&p)) {
+                return Err(file_error(
+                    spec,
+                    "contacts",
+                    format!("{}: no body of the model starts with '{p}'", finger.name()),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -266,12 +266,14 @@ impl Renderer {
         data: &mut mujoco_rs::prelude::MjData<std::sync::Arc<MjModel>>,
     ) -> Result<Frame, RenderError> {
         let mut camera = MjvCamera::new_fixed(self.camera);
-        self.scene.update(
-            data,
-            &MjvOption::default(),
-            &MjvPerturb::default(),
-            &mut camera,
-        );
+        // Sites are markers of a model's tasks and sensors (robosuite's grip sites, OpenAI's
+        // targets), never part of the hand or the object: none is drawn.
+        let option = MjvOption {
+            sitegroup: [0; 6],
+            ..Default::default()
+        };
+        self.scene
+            .update(data, &option, &MjvPerturb::default(), &mut camera);
         let viewport = MjrRectangle {
             left: 0,
             bottom: 0,
@@ -333,7 +335,7 @@ impl Frame {
 mod tests {
     use super::*;
     use crate::mjcf::Quality;
-    use crate::spec::HandKind;
+    use crate::spec::Hand;
 
     fn hand_pixels(f: &Frame) -> usize {
         f.hand_pixels()
@@ -341,7 +343,7 @@ mod tests {
 
     #[test]
     fn frames_show_the_hand_and_repeat_exactly() {
-        for hand in HandKind::ALL {
+        for hand in Hand::all() {
             let mut sim = Simulation::hand(hand, Quality::Fast).expect("scene");
             let mid: Vec<f64> = hand
                 .spec()
@@ -369,7 +371,7 @@ mod tests {
 
     #[test]
     fn the_real_shadow_hand_is_white_where_its_palm_projects() {
-        let hand = HandKind::Shadow;
+        let hand = Hand::named("shadow").expect("bundled");
         let mut sim = Simulation::hand(hand, Quality::Default).expect("scene");
         let straight: Vec<f64> = hand
             .spec()
@@ -381,10 +383,26 @@ mod tests {
         let (w, h) = (320u32, 240u32);
         let mut r = Renderer::new(&sim, w, h).expect("renderer");
         let f = r.render(&mut sim).expect("frame");
-        // Where the palm's front face projects through the `front` camera (its pose as
-        // openai_shadow::scene_xml writes it, MuJoCo's default 45° vertical field of view).
-        let palm = crate::openai_shadow::PALM_POS;
-        let cam = [palm[0] + 0.02, palm[1] - 0.40, palm[2] + 0.14];
+        // Where the palm's front face projects through the `front` camera (its pose as the
+        // hand file gives it, MuJoCo's default 45° vertical field of view).
+        let palm = hand.spec().sim.palm;
+        let front = hand
+            .spec()
+            .sim
+            .cameras
+            .iter()
+            .find(|c| c.name == "front")
+            .expect("front camera");
+        assert_eq!(
+            front.xyaxes,
+            [1.0, 0.0, 0.0, 0.0, 0.2, 1.0],
+            "the axes below"
+        );
+        let cam = [
+            palm[0] + front.pos[0],
+            palm[1] + front.pos[1],
+            palm[2] + front.pos[2],
+        ];
         let norm = |v: [f64; 3]| {
             let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             [v[0] / n, v[1] / n, v[2] / n]

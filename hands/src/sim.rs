@@ -10,19 +10,9 @@ use mujoco_rs::prelude::{MjData, MjModel};
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
 
 use crate::mjcf::{self, Quality};
-use crate::spec::HandKind;
+use crate::spec::Hand;
 
-/// What can go wrong loading or running a model.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SimError {
-    /// MuJoCo refused the MJCF text (its compiler message is kept).
-    #[error("MuJoCo could not load the model: {0}")]
-    Load(String),
-    /// A posture that does not fit the hand.
-    #[error("bad posture: {0}")]
-    Posture(String),
-}
+pub use crate::error::SimError;
 
 /// A loaded model with its simulation state.
 pub struct Simulation {
@@ -78,34 +68,19 @@ impl Simulation {
     }
 
     /// The scene of a hand ([`mjcf::scene`]).
-    pub fn hand(hand: HandKind, quality: Quality) -> Result<Self, SimError> {
+    pub fn hand(hand: Hand, quality: Quality) -> Result<Self, SimError> {
         Self::from_mjcf_str(&mjcf::scene(hand, quality)?)
     }
 
     /// Set the hand's joints to a dataset posture (degrees, the hand's column order) and
-    /// recompute the kinematics. iCub axes go through the coupling law to the 20 joints;
-    /// Shadow columns go onto the real model's joints ([`crate::openai_shadow::to_model`]).
-    pub fn set_posture(&mut self, hand: HandKind, degrees: &[f64]) -> Result<(), SimError> {
-        let spec = hand.spec();
-        if degrees.len() != spec.dof() {
-            return Err(SimError::Posture(format!(
-                "{} angles given, the {} hand has {}",
-                degrees.len(),
-                spec.name,
-                spec.dof()
-            )));
-        }
-        let joints: Vec<(&str, f64)> = match hand {
-            HandKind::Shadow => {
-                crate::openai_shadow::to_model(degrees)
-                    .map_err(SimError::Posture)?
-                    .joints
-            }
-            HandKind::ICub => crate::icub::moving_joint_angles(degrees)
-                .into_iter()
-                .map(|(n, d)| (n, d.to_radians()))
-                .collect(),
-        };
+    /// recompute the kinematics: the columns go onto the model's joints through the hand
+    /// file's couplings ([`crate::spec::HandSpec::to_model`]).
+    pub fn set_posture(&mut self, hand: Hand, degrees: &[f64]) -> Result<(), SimError> {
+        let joints = hand
+            .spec()
+            .to_model(degrees)
+            .map_err(SimError::Posture)?
+            .joints;
         self.set_joints(&joints)
     }
 
@@ -183,19 +158,22 @@ mod tests {
 
     #[test]
     fn both_hand_scenes_compile_with_their_joints() {
-        let shadow = Simulation::hand(HandKind::Shadow, Quality::Fast).expect("shadow scene loads");
+        let shadow = Simulation::hand(Hand::named("shadow").expect("bundled"), Quality::Fast)
+            .expect("shadow scene loads");
         assert_eq!(shadow.model.njnt(), 24, "the real hand: 24 joints");
         assert_eq!(shadow.model.nu(), 20, "and 20 actuators");
-        let icub = Simulation::hand(HandKind::ICub, Quality::Fast).expect("iCub scene loads");
+        let icub = Simulation::hand(Hand::named("icub").expect("bundled"), Quality::Fast)
+            .expect("iCub scene loads");
         assert_eq!(icub.model.njnt(), 19, "20 joints less the fixed middle_0");
         assert_eq!(icub.model.nu(), 9);
     }
 
     #[test]
     fn postures_set_joints_through_the_couplings() {
-        let mut sim = Simulation::hand(HandKind::ICub, Quality::Fast).expect("loads");
+        let mut sim =
+            Simulation::hand(Hand::named("icub").expect("bundled"), Quality::Fast).expect("loads");
         sim.set_posture(
-            HandKind::ICub,
+            Hand::named("icub").expect("bundled"),
             &[30.0, 10.0, 20.0, 100.0, 40.0, 150.0, 50.0, 60.0, 270.0],
         )
         .expect("fits");
@@ -210,7 +188,7 @@ mod tests {
         assert!((q("little_3") - 90.0).abs() < 1e-9);
         assert!((q("index_0") + 10.0).abs() < 1e-9, "index_0 = -(20 - 30/3)");
         assert!(sim
-            .set_posture(HandKind::ICub, &[0.0; 3])
+            .set_posture(Hand::named("icub").expect("bundled"), &[0.0; 3])
             .unwrap_err()
             .to_string()
             .contains("3 angles given, the iCub hand has 9"));

@@ -521,7 +521,7 @@ fn missing_files_unknown_formats_and_usage_errors() {
     let out = synergy(["data", "info", "x.csv", "--hand", "robot"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        stderr(&out).contains("unknown hand 'robot': expected one of icub, shadow"),
+        stderr(&out).contains("unknown hand 'robot': expected one of icub, inspire, shadow"),
         "{}",
         stderr(&out)
     );

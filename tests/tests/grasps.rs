@@ -14,7 +14,7 @@ fn s(p: &Path) -> &str {
 
 #[test]
 fn every_bundled_grasp_holds_when_resimulated() {
-    for (file, n) in [("icub.csv", 536), ("shadow.csv", 438)] {
+    for (file, n) in [("icub.csv", 536), ("shadow.csv", 438), ("inspire.csv", 400)] {
         let path = repo_root().join("data").join(file);
         let ds = csv::read(&path, &LoadOptions::default()).expect("bundled dataset is valid");
         assert_eq!(ds.len(), n, "{file}");

@@ -756,7 +756,7 @@ fn a_huge_bad_field_is_quoted_cut_with_its_length() {
 #[test]
 fn an_overlong_sequence_is_refused_with_its_length() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let spec = synergy_hands::HandKind::ICub.spec();
+    let spec = synergy_hands::Hand::named("icub").expect("bundled").spec();
     let header = spec.joint_names().collect::<Vec<_>>().join(",");
     let row = spec
         .joints

@@ -129,23 +129,33 @@ fn a_missing_or_altered_shadow_model_is_refused_in_words() {
     let o = render(&empty);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("run scripts/setup, which fetches the Shadow hand model"),
+        stderr(&o).contains("shadow.toml:")
+            && stderr(&o).contains("model.parts")
+            && stderr(&o).contains("run scripts/setup, which fetches the published hand models"),
         "{}",
         stderr(&o)
     );
-    // A robot.xml whose mount is not the pinned wheel's: refused, not silently misplaced.
+    // A robot.xml whose palm is not where the hand file says (the pinned wheel's layout):
+    // refused, not silently misplaced.
     let real = synergy_tests::repo_root().join(".deps/shadow-hand/assets/hand");
     let altered = dir.path().join("altered");
     std::fs::create_dir_all(altered.join("hand")).expect("mkdir");
     for f in ["shared.xml", "shared_asset.xml", "robot.xml"] {
         let text = std::fs::read_to_string(real.join(f)).expect("model file");
-        let text = text.replace(r#"pos="1 1.25 0.15""#, r#"pos="0 0 0""#);
+        let text = text.replace(
+            r#"<body name="robot0:palm" pos="0 0 0.034">"#,
+            r#"<body name="robot0:palm" pos="0 0 0.05">"#,
+        );
         std::fs::write(altered.join("hand").join(f), text).expect("write");
+    }
+    // The meshes and textures as fetched (the check compiles the model).
+    for d in ["stls", "textures"] {
+        std::os::unix::fs::symlink(real.join("..").join(d), altered.join(d)).expect("symlink");
     }
     let o = render(&altered);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("robot.xml: the hand mount is not at"),
+        stderr(&o).contains("model.palm_body: body 'robot0:palm' is at (0.0000, 0.0000, 0.3160) in the scene, 16.0 mm from the palm"),
         "{}",
         stderr(&o)
     );

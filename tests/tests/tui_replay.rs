@@ -80,7 +80,7 @@ fn a_malformed_dataset_is_listed_and_the_session_keeps_the_old_one() {
     let script = format!(
         "o\nC-u\ntype {}\nEnter\nwait\ndump after-bad\nassert could not be loaded\n\
          assert grasps N 536\nx\nassert-not could not be loaded\n\
-         o\nC-u\ntype {}\nEnter\nwait\nassert grasps N 40\nb\nwait\nassert Shadow\n",
+         o\nC-u\ntype {}\nEnter\nwait\nassert grasps N 40\nb\nwait\nassert Inspire\nb\nwait\nassert Shadow\nb\nwait\nassert iCub\n",
         bad.display(),
         fixture("icub.csv").display()
     );
@@ -702,4 +702,34 @@ fn a_run_whose_dataset_changed_since_is_refused_when_opened() {
         &["--data", s(&fixture("shadow.csv"))],
     );
     assert_ok(&o);
+}
+
+#[test]
+fn the_workbench_runs_on_the_inspire_hand_a_hand_by_file_alone() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "1\nassert Inspire\ndump dataset\n\
+                  3\nj j Enter\nC-u\ntype 120\nEnter\nassert epochs   120\n\
+                  s\nwait\nassert finished: see the run below\n\
+                  5\nr\nassert Paths\n\
+                  6\ns\nwait\nassert simulated:\ndump simulated\n\
+                  r\nwait\nassert frames rendered\ndump rendered\n";
+    let data = repo_root().join("data/inspire.csv");
+    let o = replay(dir.path(), script, "120x40", &["--data", s(&data)]);
+    assert_ok(&o);
+    let shown = screen(dir.path(), "dataset");
+    assert!(shown.contains("thumb_rotation"), "{shown}");
+    let sim = screen(dir.path(), "simulated");
+    assert!(sim.contains("goal ") && sim.contains("° RMS away"), "{sim}");
+    let folder = std::fs::read_dir(dir.path().join("runs/renders"))
+        .expect("renders")
+        .flatten()
+        .next()
+        .expect("a render folder")
+        .path();
+    let first = folder.join("frame_000.png");
+    assert!(
+        hand_pixels(&first).0 > 320 * 240 / 100,
+        "{} shows no hand",
+        first.display()
+    );
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 use super::{
     eval, model, plugins, render, sample, sensitivity, simulate, study, sweep, train, tui,
@@ -31,6 +31,11 @@ pub struct Cli {
     /// process is stopped and the call fails.
     #[arg(long, global = true, value_name = "SECONDS", default_value_t = 30.0, value_parser = plugin_timeout)]
     pub(super) plugin_timeout: f64,
+    /// A folder of hand files to search after the bundled ones and `$SYNERGY_HAND_PATH`
+    /// (repeatable; read before any other argument, so `--hand` can name its hands).
+    #[arg(long = "hands", global = true, value_name = "DIR")]
+    #[allow(dead_code)] // read before clap runs (dispatch::add_hand_dirs)
+    pub(super) hand_dirs: Vec<std::path::PathBuf>,
 }
 
 /// `--plugin-timeout`: more than 0 and at most a day.
@@ -164,7 +169,7 @@ pub(super) enum DataCommand {
     Generate {
         /// `icub` or `shadow`.
         #[arg(long, value_parser = parse_hand)]
-        hand: HandKind,
+        hand: Hand,
         /// Grasps to keep.
         #[arg(long, default_value_t = 100)]
         count: usize,
@@ -201,7 +206,7 @@ pub(super) enum DataCommand {
 pub(super) struct LoadArgs {
     /// The hand the file is for (default: inferred from the CSV header or the array width).
     #[arg(long, value_parser = parse_hand)]
-    pub(super) hand: Option<HandKind>,
+    pub(super) hand: Option<Hand>,
     /// Degrees an angle may lie outside its joint's range and still be accepted.
     #[arg(long, default_value_t = 0.5, value_name = "DEGREES")]
     pub(super) tolerance: f64,
@@ -394,13 +399,22 @@ impl LoadArgs {
 
 #[derive(Debug, Subcommand)]
 pub(super) enum HandsCommand {
-    /// List the hands.
+    /// List the hands: every hand file on the search path (bundled, `$SYNERGY_HAND_PATH`,
+    /// `--hands DIR`), and the files that did not load.
     List,
-    /// Show one hand's joints: order, finger, range in degrees.
-    Show {
-        /// `icub` or `shadow`.
+    /// Check hand files against their compiled models (joints, ranges, actuators, meshes,
+    /// contact bodies); exit 1 on any problem.
+    Check {
+        /// The hand to check (default: every hand on the search path).
         #[arg(value_parser = parse_hand)]
-        hand: HandKind,
+        hand: Option<Hand>,
+    },
+    /// Show one hand's columns (order, finger, range in degrees, the model joints each
+    /// drives), its model and its hand file.
+    Show {
+        /// A hand id (`synergy hands list`).
+        #[arg(value_parser = parse_hand)]
+        hand: Hand,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -411,7 +425,7 @@ pub(super) enum HandsCommand {
     GraspTypes,
 }
 
-pub(super) fn parse_hand(s: &str) -> Result<HandKind, String> {
+pub(super) fn parse_hand(s: &str) -> Result<Hand, String> {
     s.parse()
         .map_err(|e: synergy_hands::UnknownHand| e.to_string())
 }

@@ -255,7 +255,7 @@ fn report(e: &DatasetError) {
 }
 
 fn write_summary(out: &mut dyn Write, file: &Path, s: &Summary) -> std::io::Result<()> {
-    let hand = synergy_hands::HandKind::ALL
+    let hand = synergy_hands::Hand::all()
         .into_iter()
         .find(|h| h.id() == s.hand)
         .map_or(s.hand, |h| h.spec().name);
@@ -324,11 +324,12 @@ struct CouplingReport {
 }
 
 fn coupling_report(ds: &dataset::Dataset) -> Option<CouplingReport> {
-    if ds.hand() != synergy_hands::HandKind::Shadow {
+    let spec = ds.hand().spec();
+    if spec.bands.is_empty() {
         return None;
     }
     let offsets: Vec<f64> = (0..ds.len())
-        .map(|i| synergy_hands::openai_shadow::coupling_offset_deg(ds.grasp(i)))
+        .map(|i| spec.band_offset_deg(ds.grasp(i)))
         .collect();
     let off = offsets.iter().filter(|d| **d > COUPLING_NOTE_DEG).count();
     let (row, largest) =

@@ -37,6 +37,11 @@ pub fn main() -> ExitCode {
             None => ExitCode::from(2),
         };
     }
+    // Hand folders first: `--hand NAME` is parsed against the hands they add.
+    if let Err(e) = add_hand_dirs(std::env::args_os().skip(1)) {
+        crate::stderr_line!("error: --hands: {e}");
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     crate::plugins::worker::set_timeout(std::time::Duration::from_secs_f64(cli.plugin_timeout));
     let stdout = std::io::stdout();
@@ -51,6 +56,27 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// Every `--hands DIR` (or `--hands=DIR`) of the arguments onto the hand search path.
+fn add_hand_dirs(args: impl Iterator<Item = std::ffi::OsString>) -> Result<(), String> {
+    let mut args = args.peekable();
+    while let Some(a) = args.next() {
+        if a == "--" {
+            break;
+        }
+        let dir = if a == "--hands" {
+            args.next()
+        } else {
+            a.to_str()
+                .and_then(|s| s.strip_prefix("--hands="))
+                .map(std::ffi::OsString::from)
+        };
+        if let Some(dir) = dir {
+            synergy_hands::registry::add_search_dir(std::path::Path::new(&dir))?;
+        }
+    }
+    Ok(())
 }
 
 fn is_broken_pipe(e: &anyhow::Error) -> bool {

@@ -69,8 +69,8 @@ pub(super) fn default_dataset() -> PathBuf {
 }
 
 /// The bundled dataset of a hand (the iCub's when none is given).
-pub(super) fn default_dataset_for(hand: Option<synergy_hands::HandKind>) -> PathBuf {
-    crate::dataset::bundled(hand.unwrap_or(synergy_hands::HandKind::ICub))
+pub(super) fn default_dataset_for(hand: Option<synergy_hands::Hand>) -> PathBuf {
+    crate::dataset::bundled(hand.unwrap_or(synergy_hands::Hand::default_hand()))
 }
 
 fn params_text(p: &Plugin) -> String {

@@ -14,7 +14,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use synergy_hands::{HandKind, HandSpec};
+use synergy_hands::{Hand, HandSpec};
 
 use super::problem::{self, Place, Problem, Problems};
 use super::validate::{self, Field, Locate, RawRows};
@@ -198,7 +198,7 @@ pub fn to_string(dataset: &Dataset) -> String {
 /// The header's columns: which field holds what.
 #[derive(Debug)]
 struct Columns {
-    hand: HandKind,
+    hand: Hand,
     names: Vec<String>,
     object: usize,
     grasp: usize,
@@ -277,10 +277,12 @@ impl Columns {
                         path,
                         Place::Line(line),
                         format!(
-                            "the header names no joint of a known hand: expected the iCub \
-                             columns ({}) or the Shadow columns ({})",
-                            joined(HandKind::ICub.spec()),
-                            joined(HandKind::Shadow.spec())
+                            "the header names no joint of a known hand: expected {}",
+                            Hand::all()
+                                .iter()
+                                .map(|h| format!("the {} columns ({})", h, joined(h.spec())))
+                                .collect::<Vec<_>>()
+                                .join(" or ")
                         ),
                     ));
                     return Err(problems.into_error());
@@ -444,8 +446,8 @@ fn joined(spec: &HandSpec) -> String {
 }
 
 /// The hand whose joint names the header shares most of, if it shares any.
-fn best_matching_hand(names: &[String]) -> Option<HandKind> {
-    HandKind::ALL
+fn best_matching_hand(names: &[String]) -> Option<Hand> {
+    Hand::all()
         .into_iter()
         .map(|h| {
             let shared = h
@@ -510,7 +512,10 @@ mod tests {
     }
 
     fn icub_header() -> String {
-        format!("object,grasp,{}", joined(HandKind::ICub.spec()))
+        format!(
+            "object,grasp,{}",
+            joined(Hand::named("icub").expect("bundled").spec())
+        )
     }
 
     fn parse_str(text: &str) -> Result<Dataset, DatasetError> {
@@ -519,7 +524,7 @@ mod tests {
 
     #[test]
     fn reads_reordered_columns_into_hand_order() {
-        let spec = HandKind::ICub.spec();
+        let spec = Hand::named("icub").expect("bundled").spec();
         let mut names: Vec<&str> = spec.joint_names().collect();
         names.reverse();
         let text = format!(

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::{csv, numpy, problem, validate, DatasetError, Place};
 
-use synergy_hands::{HandKind, HandSpec};
+use synergy_hands::{Hand, HandSpec};
 
 /// The labels of one grasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -29,7 +29,7 @@ pub const POSE_COLUMNS: [&str; 7] = [
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadOptions {
     /// The hand the file must be for; `None` infers it (CSV: from the header, NumPy: from D).
-    pub hand: Option<HandKind>,
+    pub hand: Option<Hand>,
     /// How far (degrees) an angle may lie outside its joint's range and still be accepted.
     pub range_tolerance_deg: f64,
     /// At most this many problems are listed; the rest are counted.
@@ -50,7 +50,7 @@ impl Default for LoadOptions {
 /// A valid grasp dataset of one hand.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
-    pub(super) hand: HandKind,
+    pub(super) hand: Hand,
     /// N × D, row-major, degrees.
     pub(super) angles: Vec<f64>,
     pub(super) labels: Vec<Label>,
@@ -61,7 +61,7 @@ impl Dataset {
     /// Build a dataset from values in memory, with the same checks as a file gets (problems are
     /// placed as `<memory>[row, column]`).
     pub fn new(
-        hand: HandKind,
+        hand: Hand,
         angles: Vec<f64>,
         labels: Vec<Label>,
         poses: Option<Vec<ObjectPose>>,
@@ -107,7 +107,7 @@ impl Dataset {
     }
 
     /// Which hand.
-    pub fn hand(&self) -> HandKind {
+    pub fn hand(&self) -> Hand {
         self.hand
     }
 
@@ -208,13 +208,15 @@ impl Format {
     }
 }
 
-/// The bundled dataset of a hand, `data/<hand>.csv` in the source tree.
-pub fn bundled(hand: HandKind) -> std::path::PathBuf {
+/// The bundled datasets' folder, `data/` in the source tree.
+pub fn data_dir() -> std::path::PathBuf {
     let app = Path::new(env!("CARGO_MANIFEST_DIR"));
-    app.parent()
-        .unwrap_or(app)
-        .join("data")
-        .join(format!("{}.csv", hand.id()))
+    app.parent().unwrap_or(app).join("data")
+}
+
+/// The bundled dataset of a hand, `data/<hand>.csv` in the source tree.
+pub fn bundled(hand: Hand) -> std::path::PathBuf {
+    data_dir().join(format!("{}.csv", hand.id()))
 }
 
 /// The largest dataset file read (1 GiB; 200 000 Shadow grasps as CSV are ~60 MB).

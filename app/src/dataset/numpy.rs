@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 use super::npy::{self, shape_text, Array};
 use super::problem::{self, Place, Problem, Problems};
@@ -63,7 +63,7 @@ pub fn parse(
     options: &LoadOptions,
 ) -> Result<Dataset, DatasetError> {
     let locator = ArrayLocator {
-        hand: HandKind::ICub, // replaced below once D is known
+        hand: Hand::default_hand(), // replaced below once D is known
         grasps: dir.join(GRASPS_FILE),
         labels: dir.join(LABELS_FILE),
         poses: dir.join(POSES_FILE),
@@ -98,7 +98,7 @@ pub fn parse(
                 ),
             ))
         }
-        (None, d) => match HandKind::ALL.into_iter().find(|h| h.spec().dof() == d) {
+        (None, d) => match Hand::all().into_iter().find(|h| h.spec().dof() == d) {
             Some(h) => h,
             None => {
                 return Err(shape_error(

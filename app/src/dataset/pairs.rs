@@ -207,12 +207,12 @@ pub fn calibration_pairs(
 mod tests {
     use super::*;
     use crate::dataset::Label;
-    use synergy_hands::HandKind;
+    use synergy_hands::Hand;
 
     /// Object 1: grasps 0..6 spaced 10° apart on every joint (plus one 1° from grasp 0);
     /// object 2: grasps 7..10 spaced 15° apart.
     fn dataset() -> Dataset {
-        let spec = HandKind::ICub.spec();
+        let spec = Hand::named("icub").expect("bundled").spec();
         let d = spec.joints.len();
         let mut angles = Vec::new();
         let mut labels = Vec::new();
@@ -229,7 +229,7 @@ mod tests {
         }
         assert_eq!(angles.len(), labels.len() * d);
         Dataset::new(
-            HandKind::ICub,
+            Hand::named("icub").expect("bundled"),
             angles,
             labels,
             None,
@@ -331,7 +331,7 @@ mod tests {
     #[test]
     fn held_out_test_pairs_and_calibration_pairs_share_no_grasp() {
         let ds = crate::dataset::load(
-            &crate::dataset::bundled(HandKind::ICub),
+            &crate::dataset::bundled(Hand::named("icub").expect("bundled")),
             &crate::dataset::LoadOptions::default(),
         )
         .expect("bundled data");

@@ -193,7 +193,7 @@ impl Prepared {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use synergy_hands::HandKind;
+    use synergy_hands::Hand;
 
     fn labels(objects: &[u8]) -> Vec<Label> {
         objects
@@ -204,14 +204,16 @@ mod tests {
 
     #[test]
     fn scale_maps_the_range_onto_the_unit_interval_and_back() {
-        let s = Scaler::for_hand(HandKind::Shadow.spec());
-        let lo: Vec<f64> = HandKind::Shadow
+        let s = Scaler::for_hand(Hand::named("shadow").expect("bundled").spec());
+        let lo: Vec<f64> = Hand::named("shadow")
+            .expect("bundled")
             .spec()
             .joints
             .iter()
             .map(|j| j.min_deg)
             .collect();
-        let hi: Vec<f64> = HandKind::Shadow
+        let hi: Vec<f64> = Hand::named("shadow")
+            .expect("bundled")
             .spec()
             .joints
             .iter()

@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use synergy_hands::{catalogue, HandKind};
+use synergy_hands::{catalogue, Hand};
 
 use super::problem::{Place, Problem, Problems};
 use super::{Dataset, Label, LoadOptions, ObjectPose, POSE_COLUMNS};
@@ -28,7 +28,7 @@ pub(crate) trait Locate {
 /// Parsed rows, before semantic checks.
 #[derive(Debug)]
 pub(crate) struct RawRows {
-    pub hand: HandKind,
+    pub hand: Hand,
     /// Per row: where it came from (CSV line number, array row index).
     pub origins: Vec<usize>,
     /// N × D row-major, degrees, all finite.
@@ -43,7 +43,7 @@ pub(crate) struct RawRows {
 
 /// Places in array files: labels in one file, angles in another, poses in a third.
 pub(crate) struct ArrayLocator {
-    pub hand: HandKind,
+    pub hand: Hand,
     pub grasps: PathBuf,
     pub labels: PathBuf,
     pub poses: PathBuf,
@@ -51,7 +51,7 @@ pub(crate) struct ArrayLocator {
 
 impl ArrayLocator {
     /// Places for data held in memory.
-    pub fn memory(hand: HandKind) -> Self {
+    pub fn memory(hand: Hand) -> Self {
         let m = PathBuf::from("<memory>");
         Self {
             hand,

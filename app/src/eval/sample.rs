@@ -310,7 +310,7 @@ pub type HeldGrasp = (Vec<f64>, [f64; 7]);
 /// one scene per object, objects in parallel. `on_tested(k)` hears each object's count as it
 /// finishes.
 pub fn hold_tests(
-    hand: synergy_hands::HandKind,
+    hand: synergy_hands::Hand,
     sources: &[Candidates],
     on_tested: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Vec<Option<HeldGrasp>>>, String> {
@@ -537,7 +537,7 @@ pub fn report_from(
 /// the hand holds it, and tile them into `file` (PNG); objects with none held are left out.
 /// Returns how many objects were drawn (0: no sheet written).
 pub fn render_sheet(
-    hand: synergy_hands::HandKind,
+    hand: synergy_hands::Hand,
     source: &Candidates,
     held: &[Option<HeldGrasp>],
     file: &std::path::Path,

@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, DVector};
 use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 use sha2::Digest as _;
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 use super::cvae::Cvae;
 use super::loss::LossWeights;
@@ -186,7 +186,7 @@ impl From<UseError> for String {
 
 impl TrainedModel {
     /// The hand.
-    pub fn hand(&self) -> Result<HandKind, UseError> {
+    pub fn hand(&self) -> Result<Hand, UseError> {
         self.manifest
             .hand
             .parse()
@@ -426,7 +426,7 @@ fn short(hex: &str) -> &str {
 
 /// Internal consistency of a manifest: the hand, joints, scale and sizes agree.
 fn check_manifest(m: &Manifest) -> Result<(), String> {
-    let hand: HandKind = m
+    let hand: Hand = m
         .hand
         .parse()
         .map_err(|e: synergy_hands::UnknownHand| e.to_string())?;

@@ -53,6 +53,9 @@ pub struct StudyPlan {
     pub sample_per_object: usize,
 }
 
+/// The datasets the study runs by default: the thesis' chapter 5 hands.
+const THESIS_DATASETS: [&str; 2] = ["icub.csv", "shadow.csv"];
+
 impl StudyPlan {
     /// `synergy study --out OUT` with every other flag at its default.
     pub fn new(out: PathBuf) -> Self {
@@ -78,7 +81,8 @@ impl StudyPlan {
         }
     }
 
-    /// The datasets: those given, else both bundled ones, named relative to the current
+    /// The datasets: those given, else the thesis' two (the bundled `data/icub.csv` and
+    /// `data/shadow.csv`: chapter 5 studies those hands), named relative to the current
     /// folder when run from the repository (so the shipped results name `data/icub.csv`, not
     /// this machine's absolute path).
     pub fn datasets(&self) -> Vec<PathBuf> {
@@ -86,17 +90,15 @@ impl StudyPlan {
             return self.data.clone();
         }
         let cwd = std::env::current_dir().unwrap_or_default();
-        [
-            synergy_hands::HandKind::ICub,
-            synergy_hands::HandKind::Shadow,
-        ]
-        .into_iter()
-        .map(|h| {
-            let file = crate::dataset::bundled(h);
-            let file = std::fs::canonicalize(&file).unwrap_or(file);
-            file.strip_prefix(&cwd).map(PathBuf::from).unwrap_or(file)
-        })
-        .collect()
+        let data = crate::dataset::data_dir();
+        THESIS_DATASETS
+            .iter()
+            .map(|name| {
+                let file = data.join(name);
+                let file = std::fs::canonicalize(&file).unwrap_or(file);
+                file.strip_prefix(&cwd).map(PathBuf::from).unwrap_or(file)
+            })
+            .collect()
     }
 
     /// The settings both parts share, as a sweep request into `out`.

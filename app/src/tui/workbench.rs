@@ -268,7 +268,7 @@ impl Workbench {
         out_dir: PathBuf,
         options: LoadOptions,
     ) -> Result<Self, String> {
-        let bundled = dataset::bundled(options.hand.unwrap_or(synergy_hands::HandKind::ICub));
+        let bundled = dataset::bundled(options.hand.unwrap_or(synergy_hands::Hand::default_hand()));
         let load_options = options.clone();
         let bundled_options = LoadOptions::default();
         let mut load_problems = None;

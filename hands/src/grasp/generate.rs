@@ -1,7 +1,7 @@
 //! Grasps generated physically: close from a pre-shape, keep what a hold test holds.
 
 use crate::catalogue::OBJECTS;
-use crate::spec::HandKind;
+use crate::spec::Hand;
 
 use super::preshape::*;
 use super::scene::*;
@@ -33,7 +33,7 @@ pub type Tally = std::collections::BTreeMap<(u8, u8), (usize, usize)>;
 /// is called after every attempt. Fails if the acceptance rate is too low to reach `count`
 /// within 20 attempts per grasp.
 pub fn generate(
-    hand: HandKind,
+    hand: Hand,
     count: usize,
     seed: u64,
     on_progress: &mut dyn FnMut(usize, usize),

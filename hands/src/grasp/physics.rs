@@ -35,14 +35,13 @@ impl Gravity {
         }
     }
 
-    /// The scene's gravity vector (m/s²) for a hand: the palms face −y; the iCub's fingers
-    /// point along −x (so sideways is z), the Shadow hand's along +z (sideways is x).
-    pub fn vector(self, hand: crate::spec::HandKind) -> [f64; 3] {
-        match (self, hand) {
-            (Gravity::Push | Gravity::Off, _) => [0.0; 3],
-            (Gravity::PalmUp, _) => [0.0, 9.81, 0.0],
-            (Gravity::Sideways, crate::spec::HandKind::ICub) => [0.0, 0.0, -9.81],
-            (Gravity::Sideways, crate::spec::HandKind::Shadow) => [-9.81, 0.0, 0.0],
+    /// The scene's gravity vector (m/s²) for a hand: the palms face −y; sideways is along
+    /// the palm, across the fingers (the hand file's `model.sideways_gravity`).
+    pub fn vector(self, hand: crate::spec::Hand) -> [f64; 3] {
+        match self {
+            Gravity::Push | Gravity::Off => [0.0; 3],
+            Gravity::PalmUp => [0.0, 9.81, 0.0],
+            Gravity::Sideways => hand.spec().sim.sideways_gravity,
         }
     }
 }

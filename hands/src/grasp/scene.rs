@@ -7,13 +7,13 @@ use mujoco_rs::wrappers::mj_model::MjtObjBase;
 
 use crate::catalogue::Object;
 use crate::mjcf::{scene_with_object, Quality};
-use crate::spec::HandKind;
+use crate::spec::{AngleUnit, Hand};
 
 use super::preshape::*;
 
 /// A compiled hand + object scene with the ids the tests need.
 pub struct GraspScene {
-    pub(super) hand: HandKind,
+    pub(super) hand: Hand,
     pub(super) object_id: u8,
     pub(super) model: Arc<MjModel>,
     pub(super) data: MjData<Arc<MjModel>>,
@@ -25,33 +25,18 @@ pub struct GraspScene {
     pub(super) palm: [f64; 3],
     /// Joint qpos address of each physical hand joint, by name order of the hand's joints.
     pub(super) joint_adr: Vec<(&'static str, usize)>,
-    /// Actuator index per dataset joint; none where a joint follows another (the Shadow
-    /// hand's distal joints, coupled by tendon).
-    pub(super) actuators: Vec<Option<usize>>,
+    /// Every actuator of a driven joint: (actuator, the joint's index in
+    /// [`crate::spec::Mapped::joints`], the dataset column). A joint without one follows
+    /// another (the Shadow hand's distal joints, coupled by tendon).
+    pub(super) actuators: Vec<(usize, usize, usize)>,
     /// Actuators held at 0 (the Shadow hand's wrist and little-finger metacarpal).
     pub(super) held: Vec<usize>,
     pub(super) finger_bodies: Vec<(usize, usize)>,
     /// A hash of the scene's MJCF text: scenes compiled from the same text simulate alike, so
-    /// their held postures are shared ([`held_memo`]). It covers the physics too.
+    /// their held postures are shared ([`super::replay`]'s memo). It covers the physics too.
     pub(super) scene_hash: u64,
     /// The physical settings it simulates under.
     pub(super) physics: super::physics::Physics,
-}
-
-/// A held posture's key: the scene's MJCF hash and the exact bits of the recorded posture and
-/// object pose.
-type HeldKey = (u64, Vec<u64>);
-
-/// Held postures already simulated, shared by every scene of the process: the simulation from
-/// a recorded state is deterministic (it starts from a reset state), so the same scene text and
-/// input give the same posture, and every judge of a sweep — many cells replaying the same
-/// goals against the same neighbours — simulates each grasp once.
-pub(super) fn held_memo(
-) -> &'static std::sync::Mutex<std::collections::HashMap<HeldKey, super::replay::HeldState>> {
-    static MEMO: std::sync::OnceLock<
-        std::sync::Mutex<std::collections::HashMap<HeldKey, super::replay::HeldState>>,
-    > = std::sync::OnceLock::new();
-    MEMO.get_or_init(Default::default)
 }
 
 /// The outcome of a hold test.
@@ -73,18 +58,18 @@ impl Hold {
 impl GraspScene {
     /// The scene of `hand` with catalogue object `object`, at the rendering quality the
     /// simulations use ([`Quality::Fast`]; physics does not depend on it).
-    pub fn new(hand: HandKind, object: &Object) -> Result<Self, String> {
+    pub fn new(hand: Hand, object: &Object) -> Result<Self, String> {
         Self::with_quality(hand, object, Quality::Fast)
     }
 
     /// [`GraspScene::new`] with the scene's rendering quality chosen, for frames.
-    pub fn with_quality(hand: HandKind, object: &Object, quality: Quality) -> Result<Self, String> {
+    pub fn with_quality(hand: Hand, object: &Object, quality: Quality) -> Result<Self, String> {
         Self::with_physics(hand, object, quality, super::physics::Physics::default())
     }
 
     /// [`GraspScene::with_quality`] under other physical settings.
     pub fn with_physics(
-        hand: HandKind,
+        hand: Hand,
         object: &Object,
         quality: Quality,
         physics: super::physics::Physics,
@@ -101,12 +86,11 @@ impl GraspScene {
             r#" priority="1""#
         };
         let [r, g, b] = object.colour();
-        // The contact softness of MuJoCo Menagerie's hands, so grasps hold without jitter: our
-        // iCub scene gives it to every geom by default; on the Shadow model, whose files we
-        // leave as published, the object brings it (solmix makes its values win the mix).
-        let softness = match hand {
-            HandKind::Shadow => r#" solref="0.005 1" solimp="0.5 0.99 0.0001" solmix="1000""#,
-            HandKind::ICub => "",
+        // The contact softness the object brings (the hand file's object_contact: for a
+        // model left as published, MuJoCo Menagerie's hand softness; solmix makes it win).
+        let softness = match hand.spec().sim.object_contact {
+            "" => String::new(),
+            attrs => format!(" {attrs}"),
         };
         let body = format!(
             r#"    <body name="object" pos="0 0 0.3"><freejoint name="object"/><geom name="object" {geom} mass="{mass}" rgba="{r} {g} {b} 1" contype="2" conaffinity="1" condim="4" friction="{mu} 0.02 0.002"{softness}{priority}/></body>"#
@@ -140,18 +124,14 @@ impl GraspScene {
         let oj = id(MjtObjBase::mjOBJ_JOINT, "object")?;
         let object_qpos = model.jnt_qposadr()[oj] as usize;
         let object_qvel = model.jnt_dofadr()[oj] as usize;
-        let names: Vec<&'static str> = match hand {
-            HandKind::Shadow => crate::openai_shadow::JOINTS
-                .iter()
-                .map(|m| m.model_joint)
-                .chain(crate::openai_shadow::HELD)
-                .collect(),
-            HandKind::ICub => crate::icub::COUPLED_JOINTS
-                .iter()
-                .filter(|j| j.axis.is_some())
-                .map(|j| j.name)
-                .collect(),
-        };
+        // Every driven and held joint, in the order of the hand's mapping (HandSpec::to_model).
+        let spec = hand.spec();
+        let names: Vec<&'static str> = spec
+            .joints
+            .iter()
+            .flat_map(|j| j.drives.iter().map(|d| d.joint))
+            .chain(spec.sim.held.iter().map(|h| h.joint))
+            .collect();
         let mut joint_adr = Vec::new();
         for n in names {
             joint_adr.push((
@@ -160,49 +140,33 @@ impl GraspScene {
             ));
         }
         let mut actuators = Vec::new();
-        let mut held = Vec::new();
-        match hand {
-            HandKind::Shadow => {
-                for m in &crate::openai_shadow::JOINTS {
-                    actuators.push(model.name_to_id(
-                        MjtObjBase::mjOBJ_ACTUATOR,
-                        &crate::openai_shadow::actuator_name(m.model_joint),
-                    ));
+        let mut k = 0;
+        for (c, j) in spec.joints.iter().enumerate() {
+            for d in &j.drives {
+                if let Some(a) = d.actuator {
+                    actuators.push((id(MjtObjBase::mjOBJ_ACTUATOR, a)?, k, c));
                 }
-                for h in crate::openai_shadow::HELD {
-                    held.push(id(
-                        MjtObjBase::mjOBJ_ACTUATOR,
-                        &crate::openai_shadow::actuator_name(h),
-                    )?);
-                }
+                k += 1;
             }
-            HandKind::ICub => {
-                for n in hand.spec().joint_names() {
-                    actuators.push(Some(id(MjtObjBase::mjOBJ_ACTUATOR, n)?));
-                }
+        }
+        let mut held = Vec::new();
+        for h in &spec.sim.held {
+            if let Some(a) = h.actuator {
+                held.push(id(MjtObjBase::mjOBJ_ACTUATOR, a)?);
             }
         }
         // Each finger's bodies (for counting finger contacts): body id → finger index.
         let mut finger_bodies = Vec::new();
-        let prefixes: &[&str] = match hand {
-            HandKind::Shadow => &[
-                "robot0:ff",
-                "robot0:mf",
-                "robot0:rf",
-                "robot0:lf",
-                "robot0:th",
-            ],
-            HandKind::ICub => &["thumb", "index", "middle", "ring", "little"],
-        };
         for b in 0..model.ffi().nbody as usize {
             let Some(name) = body_name(&model, b) else {
                 continue;
             };
             let lower = name.to_ascii_lowercase();
-            if let Some(f) = prefixes
-                .iter()
-                .position(|p| lower.starts_with(&p.to_ascii_lowercase()))
-            {
+            if let Some(f) = spec.contacts.iter().position(|(_, prefixes)| {
+                prefixes
+                    .iter()
+                    .any(|p| lower.starts_with(&p.to_ascii_lowercase()))
+            }) {
                 finger_bodies.push((b, f));
             }
         }
@@ -274,33 +238,22 @@ impl GraspScene {
 
     /// Dataset joints → physical joint angles in `joint_adr` order (radians).
     pub(super) fn physical_radians(&self, degrees: &[f64]) -> Vec<f64> {
-        match self.hand {
-            HandKind::Shadow => shadow_model_radians(degrees),
-            HandKind::ICub => crate::icub::moving_joint_angles(degrees)
-                .into_iter()
-                .map(|(_, a)| a.to_radians())
-                .collect(),
-        }
+        self.hand
+            .spec()
+            .to_model(degrees)
+            .expect("a posture has the hand's angles (checked where it is read)")
+            .joints
+            .into_iter()
+            .map(|(_, r)| r)
+            .collect()
     }
 
-    /// Actuator targets for dataset joints (degrees). iCub actuators drive leader joints: the
-    /// axis value goes through the coupling's gain.
+    /// Actuator targets for dataset joints (degrees): each actuator aims its joint at the
+    /// angle the hand's mapping gives it (the coupling's gain and offset), held joints at 0.
     pub(super) fn set_targets(&mut self, degrees: &[f64]) {
-        let targets: Vec<f64> = match self.hand {
-            // Onto the model's coupling and ranges; the distal joints have no actuator.
-            HandKind::Shadow => shadow_model_radians(degrees),
-            HandKind::ICub => {
-                let gains = [1.0 / 3.0, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0 / 3.0];
-                let offsets = [-20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-                (0..9)
-                    .map(|i| (gains[i] * degrees[i] + offsets[i]).to_radians())
-                    .collect()
-            }
-        };
-        for (k, a) in self.actuators.clone().into_iter().enumerate() {
-            if let Some(a) = a {
-                self.data.ctrl_mut()[a] = targets[k];
-            }
+        let targets = self.physical_radians(degrees);
+        for &(a, k, _) in &self.actuators {
+            self.data.ctrl_mut()[a] = targets[k];
         }
         for a in self.held.clone() {
             self.data.ctrl_mut()[a] = 0.0;
@@ -309,31 +262,27 @@ impl GraspScene {
 
     /// The hand's current posture as dataset joints (degrees, clamped to the ranges).
     pub fn posture(&self) -> Vec<f64> {
-        let q = |name: &str| -> f64 {
+        // A radian model's angles pass through radians once more (qpos → degrees → radians →
+        // degrees), as the workbench has always read them, so that the shipped datasets
+        // regenerate bit for bit.
+        let radian = self.hand.spec().sim.angle == AngleUnit::Radian;
+        let q = |name: &str| -> Option<f64> {
             self.joint_adr
                 .iter()
                 .find(|(n, _)| *n == name)
-                .map_or(0.0, |(_, a)| self.data.qpos()[*a].to_degrees())
+                .map(|(_, a)| {
+                    let d = self.data.qpos()[*a].to_degrees();
+                    if radian {
+                        d.to_radians().to_degrees()
+                    } else {
+                        d
+                    }
+                })
         };
-        let raw: Vec<f64> = match self.hand {
-            HandKind::Shadow => crate::openai_shadow::from_model(|name| Some(q(name).to_radians()))
-                .expect("every mapped joint is in the scene"),
-            HandKind::ICub => vec![
-                3.0 * (20.0 + q("index_0")),
-                q("thumb_0"),
-                q("thumb_1"),
-                q("thumb_2") + q("thumb_3"),
-                q("index_1"),
-                q("index_2") + q("index_3"),
-                q("middle_1"),
-                q("middle_2") + q("middle_3"),
-                q("ring_1") + q("ring_2") + q("ring_3"),
-            ],
-        };
-        raw.iter()
-            .zip(self.hand.spec().joints)
-            .map(|(v, j)| v.clamp(j.min_deg, j.max_deg))
-            .collect()
+        self.hand
+            .spec()
+            .from_model(q)
+            .expect("every read joint is in the scene (checked against the model)")
     }
 
     /// The object's pose in the palm frame (position, quaternion w x y z).
@@ -502,14 +451,6 @@ impl GraspScene {
     ) -> Result<crate::render::Frame, crate::render::RenderError> {
         r.render_data(&mut self.data)
     }
-}
-
-/// A Shadow dataset posture as the model's joint angles (radians) in
-/// [`crate::openai_shadow::JOINTS`] order, then the held joints.
-pub(super) fn shadow_model_radians(degrees: &[f64]) -> Vec<f64> {
-    crate::openai_shadow::to_model(degrees)
-        .map(|m| m.joints.into_iter().map(|(_, r)| r).collect())
-        .expect("a Shadow posture has the hand's 21 angles (checked where it is read)")
 }
 
 pub(super) fn body_name(model: &MjModel, id: usize) -> Option<String> {

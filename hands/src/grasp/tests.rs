@@ -1,16 +1,18 @@
 use super::preshape::*;
 use super::scene::*;
 use crate::catalogue::OBJECTS;
-use crate::spec::HandKind;
+use crate::spec::Hand;
 
 #[test]
 fn on_the_real_shadow_hand_only_the_distal_joints_lack_an_actuator() {
-    let scene = GraspScene::new(HandKind::Shadow, &OBJECTS[0]).expect("scene");
-    let missing: Vec<&str> = scene
-        .actuators
-        .iter()
-        .zip(HandKind::Shadow.spec().joint_names())
-        .filter(|(a, _)| a.is_none())
+    let scene =
+        GraspScene::new(Hand::named("shadow").expect("bundled"), &OBJECTS[0]).expect("scene");
+    let missing: Vec<&str> = Hand::named("shadow")
+        .expect("bundled")
+        .spec()
+        .joint_names()
+        .enumerate()
+        .filter(|(c, _)| !scene.actuators.iter().any(|a| a.2 == *c))
         .map(|(_, n)| n)
         .collect();
     assert_eq!(missing, ["FFJ1", "MFJ1", "RFJ1", "LFJ1"]);
@@ -19,8 +21,19 @@ fn on_the_real_shadow_hand_only_the_distal_joints_lack_an_actuator() {
         3,
         "wrist ×2 and the little finger's metacarpal"
     );
+    let shadow = Hand::named("shadow").expect("bundled");
+    let thumb = shadow
+        .spec()
+        .contacts
+        .iter()
+        .position(|(f, _)| *f == crate::spec::Finger::Thumb)
+        .expect("thumb contacts");
     assert_eq!(
-        scene.finger_bodies.iter().filter(|(_, f)| *f == 4).count(),
+        scene
+            .finger_bodies
+            .iter()
+            .filter(|(_, f)| *f == thumb)
+            .count(),
         5,
         "thumb bodies"
     );
@@ -28,7 +41,10 @@ fn on_the_real_shadow_hand_only_the_distal_joints_lack_an_actuator() {
 
 #[test]
 fn the_eight_grasp_types_have_distinct_preshapes() {
-    for hand in [HandKind::ICub, HandKind::Shadow] {
+    for hand in [
+        Hand::named("icub").expect("bundled"),
+        Hand::named("shadow").expect("bundled"),
+    ] {
         let spec = hand.spec();
         let deg = |g: u8| -> Vec<f64> {
             closed_preshape(hand, g)

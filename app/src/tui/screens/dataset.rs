@@ -7,7 +7,7 @@ use ratatui::style::Stylize;
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Paragraph, Wrap};
 use ratatui::Frame;
-use synergy_hands::HandKind;
+use synergy_hands::Hand;
 
 use crate::tui::action::{Action, KeyHelp};
 use crate::tui::jobs::{self, Kind};
@@ -36,7 +36,7 @@ impl DatasetScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
         ("o", "open a dataset file (.csv, or a NumPy pair folder)"),
-        ("b", "open the bundled dataset of the other hand"),
+        ("b", "open the bundled dataset of the next hand"),
         (
             "h/l, ←/→",
             "choose the list to scroll: objects, grasp types, joints, problems",
@@ -63,10 +63,20 @@ impl DatasetScreen {
                 }
             }
             KeyCode::Char('b') => {
-                let other = match wb.data.dataset.hand() {
-                    HandKind::ICub => HandKind::Shadow,
-                    HandKind::Shadow => HandKind::ICub,
-                };
+                // The next hand (in id order) that has a bundled dataset.
+                let with_data: Vec<Hand> = Hand::all()
+                    .into_iter()
+                    .filter(|h| crate::dataset::bundled(*h).is_file())
+                    .collect();
+                let here = wb.data.dataset.hand();
+                let other = with_data
+                    .iter()
+                    .position(|h| *h == here)
+                    .map_or(with_data.first(), |i| {
+                        with_data.get((i + 1) % with_data.len())
+                    })
+                    .copied()
+                    .unwrap_or(here);
                 // The other hand's file: read with the default options (a `--hand` given at
                 // start-up names the first hand, not this one).
                 self.open(

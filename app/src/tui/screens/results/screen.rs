@@ -149,7 +149,7 @@ impl ResultsScreen {
         match key.code {
             KeyCode::Char('b') => {
                 let mut roots = vec![wb.out_dir.clone()];
-                if let Some(study) = crate::dataset::bundled(synergy_hands::HandKind::ICub)
+                if let Some(study) = crate::dataset::bundled(synergy_hands::Hand::default_hand())
                     .parent()
                     .and_then(Path::parent)
                     .map(|root| root.join("docs/results/study"))
@@ -215,7 +215,7 @@ impl ResultsScreen {
                 }
             }
             KeyCode::Char('o') => {
-                let default = crate::dataset::bundled(synergy_hands::HandKind::ICub)
+                let default = crate::dataset::bundled(synergy_hands::Hand::default_hand())
                     .parent()
                     .and_then(Path::parent)
                     .map(|root| root.join("docs/results/study/grid"))
