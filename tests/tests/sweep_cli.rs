@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use synergy_tests::{fixture, stderr, stdout, synergy};
+use synergy_tests::{fixture, repo_root, stderr, stdout, synergy};
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
@@ -1109,4 +1109,76 @@ fn sensitivity_reruns_the_slice_under_each_physics_with_a_frictionless_control()
     let (a, b) = (keys("default"), keys("mass-2"));
     assert_eq!(a.len(), b.len());
     assert!(a.iter().all(|k| !b.contains(k)), "{a:?} {b:?}");
+}
+
+/// No run shrinks a results folder: a slice of the shipped study, or a sweep with fewer
+/// models, into a folder holding more cells is refused before it trains anything, and the
+/// folder's tables are left as they were.
+#[test]
+fn a_run_that_would_drop_rows_of_a_results_folder_is_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let study = dir.path().join("study");
+    let shipped = repo_root().join("docs/results/study/grid");
+    let grid = study.join("grid");
+    std::fs::create_dir_all(&grid).expect("mkdir");
+    for f in ["results.json", "results.csv", "plan.json", "report.md"] {
+        std::fs::copy(shipped.join(f), grid.join(f)).expect("copy");
+    }
+    let before = std::fs::read(grid.join("results.csv")).expect("results");
+    let o = synergy([
+        "study",
+        "--out",
+        s(&study),
+        "--seeds",
+        "0,1,2",
+        "--dz",
+        "2,5,9",
+        "--shard",
+        "1/200",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds the results of 77 cell(s) this run does not plan (of 78 there"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(grid.join("results.csv")).expect("results"),
+        before
+    );
+    assert!(!grid.join("cells").exists(), "nothing was trained");
+
+    // A sweep, then the same folder with one model fewer: refused; with the same models under
+    // another setting (a rerun of every row) it goes on (resume_never_reuses_... above).
+    let out = dir.path().join("sweep");
+    let sweep = |models: &str| {
+        synergy([
+            "sweep",
+            "--holdout",
+            "0",
+            "--data",
+            s(&fixture("icub.csv")),
+            "--models",
+            models,
+            "--dz",
+            "2",
+            "--epochs",
+            "20",
+            "--pairs",
+            "4",
+            "--out",
+            s(&out),
+        ])
+    };
+    let o = sweep("pca,original");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = sweep("pca");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds the results of 1 cell(s) this run does not plan (of 2 there; the first: icub-original-dz2-kl0.001-s0 on icub.csv)"),
+        "{}",
+        stderr(&o)
+    );
+    let rows = std::fs::read_to_string(out.join("results.csv")).expect("results");
+    assert_eq!(rows.lines().count(), 3, "{rows}");
 }

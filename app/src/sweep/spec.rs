@@ -340,6 +340,7 @@ pub fn execute(
             ));
         }
     }
+    refuse_to_shrink(&spec.out, &plan)?;
     observer.start(spec, planned_cells(&plan).len(), cells(&plan).len());
     let results = super::run::run(
         &plan,
@@ -360,6 +361,47 @@ pub fn execute(
     }
     super::report::write_report(&spec.out, &results).map_err(SweepError::Run)?;
     Ok(results)
+}
+
+/// A run rewrites the folder's results, tables and report from its own cells only, so a run
+/// into a folder that holds results at table positions it does not plan (another plan's
+/// models, latent sizes or seeds, or the whole plan's when this is one shard) would drop those
+/// rows: refused, with what to do instead. A position it plans again under other settings (a
+/// new key) is rerun, so its row is replaced, not lost.
+fn refuse_to_shrink(out: &std::path::Path, plan: &SweepPlan<'_>) -> Result<(), SweepError> {
+    if !out.join("results.json").exists() {
+        return Ok(());
+    }
+    let existing = super::results::read_results(out).map_err(SweepError::Request)?;
+    // A row's position: its dataset's file name and its cell (hand, model, d_z, w_KL, seed).
+    let file_name = |f: &std::path::Path| {
+        f.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let planned: std::collections::HashSet<(String, String)> = planned_cells(plan)
+        .iter()
+        .map(|(k, cell)| (file_name(&plan.datasets[*k].0), cell.id()))
+        .collect();
+    let dropped: Vec<&CellResult> = existing
+        .iter()
+        .filter(|r| !planned.contains(&(file_name(std::path::Path::new(&r.dataset)), r.cell.id())))
+        .collect();
+    let Some(first) = dropped.first() else {
+        return Ok(());
+    };
+    Err(SweepError::Request(format!(
+        "{} holds the results of {} cell(s) this run does not plan (of {} there; the first: {} \
+         on {}): writing this run's results would drop them. Rerun with the settings that made \
+         them (recorded in its {}), join slices with `synergy report DIR --merge`, or give \
+         another --out",
+        out.display(),
+        dropped.len(),
+        existing.len(),
+        first.cell.id(),
+        file_name(std::path::Path::new(&first.dataset)),
+        super::plan::PLAN_FILE,
+    )))
 }
 
 #[cfg(test)]
