@@ -881,3 +881,55 @@ fn a_killed_host_leaves_no_plugin_worker_behind() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
 }
+
+/// Descriptions are kept on disk, so an unchanged library starts no worker: a description
+/// planted in the cache for the library's current state is what `plugins list` shows (a
+/// worker would say the plugin's own name), and rewriting the file describes it again.
+#[test]
+fn an_unchanged_library_is_described_from_the_cache_and_a_changed_one_again() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (libs, cache) = (dir.path().join("libs"), dir.path().join("cache"));
+    std::fs::create_dir_all(&libs).expect("mkdir");
+    let lib = libs.join("libm1.so");
+    std::fs::copy(shipped_plugin("metric1_object_spread"), &lib).expect("copy");
+    let list = || {
+        let o = std::process::Command::new(synergy_tests::synergy_bin())
+            .args(["plugins", "list", "--plugins", s(&libs), "--json"])
+            .env("SYNERGY_CACHE_DIR", &cache)
+            .env_remove("SYNERGY_PLUGIN_PATH")
+            .output()
+            .expect("runs");
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+        v["plugins"]
+            .as_array()
+            .expect("plugins")
+            .iter()
+            .filter(|p| p["file"].as_str().is_some_and(|f| f.ends_with("libm1.so")))
+            .map(|p| p["name"].as_str().expect("name").to_string())
+            .collect::<Vec<String>>()
+    };
+    assert_eq!(list(), ["metric1-object-spread"]);
+    let file = cache.join("plugin-descriptions.json");
+    let text = std::fs::read_to_string(&file).expect("the cache was written");
+    assert!(
+        text.contains("libm1.so") && text.contains("\"sha256\""),
+        "{text}"
+    );
+    std::fs::write(
+        &file,
+        text.replace(
+            "\"name\":\"metric1-object-spread\"",
+            "\"name\":\"planted-in-the-cache\"",
+        ),
+    )
+    .expect("plant");
+    assert_eq!(list(), ["planted-in-the-cache"], "no worker was asked");
+    // The same bytes written again (a new modification time): described anew.
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    std::fs::write(&lib, std::fs::read(&lib).expect("read")).expect("rewrite");
+    assert_eq!(list(), ["metric1-object-spread"]);
+    // Another library at the same path: its own description.
+    std::fs::copy(shipped_plugin("metric3_nearest_neighbour"), &lib).expect("copy");
+    assert_eq!(list(), ["metric3-nearest-neighbour"]);
+}

@@ -8,8 +8,8 @@ use super::worker;
 
 /// Describe one plugin library, in a worker process ([`worker`]): its name, version,
 /// description and parameters, or why it is not a usable plugin. Descriptions are cached by
-/// path, size, modification time and content hash, so a rebuilt file at the same path is
-/// described anew.
+/// path, size, modification time and content hash, in the process and on disk
+/// ([`super::cache`]), so a rebuilt file at the same path is described anew.
 pub fn load(path: &Path) -> Result<Plugin, LoadError> {
     let meta =
         std::fs::metadata(path).map_err(|e| LoadError::new(path, "no such file", e.to_string()))?;
@@ -44,15 +44,22 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
     {
         return hit;
     }
-    let described = match worker::call(path, &worker::Request::Describe, None) {
-        Ok(worker::Response::Described(d)) => Ok(Plugin {
-            path: path.to_path_buf(),
-            name: d.name,
-            version: d.version,
-            description: d.description,
-            params: d.params.iter().map(worker::ParamInfo::spec).collect(),
-            sha256,
-        }),
+    // On disk: a library described by an earlier run in this state needs no worker.
+    let disk_key = super::cache::Key::of(path, &meta, &sha256);
+    let answer = match super::cache::get(&disk_key) {
+        Some(d) => Ok(worker::Response::Described(d)),
+        None => {
+            let answer = worker::call(path, &worker::Request::Describe, None);
+            if let Ok(worker::Response::Described(d)) = &answer {
+                if check_params(plugin_of(path, d.clone(), sha256.clone())).is_ok() {
+                    super::cache::put(&disk_key, d);
+                }
+            }
+            answer
+        }
+    };
+    let described = match answer {
+        Ok(worker::Response::Described(d)) => Ok(plugin_of(path, d, sha256)),
         Ok(worker::Response::LoadFailed { summary, details }) => {
             Err(LoadError::new(path, summary, details))
         }
@@ -71,6 +78,17 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
         cache.push((key, described.clone()));
     }
     described
+}
+
+fn plugin_of(path: &Path, d: worker::Description, sha256: String) -> Plugin {
+    Plugin {
+        path: path.to_path_buf(),
+        name: d.name,
+        version: d.version,
+        description: d.description,
+        params: d.params.iter().map(worker::ParamInfo::spec).collect(),
+        sha256,
+    }
 }
 
 type CacheKey = (PathBuf, u64, Option<std::time::SystemTime>, String);

@@ -11,11 +11,13 @@
 //! plugin ABI; nothing here knows of training, evaluation or any interface.
 //!
 //! - [`plugin`]: a described plugin ([`Plugin`]) and why a library is not one ([`LoadError`]);
-//! - [`describe`]: one library described in a worker ([`load`]);
+//! - [`describe`]: one library described in a worker ([`load`]), [`cache`]: descriptions
+//!   kept on disk, so an unchanged library needs no worker at start-up;
 //! - [`discovery`]: the search path and every candidate on it ([`discover`]);
 //! - [`resolve`]: a metric by name with the parameters it declares;
 //! - `metric`: a plugin as a [`crate::model::Metric`] ([`PluginMetric`]).
 
+pub mod cache;
 pub mod describe;
 pub mod discovery;
 mod library;
