@@ -425,6 +425,32 @@ impl GraspScene {
         self.hold_test().held().then_some((posture, pose))
     }
 
+    /// Every driven model joint's angle (degrees) after holding a recorded grasp with the
+    /// actuators aimed exactly at it (no squeeze) for `steps` physics steps, beside the angle
+    /// the hand file's mapping gives it: (joint, settled, mapped). Where the file's couplings
+    /// agree with the model, the two agree.
+    pub fn settled_joints(
+        &mut self,
+        posture: &[f64],
+        pose: &[f64; 7],
+        steps: usize,
+    ) -> Vec<(&'static str, f64, f64)> {
+        self.set_state(posture, pose);
+        self.step(steps);
+        let mapped = self.physical_radians(posture);
+        self.joint_adr
+            .iter()
+            .zip(mapped)
+            .map(|((name, adr), want)| {
+                (
+                    *name,
+                    self.data.qpos()[*adr].to_degrees(),
+                    want.to_degrees(),
+                )
+            })
+            .collect()
+    }
+
     /// Re-simulate a recorded grasp (posture, pose) with the squeeze rule and run the hold test.
     pub fn resimulate(&mut self, posture: &[f64], pose: &[f64; 7]) -> Hold {
         self.set_state(posture, pose);
