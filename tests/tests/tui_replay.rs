@@ -733,3 +733,42 @@ fn the_workbench_runs_on_the_inspire_hand_a_hand_by_file_alone() {
         first.display()
     );
 }
+
+#[test]
+fn ctrl_c_quits_at_once_with_the_interrupted_exit_code() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = replay(dir.path(), "2\nC-c\n", "100x30", &[]);
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    // The control: q quits normally.
+    let o = replay(dir.path(), "2\nq\n", "100x30", &[]);
+    assert_ok(&o);
+}
+
+#[test]
+fn an_epoch_count_past_a_million_is_refused_where_it_is_typed() {
+    // Refused with the reason, the old value kept and the field asked again; a million is
+    // taken. The CLI refuses the same count.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 100000000\nEnter\n\
+                  assert epochs: '100000000' is not a number of epochs from 1 to 1000000\n\
+                  assert epochs   500\n\
+                  assert a number of epochs from 1 to 1000000\n\
+                  C-u\ntype 1000000\nEnter\nassert epochs   1000000\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
+    assert_ok(&o);
+    let o = synergy([
+        "train",
+        "--data",
+        "data/icub.csv",
+        "--out",
+        s(&dir.path().join("m")),
+        "--epochs",
+        "100000000",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("expected a number of epochs from 1 to 1000000, got '100000000'"),
+        "{}",
+        stderr(&o)
+    );
+}

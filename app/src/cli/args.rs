@@ -430,6 +430,17 @@ pub(super) fn parse_hand(s: &str) -> Result<Hand, String> {
         .map_err(|e: synergy_hands::UnknownHand| e.to_string())
 }
 
+/// `--epochs`: 1 to [`crate::model::train::MAX_EPOCHS`].
+pub(super) fn epoch_count(s: &str) -> Result<usize, String> {
+    let max = crate::model::train::MAX_EPOCHS;
+    match s.parse::<usize>() {
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "expected a number of epochs from 1 to {max}, got '{s}'"
+        )),
+    }
+}
+
 /// `--jobs`: at least one worker.
 pub(super) fn worker_count(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {

@@ -17,6 +17,9 @@ pub(crate) enum Status {
     Done,
     /// It ran but found the input invalid or the job failed; the reasons are printed.
     Failed,
+    /// The user interrupted it (Ctrl-C in the workbench): exit 130, as a shell reports an
+    /// interrupted command.
+    Interrupted,
 }
 
 /// The CLI's definition (clap), for documentation checks.
@@ -49,6 +52,7 @@ pub fn main() -> ExitCode {
     match run(cli, &mut out) {
         Ok(Status::Done) => ExitCode::SUCCESS,
         Ok(Status::Failed) => ExitCode::from(1),
+        Ok(Status::Interrupted) => ExitCode::from(130),
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             let _ = out.flush();

@@ -46,7 +46,7 @@ pub(super) struct SweepArgs {
     /// CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and ~3800 (Shadow) under the
     /// mean reconstruction, but only at ~4500 and ~6300 under the default sum, so many cells hit
     /// this cap; each result row records it (docs/results/convergence.md).
-    #[arg(long, default_value_t = defaults::EPOCHS)]
+    #[arg(long, default_value_t = defaults::EPOCHS, value_parser = super::args::epoch_count)]
     epochs: usize,
     /// Stop a cell's training when its total loss has not improved by --min-gain for this
     /// many epochs (0: always run --epochs).

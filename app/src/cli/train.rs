@@ -60,8 +60,8 @@ pub(super) struct TrainArgs {
     /// Weight of the centre term C_z.
     #[arg(long, default_value_t = 0.0)]
     w_cz: f64,
-    /// Training epochs.
-    #[arg(long, default_value_t = 1000)]
+    /// Training epochs (at most a million).
+    #[arg(long, default_value_t = 1000, value_parser = super::args::epoch_count)]
     epochs: usize,
     /// Adam learning rate.
     #[arg(long, default_value_t = 3e-3)]

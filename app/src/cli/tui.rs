@@ -26,6 +26,10 @@ Key scripts (--replay FILE), one step per line:
   dump NAME          write the screen to DIR/NAME.txt (DIR from --dump, else .)
   sleep MS           pause
   resize WxH         change the terminal size (20x5 to 1000x500)
+  click COL ROW      a left click at a cell (0-based): a tab's title opens it, a Results row
+                     is selected
+  scroll up|down [COL ROW]  the mouse wheel at a cell (default 0 0): scrolls
+                     the list under it
 A failed assertion or timeout exits 1 with FILE:LINE, the step and the screen; so does a line
 after the workbench has quit (it could not run). A UTF-8 byte-order mark is ignored.
 Example: tests/replay/tour.keys.";
@@ -110,6 +114,7 @@ pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> 
                 dump: args.dump.clone(),
             };
             match replay::run(&mut app, &steps, &opts) {
+                Ok(()) if app.interrupted() => Ok(Status::Interrupted),
                 Ok(()) => {
                     writeln!(
                         out,
@@ -141,7 +146,9 @@ pub(super) fn run(args: TuiArgs, out: &mut dyn Write) -> anyhow::Result<Status> 
                      --replay FILE"
                 );
             }
-            crate::tui::run(app)?;
+            if crate::tui::run(app)? {
+                return Ok(Status::Interrupted);
+            }
             Ok(Status::Done)
         }
     }

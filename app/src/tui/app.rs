@@ -140,9 +140,16 @@ pub struct App {
     status: Option<(Level, String)>,
     job: Option<Job>,
     quit: bool,
+    /// Quit by Ctrl-C (the process exits 130).
+    interrupted: bool,
 }
 
 impl App {
+    /// Whether the session ended by Ctrl-C.
+    pub fn interrupted(&self) -> bool {
+        self.interrupted
+    }
+
     /// The app on a workbench, showing the Dataset screen.
     pub fn new(mut wb: Workbench) -> Self {
         let status = match wb.notice.take() {
@@ -165,6 +172,7 @@ impl App {
             status: Some(status),
             job: None,
             quit: false,
+            interrupted: false,
         }
     }
 
@@ -223,6 +231,7 @@ impl App {
         if is_interrupt(&key) {
             self.shutdown();
             self.quit = true;
+            self.interrupted = true;
             return;
         }
         if let Some(popup) = self.popup.take() {

@@ -16,7 +16,8 @@ const POLL: Duration = Duration::from_millis(25);
 /// Run the workbench in the terminal until the user quits. The terminal is restored on every
 /// exit: normal, error, Ctrl-C (a key in raw mode) and a panic on the UI thread. A panic on a
 /// job thread ends only that job (it is caught there), so the hook leaves the screen alone.
-pub fn run(mut app: App) -> std::io::Result<()> {
+/// Whether the user quit by Ctrl-C.
+pub fn run(mut app: App) -> std::io::Result<bool> {
     let mut terminal = ratatui::try_init()?;
     // Clicks and the wheel; released on every exit, as the raw mode is.
     execute!(std::io::stdout(), EnableMouseCapture)?;
@@ -34,7 +35,7 @@ pub fn run(mut app: App) -> std::io::Result<()> {
     app.shutdown();
     let released = execute!(std::io::stdout(), DisableMouseCapture);
     let restored = ratatui::try_restore().and(released);
-    result.and(restored)
+    result.and(restored).map(|()| app.interrupted())
 }
 
 fn event_loop(app: &mut App, terminal: &mut ratatui::DefaultTerminal) -> std::io::Result<()> {

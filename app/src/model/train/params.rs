@@ -91,6 +91,10 @@ pub fn number_text(v: f64) -> String {
     }
 }
 
+/// The most epochs a training may ask for: a million, about 20 minutes of the bundled data on
+/// one core. More is a typo, refused where it is typed (the CLI's `--epochs`, the TUI's field).
+pub const MAX_EPOCHS: usize = 1_000_000;
+
 /// Default of [`TrainConfig::min_gain`]: 0.1 % of the best total loss.
 pub const DEFAULT_MIN_GAIN: f64 = 1e-3;
 

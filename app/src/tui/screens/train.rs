@@ -24,7 +24,7 @@ const FIELDS: [&str; 9] = [
 const EXPECTED: [&str; 9] = [
     "cvae or pca",
     "a latent size in 1..=64",
-    "a positive number of epochs",
+    "a number of epochs from 1 to 1000000",
     "a finite weight >= 0",
     "a finite weight >= 0",
     "a finite weight >= 0",
@@ -150,7 +150,7 @@ impl TrainScreen {
                 _ => return bad(EXPECTED[1]),
             },
             2 => match v.parse::<usize>() {
-                Ok(n) if n > 0 => c.epochs = n,
+                Ok(n) if (1..=crate::model::train::MAX_EPOCHS).contains(&n) => c.epochs = n,
                 _ => return bad(EXPECTED[2]),
             },
             3..=5 => match float(v) {
