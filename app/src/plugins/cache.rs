@@ -106,6 +106,11 @@ pub fn get(key: &Key) -> Option<Description> {
 
 /// Keep a description (replacing any other state of the same path).
 pub fn put(key: &Key, description: &Description) {
+    // Libraries are described on several threads at once: one read-modify-write at a time in
+    // a process, so none of its entries is lost (another process may still overwrite the
+    // file; an entry lost so is described again next time).
+    static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = WRITING.lock();
     let Some(dir) = dir() else { return };
     if std::fs::create_dir_all(&dir).is_err() {
         return;
