@@ -294,7 +294,7 @@ fn mistakes_are_reported_in_the_status_line_and_the_session_goes_on() {
          1\no\nC-u\nEnter\nassert no file given\nEsc\n\
          4\no\nC-u\ntype /no/such/sweep\nEnter\nassert cannot read the sweep results\nEsc\n\
          3\nk\nEnter\nC-u\ntype 0\nEnter\nassert d_z: '0' is not a latent size in 1..=64\nEsc\n\
-         j Enter\nC-u\ntype 0\nEnter\nassert epochs: '0' is not a positive number of epochs\nEsc\n\
+         j Enter\nC-u\ntype 0\nEnter\nassert epochs: '0' is not a number of epochs from 1 to 1000000\nEsc\n\
          j Enter\nC-u\ntype -1\nEnter\nassert w_KL: '-1' is not a finite weight >= 0\nEsc\n\
          j j j j Enter\nC-u\ntype 0\nEnter\nassert lr: '0' is not a positive learning rate\nEsc\n\
          j Enter\nC-u\ntype x\nEnter\nassert seed: 'x' is not a whole number >= 0\nEsc\n\
@@ -458,7 +458,7 @@ fn a_refused_value_keeps_its_prompt_open_and_the_next_keys_edit_it() {
     let script = "3\nj j j j j j Enter\nassert hidden: comma-separated positive widths\n\
          C-u\ntype 64,0\nEnter\nassert hidden: '64,0' is not\n\
          assert 64,0\nC-w\ntype 48\nEnter\nassert-not Results (\nassert hidden   64,48\n\
-         k k k k Enter\nassert epochs: a positive number of epochs\nC-a\nC-k\ntype 40\nEnter\n\
+         k k k k Enter\nassert epochs: a number of epochs from 1 to 1000000\nC-a\nC-k\ntype 40\nEnter\n\
          assert epochs   40\n";
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
