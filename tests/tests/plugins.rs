@@ -933,3 +933,41 @@ fn an_unchanged_library_is_described_from_the_cache_and_a_changed_one_again() {
     std::fs::copy(shipped_plugin("metric3_nearest_neighbour"), &lib).expect("copy");
     assert_eq!(list(), ["metric3-nearest-neighbour"]);
 }
+
+/// `plugins check NAME` from a folder that holds a folder of that name (the plugin kit's
+/// layout) checks the plugin, as from anywhere else; a path to the folder is still refused.
+#[test]
+fn a_plugin_name_that_is_also_a_folder_here_is_taken_as_the_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(dir.path().join("metric1-object-spread")).expect("mkdir");
+    let data = fixture("icub.csv");
+    let check = |what: &str| {
+        std::process::Command::new(synergy_tests::synergy_bin())
+            .args([
+                "plugins",
+                "check",
+                what,
+                "--data",
+                s(&data),
+                "--allow-projection",
+            ])
+            .current_dir(dir.path())
+            .output()
+            .expect("runs")
+    };
+    let o = check("metric1-object-spread");
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("metric1-object-spread"),
+        "{}",
+        stdout(&o)
+    );
+    let o = check("./metric1-object-spread");
+    assert_ne!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(
+        format!("{}{}", stdout(&o), stderr(&o)).contains("not a file"),
+        "{}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+}

@@ -184,12 +184,13 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
             allow_projection,
             json,
         } => {
-            // A name instead of a file: the plugin of that name on the search path.
+            // A name instead of a file: the plugin of that name on the search path. A bare
+            // name that is a folder here (the plugin kit's own layout) is a name too.
             let mut found: Option<plugins::Discovery> = None;
             let mut resolved = Vec::new();
             for f in &files {
                 let name = f.to_string_lossy();
-                if f.exists() || name.contains('/') {
+                if (f.exists() && !f.is_dir()) || name.contains('/') {
                     resolved.push(f.clone());
                     continue;
                 }
