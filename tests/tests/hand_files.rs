@@ -189,3 +189,56 @@ fn a_broken_hand_file_is_reported_and_the_others_stay_usable() {
     let o = run(Some(tmp.path()), &["hands", "check"]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
 }
+
+#[test]
+fn search_path_problems_are_named() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    // --hands needs a folder; refused before anything runs.
+    let missing = tmp.path().join("no-such");
+    let o = run(None, &["--hands", s(&missing), "hands", "list"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "error: --hands: {}: not a folder of hand files",
+            missing.display()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    // A second file of a bundled id is ignored and said so; a folder of the variable that
+    // cannot be read is listed too.
+    let dup = tmp.path().join("dup");
+    std::fs::create_dir_all(&dup).expect("mkdir");
+    std::fs::copy(
+        repo_root().join("hands/files/shadow.toml"),
+        dup.join("icub.toml"),
+    )
+    .expect("copy");
+    let path = std::env::join_paths([dup.clone(), missing.clone()]).expect("path");
+    let o = Command::new(synergy_bin())
+        .args(["hands", "list"])
+        .env("SYNERGY_HAND_PATH", path)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains(&format!(
+            "not loaded: {}:1: hand 'icub' is defined already by",
+            dup.join("icub.toml").display()
+        )),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!(
+            "not loaded: {}:1: cannot read the folder",
+            missing.display()
+        )),
+        "{out}"
+    );
+    assert!(
+        out.lines()
+            .any(|l| l.trim_start().starts_with("icub ") && l.contains("bundled")),
+        "the bundled iCub is kept: {out}"
+    );
+}

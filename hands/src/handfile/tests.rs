@@ -216,3 +216,118 @@ fn format_errors_name_the_line_and_field() {
         .to_string()
         .starts_with(&format!("{}:", Path::new(&e.file).display())));
 }
+
+/// Every refusal of the format, each with its field and the words that say what was expected
+/// (an edit of the bundled Shadow file per case).
+#[test]
+fn every_format_refusal_names_its_field_and_what_was_expected() {
+    let cases: [(&str, &str, &str, &str); 21] = [
+        (r#"angle = "radian""#, r#"angle = "gradian""#, "model.angle", r#"expected "degree" or "radian""#),
+        (r#"into = "worldbody""#, r#"into = "body""#, "model.parts[2].into", "expected top, asset, worldbody or model"),
+        (r#"{ name = "front","#, r#"{ name = "back","#, "model.cameras", r#"no camera named "front""#),
+        ("mount = \"robot0:hand mount\"\n", "mount = \"robot0:hand mount\"\nmount_quat = [0.0, 0.0, 0.0, 0.0]\n", "model.mount_quat", "expected a nonzero quaternion"),
+        (r#"name = "FFJ4""#, r#"name = "FF,J4""#, "column[0].name", "without commas"),
+        (r#"name = "MFJ4""#, r#"name = "FFJ4""#, "column[4].name", "'FFJ4' is a column already"),
+        (r#"fingers = ["index"]"#, r#"fingers = ["pointer"]"#, "column[0].fingers", "'pointer': expected thumb, index, middle, ring or little"),
+        (r#"fingers = ["index"]"#, "fingers = []", "column[0].fingers", "no finger"),
+        (r#"joints = [{ joint = "robot0:FFJ3" }]"#, "joints = []", "column[0].joints", "no model joint"),
+        (r#"joints = [{ joint = "robot0:FFJ3" }]"#, r#"joints = [{ joint = "robot0:FFJ3", gain = 0.0 }]"#, "column[0].joints", "expected a finite, nonzero gain"),
+        (r#"joints = [{ joint = "robot0:FFJ3" }]"#, r#"joints = [{ joint = "robot0:FFJ3" }, { joint = "robot0:MFJ3" }]"#, "column[0].read", "say how it is read back"),
+        ("open = 1.0", "open = 1.5", "column[0].open", "expected a fraction in [0, 1]"),
+        (r#"joints = [{ joint = "robot0:FFJ2" }]"#, r#"joints = [{ joint = "robot0:FFJ2", actuator = "robot0:A_FFJ2" }]"#, "column[1].actuator", "given twice"),
+        (r#"columns = ["FFJ1", "FFJ2"]"#, r#"columns = ["FFJ1", "FFJ9"]"#, "band[0].columns", "'FFJ9' is not a column"),
+        ("coef = [0.00705, -0.00805]", "coef = [0.00705]", "band[0]", "expected as many coef as columns"),
+        (r#"thumb = ["robot0:th"]"#, r#"toe = ["robot0:th"]"#, "contacts.toe", "expected thumb, index, middle, ring or little"),
+        ("index = [\"robot0:ff\"]\nmiddle = [\"robot0:mf\"]\nring = [\"robot0:rf\"]\nlittle = [\"robot0:lf\"]\n", "", "contacts", "at least two fingers"),
+        ("scale = 1.0", "scale = 0.0", "objects.scale", "expected a positive factor"),
+        ("tripod = [", "tripo = [", "grasps.tripod", "missing: every grasp type needs its closed pre-shape (21 fractions)"),
+        ("[grasps]\n", "[grasps]\nfist = [0.5]\n", "grasps.fist", "not a grasp type: expected one of tripod, palmar-pinch"),
+        ("licence = ", "licence = 3\nx = ", "", "invalid type: integer `3`, expected a string"),
+    ];
+    for (find, replace, field, words) in cases {
+        let (_, spec) = edited(find, replace);
+        let e = spec.expect_err(replace);
+        assert_eq!(e.field, field, "{replace}: {e}");
+        assert!(e.message.contains(words), "{replace}: {e}");
+        assert!(e.to_string().contains("broken.toml:"), "{e}");
+    }
+    // The file name is the hand's id.
+    let text = std::fs::read_to_string(bundled_dir().join("shadow.toml")).expect("shadow.toml");
+    let e = parse(Path::new("my hand.toml"), &text, false).expect_err("refused");
+    assert!(
+        e.message.contains("the file name must be the hand's id"),
+        "{e}"
+    );
+}
+
+/// Every refusal found against the compiled model, with its field.
+#[test]
+fn every_model_refusal_names_its_field() {
+    let cases: [(&str, &str, &str, &str); 10] = [
+        (
+            r#"actuator = "robot0:A_FFJ3""#,
+            r#"actuator = "robot0:A_NOPE""#,
+            "column[0].joints",
+            "no actuator 'robot0:A_NOPE'",
+        ),
+        (
+            "joints = [{ joint = \"robot0:FFJ3\" }]\n",
+            "joints = [{ joint = \"robot0:FFJ3\" }]\nread = { joints = [\"robot0:NOPE\"] }\n",
+            "column[0].read",
+            "no joint 'robot0:NOPE' to read",
+        ),
+        (
+            r#"{ joint = "robot0:WRJ1","#,
+            r#"{ joint = "robot0:WRJ9","#,
+            "model.held[0]",
+            "no joint 'robot0:WRJ9' to hold",
+        ),
+        (
+            r#"actuator = "robot0:A_WRJ1""#,
+            r#"actuator = "robot0:A_WRJ9""#,
+            "model.held[0]",
+            "no actuator 'robot0:A_WRJ9'",
+        ),
+        (
+            r#"thumb = ["robot0:th"]"#,
+            r#"thumb = ["robot0:toe"]"#,
+            "contacts",
+            "thumb: no body of the model starts with 'robot0:toe'",
+        ),
+        (
+            r#"palm_body = "robot0:palm""#,
+            r#"palm_body = "robot0:nobody""#,
+            "model.palm_body",
+            "the model has no body 'robot0:nobody'",
+        ),
+        (
+            r#"mount = "robot0:hand mount""#,
+            r#"mount = "robot0:nomount""#,
+            "model.mount",
+            "no body named 'robot0:nomount'",
+        ),
+        (
+            "mount = \"robot0:hand mount\"\n",
+            "mount = \"robot0:hand mount\"\nmaterials = { nope = [1, 1, 1, 1] }\n",
+            "model.materials",
+            "no material 'nope' to recolour",
+        ),
+        (
+            r#"root = "deps:shadow-hand/assets""#,
+            r#"root = "deps:nowhere""#,
+            "model.root",
+            "run scripts/setup",
+        ),
+        (
+            r#"file = "hand/robot.xml""#,
+            r#"file = "LICENSE.md""#,
+            "model.parts",
+            "no <mujoco> element",
+        ),
+    ];
+    for (find, replace, field, words) in cases {
+        let (_, e) = model_error(find, replace);
+        assert_eq!(e.field, field, "{replace}: {e}");
+        assert!(e.message.contains(words), "{replace}: {e}");
+    }
+}
