@@ -9,7 +9,7 @@
 //! as published, on the object ([`crate::spec::Model::object_contact`]); objects have
 //! `condim 4` (torsional friction) and friction (1, 0.02, 0.002).
 
-use std::collections::{HashMap, HashSet};
+use std::collections::{BTreeMap, HashSet};
 use std::sync::Mutex;
 
 use mujoco_rs::prelude::MjModel;
@@ -73,20 +73,15 @@ fn load_error(e: HandFileError) -> SimError {
 
 /// [`check_model`] once per hand and process.
 fn checked(hand: Hand) -> Result<(), SimError> {
-    static DONE: Mutex<Option<HashMap<&'static str, Result<(), HandFileError>>>> = Mutex::new(None);
+    static DONE: Mutex<BTreeMap<&'static str, Result<(), HandFileError>>> =
+        Mutex::new(BTreeMap::new());
     let mut done = DONE
         .lock()
         .map_err(|_| SimError::Load("hand checks poisoned".into()))?;
-    let done = done.get_or_insert_with(HashMap::new);
-    let result = match done.get(hand.id()) {
-        Some(r) => r.clone(),
-        None => {
-            let r = check_model(hand.spec());
-            done.insert(hand.id(), r.clone());
-            r
-        }
-    };
-    result.map_err(load_error)
+    done.entry(hand.id())
+        .or_insert_with(|| check_model(hand.spec()))
+        .clone()
+        .map_err(load_error)
 }
 
 fn file_error(spec: &HandSpec, field: &str, message: String) -> HandFileError {

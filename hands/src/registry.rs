@@ -7,9 +7,8 @@
 //! (the other hands stay usable).
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, OnceLock};
-
 use std::str::FromStr;
+use std::sync::{Mutex, OnceLock};
 
 use crate::handfile::{self, HandFileError};
 use crate::spec::Hand;

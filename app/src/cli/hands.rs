@@ -19,11 +19,7 @@ pub(super) fn run(cmd: HandsCommand, out: &mut dyn Write) -> anyhow::Result<Stat
                     h.id().into(),
                     s.name.into(),
                     s.dof().to_string(),
-                    if s.bundled {
-                        "bundled".into()
-                    } else {
-                        s.file.display().to_string()
-                    },
+                    file_label(s),
                 ]);
             }
             write!(out, "{t}")?;
@@ -120,7 +116,7 @@ pub(super) fn run(cmd: HandsCommand, out: &mut dyn Write) -> anyhow::Result<Stat
                 let value = json!({"hand": hand.id(), "name": s.name, "joints": joints,
                                    "coupling": s.coupling_note, "model": s.model,
                                    "licence": s.licence, "held": held,
-                                   "file": if s.bundled { "bundled".to_string() } else { s.file.display().to_string() }});
+                                   "file": file_label(s)});
                 writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
             } else {
                 writeln!(
@@ -187,4 +183,13 @@ pub(super) fn run(cmd: HandsCommand, out: &mut dyn Write) -> anyhow::Result<Stat
 fn short(v: f64) -> String {
     let r = (v * 1000.0).round() / 1000.0;
     r.to_string()
+}
+
+/// Where a hand came from: `bundled`, or its hand file.
+fn file_label(s: &synergy_hands::HandSpec) -> String {
+    if s.bundled {
+        "bundled".into()
+    } else {
+        s.file.display().to_string()
+    }
 }
