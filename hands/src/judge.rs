@@ -30,14 +30,16 @@ pub const MIN_FINGERS: usize = 2;
 /// where the joint-space line passes most often beyond the better of the wrong-grasp and stay
 /// controls, the smallest on a tie (successes of 100, iCub / Shadow, identity test;
 /// `synergy simulate --pairs 100 --holdout 0.2 --calibration --control C --goal-tolerance 10`;
-/// every sweep recomputes the choice on its own calibration pairs, `calibrated_tolerance`):
+/// every sweep recomputes the choice on its own calibration pairs, `calibrated_tolerance`).
+/// On the Shadow hand that is 12.5°, the default; on the real iCub hand (its dataset since
+/// 2026-12-20) 15°, where its line gains 2 more pairs than the wrong grasp:
 ///
 /// | tolerance | 7.5° | 10° | 12.5° | 15° | 20° |
 /// |---|---|---|---|---|---|
-/// | line | 10 / 22 | 14 / 28 | 20 / 30 | 20 / 30 | 20 / 31 |
-/// | wrong grasp | 6 / 8 | 8 / 12 | 10 / 13 | 10 / 13 | 10 / 14 |
+/// | line | 11 / 22 | 20 / 28 | 23 / 30 | 25 / 30 | 25 / 31 |
+/// | wrong grasp | 7 / 8 | 9 / 12 | 10 / 13 | 10 / 13 | 10 / 14 |
 /// | stay | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 | 0 / 0 |
-/// | line − best control | 4 / 14 | 6 / 16 | **10 / 17** | 10 / 17 | 10 / 17 |
+/// | line − best control | 4 / 14 | 11 / 16 | 13 / **17** | **15** / 17 | 15 / 17 |
 pub const DEFAULT_GOAL_TOLERANCE_DEG: f64 = 12.5;
 
 /// The grasp a regrasp must end in.

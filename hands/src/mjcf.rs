@@ -209,23 +209,6 @@ fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<Stri
             format!("{}: {e}; {SETUP_HINT}", m.root.display()),
         )
     })?;
-    // A missing folder is named before MuJoCo runs: its message is cut at a fixed length, so
-    // on a long path it may end before the file name that would tell a mesh from a model.
-    for (field, what, dir) in [
-        ("model.meshdir", "mesh", &spec.sim.meshdir),
-        ("model.texturedir", "texture", &spec.sim.texturedir),
-    ] {
-        if let Some(dir) = dir.as_ref().filter(|d| !d.is_dir()) {
-            return Err(file_error(
-                spec,
-                field,
-                format!(
-                    "the {what} folder {} is not a readable folder",
-                    dir.display()
-                ),
-            ));
-        }
-    }
     let (mut top, mut asset, mut body) = (String::new(), String::new(), String::new());
     for part in &m.parts {
         let text = std::fs::read_to_string(&part.file).map_err(|e| {
@@ -365,6 +348,23 @@ fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<Stri
 /// is driven by a column or held, and every finger's contact prefix names a body.
 pub fn check_model(spec: &HandSpec) -> Result<(), HandFileError> {
     let xml = build(spec, Quality::Fast, None)?;
+    // A missing folder is named before MuJoCo runs: its message is cut at a fixed length, so
+    // on a long path it may end before the file name that would tell a mesh from a model.
+    for (field, what, dir) in [
+        ("model.meshdir", "mesh", &spec.sim.meshdir),
+        ("model.texturedir", "texture", &spec.sim.texturedir),
+    ] {
+        if let Some(dir) = dir.as_ref().filter(|d| !d.is_dir()) {
+            return Err(file_error(
+                spec,
+                field,
+                format!(
+                    "the {what} folder {} is not a readable folder; {SETUP_HINT}",
+                    dir.display()
+                ),
+            ));
+        }
+    }
     let model = MjModel::from_xml_string(&xml).map_err(|e| {
         let msg = e.to_string();
         let lower = msg.to_ascii_lowercase();

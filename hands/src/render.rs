@@ -369,22 +369,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_real_shadow_hand_is_white_where_its_palm_projects() {
-        let hand = Hand::named("shadow").expect("bundled");
-        let mut sim = Simulation::hand(hand, Quality::Default).expect("scene");
-        let straight: Vec<f64> = hand
-            .spec()
-            .joints
-            .iter()
-            .map(|j| j.min_deg.max(0.0))
-            .collect();
-        sim.set_posture(hand, &straight).expect("posture");
-        let (w, h) = (320u32, 240u32);
-        let mut r = Renderer::new(&sim, w, h).expect("renderer");
-        let f = r.render(&mut sim).expect("frame");
-        // Where the palm's front face projects through the `front` camera (its pose as the
-        // hand file gives it, MuJoCo's default 45° vertical field of view).
+    /// Where a point of the palm (in the palm frame, metres) projects through the hand's
+    /// `front` camera (its pose as the hand file gives it, MuJoCo's default 45° vertical field of
+    /// view; the palm is not rotated in the scene): the share of hand-coloured pixels in the
+    /// 9 × 9 block around it, and the four corners' colours (sky and floor).
+    fn palm_block(hand: Hand, f: &Frame, point: [f64; 3]) -> (f64, [[u8; 3]; 4]) {
+        let (w, h) = (f.width, f.height);
         let palm = hand.spec().sim.palm;
         let front = hand
             .spec()
@@ -393,11 +383,6 @@ mod tests {
             .iter()
             .find(|c| c.name == "front")
             .expect("front camera");
-        assert_eq!(
-            front.xyaxes,
-            [1.0, 0.0, 0.0, 0.0, 0.2, 1.0],
-            "the axes below"
-        );
         let cam = [
             palm[0] + front.pos[0],
             palm[1] + front.pos[1],
@@ -407,9 +392,16 @@ mod tests {
             let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             [v[0] / n, v[1] / n, v[2] / n]
         };
-        let (x, y) = ([1.0, 0.0, 0.0], norm([0.0, 0.2, 1.0]));
-        let z = norm([0.0, -1.0, 0.2]); // x × y: the camera looks along −z
-        let point = [palm[0] + 0.011, palm[1] - 0.0111, palm[2] + 0.038];
+        let a = &front.xyaxes;
+        let x = norm([a[0], a[1], a[2]]);
+        let y = norm([a[3], a[4], a[5]]);
+        // The camera looks along −z, z = x × y.
+        let z = [
+            x[1] * y[2] - x[2] * y[1],
+            x[2] * y[0] - x[0] * y[2],
+            x[0] * y[1] - x[1] * y[0],
+        ];
+        let point = [palm[0] + point[0], palm[1] + point[1], palm[2] + point[2]];
         let d = [point[0] - cam[0], point[1] - cam[1], point[2] - cam[2]];
         let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let depth = -dot(d, z);
@@ -426,18 +418,72 @@ mod tests {
             .map(|(px, py)| pixel(px, py))
             .collect();
         let white = block.iter().filter(|p| is_hand_colour(**p)).count();
+        let corners =
+            [(2, 2), (w - 3, 2), (2, h - 3), (w - 3, h - 3)].map(|(px, py)| pixel(px, py));
+        (white as f64 / block.len() as f64, corners)
+    }
+
+    #[test]
+    fn the_real_shadow_hand_is_white_where_its_palm_projects() {
+        let hand = Hand::named("shadow").expect("bundled");
+        let mut sim = Simulation::hand(hand, Quality::Default).expect("scene");
+        let straight: Vec<f64> = hand
+            .spec()
+            .joints
+            .iter()
+            .map(|j| j.min_deg.max(0.0))
+            .collect();
+        sim.set_posture(hand, &straight).expect("posture");
+        let mut r = Renderer::new(&sim, 320, 240).expect("renderer");
+        let f = r.render(&mut sim).expect("frame");
+        // A point of the palm's front face.
+        let (share, corners) = palm_block(hand, &f, [0.011, -0.0111, 0.038]);
         assert!(
-            white * 10 >= block.len() * 8,
-            "the palm at ({u}, {v}): {white} of {} pixels hand-coloured",
-            block.len()
+            share >= 0.8,
+            "the palm: {share:.2} of its block hand-coloured"
         );
-        // The negative control: sky and floor are not taken for the hand.
-        for (px, py) in [(2, 2), (w - 3, 2), (2, h - 3), (w - 3, h - 3)] {
-            assert!(
-                !is_hand_colour(pixel(px, py)),
-                "corner ({px}, {py}) {:?} taken for the hand",
-                pixel(px, py)
-            );
+        // The negative controls: a point beside the hand, and sky and floor, are not the hand.
+        let (beside, _) = palm_block(hand, &f, [0.15, -0.0111, 0.038]);
+        assert!(beside < 0.2, "beside the palm: {beside:.2} hand-coloured");
+        for c in corners {
+            assert!(!is_hand_colour(c), "a corner {c:?} taken for the hand");
+        }
+    }
+
+    #[test]
+    fn the_real_icub_hand_holding_a_grasp_is_where_its_palm_projects() {
+        // The first grasp of the bundled iCub dataset, its object at its recorded pose.
+        let hand = Hand::named("icub").expect("bundled");
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/icub.csv");
+        let text = std::fs::read_to_string(&path).expect("data/icub.csv");
+        let row: Vec<f64> = text
+            .lines()
+            .find(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+            .expect("a grasp")
+            .split(',')
+            .map(|v| v.parse().expect("a number"))
+            .collect();
+        let columns = hand.spec().joints.len();
+        let (degrees, pose) = (&row[2..2 + columns], &row[2 + columns..]);
+        let pose: [f64; 7] = pose.try_into().expect("a pose");
+        let object = crate::catalogue::object(row[0] as u8).expect("an object");
+        let mut scene =
+            crate::grasp::GraspScene::with_quality(hand, object, Quality::Default).expect("scene");
+        scene.set_state(degrees, &pose);
+        let mut r = scene.renderer(320, 240).expect("renderer");
+        let f = scene.frame(&mut r).expect("frame");
+        // A point of the palm's face at its heel, beside the wrist (the object is held in
+        // front of the middle of the palm, the thumb's base further along the fingers).
+        // The mesh's screws and ridges shade some pixels darker than the colour test takes.
+        let (share, corners) = palm_block(hand, &f, [-0.005, -0.0045, 0.0]);
+        assert!(
+            share >= 0.6,
+            "the palm: {share:.2} of its block hand-coloured"
+        );
+        let (beside, _) = palm_block(hand, &f, [0.09, -0.0045, 0.0]);
+        assert!(beside < 0.2, "beside the palm: {beside:.2} hand-coloured");
+        for c in corners {
+            assert!(!is_hand_colour(c), "a corner {c:?} taken for the hand");
         }
     }
 }

@@ -164,8 +164,12 @@ mod tests {
         assert_eq!(shadow.model.nu(), 20, "and 20 actuators");
         let icub = Simulation::hand(Hand::named("icub").expect("bundled"), Quality::Fast)
             .expect("iCub scene loads");
-        assert_eq!(icub.model.njnt(), 19, "20 joints less the fixed middle_0");
-        assert_eq!(icub.model.nu(), 9);
+        assert_eq!(icub.model.njnt(), 20, "the real iCub hand's 20 joints");
+        assert_eq!(
+            icub.model.nu(),
+            10,
+            "the 9 axes' leading joints and middle_0"
+        );
     }
 
     #[test]
@@ -184,9 +188,15 @@ mod tests {
                 .expect("joint");
             sim.qpos()[sim.model.jnt_qposadr()[id] as usize].to_degrees()
         };
-        assert!((q("thumb_2") - 50.0).abs() < 1e-9 && (q("thumb_3") - 50.0).abs() < 1e-9);
-        assert!((q("little_3") - 90.0).abs() < 1e-9);
-        assert!((q("index_0") + 10.0).abs() < 1e-9, "index_0 = -(20 - 30/3)");
+        assert!(
+            (q("r_hand_thumb_2_joint") - 50.0).abs() < 1e-9
+                && (q("r_hand_thumb_3_joint") - 50.0).abs() < 1e-9
+        );
+        assert!((q("r_hand_little_3_joint") - 90.0).abs() < 1e-9);
+        assert!(
+            (q("r_hand_index_0_joint") + 10.0).abs() < 1e-9,
+            "index_0 = -(20 - 30/3)"
+        );
         assert!(sim
             .set_posture(Hand::named("icub").expect("bundled"), &[0.0; 3])
             .unwrap_err()

@@ -239,7 +239,7 @@ fn a_killed_render_leaves_the_earlier_render_whole() {
             "--data",
             "data/icub.csv",
             "--from-pair",
-            "0,11",
+            "0,13",
             "--steps",
             steps,
             "--width",

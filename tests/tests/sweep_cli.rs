@@ -999,7 +999,7 @@ fn compare_ranks_a_degraded_model_worse_and_two_seeds_alike() {
     // Reconstruction of the same held-out grasps: the degraded model is worse, by far.
     let held = "held-out reconstruction (deg² per grasp)";
     let worse = row(&compare(&degraded, &trained), held);
-    assert_eq!(worse["pairs"], 108, "the held-out iCub grasps: {worse}");
+    assert_eq!(worse["pairs"], 112, "the held-out iCub grasps: {worse}");
     assert_eq!(worse["verdict"], "worse", "{worse}");
     assert!(worse["ci95"][0].as_f64().expect("lo") > 0.0, "{worse}");
     // Negative control: the same comparison the other way round is "better".

@@ -549,7 +549,7 @@ fn a_9_by_9_g_is_printed_as_the_width_allows_and_never_wrapped() {
     // names stay whole and distinct either way.
     let script = "2\nj\nwait\n+ + + + + + +\nwait\nassert d_z = 9\nassert m1-object-spread \n\
          assert m3-nearest-neighbour \nassert G is 9×9: too wide to print here\nassert eigenvalues\n\
-         resize 120x40\nassert-not too wide\nassert   0.4  0.2  0.2  0.2  0.2  0.2  0.2  0.2  0.2\n\
+         resize 120x40\nassert-not too wide\nassert   0.4  0.3  0.3  0.3  0.3  0.3  0.3  0.3  0.3\n\
          assert SPD: yes\n";
     let o = replay(dir.path(), script, "80x24", &[]);
     assert_ok(&o);

@@ -167,7 +167,8 @@ pub(super) enum DataCommand {
     },
     /// Generate a dataset of grasps the simulated hand holds (MuJoCo), seeded.
     Generate {
-        /// `icub` or `shadow`.
+        /// The hand, by id: a bundled one (`icub`, `shadow`, `inspire`) or one on the hand search
+        /// path (`synergy hands list`).
         #[arg(long, value_parser = parse_hand)]
         hand: Hand,
         /// Grasps to keep.

@@ -469,6 +469,8 @@ mod tests {
                 super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
             };
         let key = |model, dz, seed| key_in(&spec, model, dz, seed, "aa");
+        // Last changed with data/icub.csv, regenerated on the real iCub hand: the key covers
+        // the dataset's bytes, so its earlier cells are stale, as they must be.
         let pinned = [
             key(ModelSpec::Pca, 2, 0),
             key(ModelSpec::Original, 2, 1),
@@ -476,7 +478,7 @@ mod tests {
         ];
         assert_eq!(
             pinned.clone().map(|k| k[..16].to_string()),
-            ["504bd0494ebb49f0", "224b71b9b18fbc7c", "86d8095c3c4c51fb"].map(String::from)
+            ["9053a411a8339e5f", "dbdd90bfb3271659", "6636a0d3e6f5634d"].map(String::from)
         );
         // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
         // another key; a rebuilt plugin leaves the other columns' keys alone.

@@ -154,7 +154,7 @@ fn a_wrong_coupling_does_not_settle_where_it_says() {
     for d in pinky
         .drives
         .iter_mut()
-        .filter(|d| d.joint.starts_with("little_"))
+        .filter(|d| d.joint.starts_with("r_hand_little_"))
     {
         d.gain = 0.25;
     }

@@ -30,12 +30,16 @@ fn angle(spec: &HandSpec, degrees: &[f64], joint: &str) -> f64 {
 fn the_icub_spread_axis_follows_the_mk2_law() {
     // a0 = 0 is the widest spread: index -20, ring and little +20 (docs/hands.md).
     let open = [0.0; 9];
-    assert!((angle(icub(), &open, "index_0") + 20.0).abs() < 1e-12);
-    assert!((angle(icub(), &open, "ring_0") - 20.0).abs() < 1e-12);
-    assert!((angle(icub(), &open, "little_0") - 20.0).abs() < 1e-12);
+    assert!((angle(icub(), &open, "r_hand_index_0_joint") + 20.0).abs() < 1e-12);
+    assert!((angle(icub(), &open, "r_hand_ring_0_joint") - 20.0).abs() < 1e-12);
+    assert!((angle(icub(), &open, "r_hand_little_0_joint") - 20.0).abs() < 1e-12);
     let mut closed = [0.0; 9];
     closed[0] = 60.0;
-    for name in ["index_0", "ring_0", "little_0"] {
+    for name in [
+        "r_hand_index_0_joint",
+        "r_hand_ring_0_joint",
+        "r_hand_little_0_joint",
+    ] {
         assert!(angle(icub(), &closed, name).abs() < 1e-12, "{name}");
     }
 }
@@ -44,12 +48,21 @@ fn the_icub_spread_axis_follows_the_mk2_law() {
 fn icub_distal_axes_split_equally_and_pinky_in_thirds_and_read_back() {
     let axes = [30.0, 10.0, 20.0, 100.0, 40.0, 150.0, 50.0, 60.0, 270.0];
     let s = icub();
-    assert_eq!(angle(s, &axes, "thumb_0"), 10.0);
-    assert!((angle(s, &axes, "thumb_2") + angle(s, &axes, "thumb_3") - 100.0).abs() < 1e-9);
-    assert!((angle(s, &axes, "index_2") - 75.0).abs() < 1e-9);
-    assert!((angle(s, &axes, "middle_3") - 30.0).abs() < 1e-9);
+    assert_eq!(angle(s, &axes, "r_hand_thumb_0_joint"), 10.0);
+    assert!(
+        (angle(s, &axes, "r_hand_thumb_2_joint") + angle(s, &axes, "r_hand_thumb_3_joint") - 100.0)
+            .abs()
+            < 1e-9
+    );
+    assert!((angle(s, &axes, "r_hand_index_2_joint") - 75.0).abs() < 1e-9);
+    assert!((angle(s, &axes, "r_hand_middle_3_joint") - 30.0).abs() < 1e-9);
     for name in [
-        "ring_1", "ring_2", "ring_3", "little_1", "little_2", "little_3",
+        "r_hand_ring_1_joint",
+        "r_hand_ring_2_joint",
+        "r_hand_ring_3_joint",
+        "r_hand_little_1_joint",
+        "r_hand_little_2_joint",
+        "r_hand_little_3_joint",
     ] {
         assert!((angle(s, &axes, name) - 90.0).abs() < 1e-9, "{name}");
     }
@@ -67,9 +80,14 @@ fn icub_distal_axes_split_equally_and_pinky_in_thirds_and_read_back() {
     for (a, b) in axes.iter().zip(&back) {
         assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
-    // middle_0 is fixed (no joint), so no column drives it.
-    assert!(mapped.joints.iter().all(|(n, _)| *n != "middle_0"));
-    assert_eq!(mapped.joints.len(), 19);
+    // middle_0 is driven by no column: it is held at 0.
+    let held: Vec<_> = mapped
+        .joints
+        .iter()
+        .filter(|(n, _)| *n == "r_hand_middle_0_joint")
+        .collect();
+    assert_eq!(held, [&("r_hand_middle_0_joint", 0.0)]);
+    assert_eq!(mapped.joints.len(), 20);
 }
 
 #[test]
