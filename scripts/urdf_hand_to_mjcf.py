@@ -57,6 +57,7 @@ def quat_from_rpy(r, p, y):
 
 
 def fmt(values):
+    """Numbers to 12 decimals (sub-picometre, sub-picoradian), -0 written as 0."""
     return " ".join(repr(round(v, 12) + 0.0) for v in values)
 
 

@@ -4,7 +4,8 @@
 //! (MUJOCO_GL=osmesa) on the same scene (the same MJCF text, the same joint angles) when `$SYNERGY_BENCH_PYTHON` (default `python3`) can
 //! import mujoco; and `mj_step` per second of each hand's scene.
 //!
-//! `cargo bench -p synergy-hands --bench render`
+//! `cargo bench -p synergy-hands --bench render` (`SYNERGY_BENCH_HANDS=icub,shadow` times only
+//! those hands).
 
 use std::process::Command;
 use std::time::Instant;
@@ -152,7 +153,10 @@ print(len(seq) * 3 / (time.perf_counter() - t))
         .map_err(|e| format!("cannot run {python}: {e}"))?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        return Err(err.lines().last().unwrap_or("failed").to_string());
+        // Python's "Exception ignored" blocks at exit (mujoco's OSMesa context freed after
+        // its module) come after the real error; name the error.
+        let err = err.split("Exception ignored").next().unwrap_or("");
+        return Err(err.trim().lines().last().unwrap_or("failed").to_string());
     }
     String::from_utf8_lossy(&out.stdout)
         .trim()
@@ -175,7 +179,15 @@ fn main() {
         "ratio",
         "parallel"
     );
-    for hand in Hand::all() {
+    let only = std::env::var("SYNERGY_BENCH_HANDS").ok();
+    let hands: Vec<Hand> = Hand::all()
+        .into_iter()
+        .filter(|h| {
+            only.as_ref()
+                .is_none_or(|o| o.split(',').any(|id| id == h.id()))
+        })
+        .collect();
+    for &hand in &hands {
         for (q, name) in [
             (Quality::Fast, "fast"),
             (Quality::Default, "default"),
@@ -202,7 +214,7 @@ fn main() {
         }
     }
     println!();
-    for hand in Hand::all() {
+    for &hand in &hands {
         let mut sim = Simulation::hand(hand, Quality::Fast).expect("scene");
         let t = Instant::now();
         sim.step(20_000);

@@ -53,6 +53,13 @@ impl Simulation {
         Some(self.data.qpos()[self.model.jnt_qposadr()[id] as usize])
     }
 
+    /// A body's position in the world frame (metres) by name, as last computed.
+    pub fn body_position(&self, name: &str) -> Option<[f64; 3]> {
+        let id = self.model.name_to_id(MjtObjBase::mjOBJ_BODY, name)?;
+        let p = self.data.xpos()[id];
+        Some([p[0], p[1], p[2]])
+    }
+
     /// Set joints by name (radians or metres) and recompute the kinematics.
     pub fn set_joints(&mut self, joints: &[(&str, f64)]) -> Result<(), SimError> {
         for &(name, value) in joints {
