@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use synergy_hands::Hand;
 
 use super::{
-    eval, model, plugins, render, sample, sensitivity, simulate, study, sweep, train, tui,
+    eval, model, plugins, render, sample, sensitivity, shell, simulate, study, sweep, train, tui,
 };
 use crate::dataset::LoadOptions;
 
@@ -111,12 +111,13 @@ pub(super) enum Command {
     /// Open the terminal workbench (the default), or replay a key script on a headless one.
     #[command(after_long_help = tui::SCRIPT_HELP)]
     Tui(tui::TuiArgs),
-    /// (Internal) Load one plugin library and answer one request on stdin.
-    #[command(name = "__plugin-worker", hide = true)]
-    PluginWorker {
-        /// The library.
-        file: PathBuf,
-    },
+    /// Print a shell completion script (bash, zsh, fish, elvish or powershell) to stdout.
+    Completions(shell::CompletionsArgs),
+    /// Print the manual page synergy(1) in roff to stdout, or write one page per command
+    /// into a folder (`--out DIR`: synergy.1, synergy-train.1, …).
+    Man(shell::ManArgs),
+    // The plugin worker (`synergy __plugin-worker FILE`, internal) is not a clap command: `main`
+    // serves it before parsing, so completions and manual pages never offer it.
 }
 
 #[derive(Debug, Subcommand)]

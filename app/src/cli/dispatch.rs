@@ -7,8 +7,8 @@ use clap::Parser;
 
 use super::args::{Cli, Command, ModelCommand};
 use super::{
-    data, eval, hands, model, plugins, render, sample, sensitivity, simulate, study, sweep, train,
-    tui,
+    data, eval, hands, model, plugins, render, sample, sensitivity, shell, simulate, study, sweep,
+    train, tui,
 };
 
 /// What a finished command reports to `main`.
@@ -37,7 +37,13 @@ pub fn main() -> ExitCode {
     {
         return match args.next() {
             Some(file) => crate::plugins::worker::serve(std::path::Path::new(&file)),
-            None => ExitCode::from(2),
+            None => {
+                crate::stderr_line!(
+                    "error: {} (internal) takes the plugin library to serve",
+                    crate::plugins::worker::WORKER_COMMAND
+                );
+                ExitCode::from(2)
+            }
         };
     }
     // Hand folders first: `--hand NAME` is parsed against the hands they add.
@@ -120,15 +126,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<Status> {
         Command::Sample(args) => sample::run(args, out),
         Command::Sensitivity(args) => sensitivity::run(args, out),
         Command::Compare(args) => sweep::compare(args, out),
-        Command::PluginWorker { file } => {
-            // Reached only through clap when arguments were odd; the fast path is in `main`.
-            Ok(
-                if crate::plugins::worker::serve(&file) == ExitCode::SUCCESS {
-                    Status::Done
-                } else {
-                    Status::Failed
-                },
-            )
-        }
+        Command::Completions(args) => shell::completions(args, out),
+        Command::Man(args) => shell::man(args, out),
     }
 }

@@ -9,7 +9,8 @@
 //!
 //! - `args`: the clap definitions and value parsers; `inputs`: shared input checks;
 //! - `dispatch`: a command's run and the exit code;
-//! - one module per command family (`data`, `model`, `sweep`, …).
+//! - one module per command family (`data`, `model`, `sweep`, …); `shell`: completions and
+//!   the manual page, generated from the clap definitions.
 
 mod args;
 mod data;
@@ -22,6 +23,7 @@ mod plugins;
 mod render;
 mod sample;
 mod sensitivity;
+mod shell;
 mod simulate;
 mod study;
 mod sweep;
