@@ -436,15 +436,26 @@ mod tests {
         sim.set_posture(hand, &straight).expect("posture");
         let mut r = Renderer::new(&sim, 320, 240).expect("renderer");
         let f = r.render(&mut sim).expect("frame");
-        // A point of the palm's front face.
-        let (share, corners) = palm_block(hand, &f, [0.011, -0.0111, 0.038]);
+        // A point of the palm's front face, and one 14 cm beside it.
+        assert_palm_shown(
+            hand,
+            &f,
+            [0.011, -0.0111, 0.038],
+            [0.15, -0.0111, 0.038],
+            0.8,
+        );
+    }
+
+    /// The palm's block at `palm` at least `min_share` hand-coloured; the negative controls: the
+    /// block at `beside` (off the hand) under 20 %, and no corner (sky, floor) hand-coloured.
+    fn assert_palm_shown(hand: Hand, f: &Frame, palm: [f64; 3], beside: [f64; 3], min_share: f64) {
+        let (share, corners) = palm_block(hand, f, palm);
         assert!(
-            share >= 0.8,
+            share >= min_share,
             "the palm: {share:.2} of its block hand-coloured"
         );
-        // The negative controls: a point beside the hand, and sky and floor, are not the hand.
-        let (beside, _) = palm_block(hand, &f, [0.15, -0.0111, 0.038]);
-        assert!(beside < 0.2, "beside the palm: {beside:.2} hand-coloured");
+        let (off, _) = palm_block(hand, f, beside);
+        assert!(off < 0.2, "beside the palm: {off:.2} hand-coloured");
         for c in corners {
             assert!(!is_hand_colour(c), "a corner {c:?} taken for the hand");
         }
@@ -475,15 +486,6 @@ mod tests {
         // A point of the palm's face at its heel, beside the wrist (the object is held in
         // front of the middle of the palm, the thumb's base further along the fingers).
         // The mesh's screws and ridges shade some pixels darker than the colour test takes.
-        let (share, corners) = palm_block(hand, &f, [-0.005, -0.0045, 0.0]);
-        assert!(
-            share >= 0.6,
-            "the palm: {share:.2} of its block hand-coloured"
-        );
-        let (beside, _) = palm_block(hand, &f, [0.09, -0.0045, 0.0]);
-        assert!(beside < 0.2, "beside the palm: {beside:.2} hand-coloured");
-        for c in corners {
-            assert!(!is_hand_colour(c), "a corner {c:?} taken for the hand");
-        }
+        assert_palm_shown(hand, &f, [-0.005, -0.0045, 0.0], [0.09, -0.0045, 0.0], 0.6);
     }
 }
