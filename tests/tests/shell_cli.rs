@@ -70,9 +70,30 @@ fn the_manual_pages_cover_every_command() {
         assert!(pages.iter().any(|f| f == p), "no {p} in {pages:?}");
     }
     assert!(!pages.iter().any(|f| f.contains("worker")), "{pages:?}");
+    // A folder that cannot be made is named.
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "").expect("file");
+    let o = synergy(&["man", "--out", file.join("man").to_str().expect("utf-8")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("cannot create the folder"),
+        "{}",
+        stderr(&o)
+    );
     let train = std::fs::read_to_string(out.join("synergy-train.1")).expect("page");
     assert!(
         train.contains(".TH synergy-train 1") && train.contains("\\-\\-epochs"),
         "{train}"
+    );
+}
+
+#[test]
+fn the_internal_plugin_worker_without_a_library_says_what_it_takes() {
+    let o = synergy(&["__plugin-worker"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("__plugin-worker (internal) takes the plugin library to serve"),
+        "{}",
+        stderr(&o)
     );
 }

@@ -281,7 +281,7 @@ fn every_format_refusal_names_its_field_and_what_was_expected() {
 /// Every refusal found against the compiled model, with its field.
 #[test]
 fn every_model_refusal_names_its_field() {
-    let cases: [(&str, &str, &str, &str); 10] = [
+    let cases: [(&str, &str, &str, &str); 11] = [
         (
             r#"actuator = "robot0:A_FFJ3""#,
             r#"actuator = "robot0:A_NOPE""#,
@@ -341,6 +341,12 @@ fn every_model_refusal_names_its_field() {
             r#"file = "LICENSE.md""#,
             "model.parts",
             "no <mujoco> element",
+        ),
+        (
+            r#"texturedir = "textures""#,
+            r#"texturedir = "no-textures""#,
+            "model.texturedir",
+            "the texture folder",
         ),
     ];
     for (find, replace, field, words) in cases {
