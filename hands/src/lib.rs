@@ -21,6 +21,7 @@ pub mod catalogue;
 pub mod error;
 pub mod grasp;
 pub mod handfile;
+pub mod home;
 pub mod judge;
 pub mod mjcf;
 pub mod registry;

@@ -93,8 +93,6 @@ fn file_error(spec: &HandSpec, field: &str, message: String) -> HandFileError {
     }
 }
 
-const SETUP_HINT: &str = "run scripts/setup, which fetches the published hand models";
-
 /// The inside of a document's `<mujoco …>` element.
 fn inside_mujoco(text: &str) -> Option<&str> {
     let open = text.find("<mujoco")?;
@@ -206,7 +204,11 @@ fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<Stri
         file_error(
             spec,
             "model.root",
-            format!("{}: {e}; {SETUP_HINT}", m.root.display()),
+            format!(
+                "{}: {e}; {}",
+                m.root.display(),
+                crate::home::home().setup_hint()
+            ),
         )
     })?;
     let (mut top, mut asset, mut body) = (String::new(), String::new(), String::new());
@@ -215,7 +217,11 @@ fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<Stri
             file_error(
                 spec,
                 "model.parts",
-                format!("{}: {e}; {SETUP_HINT}", part.file.display()),
+                format!(
+                    "{}: {e}; {}",
+                    part.file.display(),
+                    crate::home::home().setup_hint()
+                ),
             )
         })?;
         let inner = inside_mujoco(&text).ok_or_else(|| {
@@ -359,8 +365,9 @@ pub fn check_model(spec: &HandSpec) -> Result<(), HandFileError> {
                 spec,
                 field,
                 format!(
-                    "the {what} folder {} is not a readable folder; {SETUP_HINT}",
-                    dir.display()
+                    "the {what} folder {} is not a readable folder; {}",
+                    dir.display(),
+                    crate::home::home().setup_hint()
                 ),
             ));
         }

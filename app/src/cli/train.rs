@@ -21,9 +21,10 @@ use crate::model::{LossTerms, LossWeights};
 /// `synergy train` arguments.
 #[derive(Debug, Args)]
 pub(super) struct TrainArgs {
-    /// Training dataset (.csv, or a NumPy pair folder).
+    /// Training dataset (.csv, or a NumPy pair folder; default: the bundled dataset of --hand,
+    /// else the bundled iCub dataset).
     #[arg(long)]
-    data: PathBuf,
+    data: Option<PathBuf>,
     #[command(flatten)]
     load: LoadArgs,
     /// Where to write the model (manifest.json + weights.safetensors).
@@ -161,7 +162,7 @@ fn check_model_out(out: &Path, force: bool) -> anyhow::Result<()> {
 }
 
 pub(super) fn run(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
-    let Some(ds) = args.load.load(&args.data)? else {
+    let Some((data, ds)) = super::load_or_bundled(&args.data, &args.load)? else {
         return Ok(Status::Failed);
     };
     // --out is checked, and held against other writers, before any work starts.
@@ -202,14 +203,8 @@ pub(super) fn run(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status
     let (tx, rx) = mpsc::channel::<TrainEvent>();
     let stop = StopHandle::default();
     let started = Instant::now();
-    let (ds_ref, file, config_ref, metric_ref, stop_ref, strict) = (
-        &ds,
-        &args.data,
-        &config,
-        metric.as_ref(),
-        &stop,
-        args.strict,
-    );
+    let (ds_ref, file, config_ref, metric_ref, stop_ref, strict) =
+        (&ds, &data, &config, metric.as_ref(), &stop, args.strict);
     let request = crate::training::FitRequest {
         dataset: ds_ref,
         file,

@@ -208,10 +208,9 @@ impl Format {
     }
 }
 
-/// The bundled datasets' folder, `data/` in the source tree.
+/// The bundled datasets' folder: `data/` in the source tree, or in an install's home.
 pub fn data_dir() -> std::path::PathBuf {
-    let app = Path::new(env!("CARGO_MANIFEST_DIR"));
-    app.parent().unwrap_or(app).join("data")
+    synergy_hands::home::home().data()
 }
 
 /// The bundled dataset of a hand, `data/<hand>.csv` in the source tree.

@@ -179,17 +179,15 @@ struct RawRead {
     shift: f64,
 }
 
-/// Where `deps:` model roots start: the checkout's `.deps` folder, which `scripts/setup`
-/// fills.
+/// Where `deps:` model roots start: the home's runtime folder (the checkout's `.deps`, which
+/// `scripts/setup` fills, or an install's `deps`; see [`crate::home`]).
 pub fn deps_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join(".deps")
+    crate::home::home().deps()
 }
 
 /// The folder of the hand files that ship with the workbench.
 pub fn bundled_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("files")
+    crate::home::home().hand_files()
 }
 
 fn leak(s: String) -> &'static str {
