@@ -11,8 +11,10 @@ use crate::eval::EvalSettings;
 use crate::model::train::TrainConfig;
 use crate::model::Metric;
 
-/// A model column of the grid.
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+/// A model column of the grid. In JSON it is its [`ModelSpec::id`], as in the CSV (`"pca"`,
+/// `"original"`, `"metric3-nearest-neighbour"`); the earlier forms (`"Pca"`, `"Original"`,
+/// `{"Metric": name}`) are still read.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
 pub enum ModelSpec {
     /// Principal components.
     Pca,
@@ -39,6 +41,48 @@ impl ModelSpec {
             ModelSpec::Original => "original",
             ModelSpec::Metric(m) => m,
         }
+    }
+
+    /// The form cell keys hash: serde's default for the enum, which results files wrote
+    /// before they switched to the id. Kept so that no finished cell goes stale for a change
+    /// of file format alone.
+    fn key_form(&self) -> serde_json::Value {
+        match self {
+            ModelSpec::Pca => serde_json::json!("Pca"),
+            ModelSpec::Original => serde_json::json!("Original"),
+            ModelSpec::Metric(m) => serde_json::json!({ "Metric": m }),
+        }
+    }
+}
+
+impl Serialize for ModelSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.id())
+    }
+}
+
+impl<'de> Deserialize<'de> for ModelSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        enum Legacy {
+            Pca,
+            Original,
+            Metric(String),
+        }
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Id(String),
+            Legacy(Legacy),
+        }
+        Ok(match Form::deserialize(d)? {
+            Form::Id(s) if s == "Pca" => ModelSpec::Pca,
+            Form::Id(s) if s == "Original" => ModelSpec::Original,
+            Form::Id(s) => ModelSpec::parse(&s),
+            Form::Legacy(Legacy::Pca) => ModelSpec::Pca,
+            Form::Legacy(Legacy::Original) => ModelSpec::Original,
+            Form::Legacy(Legacy::Metric(m)) => ModelSpec::Metric(m),
+        })
     }
 }
 
@@ -233,8 +277,10 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
     };
     // PCA depends on no training setting.
     let train = (cell.model != ModelSpec::Pca).then_some(train);
+    let mut cell_form = serde_json::to_value(cell).unwrap_or_default();
+    cell_form["model"] = cell.model.key_form();
     let what = serde_json::json!({
-        "cell": cell,
+        "cell": cell_form,
         "dataset": ds.content_hash(),
         "train": train,
         "metric_weights": (cell.model != ModelSpec::Pca).then_some(plan.metric_weights),
@@ -395,4 +441,32 @@ pub fn read_plan(dir: &Path) -> Result<PlanRecord, String> {
         )
     })?;
     serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep plan: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ModelSpec;
+
+    /// JSON names a model column as the CSV does, and still reads the earlier enum forms.
+    #[test]
+    fn a_model_column_is_written_as_its_id_and_read_in_either_form() {
+        let metric = ModelSpec::Metric("metric3-nearest-neighbour".into());
+        for (spec, id) in [
+            (ModelSpec::Pca, "pca"),
+            (ModelSpec::Original, "original"),
+            (metric.clone(), "metric3-nearest-neighbour"),
+        ] {
+            let text = serde_json::to_string(&spec).unwrap();
+            assert_eq!(text, format!("\"{id}\""));
+            assert_eq!(serde_json::from_str::<ModelSpec>(&text).unwrap(), spec);
+        }
+        for (legacy, spec) in [
+            ("\"Pca\"", ModelSpec::Pca),
+            ("\"Original\"", ModelSpec::Original),
+            ("{\"Metric\":\"metric3-nearest-neighbour\"}", metric),
+        ] {
+            assert_eq!(serde_json::from_str::<ModelSpec>(legacy).unwrap(), spec, "{legacy}");
+        }
+        assert!(serde_json::from_str::<ModelSpec>("{\"Other\":1}").is_err());
+    }
 }
