@@ -465,7 +465,11 @@ mod tests {
             ("\"Original\"", ModelSpec::Original),
             ("{\"Metric\":\"metric3-nearest-neighbour\"}", metric),
         ] {
-            assert_eq!(serde_json::from_str::<ModelSpec>(legacy).unwrap(), spec, "{legacy}");
+            assert_eq!(
+                serde_json::from_str::<ModelSpec>(legacy).unwrap(),
+                spec,
+                "{legacy}"
+            );
         }
         assert!(serde_json::from_str::<ModelSpec>("{\"Other\":1}").is_err());
     }
