@@ -61,7 +61,7 @@ fn python_decode(pythonpath: &Option<PathBuf>, model: &Path, codes: &Path) -> St
         "decode.py: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    String::from_utf8(o.stdout).unwrap()
+    String::from_utf8(o.stdout).expect("decode.py prints UTF-8")
 }
 
 /// The largest difference of the joint columns, in degrees and as a share of each joint's
