@@ -772,3 +772,45 @@ fn an_epoch_count_past_a_million_is_refused_where_it_is_typed() {
         stderr(&o)
     );
 }
+
+#[test]
+fn at_80x24_the_second_of_two_problems_and_the_help_overlay_s_last_line_can_be_reached() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Two problems from one header typo; the second, with the did-you-mean, wraps over
+    // several rows.
+    let good = std::fs::read_to_string(fixture("icub.csv")).expect("fixture");
+    let typo: String = good
+        .lines()
+        .map(|l| {
+            if l.starts_with("object,") {
+                l.replacen("thumb_oppose", "thumb_opose", 1)
+            } else {
+                l.to_string()
+            }
+        })
+        .map(|l| l + "\n")
+        .collect();
+    let file = dir.path().join("typo.csv");
+    std::fs::write(&file, typo).expect("write");
+    let script = format!(
+        "o\nC-u\ntype {}\nEnter\nwait\nassert could not be loaded\nl\nl\nl\n\
+         assert 1..1 of 2\nj\nassert 2..2 of 2\n\
+         assert 'thumb_oppose'?)\nj\nassert 2..2 of 2\nk\nassert 1..1 of 2\n\
+         4\n?\nassert lines 1–\nassert-not Arrows and vim keys\nassert study (Enter opens)\n\
+         G\nassert Arrows and vim keys\ng\nassert Results screen\nEsc\nassert-not Help ·\n",
+        s(&file)
+    );
+    let o = replay(dir.path(), &script, "80x24", &[]);
+    assert_ok(&o);
+    // The negative control: at 120x40 everything fits, so neither list needs a position.
+    let o = replay(
+        dir.path(),
+        &format!(
+            "o\nC-u\ntype {}\nEnter\nwait\nassert 'thumb_oppose'?)\nassert-not 1..1 of 2\n4\n?\nassert Arrows and vim keys\nassert-not lines 1–\n",
+            s(&file)
+        ),
+        "120x40",
+        &[],
+    );
+    assert_ok(&o);
+}

@@ -19,7 +19,7 @@ use super::screens::{
     dataset::DatasetScreen, latent::LatentScreen, metrics::MetricsScreen, regrasp::RegraspScreen,
     results::ResultsScreen, train::TrainScreen,
 };
-use super::widgets::{centred, InputResult, TextInput};
+use super::widgets::{centred, wrap_words, InputResult, TextInput};
 use super::workbench::Workbench;
 
 /// The screens, in tab order.
@@ -137,6 +137,8 @@ pub struct App {
     latent: LatentScreen,
     regrasp: RegraspScreen,
     popup: Option<Popup>,
+    /// The help overlay's first line shown, and the largest useful one at the last draw.
+    help_scroll: (usize, usize),
     status: Option<(Level, String)>,
     job: Option<Job>,
     quit: bool,
@@ -169,6 +171,7 @@ impl App {
             latent: LatentScreen::default(),
             regrasp: RegraspScreen::default(),
             popup: None,
+            help_scroll: (0, 0),
             status: Some(status),
             job: None,
             quit: false,
@@ -273,6 +276,7 @@ impl App {
             }
             KeyCode::Char('?') => {
                 self.popup = Some(Popup::Help);
+                self.help_scroll.0 = 0;
                 return;
             }
             KeyCode::Tab => {
@@ -298,7 +302,22 @@ impl App {
     fn popup_key(&mut self, popup: Popup, key: KeyEvent) {
         match popup {
             Popup::Help => {
-                if !matches!(
+                // The overlay scrolls when it is taller than the screen (80×24); any other key
+                // but these closes it.
+                let (at, max) = self.help_scroll;
+                let to = match key.code {
+                    KeyCode::Char('j') | KeyCode::Down => Some(at + 1),
+                    KeyCode::Char('k') | KeyCode::Up => Some(at.saturating_sub(1)),
+                    KeyCode::PageDown | KeyCode::Char(' ') => Some(at + 10),
+                    KeyCode::PageUp => Some(at.saturating_sub(10)),
+                    KeyCode::Char('g') | KeyCode::Home => Some(0),
+                    KeyCode::Char('G') | KeyCode::End => Some(max),
+                    _ => None,
+                };
+                if let Some(to) = to {
+                    self.help_scroll.0 = to.min(max);
+                    self.popup = Some(Popup::Help);
+                } else if !matches!(
                     key.code,
                     KeyCode::Esc | KeyCode::Char('?' | 'q') | KeyCode::Enter
                 ) {
@@ -678,22 +697,47 @@ impl App {
 
     fn draw_help(&mut self, f: &mut Frame, area: Rect) {
         let keys = self.screen_keys();
+        let r_width = 76.min(area.width);
+        // A description wraps under itself, after the key column, never cut at the border.
+        let text_width = usize::from(r_width.saturating_sub(2 + 20)).max(10);
         let mut lines = vec![Line::from(format!("{} screen", self.tab.title()).bold())];
-        let row =
-            |k: &str, v: &str| Line::from(vec![format!("{k:>18}  ").cyan(), v.to_string().into()]);
-        lines.extend(keys.iter().map(|(k, v)| row(k, v)));
+        let rows = |k: &str, v: &str| -> Vec<Line<'static>> {
+            wrap_words(v, text_width)
+                .into_iter()
+                .enumerate()
+                .map(|(i, part)| {
+                    let key = if i == 0 { k } else { "" };
+                    Line::from(vec![format!("{key:>18}  ").cyan(), part.into()])
+                })
+                .collect()
+        };
+        lines.extend(keys.iter().flat_map(|(k, v)| rows(k, v)));
         lines.push(Line::from(""));
         lines.push(Line::from("Everywhere".bold()));
-        lines.extend(GLOBAL_KEYS.iter().map(|(k, v)| row(k, v)));
+        lines.extend(GLOBAL_KEYS.iter().flat_map(|(k, v)| rows(k, v)));
         lines.push(Line::from(""));
         lines.push(Line::from(
             "Arrows and vim keys (h j k l) both move.".dark_gray(),
         ));
         let h = (lines.len() as u16 + 2).min(area.height);
-        let r = centred(area, 72, h);
+        let r = centred(area, r_width, h);
+        let room = usize::from(h.saturating_sub(2));
+        let max = lines.len().saturating_sub(room);
+        self.help_scroll.1 = max;
+        let at = self.help_scroll.0.min(max);
+        let title = if max > 0 {
+            format!(
+                " Help · lines {}–{} of {}, j/k scroll · Esc closes ",
+                at + 1,
+                at + room,
+                lines.len()
+            )
+        } else {
+            " Help · Esc closes ".to_string()
+        };
         f.render_widget(Clear, r);
         f.render_widget(
-            Paragraph::new(lines).block(Block::bordered().title(" Help · Esc closes ")),
+            Paragraph::new(lines.split_off(at)).block(Block::bordered().title(title)),
             r,
         );
     }

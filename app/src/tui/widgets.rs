@@ -520,3 +520,48 @@ mod tests {
         assert_eq!(c.bg, Color::Rgb(0, 0, 255));
     }
 }
+
+/// `text` in lines of at most `width` characters, broken between words; a word longer than
+/// the width is broken across lines, never cut.
+pub fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut lines = vec![String::new()];
+    for word in text.split_whitespace() {
+        let mut word: Vec<char> = word.chars().collect();
+        let len = lines.last().map_or(0, |l| l.chars().count());
+        if len > 0 && len + 1 + word.len() <= width {
+            lines.last_mut().expect("one line at least").push(' ');
+        } else if len > 0 {
+            lines.push(String::new());
+        }
+        while word.len() > width {
+            let rest = word.split_off(width);
+            lines.last_mut().expect("one line at least").extend(word);
+            lines.push(String::new());
+            word = rest;
+        }
+        lines.last_mut().expect("one line at least").extend(word);
+    }
+    lines
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    use super::wrap_words;
+
+    #[test]
+    fn words_wrap_at_the_width_and_no_line_is_longer() {
+        assert_eq!(
+            wrap_words("choose the list to scroll: objects, grasp types", 20),
+            vec!["choose the list to", "scroll: objects,", "grasp types"]
+        );
+        assert_eq!(wrap_words("short", 20), vec!["short"]);
+        assert_eq!(wrap_words("", 20), vec![""]);
+        // A word longer than the width is broken, every character kept.
+        let long = wrap_words("a verylongwordthatdoesnotfit here", 8);
+        assert_eq!(
+            long,
+            vec!["a", "verylong", "wordthat", "doesnotf", "it here"]
+        );
+    }
+}

@@ -5,13 +5,13 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Stylize;
 use ratatui::text::Line;
-use ratatui::widgets::{Block, Paragraph, Wrap};
+use ratatui::widgets::{Block, Paragraph};
 use ratatui::Frame;
 use synergy_hands::Hand;
 
 use crate::tui::action::{Action, KeyHelp};
 use crate::tui::jobs::{self, Kind};
-use crate::tui::widgets::{bar, range_track, short_path};
+use crate::tui::widgets::{bar, range_track, short_path, wrap_words};
 use crate::tui::workbench::Workbench;
 
 const OPEN: u8 = 0;
@@ -164,7 +164,13 @@ impl DatasetScreen {
     pub fn draw(&self, f: &mut Frame, area: Rect, wb: &Workbench) {
         let s = &wb.data.summary;
         let problems = wb.load_problems.as_ref();
-        let problem_rows = problems.map_or(0, |(_, p)| (p.len() as u16 + 2).min(area.height / 3));
+        // The panel is as tall as its problems wrapped at the screen's width (a long one, such
+        // as a header's did-you-mean, takes several rows), at most a third of the screen.
+        let problem_rows = problems.map_or(0, |(_, p)| {
+            let width = usize::from(area.width.saturating_sub(2)).max(1);
+            let rows: usize = p.iter().map(|l| wrap_words(l, width).len()).sum();
+            (u16::try_from(rows).unwrap_or(u16::MAX).saturating_add(2)).min(area.height / 3)
+        });
         let [head, lists, errs] = Layout::vertical([
             Constraint::Length(2),
             Constraint::Min(0),
@@ -292,11 +298,10 @@ impl DatasetScreen {
         if let Some((path, lines)) = problems {
             // Whole problems scroll; a long one wraps over several rows, so the last scroll
             // position is the first from which the rest fits.
+            // Wrapped here, between words, so the rows counted are the rows drawn.
             let width = usize::from(errs.width.saturating_sub(2)).max(1);
-            let rows: Vec<usize> = lines
-                .iter()
-                .map(|l| l.chars().count().div_ceil(width).max(1))
-                .collect();
+            let wrapped: Vec<Vec<String>> = lines.iter().map(|l| wrap_words(l, width)).collect();
+            let rows: Vec<usize> = wrapped.iter().map(Vec::len).collect();
             let room = fits(errs);
             let fitting_from = |from: usize| {
                 let mut used = 0;
@@ -308,13 +313,16 @@ impl DatasetScreen {
                     })
                     .count()
             };
+            // When even the last problem alone does not fit, scrolling stops on it (its first
+            // rows show), so every problem can be reached.
             max_scroll[3] = (0..rows.len())
                 .find(|&k| k + fitting_from(k) == rows.len())
-                .unwrap_or(0);
+                .unwrap_or(rows.len().saturating_sub(1));
             let skip = self.scroll[3].min(max_scroll[3]);
-            let text: Vec<Line> = lines
+            let text: Vec<Line> = wrapped
                 .iter()
                 .skip(skip)
+                .flatten()
                 .map(|l| Line::from(l.clone()))
                 .collect();
             let more = if max_scroll[3] > 0 {
@@ -328,7 +336,7 @@ impl DatasetScreen {
                 String::new()
             };
             f.render_widget(
-                Paragraph::new(text).wrap(Wrap { trim: false }).block(
+                Paragraph::new(text).block(
                     Block::bordered()
                         .title(title(
                             3,
