@@ -814,3 +814,14 @@ fn at_80x24_the_second_of_two_problems_and_the_help_overlay_s_last_line_can_be_r
     );
     assert_ok(&o);
 }
+
+#[test]
+fn the_key_bar_labels_are_whole_at_any_width() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Labels that were cut from their descriptions ("r render path's", "g/G first or").
+    let script = "4\nassert g/G first/last row · / filter · o open sweep\nassert-not first or ·\n\
+                  6\nassert r render PNGs · [ / ] previous/next frame · a next algorithm\n\
+                  assert-not path's ·\n";
+    let o = replay(dir.path(), script, "200x50", &[]);
+    assert_ok(&o);
+}

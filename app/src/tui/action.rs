@@ -42,5 +42,44 @@ pub enum Action {
     Cancel,
 }
 
-/// Key help: (keys, what they do).
-pub type KeyHelp = &'static [(&'static str, &'static str)];
+/// Key help: (keys, the key bar's label in a word or two, what they do in full for `?`).
+pub type KeyHelp = &'static [(&'static str, &'static str, &'static str)];
+
+#[cfg(test)]
+mod tests {
+    use crate::tui::screens::{
+        dataset::DatasetScreen, latent::LatentScreen, metrics::MetricsScreen,
+        regrasp::RegraspScreen, results::ResultsScreen, train::TrainScreen,
+    };
+
+    /// A key bar label is a whole phrase of its own, not the first words of the description
+    /// cut mid-thought.
+    #[test]
+    fn every_key_bar_label_is_short_and_whole() {
+        for keys in [
+            DatasetScreen::KEYS,
+            MetricsScreen::KEYS,
+            TrainScreen::KEYS,
+            ResultsScreen::KEYS,
+            LatentScreen::KEYS,
+            RegraspScreen::KEYS,
+        ] {
+            for (key, label, what) in keys {
+                assert!(
+                    !label.is_empty() && label.chars().count() <= 20,
+                    "{key}: {label}"
+                );
+                let last = label.split_whitespace().last().unwrap_or_default();
+                assert!(
+                    !last.ends_with("'s")
+                        && !matches!(last, "or" | "and" | "by" | "the" | "a" | "/" | "of"),
+                    "{key}: '{label}' ends mid-phrase"
+                );
+                assert!(
+                    what.chars().count() >= label.chars().count(),
+                    "{key}: {what}"
+                );
+            }
+        }
+    }
+}

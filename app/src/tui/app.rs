@@ -39,19 +39,6 @@ pub enum Tab {
     Regrasp,
 }
 
-/// A key's help in a word or two for the key bar: "open a dataset file (.csv, …)" is
-/// "open dataset".
-fn short_label(what: &str) -> String {
-    what.split([',', '(', ':', ';'])
-        .next()
-        .unwrap_or(what)
-        .split_whitespace()
-        .filter(|w| !matches!(*w, "a" | "an" | "the" | "of" | "to" | "in" | "its"))
-        .take(2)
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 /// The tab whose title is drawn at `column` of the tab bar (ratatui's `Tabs`: a space either
 /// side of each "N Title", a one-column divider between).
 fn tab_at(column: u16) -> Option<Tab> {
@@ -98,12 +85,16 @@ impl Tab {
 }
 
 const GLOBAL_KEYS: KeyHelp = &[
-    ("1..6, Tab, S-Tab", "switch screen"),
-    ("?", "this help (Esc closes)"),
-    ("q", "quit (asks when a job runs)"),
-    ("Ctrl-C", "quit now, cancelling any job"),
-    ("c", "stop the running job, from any screen"),
-    ("Esc", "stop loading a dataset (the one in use stays)"),
+    ("1..6, Tab, S-Tab", "switch screen", "switch screen"),
+    ("?", "help", "this help (Esc closes)"),
+    ("q", "quit", "quit (asks when a job runs)"),
+    ("Ctrl-C", "quit now", "quit now, cancelling any job"),
+    ("c", "stop job", "stop the running job, from any screen"),
+    (
+        "Esc",
+        "stop loading",
+        "stop loading a dataset (the one in use stays)",
+    ),
 ];
 
 enum Popup {
@@ -636,8 +627,7 @@ impl App {
         let end = "? all keys";
         let mut spans: Vec<Span> = Vec::new();
         let mut used = end.chars().count();
-        for (keys, what) in self.screen_keys() {
-            let label = short_label(what);
+        for (keys, label, _) in self.screen_keys() {
             // The first spelling of the keys ("h/l" of "h/l, ←/→").
             let keys = keys.split(", ").next().unwrap_or(keys);
             let piece = format!("{keys} {label}");
@@ -711,10 +701,10 @@ impl App {
                 })
                 .collect()
         };
-        lines.extend(keys.iter().flat_map(|(k, v)| rows(k, v)));
+        lines.extend(keys.iter().flat_map(|(k, _, v)| rows(k, v)));
         lines.push(Line::from(""));
         lines.push(Line::from("Everywhere".bold()));
-        lines.extend(GLOBAL_KEYS.iter().flat_map(|(k, v)| rows(k, v)));
+        lines.extend(GLOBAL_KEYS.iter().flat_map(|(k, _, v)| rows(k, v)));
         lines.push(Line::from(""));
         lines.push(Line::from(
             "Arrows and vim keys (h j k l) both move.".dark_gray(),

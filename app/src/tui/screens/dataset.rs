@@ -35,14 +35,23 @@ pub struct DatasetScreen {
 impl DatasetScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
-        ("o", "open a dataset file (.csv, or a NumPy pair folder)"),
-        ("b", "open the bundled dataset of the next hand"),
+        (
+            "o",
+            "open dataset",
+            "open a dataset file (.csv, or a NumPy pair folder)",
+        ),
+        (
+            "b",
+            "open bundled",
+            "open the bundled dataset of the next hand",
+        ),
         (
             "h/l, ←/→",
+            "choose list",
             "choose the list to scroll: objects, grasp types, joints, problems",
         ),
-        ("j/k, ↓/↑", "scroll the chosen list"),
-        ("x", "clear the list of load problems"),
+        ("j/k, ↓/↑", "scroll list", "scroll the chosen list"),
+        ("x", "clear problems", "clear the list of load problems"),
     ];
 
     /// Handle a key.

@@ -42,15 +42,24 @@ const PATH_COLOURS: [Color; 5] = [
 impl LatentScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
-        ("h/l, ←/→", "choose the object"),
-        ("j/k, ↓/↑", "choose a grasp of it"),
+        ("h/l, ←/→", "choose object", "choose the object"),
+        ("j/k, ↓/↑", "choose grasp", "choose a grasp of it"),
         (
             "Enter",
+            "mark start/goal",
             "mark the grasp as start, then as goal (finds the paths)",
         ),
-        ("r", "a random same-object pair (seeded, repeatable)"),
-        ("a", "choose the algorithm whose path Regrasp uses"),
-        ("n", "show the next run"),
+        (
+            "r",
+            "random pair",
+            "a random same-object pair (seeded, repeatable)",
+        ),
+        (
+            "a",
+            "choose algorithm",
+            "choose the algorithm whose path Regrasp uses",
+        ),
+        ("n", "next run", "show the next run"),
     ];
 
     /// Forget the selection (a new run arrived).

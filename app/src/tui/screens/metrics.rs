@@ -49,17 +49,27 @@ impl Drop for Pending {
 impl MetricsScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
-        ("j/k, ↓/↑", "choose the metric used for training"),
-        ("h/l, ←/→", "choose a parameter"),
-        ("Enter, e", "edit the chosen parameter"),
+        (
+            "j/k, ↓/↑",
+            "choose metric",
+            "choose the metric used for training",
+        ),
+        ("h/l, ←/→", "choose parameter", "choose a parameter"),
+        ("Enter, e", "edit parameter", "edit the chosen parameter"),
         (
             "+ / -",
+            "latent size",
             "latent size d_z of the preview (shared with Train)",
         ),
-        ("r", "reload the plugins from disk"),
-        ("PgDn/PgUp", "scroll the libraries that failed to load"),
+        ("r", "reload plugins", "reload the plugins from disk"),
+        (
+            "PgDn/PgUp",
+            "scroll failures",
+            "scroll the libraries that failed to load",
+        ),
         (
             "Esc",
+            "stop G",
             "stop a G being computed (its plugin worker is killed)",
         ),
     ];

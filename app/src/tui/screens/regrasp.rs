@@ -45,13 +45,18 @@ fn key_of(wb: &Workbench) -> Option<PathKey> {
 impl RegraspScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
-        ("s", "simulate the path in MuJoCo (contact check)"),
-        ("r", "render the path's frames to PNG"),
+        (
+            "s",
+            "simulate",
+            "simulate the path in MuJoCo (contact check)",
+        ),
+        ("r", "render PNGs", "render the path's frames to PNG"),
         (
             "[ / ], h/l",
+            "previous/next frame",
             "previous / next rendered frame in the preview",
         ),
-        ("a", "use the next algorithm's path"),
+        ("a", "next algorithm", "use the next algorithm's path"),
     ];
 
     fn request(wb: &Workbench) -> Result<(RegraspRequest, PathKey), String> {

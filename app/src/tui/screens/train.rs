@@ -69,10 +69,18 @@ impl Default for TrainScreen {
 impl TrainScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
-        ("j/k, ↓/↑", "choose a setting"),
-        ("Enter, e", "edit it (model: toggles CVAE / PCA)"),
-        ("s", "start training with the metric chosen on Metrics"),
-        ("c", "cancel the running training"),
+        ("j/k, ↓/↑", "choose setting", "choose a setting"),
+        (
+            "Enter, e",
+            "edit setting",
+            "edit it (model: toggles CVAE / PCA)",
+        ),
+        (
+            "s",
+            "start training",
+            "start training with the metric chosen on Metrics",
+        ),
+        ("c", "cancel training", "cancel the running training"),
     ];
 
     fn value(&self, k: usize, wb: &Workbench) -> String {

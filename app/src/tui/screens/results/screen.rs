@@ -43,26 +43,30 @@ impl ResultsScreen {
     pub const KEYS: KeyHelp = &[
         (
             "h/l, ←/→",
+            "choose column",
             "choose a column (the chart shows it against d_z)",
         ),
-        ("s", "sort by the chosen column (again: reverse)"),
-        ("j/k, ↓/↑", "move in the table"),
-        ("PgDn/PgUp", "a page down or up"),
-        ("g/G, Home/End", "the first or last row"),
+        ("s", "sort", "sort by the chosen column (again: reverse)"),
+        ("j/k, ↓/↑", "move", "move in the table"),
+        ("PgDn/PgUp", "page", "a page down or up"),
+        ("g/G, Home/End", "first/last row", "the first or last row"),
         (
             "/",
+            "filter",
             "filter rows by source, hand or model (empty: all rows)",
         ),
-        ("o", "open a sweep's results folder"),
+        ("o", "open sweep", "open a sweep's results folder"),
         (
             "m",
+            "open model",
             "open a model folder of an earlier session (run-N-…) as a run",
         ),
         (
             "b",
+            "browse runs",
             "browse the runs and sweeps in --out and the shipped study (Enter opens)",
         ),
-        ("x", "export the table to CSV"),
+        ("x", "export CSV", "export the table to CSV"),
     ];
 
     fn rows<'a>(&self, wb: &'a Workbench, cells: &'a [CellResult]) -> Vec<ResultRow<'a>> {
