@@ -825,3 +825,59 @@ fn the_key_bar_labels_are_whole_at_any_width() {
     let o = replay(dir.path(), script, "200x50", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn under_no_color_the_five_paths_are_told_apart_by_letter_and_a_pair_keeps_its_marks() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 60\nEnter\ns\nwait\n5\nr\nwait\ndump latent\n\
+                  assert S start grasp\nassert T goal grasp\n\
+                  Enter\nassert the last pair's paths are cleared\nassert-not T goal grasp\n\
+                  l\nassert cleared: a regrasp keeps its object\n";
+    std::fs::write(dir.path().join("script.keys"), script).expect("script");
+    let o = std::process::Command::new(synergy_tests::synergy_bin())
+        .args([
+            "tui",
+            "--replay",
+            s(&dir.path().join("script.keys")),
+            "--size",
+            "120x40",
+        ])
+        .args([
+            "--dump",
+            s(&dir.path().join("screens")),
+            "--out",
+            s(&dir.path().join("runs")),
+        ])
+        .env("NO_COLOR", "1")
+        .current_dir(repo_root())
+        .output()
+        .expect("synergy runs");
+    assert_ok(&o);
+    let latent = screen(dir.path(), "latent");
+    // The paths table and the key name each algorithm with its letter.
+    for row in [
+        "R real-neighbours",
+        "L latent-neighbours",
+        "A a-star",
+        "I interpolation",
+        "G geodesic",
+    ] {
+        assert!(latent.contains(row), "no '{row}' in\n{latent}");
+    }
+    // Each letter is drawn on the plot itself: a lone capital among the plot's dots.
+    let plot: Vec<Vec<char>> = latent
+        .lines()
+        .skip(2)
+        .map(|l| l.chars().skip(1).take_while(|c| *c != '│').collect())
+        .collect();
+    for letter in ['R', 'L', 'A', 'I', 'G', 'S'] {
+        let alone = plot.iter().any(|row| {
+            row.iter().enumerate().any(|(i, c)| {
+                *c == letter
+                    && !row.get(i + 1).is_some_and(|n| n.is_ascii_alphanumeric())
+                    && !(i > 0 && row[i - 1].is_ascii_alphanumeric())
+            })
+        });
+        assert!(alone, "no lone '{letter}' on the plot in\n{latent}");
+    }
+}

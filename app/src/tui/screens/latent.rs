@@ -39,6 +39,10 @@ const PATH_COLOURS: [Color; 5] = [
     Color::LightCyan,
 ];
 
+/// A letter per algorithm, in [`Algorithm::ALL`] order, drawn on its path and in the key, so
+/// the paths are told apart without colour (`NO_COLOR`, a monochrome terminal).
+const PATH_LETTERS: [char; 5] = ['R', 'L', 'A', 'I', 'G'];
+
 impl LatentScreen {
     /// Its keys.
     pub const KEYS: KeyHelp = &[
@@ -83,15 +87,21 @@ impl LatentScreen {
         let n_obj = objects.len().max(1);
         let grasps = objects.get(self.object).map_or(0, |o| o.1.len()).max(1);
         match key.code {
-            KeyCode::Char('l') | KeyCode::Right => {
-                self.object = (self.object + 1) % n_obj;
+            KeyCode::Char('l' | 'h') | KeyCode::Right | KeyCode::Left => {
+                let next = matches!(key.code, KeyCode::Char('l') | KeyCode::Right);
+                self.object = if next {
+                    (self.object + 1) % n_obj
+                } else {
+                    (self.object + n_obj - 1) % n_obj
+                };
                 self.cursor = 0;
-                self.start = None;
-            }
-            KeyCode::Char('h') | KeyCode::Left => {
-                self.object = (self.object + n_obj - 1) % n_obj;
-                self.cursor = 0;
-                self.start = None;
+                // A regrasp keeps its object: a start chosen on another one is dropped, and
+                // said so.
+                if let Some(a) = self.start.take() {
+                    return Action::Info(format!(
+                        "start grasp {a} cleared: a regrasp keeps its object; Enter marks a new start"
+                    ));
+                }
             }
             KeyCode::Char('j') | KeyCode::Down => self.cursor = (self.cursor + 1) % grasps,
             KeyCode::Char('k') | KeyCode::Up => self.cursor = (self.cursor + grasps - 1) % grasps,
@@ -102,7 +112,16 @@ impl LatentScreen {
                 match self.start {
                     None => {
                         self.start = Some(g);
-                        return Action::Info(format!("start: grasp {g}; now choose the goal"));
+                        // A new start begins a new pair: the last pair's paths and marks go.
+                        let cleared = wb.pair.take().is_some();
+                        return Action::Info(format!(
+                            "start: grasp {g}; now choose the goal{}",
+                            if cleared {
+                                " (the last pair's paths are cleared)"
+                            } else {
+                                ""
+                            }
+                        ));
                     }
                     Some(a) if a == g => {
                         return Action::Error("the goal must differ from the start".into())
@@ -248,7 +267,14 @@ impl LatentScreen {
             .get(self.object)
             .and_then(|o| o.1.get(self.cursor))
             .map(|&i| (xy[(i, 0)], xy[(i, 1)]));
-        let start = self.start.map(|i| (xy[(i, 0)], xy[(i, 1)]));
+        // The start being chosen, else the shown pair's start; the pair's goal beside it.
+        let start = self
+            .start
+            .or(pair.map(|p| p.a))
+            .map(|i| (xy[(i, 0)], xy[(i, 1)]));
+        let goal = pair
+            .filter(|_| self.start.is_none())
+            .map(|p| (xy[(p.b, 0)], xy[(p.b, 1)]));
         let dims = if run.codes.ncols() > 2 {
             format!("PCA projection of d_z = {}", run.codes.ncols())
         } else {
@@ -258,9 +284,17 @@ impl LatentScreen {
         // The key: each drawn path's algorithm in its colour, then the marks.
         let mut entries: Vec<(String, Color)> = paths
             .iter()
-            .map(|(k, _)| (Algorithm::ALL[*k].id().to_string(), PATH_COLOURS[*k]))
+            .map(|(k, _)| {
+                (
+                    format!("{} {}", PATH_LETTERS[*k], Algorithm::ALL[*k].id()),
+                    PATH_COLOURS[*k],
+                )
+            })
             .collect();
         entries.push(("S start grasp".into(), Color::LightGreen));
+        if goal.is_some() {
+            entries.push(("T goal grasp".into(), Color::LightMagenta));
+        }
         entries.push(("◆ cursor".into(), Color::Yellow));
         // The scatter's colours are per object; the chosen one is white, by name.
         let chosen = objects
@@ -294,6 +328,50 @@ impl LatentScreen {
         if let Some(l) = legend {
             draw_legend(f, l, &entries, "•");
         }
+        // Where each path's letter goes: on one of its points, in a character cell no other
+        // mark (S, T, the cursor, another letter) takes or touches, trying the point at
+        // a share of the way that differs per algorithm first.
+        let (bx, by) = ([x0 - px, x1 + px], [y0 - py, y1 + py]);
+        let inner = (
+            plot.width.saturating_sub(2).max(1),
+            plot.height.saturating_sub(2).max(1),
+        );
+        let cell = |(x, y): (f64, f64)| -> (i32, i32) {
+            let c = (x - bx[0]) / (bx[1] - bx[0]) * f64::from(inner.0 - 1);
+            let r = (by[1] - y) / (by[1] - by[0]) * f64::from(inner.1 - 1);
+            // As ratatui's canvas places a label: truncated toward the top left.
+            (c.floor() as i32, r.floor() as i32)
+        };
+        let mut taken: Vec<(i32, i32)> = [start, goal, cursor]
+            .into_iter()
+            .flatten()
+            .map(cell)
+            .collect();
+        let mut letters: Vec<((f64, f64), usize)> = Vec::new();
+        for (k, pts) in &paths {
+            if pts.len() < 2 {
+                continue;
+            }
+            let along = |share: f64| {
+                let t = share * (pts.len() - 1) as f64;
+                let i = (t.floor() as usize).min(pts.len() - 2);
+                let f = t - i as f64;
+                let (a, b) = (pts[i], pts[i + 1]);
+                (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+            };
+            let first = (*k + 1) as f64 / (PATH_LETTERS.len() + 1) as f64;
+            let tries = std::iter::once(first).chain((1..40).map(|j| f64::from(j) / 40.0));
+            let free = |p: (f64, f64)| {
+                let (c, r) = cell(p);
+                !taken.iter().any(|&(tc, tr)| tr == r && (tc - c).abs() <= 1)
+            };
+            let at = tries
+                .map(along)
+                .find(|p| free(*p))
+                .unwrap_or_else(|| along(first));
+            taken.push(cell(at));
+            letters.push((at, *k));
+        }
         f.render_widget(
             Canvas::default()
                 .block(Block::bordered().title(format!(
@@ -301,8 +379,8 @@ impl LatentScreen {
                     run.id
                 )))
                 .marker(Marker::Braille)
-                .x_bounds([x0 - px, x1 + px])
-                .y_bounds([y0 - py, y1 + py])
+                .x_bounds(bx)
+                .y_bounds(by)
                 .paint(move |ctx| {
                     for (k, pts) in &by_colour {
                         // The chosen object's codes stand out; the rest stay in their colour.
@@ -327,6 +405,14 @@ impl LatentScreen {
                                 color: PATH_COLOURS[*k],
                             });
                         }
+                    }
+                    // Each path's letter where it was placed above.
+                    for ((x, y), k) in &letters {
+                        let letter = PATH_LETTERS[*k].to_string();
+                        ctx.print(*x, *y, Line::from(letter.bold().fg(PATH_COLOURS[*k])));
+                    }
+                    if let Some((x, y)) = goal {
+                        ctx.print(x, y, Line::from("T".bold().light_magenta()));
                     }
                     if let Some((x, y)) = start {
                         ctx.print(x, y, Line::from("S".bold().light_green()));
@@ -396,8 +482,12 @@ impl LatentScreen {
                     None => ("—".into(), "—".into()),
                 };
                 let chosen = if *alg == wb.algorithm { "▶" } else { " " };
-                Row::new(vec![format!("{chosen}{}", alg.id()), s, n])
-                    .style(Style::default().fg(PATH_COLOURS[k]))
+                Row::new(vec![
+                    format!("{chosen}{} {}", PATH_LETTERS[k], alg.id()),
+                    s,
+                    n,
+                ])
+                .style(Style::default().fg(PATH_COLOURS[k]))
             })
             .collect();
         let title = match pair {
