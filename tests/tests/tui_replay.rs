@@ -576,6 +576,7 @@ fn a_run_of_an_earlier_session_opens_as_a_run() {
     let script = format!(
         "4\nm\nC-u\ntype {}\nEnter\nwait\nassert opened run 7 from\nassert run 7\n\
          m\nC-u\ntype {}\nEnter\nassert is open already, as run 7\nEsc\n\
+         m\nC-u\ntype {}\nEnter\nassert is open already, as run 7\nEsc\n\
          m\nC-u\ntype {}\nEnter\nwait\nassert cannot read the model manifest\n\
          5\nassert Run 7 codes\n\
          4\nb\nassert run and sweep folder(s) found\nassert pca icub d_z 3\nassert sweep of 78 cells\n\
@@ -583,6 +584,8 @@ fn a_run_of_an_earlier_session_opens_as_a_run() {
          b\nj\nEnter\nassert opened\nassert-not Runs and sweeps in\n",
         s(&model),
         s(&model),
+        // The same folder spelled another way (as Tab completion or a user might).
+        s(&runs.join("..").join("runs").join(".").join("run-7-pca")),
         s(dir.path())
     );
     let o = replay(

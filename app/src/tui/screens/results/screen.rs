@@ -293,7 +293,16 @@ impl ResultsScreen {
             }
             OPEN_RUN if value.trim().is_empty() => Action::Info("no folder given".into()),
             OPEN_RUN => {
-                if let Some(open) = wb.runs.iter().find(|r| r.dir == path) {
+                // The same folder by another spelling (relative, as Tab completes it, `./`, a
+                // symlink) is the same run.
+                let same = |a: &std::path::Path, b: &std::path::Path| {
+                    a == b
+                        || matches!(
+                            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+                            (Ok(x), Ok(y)) if x == y
+                        )
+                };
+                if let Some(open) = wb.runs.iter().find(|r| same(&r.dir, &path)) {
                     return Action::Error(format!(
                         "{} is open already, as run {}",
                         path.display(),
