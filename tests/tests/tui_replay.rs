@@ -480,16 +480,27 @@ fn results_page_jump_and_filter_a_sweep() {
     let script = format!(
         "4\no\nC-u\ntype {}\nEnter\nassert opened 78 cells\n\
          assert ━ shadow m3-nearest-neighbour\nassert ━ icub original\nassert  m1-object-spread \n\
-         /\ntype shadow\nEnter\nassert 43 of 86 rows contain 'shadow'\nassert 43 rows with 'shadow'\n\
+         /\ntype shadow\nEnter\nassert 43 of 86 rows contain 'shadow'\nassert filter 'shadow': 43 rows\n\
          assert-not sweep  icub\nl l l s\nassert sorted by d_z (ascending)\n\
          G\nassert Reference row\nassert shadow stay: the same test pairs\ng\nassert -dz2-kl\n\
          PageDown\nassert -dz5-kl\nEnd\nassert Reference row\nHome\nassert -dz2-kl\n\
-         /\nC-u\nEnter\nassert all 86 rows shown\nassert-not rows with 'shadow'\nassert sweep  icub\n\
+         /\nC-u\nEnter\nassert all 86 rows shown\nassert-not filter 'shadow'\nassert sweep  icub\n\
          /\ntype a-filter-long-enough-to-need-two-rows-of-the-status-line-at-120-columns-so-that-it-wraps-onto-a-second-row-end\nEnter\n\
          assert onto-a-second-row-end'\n",
         s(&grid)
     );
     let o = replay(dir.path(), &script, "120x40", &[]);
+    assert_ok(&o);
+    // At 80×24 the filter shows in the title, applies as it is typed, Esc in the prompt
+    // goes back to the filter before it, and Esc on the screen clears it.
+    let script = format!(
+        "4\no\nC-u\ntype {}\nEnter\nassert opened 78 cells\n\
+         /\ntype shad\nassert filter 'shad': 43 rows\ntype ow\nEnter\nassert filter 'shadow': 43 rows\n\
+         /\nC-u\ntype icu\nassert filter 'icu': 43 rows\nEsc\nassert filter 'shadow': 43 rows\n\
+         Esc\nassert filter cleared\nassert-not filter 'shadow'\n",
+        s(&grid)
+    );
+    let o = replay(dir.path(), &script, "80x24", &[]);
     assert_ok(&o);
 }
 

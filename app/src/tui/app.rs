@@ -328,8 +328,17 @@ impl App {
                 title,
                 mut input,
             } => match input.handle(key) {
-                InputResult::Editing => self.popup = Some(Popup::Prompt { id, title, input }),
-                InputResult::Cancel => self.info("cancelled"),
+                InputResult::Editing => {
+                    let value = input.submitted();
+                    let (screen, wb, _) = self.current();
+                    screen.on_prompt_edit(id, &value, wb);
+                    self.popup = Some(Popup::Prompt { id, title, input });
+                }
+                InputResult::Cancel => {
+                    let (screen, wb, _) = self.current();
+                    screen.on_prompt_cancel(id, wb);
+                    self.info("cancelled");
+                }
                 InputResult::Submit => {
                     let value = input.submitted();
                     let (screen, wb, _) = self.current();

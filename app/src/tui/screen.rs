@@ -17,6 +17,11 @@ pub trait Screen {
     fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench, job: Option<Kind>) -> Action;
     /// The answer to a prompt the screen opened (`id` is its own).
     fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action;
+    /// The text of an open prompt of the screen's after each edit, for prompts that act as
+    /// they are typed (the Results filter). Most do nothing until Enter.
+    fn on_prompt_edit(&mut self, _id: u8, _value: &str, _wb: &mut Workbench) {}
+    /// A prompt of the screen's given up with Esc.
+    fn on_prompt_cancel(&mut self, _id: u8, _wb: &mut Workbench) {}
     /// Draw into `area`; `job` is the running job, if any.
     fn draw(&mut self, f: &mut Frame, area: Rect, wb: &mut Workbench, job: Option<&Job>);
 }

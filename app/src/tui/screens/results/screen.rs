@@ -30,6 +30,9 @@ pub struct ResultsScreen {
     table: TableState,
     /// Rows shown only when their source, hand or model contains this (lower case).
     filter: String,
+    /// The filter before its prompt opened: Esc in the prompt goes back to it (the filter
+    /// applies as it is typed).
+    filter_before: String,
     /// Table rows visible at the last draw, for paging.
     page: usize,
     /// Where the table was drawn, for clicks.
@@ -202,13 +205,19 @@ impl ResultsScreen {
                     paths: true,
                 }
             }
+            KeyCode::Esc if !self.filter.is_empty() => {
+                self.filter.clear();
+                self.table.select(None);
+                return Action::Info("filter cleared: every row shows".into());
+            }
             KeyCode::Char('/') => {
+                self.filter_before = self.filter.clone();
                 return Action::Prompt {
                     id: FILTER,
                     title: "Show rows whose source, hand or model contains (empty: all)".into(),
                     value: self.filter.clone(),
                     paths: false,
-                }
+                };
             }
             KeyCode::Char('x') => {
                 return Action::Prompt {
@@ -416,7 +425,16 @@ impl ResultsScreen {
         // Bordered, one header line: what remains is the page.
         self.page = usize::from(top.height.saturating_sub(3));
         // The title's parts, most important first; what does not fit the border is left off.
-        let mut parts = vec![match &wb.sweep {
+        // An active filter comes first, so that it shows even at 80 columns.
+        let mut parts: Vec<String> = Vec::new();
+        if !self.filter.is_empty() {
+            parts.push(format!(
+                "filter '{}': {} rows (Esc clears)",
+                self.filter,
+                rows.len()
+            ));
+        }
+        parts.push(match &wb.sweep {
             Some((dir, s)) => format!(
                 "{} run(s) · sweep {} ({} cells)",
                 wb.runs.len(),
@@ -424,16 +442,9 @@ impl ResultsScreen {
                 s.len()
             ),
             None => format!("{} run(s) of this session (o opens a sweep)", wb.runs.len()),
-        }];
+        });
         if let Some(i) = self.table.selected().filter(|_| !rows.is_empty()) {
             parts.push(format!("row {}/{}", i.min(rows.len() - 1) + 1, rows.len()));
-        }
-        if !self.filter.is_empty() {
-            parts.push(format!(
-                "{} rows with '{}' (/ changes)",
-                rows.len(),
-                self.filter
-            ));
         }
         if hidden > 0 {
             parts.push(format!("{hidden} more columns: h/l"));
@@ -488,6 +499,20 @@ impl crate::tui::screen::Screen for ResultsScreen {
 
     fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
         ResultsScreen::on_prompt(self, id, value, wb)
+    }
+
+    fn on_prompt_edit(&mut self, id: u8, value: &str, _wb: &mut Workbench) {
+        if id == FILTER {
+            self.filter = value.trim().to_lowercase();
+            self.table.select(None);
+        }
+    }
+
+    fn on_prompt_cancel(&mut self, id: u8, _wb: &mut Workbench) {
+        if id == FILTER {
+            self.filter = std::mem::take(&mut self.filter_before);
+            self.table.select(None);
+        }
     }
 
     fn draw(
