@@ -62,6 +62,9 @@ pub enum RenderError {
         /// What went wrong.
         message: String,
     },
+    /// The caller asked the render to stop (after `0` of `1` frames).
+    #[error("stopped after {0} of {1} frames")]
+    Stopped(usize, usize),
 }
 
 /// An RGB frame, top row first.

@@ -895,3 +895,21 @@ fn under_no_color_the_five_paths_are_told_apart_by_letter_and_a_pair_keeps_its_m
         assert!(alone, "no lone '{letter}' on the plot in\n{latent}");
     }
 }
+
+#[test]
+fn c_stops_a_render_at_its_next_frame_and_nothing_is_written() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "3\nj j Enter\nC-u\ntype 40\nEnter\ns\nwait\n5\nr\nwait\n6\nr\nc\nwait\n\
+                  assert stopped after\nassert nothing was written\nassert-not frames rendered\n\
+                  r\nwait\nassert frames rendered\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
+    assert_ok(&o);
+    // The stopped render left no folder; the second one (the control) wrote its frames.
+    let renders: Vec<_> = std::fs::read_dir(dir.path().join("runs/renders"))
+        .expect("the renders folder")
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert_eq!(renders.len(), 1, "{renders:?}");
+    assert!(renders[0].join("sheet.png").is_file(), "{renders:?}");
+}

@@ -32,7 +32,7 @@ pub fn render_replay(
     targets: &[Vec<f64>],
     dir: &Path,
     (width, height): (u32, u32),
-    on_progress: &mut dyn FnMut(usize, usize),
+    on_progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<Rendered, String> {
     let (mut scene, pose) = scene_of(ds, task.start, task.physics)?;
     let mut renderer = scene.renderer(width, height).map_err(|e| e.to_string())?;

@@ -241,15 +241,12 @@ impl App {
                 return;
             }
             // Stop the running job from any screen: a training stops at the end of its epoch
-            // (its partial run is not saved); a load or a simulation is abandoned at once (its
-            // thread finishes on its own and the result is dropped); a render writes its frames
-            // whole or not at all, so it is left to finish.
+            // (its partial run is not saved), a render at its next frame (its frames are
+            // written whole or not at all, so nothing is written); a load or a simulation is
+            // abandoned at once (its thread finishes on its own and the result is dropped).
             KeyCode::Char('c') if key.modifiers.is_empty() && self.job.is_some() => {
                 match self.job.as_ref().map(|j| j.kind) {
-                    Some(Kind::Train) => self.apply(Action::Cancel),
-                    Some(Kind::Render) => {
-                        self.info("a render cannot be stopped midway: it finishes in moments")
-                    }
+                    Some(Kind::Train | Kind::Render) => self.apply(Action::Cancel),
                     _ => {
                         let label = self.job.take().map(|j| j.label).unwrap_or_default();
                         self.status = Some((Level::Cancelled, format!("{label} stopped")));

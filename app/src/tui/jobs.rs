@@ -343,7 +343,9 @@ pub fn render(
     dir: PathBuf,
     size: (u32, u32),
     tx: &Sender<Message>,
+    stop: &StopHandle,
 ) -> Result<Output, String> {
+    // A stop asked for (`c`) ends the replay at the next frame; nothing is written.
     let rendered = crate::regrasp::render_replay(
         &req.data,
         req.task,
@@ -352,8 +354,16 @@ pub fn render(
         size,
         &mut |done, total| {
             let _ = tx.send(Message::Progress(done, total));
+            !stop.is_stopped()
         },
-    )?;
+    )
+    .map_err(|e| {
+        if stop.is_stopped() {
+            format!("{e}; nothing was written to {}", dir.display())
+        } else {
+            e
+        }
+    })?;
     Ok(Output::Rendered {
         verdict: rendered.verdict,
         frames: rendered.frames,

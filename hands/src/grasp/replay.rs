@@ -78,7 +78,7 @@ impl GraspScene {
     /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
     /// with the object's weight pulling it down (-z) throughout.
     pub fn replay(&mut self, start: &[f64], pose: &[f64; 7], targets: &[Vec<f64>]) -> Replay {
-        self.replay_observed(start, pose, targets, &mut |_| {})
+        self.replay_observed(start, pose, targets, &mut |_| true)
     }
 
     /// [`GraspScene::replay`], rendering a frame at the start and after every control step.
@@ -89,18 +89,19 @@ impl GraspScene {
         targets: &[Vec<f64>],
         renderer: &mut crate::render::Renderer,
     ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
-        self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| {})
+        self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| true)
     }
 
     /// [`GraspScene::replay_frames`], calling `on_frame(done, total)` after every frame so
-    /// that a long render can show its progress (`total` is `targets.len() + 1`).
+    /// that a long render can show its progress (`total` is `targets.len() + 1`); when it
+    /// returns `false` the replay stops there with [`crate::render::RenderError::Stopped`].
     pub fn replay_frames_with_progress(
         &mut self,
         start: &[f64],
         pose: &[f64; 7],
         targets: &[Vec<f64>],
         renderer: &mut crate::render::Renderer,
-        on_frame: &mut dyn FnMut(usize, usize),
+        on_frame: &mut dyn FnMut(usize, usize) -> bool,
     ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
         let mut frames = Vec::new();
         let mut failure = None;
@@ -110,7 +111,11 @@ impl GraspScene {
                 Ok(f) => frames.push(f),
                 Err(e) => failure = Some(e),
             }
-            on_frame(frames.len(), total);
+            // `false` from the caller stops the replay at this frame.
+            if failure.is_none() && !on_frame(frames.len(), total) {
+                failure = Some(crate::render::RenderError::Stopped(frames.len(), total));
+            }
+            failure.is_none()
         });
         match failure {
             Some(e) => Err(e),
@@ -188,7 +193,7 @@ impl GraspScene {
         start: &[f64],
         pose: &[f64; 7],
         targets: &[Vec<f64>],
-        observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>),
+        observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>) -> bool,
     ) -> Replay {
         self.set_state(start, pose);
         self.set_targets(&self.squeeze(start));
@@ -200,9 +205,14 @@ impl GraspScene {
         if self.physics.gravity == super::physics::Gravity::Push {
             self.data.xfrc_applied_mut()[self.object_body] = [0.0, 0.0, -weight, 0.0, 0.0, 0.0];
         }
-        observe(&mut self.data);
+        // `observe` returning false ends the replay early (a stopped render: its result is
+        // dropped, so the steps left and the hold test are not run).
+        let mut go_on = observe(&mut self.data);
         let mut steps = Vec::with_capacity(targets.len());
         for t in targets {
+            if !go_on {
+                break;
+            }
             self.set_targets(&self.squeeze(t));
             let mut min_fingers = usize::MAX;
             let mut penetration: f64 = 0.0;
@@ -227,11 +237,18 @@ impl GraspScene {
                 grip_force,
                 unstable: self.instability_resets() > resets,
             });
-            observe(&mut self.data);
+            go_on = observe(&mut self.data);
         }
         self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
         let end_pose = self.object_pose();
-        let hold = self.hold_test();
+        let hold = if go_on {
+            self.hold_test()
+        } else {
+            super::scene::Hold {
+                fingers: 0,
+                drift: f64::INFINITY,
+            }
+        };
         let end_posture = self.posture();
         Replay {
             steps,

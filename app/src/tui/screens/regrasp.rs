@@ -119,7 +119,9 @@ impl RegraspScreen {
                     Action::Start {
                         kind: Kind::Render,
                         label: format!("rendering {} → {} ({})", key.1, key.2, key.3.id()),
-                        work: Box::new(move |tx, _| jobs::render(req, dir, RENDER_SIZE, tx)),
+                        work: Box::new(move |tx, stop| {
+                            jobs::render(req, dir, RENDER_SIZE, tx, stop)
+                        }),
                     }
                 }
                 Err(e) => Action::Error(e),
