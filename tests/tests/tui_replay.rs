@@ -913,3 +913,17 @@ fn c_stops_a_render_at_its_next_frame_and_nothing_is_written() {
     assert_eq!(renders.len(), 1, "{renders:?}");
     assert!(renders[0].join("sheet.png").is_file(), "{renders:?}");
 }
+
+#[test]
+fn a_g_stopped_with_esc_leaves_no_other_g_under_the_plugin_s_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let broken = test_plugins();
+    // test-faulty at fault 0 (a valid G) first, then fault 10 (30 s in its constructor):
+    // Esc stops it, and the fault-0 G must not stand in for it.
+    let script = "2\nj\nassert test-faulty\nEnter\nC-u\ntype 0\nEnter\nwait\nassert SPD: yes\n\
+                  Enter\nC-u\ntype 10\nEnter\nassert computing G\nEsc\n\
+                  assert stopped computing G after\nassert no G for test-faulty\nassert-not SPD: yes\n\
+                  Enter\nC-u\ntype 0\nEnter\nwait\nassert SPD: yes\nassert-not no G for\n";
+    let o = replay(dir.path(), script, "120x40", &["--plugins", s(&broken.dir)]);
+    assert_ok(&o);
+}

@@ -27,6 +27,8 @@ pub struct MetricsScreen {
     /// dropped), so a slow or stuck plugin never holds the screen.
     pending: Option<Pending>,
     preview_of: Option<PreviewKey>,
+    /// Why the chosen metric shows no G: its computation was stopped (Esc), with when.
+    stopped: Option<String>,
     /// The first failed library shown in its panel (PgDn/PgUp).
     fail_scroll: usize,
 }
@@ -126,6 +128,18 @@ impl MetricsScreen {
                     .as_ref()
                     .map_or(0.0, |p| p.started.elapsed().as_secs_f64());
                 self.pending = None;
+                // The last G shown was another metric's (or other parameters'): it must not
+                // stand under this one's name.
+                self.preview = None;
+                let name = wb
+                    .metric_names()
+                    .get(wb.metric)
+                    .cloned()
+                    .unwrap_or_default();
+                self.stopped = Some(format!(
+                    "no G for {name}: its computation was stopped after {took:.0} s (Esc); \
+                     change a parameter, d_z or the metric to compute it again"
+                ));
                 return Action::Info(format!(
                     "stopped computing G after {took:.0} s (the plugin's worker was killed)"
                 ));
@@ -184,6 +198,7 @@ impl MetricsScreen {
                 cancel,
             });
             self.preview_of = Some(key);
+            self.stopped = None;
         }
         self.take_preview();
     }
@@ -395,6 +410,9 @@ impl MetricsScreen {
                 )
                 .yellow(),
             ));
+        }
+        if let Some(why) = &self.stopped {
+            lines.push(Line::from(why.clone().yellow()));
         }
         if let Some(p) = self.preview.as_ref().filter(|_| self.pending.is_none()) {
             match &p.g {
