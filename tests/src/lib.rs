@@ -83,6 +83,9 @@ pub struct TestPlugins {
     pub faulty: PathBuf,
     /// The same plugin built against a copy of plugin-api with another version (0.2.0).
     pub mismatched: PathBuf,
+    /// The faulty plugin rebuilt with another default for `fault` (7 instead of 0): a plugin
+    /// author's next build, for reloads (in a folder of its own, not [`TestPlugins::dir`]).
+    pub faulty_default_7: PathBuf,
     /// `tests/plugins/not-a-plugin`: a dynamic library without a root module.
     pub not_a_plugin: PathBuf,
     /// A file named like a library that holds text.
@@ -149,21 +152,60 @@ pub fn test_plugins() -> &'static TestPlugins {
         .expect("write manifest");
         copy_dir(&root.join("tests/plugins/faulty"), &m.join("faulty"));
         let manifest = std::fs::read_to_string(m.join("faulty/Cargo.toml")).expect("manifest");
+        // Same target folder, so abi_stable is reused, but a package name of its own: cargo
+        // copies a library into target/debug only when it rebuilds it, so two packages of one
+        // name would leave whichever was built last under both.
         std::fs::write(
             m.join("faulty/Cargo.toml"),
-            manifest.replace("../../../plugin-api", "../plugin-api"),
+            manifest
+                .replace("../../../plugin-api", "../plugin-api")
+                .replace("name = \"synergy-test-faulty\"", "name = \"synergy-test-faulty-mismatched\""),
         )
         .expect("write manifest");
-        // Same target folder: abi_stable is reused; the output is copied out before anything
-        // else of that name is built.
         cargo_build(&m.join("faulty/Cargo.toml"), &target);
         let mismatched = out.join(so("mismatched"));
-        std::fs::copy(target.join("debug").join(so("synergy_test_faulty")), &mismatched)
+        std::fs::copy(target.join("debug").join(so("synergy_test_faulty_mismatched")), &mismatched)
             .expect("copy mismatched");
+
+        // The faulty plugin with its parameter's default changed, as an author's rebuild.
+        let d = target.join("default-7");
+        let _ = std::fs::remove_dir_all(&d);
+        copy_dir(&root.join("tests/plugins/faulty"), &d.join("faulty"));
+        let manifest = std::fs::read_to_string(d.join("faulty/Cargo.toml")).expect("manifest");
+        std::fs::write(
+            d.join("faulty/Cargo.toml"),
+            manifest
+                .replace("../../../plugin-api", &root.join("plugin-api").to_string_lossy())
+                .replace("name = \"synergy-test-faulty\"", "name = \"synergy-test-faulty-rebuilt\""),
+        )
+        .expect("write manifest");
+        assert!(
+            std::fs::read_to_string(d.join("faulty/Cargo.toml"))
+                .is_ok_and(|m| m.contains("synergy-test-faulty-rebuilt")),
+            "the faulty plugin's package name is where the test expects"
+        );
+        let source = std::fs::read_to_string(d.join("faulty/src/lib.rs")).expect("source");
+        let changed = source.replace("ParamSpec::integer(\"fault\", 0,", "ParamSpec::integer(\"fault\", 7,");
+        assert_ne!(changed, source, "the faulty plugin's default is where the test expects");
+        std::fs::write(d.join("faulty/src/lib.rs"), changed).expect("write source");
+        cargo_build(&d.join("faulty/Cargo.toml"), &target);
+        // Its own folder: beside the others it would be a second `test-faulty` on their path.
+        let rebuilt = target.join("rebuilt");
+        std::fs::create_dir_all(&rebuilt).expect("mkdir");
+        let faulty_default_7 = rebuilt.join(so("faulty"));
+        std::fs::copy(target.join("debug").join(so("synergy_test_faulty_rebuilt")), &faulty_default_7)
+            .expect("copy faulty-default-7");
 
         let not_a_library = out.join(so("not_a_library"));
         std::fs::write(&not_a_library, "this is text, not a shared object\n").expect("write");
-        TestPlugins { faulty, mismatched, not_a_plugin, not_a_library, dir: out }
+        TestPlugins {
+            faulty,
+            mismatched,
+            faulty_default_7,
+            not_a_plugin,
+            not_a_library,
+            dir: out,
+        }
     })
 }
 

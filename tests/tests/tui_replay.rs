@@ -927,3 +927,43 @@ fn a_g_stopped_with_esc_leaves_no_other_g_under_the_plugin_s_name() {
     let o = replay(dir.path(), script, "120x40", &["--plugins", s(&broken.dir)]);
     assert_ok(&o);
 }
+
+#[test]
+fn a_reload_shows_a_rebuilt_plugin_s_new_default_and_says_when_the_chosen_one_is_gone() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let user = dir.path().join("user-plugins");
+    std::fs::create_dir(&user).expect("mkdir");
+    let installed = user.join("libuser.so");
+    let plugins = test_plugins();
+    std::fs::copy(&plugins.faulty, &installed).expect("install");
+    let rebuilt = plugins.faulty_default_7.clone();
+    // The author rebuilds (the new build's default for `fault` is 7) while the script sleeps,
+    // then deletes the file.
+    let screens = dir.path().join("screens");
+    let watcher = {
+        let (screens, installed) = (screens.clone(), installed.clone());
+        std::thread::spawn(move || {
+            let started = std::time::Instant::now();
+            let wait_for = |name: &str| {
+                while !screens.join(name).exists() {
+                    assert!(
+                        started.elapsed().as_secs() < 120,
+                        "the script never dumped {name}"
+                    );
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+            };
+            wait_for("before.txt");
+            std::fs::write(&installed, std::fs::read(&rebuilt).expect("read")).expect("cp");
+            wait_for("rebuilt.txt");
+            std::fs::remove_file(&installed).expect("rm");
+        })
+    };
+    let script = "2\nj\nassert test-faulty\nassert fault        0\ndump before\nsleep 1500\n\
+                  r\nwait\nassert plugin(s) loaded, 0 failed\nassert fault        7\ndump rebuilt\nsleep 1500\n\
+                  r\nassert test-faulty is no longer on the plugin search path\n\
+                  3\nassert euclidean\n";
+    let o = replay(dir.path(), script, "120x40", &["--plugins", s(&user)]);
+    watcher.join().expect("watcher");
+    assert_ok(&o);
+}

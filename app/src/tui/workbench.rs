@@ -339,16 +339,28 @@ impl Workbench {
 
     /// Look for plugins again (parameters back to their defaults); the chosen metric stays
     /// chosen when it is still there.
-    pub fn reload_plugins(&mut self) {
+    pub fn reload_plugins(&mut self) -> Option<String> {
         let chosen = self.metric_names().get(self.metric).cloned();
         // Edited values survive a reload where the plugin still takes them (same name, in its
-        // range); new parameters start at their defaults.
+        // range); the others take the plugin's defaults as it now declares them, so a new
+        // default shows without a restart.
         let before: Vec<(String, Vec<(String, f64)>)> = self
             .discovery
             .plugins
             .iter()
-            .map(|p| p.name.clone())
             .zip(self.params.clone())
+            .map(|(p, values)| {
+                let edited = values
+                    .into_iter()
+                    .filter(|(name, v)| {
+                        p.params
+                            .iter()
+                            .find(|s| s.name == *name)
+                            .is_none_or(|s| s.default != *v)
+                    })
+                    .collect();
+                (p.name.clone(), edited)
+            })
             .collect();
         self.discovery = plugins::discover(&self.plugin_dirs);
         self.params = default_params(&self.discovery);
@@ -364,9 +376,17 @@ impl Workbench {
                 }
             }
         }
-        self.metric = chosen
-            .and_then(|c| self.metric_names().iter().position(|n| *n == c))
-            .unwrap_or(0);
+        let found = chosen
+            .as_ref()
+            .and_then(|c| self.metric_names().iter().position(|n| n == c));
+        self.metric = found.unwrap_or(0);
+        // A chosen plugin that is gone is said, not silently replaced by `euclidean`.
+        match (chosen, found) {
+            (Some(name), None) => Some(format!(
+                "the chosen metric {name} is no longer on the plugin search path: training now uses euclidean"
+            )),
+            _ => None,
+        }
     }
 
     /// Make the next algorithm the one whose path Regrasp uses; it is returned.

@@ -145,13 +145,17 @@ impl MetricsScreen {
                 ));
             }
             KeyCode::Char('r') => {
-                wb.reload_plugins();
+                let gone = wb.reload_plugins();
                 self.preview_of = None;
-                return Action::Info(format!(
+                let loaded = format!(
                     "{} plugin(s) loaded, {} failed",
                     wb.discovery.plugins.len(),
                     wb.discovery.failures.len()
-                ));
+                );
+                return match gone {
+                    Some(why) => Action::Error(format!("{loaded}; {why}")),
+                    None => Action::Info(loaded),
+                };
             }
             _ => {}
         }
