@@ -18,6 +18,17 @@ pub fn path() -> Option<PathBuf> {
     Some(state.join("synergy").join("synergy.log"))
 }
 
+/// Whether this process has written to the log: a message may point at the log only then.
+static WRITTEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The log's path when this process wrote an entry to it, for "full details in …".
+pub fn written() -> Option<PathBuf> {
+    WRITTEN
+        .load(std::sync::atomic::Ordering::Relaxed)
+        .then(path)
+        .flatten()
+}
+
 /// Append an entry (with the time, seconds since the Unix epoch).
 pub fn write(entry: &str) {
     let Some(path) = path() else { return };
@@ -32,6 +43,8 @@ pub fn write(entry: &str) {
         .append(true)
         .open(&path)
     {
-        let _ = writeln!(f, "[{secs}] {entry}");
+        if writeln!(f, "[{secs}] {entry}").is_ok() {
+            WRITTEN.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
     }
 }

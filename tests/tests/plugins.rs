@@ -555,6 +555,12 @@ fn plugins_that_crash_hang_or_print_take_down_only_their_worker() {
             vec![],
             "the plugin crashed: killed by SIGSEGV (signal 11)",
         ),
+        // Its last words are in the message, not only in the log.
+        (
+            "15",
+            vec![],
+            "killed by SIGABRT (signal 6): it said \"thread '<unnamed>' panicked at src/lib.rs:9:5: the table of grasps is empty\"",
+        ),
         (
             "10",
             vec!["--plugin-timeout", "2"],
@@ -970,4 +976,52 @@ fn a_plugin_name_that_is_also_a_folder_here_is_taken_as_the_name() {
         stdout(&o),
         stderr(&o)
     );
+}
+
+/// What a plugin prints reaches the log also when its call succeeds, and a message points at
+/// the log only when this run wrote to it.
+#[test]
+fn a_plugin_s_output_is_logged_on_success_and_the_log_is_named_only_when_written() {
+    let t = test_plugins();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let log = dir.path().join("synergy.log");
+    let data = fixture("icub.csv");
+    let check = |fault: &str| {
+        std::process::Command::new(synergy_tests::synergy_bin())
+            .args([
+                "plugins",
+                "check",
+                s(&t.faulty),
+                "--data",
+                s(&data),
+                "--dz",
+                "2",
+            ])
+            .args(["--metric-param", &format!("fault={fault}")])
+            .env("SYNERGY_LOG", &log)
+            .env("SYNERGY_CACHE_DIR", "off")
+            .output()
+            .expect("synergy runs")
+    };
+    // A failure that writes nothing to the log (a G that is not positive definite, fault 5)
+    // names no log.
+    let o = check("5");
+    assert!(!o.status.success());
+    assert!(
+        !log.exists(),
+        "{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    assert!(!stderr(&o).contains("full details in"), "{}", stderr(&o));
+    // A plugin that prints, then answers (fault 11): the call succeeds and its words are in
+    // the log.
+    let o = check("11");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&log).expect("the log was written");
+    assert!(text.contains("noise on stdout from a plugin"), "{text}");
+    assert!(text.contains("it printed"), "{text}");
+    // A crash is logged, and then the message names the log (the control).
+    let o = check("9");
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("full details in"), "{}", stderr(&o));
 }

@@ -89,7 +89,7 @@ fn report_failures(failures: &[plugins::LoadError]) {
         crate::stderr_line!("warning: {f}");
     }
     if !failures.is_empty() {
-        if let Some(log) = crate::log::path() {
+        if let Some(log) = crate::log::written() {
             crate::stderr_line!("(full details in {})", log.display());
         }
     }
@@ -299,7 +299,7 @@ pub(super) fn run(cmd: PluginsCommand, out: &mut dyn Write) -> anyhow::Result<St
                 )?;
             }
             if failed {
-                if let Some(log) = crate::log::path() {
+                if let Some(log) = crate::log::written() {
                     crate::stderr_line!("(full details in {})", log.display());
                 }
             }

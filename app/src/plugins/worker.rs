@@ -197,6 +197,23 @@ fn signal_name(sig: i32) -> String {
     format!("{name} (signal {sig})")
 }
 
+/// The last non-empty lines of a worker's stderr, as `: it said "…"` (at most 300
+/// characters), or nothing when it said nothing.
+fn last_words(tail: &str) -> String {
+    let lines: Vec<&str> = tail
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("note: run with `RUST_BACKTRACE"))
+        .collect();
+    if lines.is_empty() {
+        return String::new();
+    }
+    let text = lines[lines.len().saturating_sub(2)..].join(" ");
+    let cut: String = text.chars().take(300).collect();
+    let more = if cut.len() < text.len() { "…" } else { "" };
+    format!(": it said \"{cut}{more}\"")
+}
+
 /// The most of a worker's stdout (its one-line answer) the host keeps.
 const ANSWER_CAP: usize = 16 << 20;
 
@@ -379,12 +396,20 @@ pub fn call(
     let answer = String::from_utf8_lossy(&stdout);
     if let Some(line) = answer.lines().rev().find(|l| !l.trim().is_empty()) {
         if let Ok(r) = serde_json::from_str::<Response>(line) {
+            // What the plugin printed goes to the log, as the author kit says, also when the
+            // call succeeded.
+            if !tail.is_empty() {
+                crate::log::write(&format!("plugin {}: it printed:\n{tail}", file.display()));
+            }
             return Ok(r);
         }
     }
     use std::os::unix::process::ExitStatusExt as _;
+    // A crash's own last words (a panic under `panic = "abort"`, "has overflowed its stack")
+    // belong in the one-line message, not only in the log.
+    let said = last_words(&tail);
     let summary = match (status.signal(), status.code()) {
-        (Some(sig), _) => format!("the plugin crashed: killed by {}", signal_name(sig)),
+        (Some(sig), _) => format!("the plugin crashed: killed by {}{said}", signal_name(sig)),
         (None, Some(code)) => {
             format!("the plugin worker exited with code {code} without an answer")
         }

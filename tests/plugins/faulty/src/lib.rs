@@ -4,7 +4,7 @@
 //! plugin), 8 `abort()`, 9 a segfault (a write through a null pointer), 10 a valid G after
 //! 30 s (a hung plugin), 11 prints to stdout, then a valid G, 12 a negative definite G (−I),
 //! 13 forks a `sleep 117` that holds the worker's pipes, then hangs, 14 writes to stderr without
-//! end.
+//! end, 15 prints a panic's message and aborts (what a panic under `panic = "abort"` does).
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
@@ -16,7 +16,7 @@ impl MetricPlugin for Faulty {
     const DESCRIPTION: &'static str = "misbehaves on request (tests only)";
 
     fn params() -> Vec<ParamSpec> {
-        vec![ParamSpec::integer("fault", 0, 0, 14, "which fault to show")]
+        vec![ParamSpec::integer("fault", 0, 0, 15, "which fault to show")]
     }
 
     fn metric_tensor(_: &DatasetView<'_>, dz: usize, p: &Params) -> Result<Vec<f64>, String> {
@@ -47,6 +47,10 @@ impl MetricPlugin for Faulty {
             14 => loop {
                 eprintln!("a plugin that will not stop talking, line after line after line");
             },
+            15 => {
+                eprintln!("thread '<unnamed>' panicked at src/lib.rs:9:5:\nthe table of grasps is empty");
+                std::process::abort();
+            }
             _ => return Err("deliberate error".into()),
         }
         Ok(g)
