@@ -967,3 +967,12 @@ fn a_reload_shows_a_rebuilt_plugin_s_new_default_and_says_when_the_chosen_one_is
     watcher.join().expect("watcher");
     assert_ok(&o);
 }
+
+#[test]
+fn a_screen_s_note_does_not_follow_to_the_next_screen() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = "l\nassert j/k scroll the grasp types\n2\nassert-not j/k scroll the grasp types\n\
+                  1\nl\nassert j/k scroll the joints\nTab\nassert-not j/k scroll the joints\n";
+    let o = replay(dir.path(), script, "120x40", &[]);
+    assert_ok(&o);
+}

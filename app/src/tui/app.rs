@@ -210,7 +210,7 @@ impl App {
             }
             MouseEventKind::Down(MouseButton::Left) if row == 0 => {
                 if let Some(tab) = tab_at(column) {
-                    self.tab = tab;
+                    self.switch_to(tab);
                 }
             }
             MouseEventKind::Down(MouseButton::Left) if self.tab == Tab::Results => {
@@ -268,15 +268,15 @@ impl App {
                 return;
             }
             KeyCode::Tab => {
-                self.tab = Tab::ALL[(self.tab.index() + 1) % Tab::ALL.len()];
+                self.switch_to(Tab::ALL[(self.tab.index() + 1) % Tab::ALL.len()]);
                 return;
             }
             KeyCode::BackTab => {
-                self.tab = Tab::ALL[(self.tab.index() + Tab::ALL.len() - 1) % Tab::ALL.len()];
+                self.switch_to(Tab::ALL[(self.tab.index() + Tab::ALL.len() - 1) % Tab::ALL.len()]);
                 return;
             }
             KeyCode::Char(c @ '1'..='6') if key.modifiers == KeyModifiers::NONE => {
-                self.tab = Tab::ALL[(c as u8 - b'1') as usize];
+                self.switch_to(Tab::ALL[(c as u8 - b'1') as usize]);
                 return;
             }
             _ => {}
@@ -351,6 +351,15 @@ impl App {
                 }
             },
         }
+    }
+
+    /// Show another screen. A note about the last screen ("start: grasp 22; now choose the
+    /// goal") does not follow to the next; errors, stops and warnings stay until replaced.
+    fn switch_to(&mut self, tab: Tab) {
+        if tab != self.tab && matches!(self.status, Some((Level::Info, _))) {
+            self.status = None;
+        }
+        self.tab = tab;
     }
 
     fn info(&mut self, text: impl Into<String>) {
