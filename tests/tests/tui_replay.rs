@@ -655,7 +655,9 @@ fn the_results_say_which_row_is_chosen() {
 fn the_latent_key_names_every_object_when_it_has_the_room() {
     let dir = tempfile::tempdir().expect("tempdir");
     // A PCA run (field 0 toggles the model), then the Latent screen at 200×50 and at 80×24.
-    let script = "3\nEnter\ns\nwait\n5\nassert codes\nassert • Pen\nassert • Cube Small\n\
+    // PCA says which settings it does not read (epochs and on), CVAE none (the control).
+    let script = "3\nassert-not (unused)\nEnter\nassert epochs   500 (unused)\nassert seed     0 (unused)\n\
+         assert-not d_z      3 (unused)\ns\nwait\n5\nassert codes\nassert • Pen\nassert • Cube Small\n\
          resize 80x24\nassert-not • Pen\nassert Run 1 codes\n";
     let o = replay(
         dir.path(),

@@ -264,18 +264,36 @@ impl TrainScreen {
             Constraint::Min(0),
         ])
         .areas(left);
+        // PCA reads only the model and d_z: the other settings are dimmed and say so in words
+        // (dimming alone is lost without colour).
+        let pca = self.kind == ModelKind::Pca;
         let mut rows: Vec<Row> = FIELDS
             .iter()
             .enumerate()
             .map(|(k, name)| {
-                Row::new(vec![name.to_string(), self.value(k, wb)])
-                    .style(highlight(k == self.field))
+                let unused = pca && k >= 2;
+                let value = if unused {
+                    format!("{} (unused)", self.value(k, wb))
+                } else {
+                    self.value(k, wb)
+                };
+                let row = Row::new(vec![name.to_string(), value]);
+                if unused && k != self.field {
+                    row.dark_gray()
+                } else {
+                    row.style(highlight(k == self.field))
+                }
             })
             .collect();
+        let metric = wb.metric_names()[wb.metric].clone();
         rows.push(
             Row::new(vec![
                 "metric".to_string(),
-                wb.metric_names()[wb.metric].clone(),
+                if pca {
+                    format!("{metric} (unused)")
+                } else {
+                    metric
+                },
             ])
             .dark_gray(),
         );
