@@ -978,3 +978,54 @@ fn a_screen_s_note_does_not_follow_to_the_next_screen() {
     let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
 }
+
+#[test]
+fn without_a_utf8_locale_or_on_the_linux_console_plots_draw_blocks_not_braille() {
+    let braille = |c: char| ('\u{2801}'..='\u{28ff}').contains(&c);
+    for (lang, term, want_braille) in [
+        ("C", "xterm", false),
+        ("C.UTF-8", "linux", false),
+        ("C.UTF-8", "xterm", true),
+    ] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        std::fs::write(
+            dir.path().join("script.keys"),
+            "3\nj j Enter\nC-u\ntype 30\nEnter\ns\nwait\ndump train\n",
+        )
+        .expect("script");
+        let o = std::process::Command::new(synergy_tests::synergy_bin())
+            .args([
+                "tui",
+                "--replay",
+                s(&dir.path().join("script.keys")),
+                "--size",
+                "120x40",
+            ])
+            .args([
+                "--dump",
+                s(&dir.path().join("screens")),
+                "--out",
+                s(&dir.path().join("runs")),
+            ])
+            .env("LANG", lang)
+            .env_remove("LC_ALL")
+            .env_remove("LC_CTYPE")
+            .env("TERM", term)
+            .current_dir(repo_root())
+            .output()
+            .expect("synergy runs");
+        assert_ok(&o);
+        let train = screen(dir.path(), "train");
+        assert_eq!(
+            train.chars().any(braille),
+            want_braille,
+            "LANG={lang} TERM={term}:\n{train}"
+        );
+        if !want_braille {
+            assert!(
+                train.contains('█'),
+                "LANG={lang} TERM={term}: no blocks\n{train}"
+            );
+        }
+    }
+}

@@ -691,7 +691,9 @@ impl App {
         }
         if let Some((level, text)) = &self.status {
             let style = match level {
-                Level::Info => Style::default().fg(Color::Gray),
+                // The terminal's own foreground: readable on dark and light backgrounds
+                // alike (a fixed grey nearly vanishes on white).
+                Level::Info => Style::default(),
                 Level::Cancelled => Style::default().fg(Color::Yellow),
                 Level::Error => Style::default().fg(Color::LightRed).bold(),
             };

@@ -521,6 +521,52 @@ mod tests {
     }
 }
 
+/// The canvas marker for plots: braille dots (fine, 2×4 per cell) where the terminal can
+/// draw them, else whole blocks, which the Linux console's font and non-UTF-8 locales have.
+/// An unset locale counts as UTF-8 (as most terminals are); `LANG=C` or `TERM=linux` do not.
+pub fn plot_marker() -> ratatui::symbols::Marker {
+    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    let locale = var("LC_ALL")
+        .or_else(|| var("LC_CTYPE"))
+        .or_else(|| var("LANG"));
+    marker_for(locale.as_deref(), var("TERM").as_deref())
+}
+
+/// [`plot_marker`] for a locale and a terminal name (separate so that it can be tested).
+fn marker_for(locale: Option<&str>, term: Option<&str>) -> ratatui::symbols::Marker {
+    let utf8 = locale.is_none_or(|l| {
+        let l = l.to_ascii_lowercase();
+        l.contains("utf-8") || l.contains("utf8")
+    });
+    if utf8 && term != Some("linux") {
+        ratatui::symbols::Marker::Braille
+    } else {
+        ratatui::symbols::Marker::Block
+    }
+}
+
+#[cfg(test)]
+mod marker_tests {
+    use super::marker_for;
+    use ratatui::symbols::Marker;
+
+    #[test]
+    fn braille_only_where_the_terminal_can_draw_it() {
+        assert_eq!(
+            marker_for(Some("en_GB.UTF-8"), Some("xterm-256color")),
+            Marker::Braille
+        );
+        assert_eq!(marker_for(Some("C.utf8"), Some("tmux")), Marker::Braille);
+        assert_eq!(marker_for(None, None), Marker::Braille);
+        assert_eq!(marker_for(Some("C"), Some("xterm")), Marker::Block);
+        assert_eq!(marker_for(Some("POSIX"), None), Marker::Block);
+        assert_eq!(
+            marker_for(Some("en_US.UTF-8"), Some("linux")),
+            Marker::Block
+        );
+    }
+}
+
 /// `text` in lines of at most `width` characters, broken between words; a word longer than
 /// the width is broken across lines, never cut.
 pub fn wrap_words(text: &str, width: usize) -> Vec<String> {

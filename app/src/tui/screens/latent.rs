@@ -5,7 +5,6 @@
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style, Stylize};
-use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::canvas::{Canvas, Line as CLine, Points};
 use ratatui::widgets::{Block, Paragraph, Row, Table};
@@ -378,7 +377,7 @@ impl LatentScreen {
                     " Run {} codes ({dims}), coloured by object ",
                     run.id
                 )))
-                .marker(Marker::Braille)
+                .marker(crate::tui::widgets::plot_marker())
                 .x_bounds(bx)
                 .y_bounds(by)
                 .paint(move |ctx| {

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Style, Stylize};
-use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Wrap};
 use ratatui::Frame;
@@ -214,7 +213,7 @@ impl RegraspScreen {
             .enumerate()
             .map(|(j, s)| {
                 Dataset::default()
-                    .marker(Marker::Braille)
+                    .marker(crate::tui::widgets::plot_marker())
                     .graph_type(GraphType::Line)
                     .style(Style::default().fg(colour(j)))
                     .data(s)
@@ -231,7 +230,7 @@ impl RegraspScreen {
         if !marker.is_empty() {
             datasets.push(
                 Dataset::default()
-                    .marker(Marker::Braille)
+                    .marker(crate::tui::widgets::plot_marker())
                     .graph_type(GraphType::Line)
                     .style(Style::default().fg(ratatui::style::Color::Red))
                     .data(&marker),

@@ -4,7 +4,6 @@
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Style, Stylize};
-use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Row, Table};
 use ratatui::Frame;
@@ -438,7 +437,7 @@ impl TrainScreen {
             .map(|(k, s)| {
                 Dataset::default()
                     .name(TERMS[k])
-                    .marker(Marker::Braille)
+                    .marker(crate::tui::widgets::plot_marker())
                     .graph_type(GraphType::Line)
                     .style(Style::default().fg(colour(k)))
                     .data(s)

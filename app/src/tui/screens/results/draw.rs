@@ -2,7 +2,6 @@
 
 use ratatui::layout::{Constraint, Rect};
 use ratatui::style::{Style, Stylize};
-use ratatui::symbols::Marker;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Row, Table};
 use ratatui::Frame;
 
@@ -202,7 +201,7 @@ impl ResultsScreen {
             .enumerate()
             .map(|(k, (_, pts))| {
                 Dataset::default()
-                    .marker(Marker::Braille)
+                    .marker(crate::tui::widgets::plot_marker())
                     .graph_type(if pts.len() > 1 {
                         GraphType::Line
                     } else {
