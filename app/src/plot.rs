@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
 /// Series colours, in order (and their names for legends).
-pub const PALETTE: [([u8; 3], &str); 8] = [
+pub const PALETTE: [([u8; 3], &str); 20] = [
     ([31, 119, 180], "blue"),
     ([255, 127, 14], "orange"),
     ([44, 160, 44], "green"),
@@ -18,6 +18,18 @@ pub const PALETTE: [([u8; 3], &str); 8] = [
     ([140, 86, 75], "brown"),
     ([227, 119, 194], "pink"),
     ([127, 127, 127], "grey"),
+    ([188, 189, 34], "olive"),
+    ([23, 190, 207], "cyan"),
+    ([174, 199, 232], "light blue"),
+    ([255, 187, 120], "light orange"),
+    ([152, 223, 138], "light green"),
+    ([255, 152, 150], "light red"),
+    ([197, 176, 213], "light purple"),
+    ([196, 156, 148], "light brown"),
+    ([247, 182, 210], "light pink"),
+    ([199, 199, 199], "light grey"),
+    ([219, 219, 141], "light olive"),
+    ([158, 218, 229], "light cyan"),
 ];
 
 /// "blue = a, orange = b": which colour is which series.

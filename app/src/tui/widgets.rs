@@ -611,3 +611,15 @@ mod wrap_tests {
         );
     }
 }
+
+#[cfg(test)]
+mod colour_tests {
+    /// Twenty series (the objects of the catalogue, an iCub's joints) never share a colour.
+    #[test]
+    fn twenty_series_have_twenty_colours() {
+        let all: Vec<_> = (0..20).map(super::colour).collect();
+        for (i, a) in all.iter().enumerate() {
+            assert!(!all[..i].contains(a), "series {i} repeats a colour: {a:?}");
+        }
+    }
+}
