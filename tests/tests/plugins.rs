@@ -1025,3 +1025,45 @@ fn a_plugin_s_output_is_logged_on_success_and_the_log_is_named_only_when_written
     assert!(!o.status.success());
     assert!(stderr(&o).contains("full details in"), "{}", stderr(&o));
 }
+
+/// `train` says what it waits for while a plugin's worker computes G.
+#[test]
+fn train_says_it_is_computing_a_plugin_s_g() {
+    let t = test_plugins();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("m");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--epochs",
+        "2",
+        "--out",
+        s(&out),
+        "--plugins",
+        s(&t.dir),
+        "--metric",
+        "test-faulty",
+        "--metric-param",
+        "fault=7",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o)
+            .contains("computing G with the metric plugin 'test-faulty' (in a worker process)"),
+        "{}",
+        stderr(&o)
+    );
+    // The built-in metric needs no worker and says nothing of it (the control).
+    let o = synergy([
+        "train",
+        "--data",
+        s(&fixture("icub.csv")),
+        "--epochs",
+        "2",
+        "--out",
+        s(&dir.path().join("e")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("computing G"), "{}", stderr(&o));
+}

@@ -1029,3 +1029,21 @@ fn without_a_utf8_locale_or_on_the_linux_console_plots_draw_blocks_not_braille()
         }
     }
 }
+
+#[test]
+fn c_stops_a_training_that_waits_on_a_slow_plugin_s_g_at_once() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let broken = test_plugins();
+    // test-faulty at fault 10 takes 30 s for its G; the limit is 300 s. `c` kills the worker
+    // (the message says the user stopped it, not that it timed out).
+    let script = "2\nj\nassert test-faulty\nEnter\nC-u\ntype 10\nEnter\n3\ns\n\
+                  wait-for computing G with the metric plugin\nc\nwait\n\
+                  assert stopped by the user\nassert-not timed out\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "120x40",
+        &["--plugins", s(&broken.dir), "--plugin-timeout", "300"],
+    );
+    assert_ok(&o);
+}

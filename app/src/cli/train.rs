@@ -365,6 +365,12 @@ impl Progress {
                 crate::stderr_line!("warning: {w}");
                 return;
             }
+            TrainEvent::Note(n) => {
+                if self.enabled {
+                    crate::stderr_line!("{n}…");
+                }
+                return;
+            }
         };
         if !self.enabled {
             return;

@@ -185,7 +185,17 @@ pub fn fit(
                 name: metric.name(),
                 message,
             };
-            let g = metric.tensor(&input, config.dz).map_err(metric_error)?;
+            // A plugin's G comes from a worker process and may take a while: say so, and let
+            // a stop (the TUI's `c`) end the wait at once instead of at the time limit.
+            if metric.source().is_some() {
+                on_event(&TrainEvent::Note(format!(
+                    "computing G with the metric plugin '{}' (in a worker process)",
+                    metric.name()
+                )));
+            }
+            let g = metric
+                .tensor_cancellable(&input, config.dz, stop.flag())
+                .map_err(metric_error)?;
             let (g, projection) = check_or_project(g, config.dz, strict).map_err(metric_error)?;
             let (g, scale_divisor) = config.metric_scale.apply(&g);
             if let Some(w) = &projection {

@@ -426,8 +426,14 @@ impl App {
         for m in messages {
             match m {
                 Message::Train(e) => {
-                    if let crate::model::train::TrainEvent::Warning(w) = &e {
-                        self.status = Some((Level::Error, format!("warning: {w}")));
+                    match &e {
+                        crate::model::train::TrainEvent::Warning(w) => {
+                            self.status = Some((Level::Error, format!("warning: {w}")));
+                        }
+                        crate::model::train::TrainEvent::Note(n) => {
+                            self.info(format!("{n}… (c stops)"));
+                        }
+                        crate::model::train::TrainEvent::Epoch(_) => {}
                     }
                     self.train.on_event(e);
                 }

@@ -161,7 +161,7 @@ impl Job {
                             self.progress = Some((e.epoch, e.epochs))
                         }
                         Message::Done(_) => self.finished = true,
-                        Message::Train(TrainEvent::Warning(_)) => {}
+                        Message::Train(TrainEvent::Warning(_) | TrainEvent::Note(_)) => {}
                     }
                     out.push(m);
                 }

@@ -13,6 +13,9 @@ pub enum TrainEvent {
     Epoch(EpochReport),
     /// Something the user should know that does not stop training.
     Warning(String),
+    /// What training is doing before its first epoch ("computing G with …"), for a progress
+    /// line that would otherwise stay silent.
+    Note(String),
 }
 
 /// One finished epoch.
@@ -49,6 +52,11 @@ impl StopHandle {
     /// Whether a stop was requested.
     pub fn is_stopped(&self) -> bool {
         self.0.load(Ordering::SeqCst)
+    }
+
+    /// The flag itself, for work that takes a cancel flag (a plugin's G in its worker).
+    pub fn flag(&self) -> &AtomicBool {
+        &self.0
     }
 }
 
