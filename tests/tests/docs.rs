@@ -1,4 +1,4 @@
-//! The README's command table against the CLI's own definition (clap), both ways: every
+//! The command table of docs/cli.md against the CLI's own definition (clap), both ways: every
 //! subcommand has a row, every flag a subcommand takes is in its row, and every flag a row
 //! names exists on that subcommand. The flags every dataset reader shares and the global ones
 //! are checked once, against the sentences that document them.
@@ -66,7 +66,7 @@ fn flags_in(text: &str) -> BTreeSet<String> {
 
 #[test]
 fn the_command_table_documents_every_subcommand_and_flag_and_nothing_else() {
-    let readme = std::fs::read_to_string(repo_root().join("README.md")).expect("README");
+    let readme = std::fs::read_to_string(repo_root().join("docs/cli.md")).expect("docs/cli.md");
     let mut all = Vec::new();
     leaves(&synergy::cli::command(), &mut Vec::new(), &mut all);
     // The table's rows: `synergy WORDS ...` in the first cell.
@@ -89,14 +89,14 @@ fn the_command_table_documents_every_subcommand_and_flag_and_nothing_else() {
         });
         let Some((line, _)) = row else {
             problems.push(format!(
-                "`synergy {words}` has no row in the README's command table"
+                "`synergy {words}` has no row in the command table of docs/cli.md"
             ));
             continue;
         };
         let documented = flags_in(line);
         for f in flags.difference(&documented) {
             problems.push(format!(
-                "`synergy {words}` takes --{f}, which its README row does not name"
+                "`synergy {words}` takes --{f}, which its row in docs/cli.md does not name"
             ));
         }
         for f in documented.difference(flags) {
@@ -105,7 +105,7 @@ fn the_command_table_documents_every_subcommand_and_flag_and_nothing_else() {
                 && !line.contains(&format!("synergy {} --{f}", "render"))
             {
                 problems.push(format!(
-                    "the README row of `synergy {words}` names --{f}, which it does not take"
+                    "the row of `synergy {words}` in docs/cli.md names --{f}, which it does not take"
                 ));
             }
         }
