@@ -515,6 +515,22 @@ fn missing_files_unknown_formats_and_usage_errors() {
     assert!(stderr(&out).contains(
         "no_such_folder: no such folder: expected a folder holding grasps.npy and labels.npy"
     ));
+    // Something that exists is named for what it is, not "no such folder".
+    let out = synergy(["data", "check", "/dev/zero"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("/dev/zero: a device, not a dataset"),
+        "{}",
+        stderr(&out)
+    );
+    let out = synergy(["data", "check", "LICENSE-MIT"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out)
+            .contains("LICENSE-MIT: a file without the .csv or .npy extension, not a dataset"),
+        "{}",
+        stderr(&out)
+    );
 
     let out = synergy(["data", "info"]);
     assert_eq!(out.status.code(), Some(2), "usage errors exit 2");

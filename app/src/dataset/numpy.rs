@@ -33,11 +33,30 @@ fn parse_array(path: &Path, bytes: &[u8]) -> Result<Array, DatasetError> {
 /// Read and validate a NumPy pair from its folder.
 pub fn read(dir: &Path, options: &LoadOptions) -> Result<Dataset, DatasetError> {
     if !dir.is_dir() {
+        // What the path is when it is something (a device such as /dev/zero, a pipe, a file
+        // without an extension), not "no such folder".
+        let what = match std::fs::metadata(dir) {
+            Err(_) => "no such folder".to_string(),
+            Ok(m) => {
+                use std::os::unix::fs::FileTypeExt as _;
+                let t = m.file_type();
+                let kind = if t.is_char_device() || t.is_block_device() {
+                    "a device"
+                } else if t.is_fifo() {
+                    "a named pipe"
+                } else if t.is_socket() {
+                    "a socket"
+                } else {
+                    "a file without the .csv or .npy extension"
+                };
+                format!("{kind}, not a dataset")
+            }
+        };
         return Err(problem::single(
             dir,
             Place::File,
             format!(
-                "no such folder: expected a folder holding {GRASPS_FILE} and {LABELS_FILE} \
+                "{what}: expected a folder holding {GRASPS_FILE} and {LABELS_FILE} \
                  (or a .csv file)"
             ),
         ));
