@@ -515,6 +515,23 @@ fn missing_files_unknown_formats_and_usage_errors() {
     assert!(stderr(&out).contains(
         "no_such_folder: no such folder: expected a folder holding grasps.npy and labels.npy"
     ));
+    // A huge angle is quoted as the CSV writer would write it, not as 309 digits.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let huge = dir.path().join("huge.csv");
+    std::fs::write(
+        &huge,
+        "object,grasp,hand_finger,thumb_oppose,thumb_proximal,thumb_distal,index_proximal,index_distal,middle_proximal,middle_distal,pinky\n\
+         1,1,1e308,0,0,0,0,0,0,0,0\n1,1,0,0,0,0,0,0,0,0,0\n",
+    )
+    .expect("write");
+    let out = synergy(["data", "check", huge.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("angle 1e308 is outside the range of hand_finger"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!stderr(&out).contains("10000000000"), "{}", stderr(&out));
     // Something that exists is named for what it is, not "no such folder".
     let out = synergy(["data", "check", "/dev/zero"]);
     assert_eq!(out.status.code(), Some(1));

@@ -121,9 +121,13 @@ pub(crate) fn validate(
         for (j, joint) in spec.joints.iter().enumerate() {
             let a = raw.angles[row * d + j];
             if parsed(Field::Joint(j)) && (a < joint.min_deg - tol || a > joint.max_deg + tol) {
+                // The number as the CSV writer writes it: `1e308`, not 309 digits.
                 let msg = format!(
-                    "angle {a} is outside the range of {} ({}..{} degrees, tolerance {tol})",
-                    joint.name, joint.min_deg, joint.max_deg
+                    "angle {} is outside the range of {} ({}..{} degrees, tolerance {tol})",
+                    super::csv::number(a),
+                    joint.name,
+                    joint.min_deg,
+                    joint.max_deg
                 );
                 problems.push(problem(locator, origin, Field::Joint(j), msg));
             }
