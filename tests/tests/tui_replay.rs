@@ -11,6 +11,33 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
 
+/// [`replay`] with environment variables set (`Some`) or removed (`None`) for the program.
+fn replay_env(dir: &Path, script: &str, size: &str, env: &[(&str, Option<&str>)]) -> Output {
+    std::fs::write(dir.join("script.keys"), script).expect("write script");
+    let mut cmd = std::process::Command::new(synergy_tests::synergy_bin());
+    cmd.args([
+        "tui",
+        "--replay",
+        s(&dir.join("script.keys")),
+        "--size",
+        size,
+    ])
+    .args([
+        "--dump",
+        s(&dir.join("screens")),
+        "--out",
+        s(&dir.join("runs")),
+    ])
+    .current_dir(repo_root());
+    for (k, v) in env {
+        match v {
+            Some(v) => cmd.env(k, v),
+            None => cmd.env_remove(k),
+        };
+    }
+    cmd.output().expect("synergy runs")
+}
+
 /// Replay `script` (written to DIR/script.keys) with extra arguments; runs and renders go to
 /// DIR/runs, screens to DIR/screens.
 fn replay(dir: &Path, script: &str, size: &str, extra: &[&str]) -> Output {
@@ -849,25 +876,7 @@ fn under_no_color_the_five_paths_are_told_apart_by_letter_and_a_pair_keeps_its_m
                   assert S start grasp\nassert T goal grasp\n\
                   Enter\nassert the last pair's paths are cleared\nassert-not T goal grasp\n\
                   l\nassert cleared: a regrasp keeps its object\n";
-    std::fs::write(dir.path().join("script.keys"), script).expect("script");
-    let o = std::process::Command::new(synergy_tests::synergy_bin())
-        .args([
-            "tui",
-            "--replay",
-            s(&dir.path().join("script.keys")),
-            "--size",
-            "120x40",
-        ])
-        .args([
-            "--dump",
-            s(&dir.path().join("screens")),
-            "--out",
-            s(&dir.path().join("runs")),
-        ])
-        .env("NO_COLOR", "1")
-        .current_dir(repo_root())
-        .output()
-        .expect("synergy runs");
+    let o = replay_env(dir.path(), script, "120x40", &[("NO_COLOR", Some("1"))]);
     assert_ok(&o);
     let latent = screen(dir.path(), "latent");
     // The paths table and the key name each algorithm with its letter.
@@ -988,32 +997,17 @@ fn without_a_utf8_locale_or_on_the_linux_console_plots_draw_blocks_not_braille()
         ("C.UTF-8", "xterm", true),
     ] {
         let dir = tempfile::tempdir().expect("tempdir");
-        std::fs::write(
-            dir.path().join("script.keys"),
+        let o = replay_env(
+            dir.path(),
             "3\nj j Enter\nC-u\ntype 30\nEnter\ns\nwait\ndump train\n",
-        )
-        .expect("script");
-        let o = std::process::Command::new(synergy_tests::synergy_bin())
-            .args([
-                "tui",
-                "--replay",
-                s(&dir.path().join("script.keys")),
-                "--size",
-                "120x40",
-            ])
-            .args([
-                "--dump",
-                s(&dir.path().join("screens")),
-                "--out",
-                s(&dir.path().join("runs")),
-            ])
-            .env("LANG", lang)
-            .env_remove("LC_ALL")
-            .env_remove("LC_CTYPE")
-            .env("TERM", term)
-            .current_dir(repo_root())
-            .output()
-            .expect("synergy runs");
+            "120x40",
+            &[
+                ("LANG", Some(lang)),
+                ("LC_ALL", None),
+                ("LC_CTYPE", None),
+                ("TERM", Some(term)),
+            ],
+        );
         assert_ok(&o);
         let train = screen(dir.path(), "train");
         assert_eq!(
