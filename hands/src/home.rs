@@ -37,8 +37,6 @@ pub struct Home {
     pub root: PathBuf,
     /// Its layout.
     pub layout: Layout,
-    /// How it was found, for messages (`$SYNERGY_HOME`, "the program's folder", …).
-    pub found_by: &'static str,
 }
 
 impl Home {
@@ -91,28 +89,22 @@ fn layout_of(root: &Path) -> Layout {
 pub fn resolve(explicit: Option<PathBuf>, exe_dir: Option<PathBuf>, checkout: PathBuf) -> Home {
     if let Some(root) = explicit.filter(|p| !p.as_os_str().is_empty()) {
         let layout = layout_of(&root);
-        return Home {
-            root,
-            layout,
-            found_by: "$SYNERGY_HOME",
-        };
+        return Home { root, layout };
     }
     if let Some(dir) = exe_dir.filter(|d| d.join(INSTALL_MARKER).is_file()) {
         return Home {
             root: dir,
             layout: Layout::Install,
-            found_by: "the program's folder",
         };
     }
     Home {
         root: checkout,
         layout: Layout::Checkout,
-        found_by: "the checkout it was built in",
     }
 }
 
 /// The build's checkout: the parent of this crate's folder.
-pub fn build_checkout() -> PathBuf {
+fn build_checkout() -> PathBuf {
     let hands = Path::new(env!("CARGO_MANIFEST_DIR"));
     hands.parent().unwrap_or(hands).to_path_buf()
 }
@@ -174,10 +166,7 @@ mod tests {
 
         // The setting wins over both, and an empty one counts as unset.
         let h = resolve(Some(install.clone()), Some(plain.clone()), checkout.clone());
-        assert_eq!(
-            (h.root, h.layout, h.found_by),
-            (install.clone(), Layout::Install, "$SYNERGY_HOME")
-        );
+        assert_eq!((h.root, h.layout), (install.clone(), Layout::Install));
         let h = resolve(Some(checkout.clone()), Some(install.clone()), plain.clone());
         assert_eq!((h.root, h.layout), (checkout.clone(), Layout::Checkout));
         let h = resolve(

@@ -63,25 +63,22 @@ impl Serialize for ModelSpec {
 
 impl<'de> Deserialize<'de> for ModelSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        enum Legacy {
-            Pca,
-            Original,
-            Metric(String),
-        }
+        // An id (`"pca"`; also the unit variants' old form `"Pca"`, `"Original"`), or the old
+        // form of a metric, `{"Metric": name}`.
         #[derive(Deserialize)]
         #[serde(untagged)]
         enum Form {
             Id(String),
-            Legacy(Legacy),
+            Metric {
+                #[serde(rename = "Metric")]
+                name: String,
+            },
         }
         Ok(match Form::deserialize(d)? {
             Form::Id(s) if s == "Pca" => ModelSpec::Pca,
             Form::Id(s) if s == "Original" => ModelSpec::Original,
             Form::Id(s) => ModelSpec::parse(&s),
-            Form::Legacy(Legacy::Pca) => ModelSpec::Pca,
-            Form::Legacy(Legacy::Original) => ModelSpec::Original,
-            Form::Legacy(Legacy::Metric(m)) => ModelSpec::Metric(m),
+            Form::Metric { name } => ModelSpec::Metric(name),
         })
     }
 }

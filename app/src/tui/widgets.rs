@@ -413,9 +413,63 @@ pub fn short_path(path: &Path) -> String {
         .unwrap_or_else(|| path.display().to_string())
 }
 
+/// The canvas marker for plots: braille dots (fine, 2×4 per cell) where the terminal can
+/// draw them, else whole blocks, which the Linux console's font and non-UTF-8 locales have.
+/// An unset locale counts as UTF-8 (as most terminals are); `LANG=C` or `TERM=linux` do not.
+pub fn plot_marker() -> ratatui::symbols::Marker {
+    // Read once: the environment does not change under a running workbench, and plots are
+    // drawn every frame.
+    static MARKER: std::sync::OnceLock<ratatui::symbols::Marker> = std::sync::OnceLock::new();
+    *MARKER.get_or_init(|| {
+        let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+        let locale = var("LC_ALL")
+            .or_else(|| var("LC_CTYPE"))
+            .or_else(|| var("LANG"));
+        marker_for(locale.as_deref(), var("TERM").as_deref())
+    })
+}
+
+/// [`plot_marker`] for a locale and a terminal name (separate so that it can be tested).
+fn marker_for(locale: Option<&str>, term: Option<&str>) -> ratatui::symbols::Marker {
+    let utf8 = locale.is_none_or(|l| {
+        let l = l.to_ascii_lowercase();
+        l.contains("utf-8") || l.contains("utf8")
+    });
+    if utf8 && term != Some("linux") {
+        ratatui::symbols::Marker::Braille
+    } else {
+        ratatui::symbols::Marker::Block
+    }
+}
+
+/// `text` in lines of at most `width` characters, broken between words; a word longer than
+/// the width is broken across lines, never cut.
+pub fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut lines = vec![String::new()];
+    for word in text.split_whitespace() {
+        let mut word: Vec<char> = word.chars().collect();
+        let len = lines.last().map_or(0, |l| l.chars().count());
+        if len > 0 && len + 1 + word.len() <= width {
+            lines.last_mut().expect("one line at least").push(' ');
+        } else if len > 0 {
+            lines.push(String::new());
+        }
+        while word.len() > width {
+            let rest = word.split_off(width);
+            lines.last_mut().expect("one line at least").extend(word);
+            lines.push(String::new());
+            word = rest;
+        }
+        lines.last_mut().expect("one line at least").extend(word);
+    }
+    lines
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ratatui::symbols::Marker;
 
     #[test]
     fn prompts_edit_like_readline() {
@@ -519,36 +573,6 @@ mod tests {
         assert_eq!(c.fg, Color::Rgb(255, 0, 0));
         assert_eq!(c.bg, Color::Rgb(0, 0, 255));
     }
-}
-
-/// The canvas marker for plots: braille dots (fine, 2×4 per cell) where the terminal can
-/// draw them, else whole blocks, which the Linux console's font and non-UTF-8 locales have.
-/// An unset locale counts as UTF-8 (as most terminals are); `LANG=C` or `TERM=linux` do not.
-pub fn plot_marker() -> ratatui::symbols::Marker {
-    let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
-    let locale = var("LC_ALL")
-        .or_else(|| var("LC_CTYPE"))
-        .or_else(|| var("LANG"));
-    marker_for(locale.as_deref(), var("TERM").as_deref())
-}
-
-/// [`plot_marker`] for a locale and a terminal name (separate so that it can be tested).
-fn marker_for(locale: Option<&str>, term: Option<&str>) -> ratatui::symbols::Marker {
-    let utf8 = locale.is_none_or(|l| {
-        let l = l.to_ascii_lowercase();
-        l.contains("utf-8") || l.contains("utf8")
-    });
-    if utf8 && term != Some("linux") {
-        ratatui::symbols::Marker::Braille
-    } else {
-        ratatui::symbols::Marker::Block
-    }
-}
-
-#[cfg(test)]
-mod marker_tests {
-    use super::marker_for;
-    use ratatui::symbols::Marker;
 
     #[test]
     fn braille_only_where_the_terminal_can_draw_it() {
@@ -565,35 +589,6 @@ mod marker_tests {
             Marker::Block
         );
     }
-}
-
-/// `text` in lines of at most `width` characters, broken between words; a word longer than
-/// the width is broken across lines, never cut.
-pub fn wrap_words(text: &str, width: usize) -> Vec<String> {
-    let width = width.max(1);
-    let mut lines = vec![String::new()];
-    for word in text.split_whitespace() {
-        let mut word: Vec<char> = word.chars().collect();
-        let len = lines.last().map_or(0, |l| l.chars().count());
-        if len > 0 && len + 1 + word.len() <= width {
-            lines.last_mut().expect("one line at least").push(' ');
-        } else if len > 0 {
-            lines.push(String::new());
-        }
-        while word.len() > width {
-            let rest = word.split_off(width);
-            lines.last_mut().expect("one line at least").extend(word);
-            lines.push(String::new());
-            word = rest;
-        }
-        lines.last_mut().expect("one line at least").extend(word);
-    }
-    lines
-}
-
-#[cfg(test)]
-mod wrap_tests {
-    use super::wrap_words;
 
     #[test]
     fn words_wrap_at_the_width_and_no_line_is_longer() {
@@ -610,14 +605,11 @@ mod wrap_tests {
             vec!["a", "verylong", "wordthat", "doesnotf", "it here"]
         );
     }
-}
 
-#[cfg(test)]
-mod colour_tests {
     /// Twenty series (the objects of the catalogue, an iCub's joints) never share a colour.
     #[test]
     fn twenty_series_have_twenty_colours() {
-        let all: Vec<_> = (0..20).map(super::colour).collect();
+        let all: Vec<_> = (0..20).map(colour).collect();
         for (i, a) in all.iter().enumerate() {
             assert!(!all[..i].contains(a), "series {i} repeats a colour: {a:?}");
         }

@@ -173,13 +173,19 @@ impl DatasetScreen {
     pub fn draw(&self, f: &mut Frame, area: Rect, wb: &Workbench) {
         let s = &wb.data.summary;
         let problems = wb.load_problems.as_ref();
-        // The panel is as tall as its problems wrapped at the screen's width (a long one, such
-        // as a header's did-you-mean, takes several rows), at most a third of the screen.
-        let problem_rows = problems.map_or(0, |(_, p)| {
-            let width = usize::from(area.width.saturating_sub(2)).max(1);
-            let rows: usize = p.iter().map(|l| wrap_words(l, width).len()).sum();
+        // Problems wrapped between words at the panel's width (the screen's), once: the panel
+        // is as tall as they are (a header's did-you-mean takes several rows), at most a third
+        // of the screen, and the rows counted for scrolling are the rows drawn.
+        let width = usize::from(area.width.saturating_sub(2)).max(1);
+        let wrapped: Vec<Vec<String>> = problems
+            .map(|(_, p)| p.iter().map(|l| wrap_words(l, width)).collect())
+            .unwrap_or_default();
+        let problem_rows = if problems.is_some() {
+            let rows: usize = wrapped.iter().map(Vec::len).sum();
             (u16::try_from(rows).unwrap_or(u16::MAX).saturating_add(2)).min(area.height / 3)
-        });
+        } else {
+            0
+        };
         let [head, lists, errs] = Layout::vertical([
             Constraint::Length(2),
             Constraint::Min(0),
@@ -307,9 +313,6 @@ impl DatasetScreen {
         if let Some((path, lines)) = problems {
             // Whole problems scroll; a long one wraps over several rows, so the last scroll
             // position is the first from which the rest fits.
-            // Wrapped here, between words, so the rows counted are the rows drawn.
-            let width = usize::from(errs.width.saturating_sub(2)).max(1);
-            let wrapped: Vec<Vec<String>> = lines.iter().map(|l| wrap_words(l, width)).collect();
             let rows: Vec<usize> = wrapped.iter().map(Vec::len).collect();
             let room = fits(errs);
             let fitting_from = |from: usize| {

@@ -206,8 +206,7 @@ impl ResultsScreen {
                 }
             }
             KeyCode::Esc if !self.filter.is_empty() => {
-                self.filter.clear();
-                self.table.select(None);
+                self.set_filter("");
                 return Action::Info("filter cleared: every row shows".into());
             }
             KeyCode::Char('/') => {
@@ -264,6 +263,13 @@ impl ResultsScreen {
     }
 
     /// A prompt's answer.
+    /// Show the rows whose source, hand or model contains `value` (any case; empty: all), from
+    /// the top.
+    fn set_filter(&mut self, value: &str) {
+        self.filter = value.trim().to_lowercase();
+        self.table.select(None);
+    }
+
     pub fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {
         let path = PathBuf::from(value.trim());
         match id {
@@ -332,8 +338,7 @@ impl ResultsScreen {
                 }
             }
             FILTER => {
-                self.filter = value.trim().to_lowercase();
-                self.table.select(None);
+                self.set_filter(value);
                 let cells = Self::cells(wb);
                 let shown = self.rows(wb, &cells).len();
                 if self.filter.is_empty() {
@@ -503,15 +508,14 @@ impl crate::tui::screen::Screen for ResultsScreen {
 
     fn on_prompt_edit(&mut self, id: u8, value: &str, _wb: &mut Workbench) {
         if id == FILTER {
-            self.filter = value.trim().to_lowercase();
-            self.table.select(None);
+            self.set_filter(value);
         }
     }
 
     fn on_prompt_cancel(&mut self, id: u8, _wb: &mut Workbench) {
         if id == FILTER {
-            self.filter = std::mem::take(&mut self.filter_before);
-            self.table.select(None);
+            let before = std::mem::take(&mut self.filter_before);
+            self.set_filter(&before);
         }
     }
 
