@@ -695,6 +695,74 @@ fn the_latent_key_names_every_object_when_it_has_the_room() {
     assert_ok(&o);
 }
 
+/// The marks `+` (held) and `x` (not held) inside the Latent plot of a dumped screen (left of
+/// the plot's right border, between its top and bottom rows).
+fn sample_marks(screen: &str) -> (usize, usize) {
+    let rows: Vec<&str> = screen.lines().collect();
+    let plot: Vec<String> = rows
+        .iter()
+        .skip(2)
+        .take_while(|r| !r.starts_with('└'))
+        .map(|r| r.chars().skip(1).take_while(|&c| c != '│').collect())
+        .collect();
+    let count = |m: char| plot.iter().map(|r| r.matches(m).count()).sum();
+    (count('+'), count('x'))
+}
+
+/// `held K of N` from the Prior samples panel.
+fn held_of(screen: &str) -> (usize, usize) {
+    let at = screen.find("│held ").expect("a samples panel");
+    let words: Vec<&str> = screen[at + "│".len()..].split_whitespace().take(4).collect();
+    let num = |w: &str| w.parse::<usize>().unwrap_or_else(|_| panic!("{words:?}"));
+    (num(words[1]), num(words[3]))
+}
+
+#[test]
+fn latent_samples_grasps_from_the_prior_and_holds_each_in_mujoco() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A CVAE run on the bundled iCub data, then `s` on the Latent screen twice (seeds 1 and 2), another object
+    // (the samples are of the Ball Big only), back, and a third draw stopped with `c`.
+    let script = "3\nj j Enter\nC-u\ntype 1000\nEnter\ns\nwait\n5\ns\nwait\n\
+         assert Prior samples · seed 1\nassert grasps of the Ball Big from run 1's prior (seed 1)\n\
+         dump first\ns\nwait\nassert Prior samples · seed 2\ndump second\n\
+         l\nassert-not Prior samples\nh\nassert Prior samples · seed 2\n\
+         s\nc\nwait\nassert stopped after\n";
+    let o = replay(
+        dir.path(),
+        script,
+        "120x40",
+        &[],
+    );
+    assert_ok(&o);
+    let first = screen(dir.path(), "first");
+    let (held, n) = held_of(&first);
+    assert_eq!(n, 20, "{first}");
+    // Every sample is drawn; two in one character cell show as one mark.
+    let (plus, cross) = sample_marks(&first);
+    assert!(
+        plus <= held && cross <= n - held,
+        "{plus} + and {cross} x for {held} of {n}:\n{first}"
+    );
+    assert!(plus + cross >= 10 && held > 0 && plus > 0, "{first}");
+    assert!(first.contains("+ sample held") && first.contains("x sample not held"));
+    // Another seed draws other codes: the plot differs (the control of the seeding).
+    let second = screen(dir.path(), "second");
+    let plot = |s: &str| s.lines().skip(2).take(30).collect::<Vec<_>>().join("\n");
+    assert_ne!(plot(&first), plot(&second));
+    // The same seed in a new session gives the same codes and verdicts.
+    let again = tempfile::tempdir().expect("tempdir");
+    let o = replay(
+        again.path(),
+        "3\nj j Enter\nC-u\ntype 1000\nEnter\ns\nwait\n5\ns\nwait\ndump first\n",
+        "120x40",
+        &[],
+    );
+    assert_ok(&o);
+    let repeat = screen(again.path(), "first");
+    assert_eq!(plot(&first), plot(&repeat));
+    assert_eq!(held_of(&first), held_of(&repeat));
+}
+
 #[test]
 fn many_broken_plugin_files_scroll_in_their_panel() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -170,16 +170,7 @@ pub fn model_candidates(
         .flat_map(|o| std::iter::repeat_n(*o, settings.per_object))
         .collect();
     let z = match settings.draw {
-        Draw::Prior => {
-            let sd: Vec<f64> = match &model.model {
-                Model::Pca(p) => p.variances.iter().map(|v| v.max(0.0).sqrt()).collect(),
-                Model::Cvae(_) => vec![1.0; dz],
-            };
-            DMatrix::from_fn(n, dz, |_, j| {
-                let e: f64 = StandardNormal.sample(&mut rng);
-                e * sd[j]
-            })
-        }
+        Draw::Prior => prior_codes(&model.model, n, &mut rng),
         Draw::Posterior => {
             let held = ds.subset(&split.held_out);
             let enc = model.encode_dataset(&held).map_err(|e| e.to_string())?;
@@ -211,6 +202,86 @@ pub fn model_candidates(
             .map(|(i, o)| (*o, decoded.row(i).iter().copied().collect()))
             .collect(),
     })
+}
+
+/// `n` codes drawn from a model's prior: z ~ N(0, I) for a CVAE; for PCA, N(0, diag(its
+/// component variances)), the spread of the data along each component.
+pub fn prior_codes(model: &Model, n: usize, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
+    let dz = model.dz();
+    let sd: Vec<f64> = match model {
+        Model::Pca(p) => p.variances.iter().map(|v| v.max(0.0).sqrt()).collect(),
+        Model::Cvae(_) => vec![1.0; dz],
+    };
+    DMatrix::from_fn(n, dz, |_, j| {
+        let e: f64 = StandardNormal.sample(rng);
+        e * sd[j]
+    })
+}
+
+/// One code of [`sample_object`]: where it lies, what it decodes to, and how it held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSample {
+    /// The code drawn from the prior.
+    pub code: Vec<f64>,
+    /// Its decoding for the object (degrees).
+    pub posture: Vec<f64>,
+    /// Whether the dataset generator's hold test kept it.
+    pub held: bool,
+    /// The object's recorded grasp nearest to the decoded posture (dataset index).
+    pub nearest: usize,
+    /// Its RMS distance (degrees).
+    pub nearest_deg: f64,
+    /// That grasp's type.
+    pub grasp_type: u8,
+}
+
+/// The generative test for one object, as the TUI's Latent screen runs it: `n` codes from
+/// the prior (seeded), decoded with the object's condition, each held to the generator's hold
+/// test in MuJoCo, with the nearest recorded grasp of the object in `ds`.
+/// `on_tested(done, n)` hears of each hold test and returns whether to go on (a stop leaves an
+/// error saying after how many).
+pub fn sample_object(
+    model: &TrainedModel,
+    ds: &Dataset,
+    object: u8,
+    n: usize,
+    seed: u64,
+    on_tested: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<Vec<ObjectSample>, String> {
+    let own: Vec<usize> = ds.grasps_by_object().remove(&object).unwrap_or_default();
+    if own.is_empty() {
+        return Err(format!("the dataset has no grasp of object {object}"));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let z = prior_codes(&model.model, n, &mut rng);
+    let decoded = model
+        .decode_degrees(&z, &vec![object; n])
+        .map_err(|e| e.to_string())?;
+    let catalogue =
+        synergy_hands::object(object).ok_or_else(|| format!("no catalogue object {object}"))?;
+    let mut scene = synergy_hands::grasp::GraspScene::new(ds.hand(), catalogue)?;
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let posture: Vec<f64> = decoded.row(k).iter().copied().collect();
+        let held = synergy_hands::grasp::hold_posture(&mut scene, &posture).is_some();
+        let (nearest, nearest_deg) = own
+            .iter()
+            .map(|&i| (i, rms_deg(&posture, ds.grasp(i))))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("the object has grasps");
+        out.push(ObjectSample {
+            code: z.row(k).iter().copied().collect(),
+            posture,
+            held,
+            nearest,
+            nearest_deg,
+            grasp_type: ds.labels()[nearest].grasp,
+        });
+        if !on_tested(k + 1, n) {
+            return Err(format!("stopped after {} of {n} hold tests", k + 1));
+        }
+    }
+    Ok(out)
 }
 
 /// The objects of a dataset, ascending.
@@ -631,6 +702,66 @@ mod tests {
             "{f:?}"
         );
         assert!(r.novelty_ratio.expect("a ratio") > 0.0);
+    }
+
+    /// The Latent screen's per-object test: seeded (the same seed, the same codes and
+    /// verdicts; another seed, other codes), each decoded posture's nearest recorded grasp the
+    /// one a brute-force search finds, and a stop asked for after the third test ends it there.
+    #[test]
+    fn object_samples_are_seeded_and_name_their_nearest_grasp() {
+        use crate::model::fit::{fit, ModelKind};
+        use crate::model::train::{StopHandle, TrainConfig};
+        let (ds, _) = fixture();
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/icub.csv");
+        let config = TrainConfig {
+            dz: 2,
+            ..TrainConfig::default()
+        };
+        let model = fit(
+            &ds,
+            &file,
+            ModelKind::Pca,
+            &config,
+            &crate::model::Euclidean,
+            true,
+            &mut |_| {},
+            &StopHandle::default(),
+        )
+        .expect("fits");
+        let object = ds.labels()[0].object;
+        let go_on = &mut |_: usize, _: usize| true;
+        let a = sample_object(&model, &ds, object, 4, 7, go_on).expect("samples");
+        let again = sample_object(&model, &ds, object, 4, 7, go_on).expect("samples");
+        let other = sample_object(&model, &ds, object, 4, 8, go_on).expect("samples");
+        assert_eq!(a, again);
+        assert_ne!(a[0].code, other[0].code);
+        let own = ds.grasps_by_object()[&object].clone();
+        for s in &a {
+            let (best, d) = own
+                .iter()
+                .map(|&i| {
+                    let sq: f64 = s
+                        .posture
+                        .iter()
+                        .zip(ds.grasp(i))
+                        .map(|(x, y)| (x - y).powi(2))
+                        .sum();
+                    (i, (sq / s.posture.len() as f64).sqrt())
+                })
+                .fold(
+                    (usize::MAX, f64::INFINITY),
+                    |b, c| if c.1 < b.1 { c } else { b },
+                );
+            assert_eq!((s.nearest, s.nearest_deg), (best, d));
+        }
+        let mut seen = 0;
+        let stopped = sample_object(&model, &ds, object, 4, 7, &mut |done, _| {
+            seen = done;
+            done < 3
+        });
+        assert_eq!(stopped, Err("stopped after 3 of 4 hold tests".into()));
+        assert_eq!(seen, 3);
     }
 
     /// Valid shares compare object by object: a source valid on every object against one

@@ -242,11 +242,12 @@ impl App {
             }
             // Stop the running job from any screen: a training stops at the end of its epoch
             // (its partial run is not saved), a render at its next frame (its frames are
-            // written whole or not at all, so nothing is written); a load or a simulation is
+            // written whole or not at all, so nothing is written), a sampling at its next hold
+            // test (nothing is kept); a load or a simulation is
             // abandoned at once (its thread finishes on its own and the result is dropped).
             KeyCode::Char('c') if key.modifiers.is_empty() && self.job.is_some() => {
                 match self.job.as_ref().map(|j| j.kind) {
-                    Some(Kind::Train | Kind::Render) => self.apply(Action::Cancel),
+                    Some(Kind::Train | Kind::Render | Kind::Sample) => self.apply(Action::Cancel),
                     _ => {
                         let label = self.job.take().map(|j| j.label).unwrap_or_default();
                         self.status = Some((Level::Cancelled, format!("{label} stopped")));
@@ -509,6 +510,10 @@ impl App {
                     Ok(text) => self.info(text),
                     Err(e) => self.error(e),
                 }
+            }
+            Ok(out @ Output::Sampled { .. }) => {
+                let text = self.latent.on_sampled(&self.wb, out);
+                self.info(text);
             }
             Ok(out @ (Output::Simulated { .. } | Output::Rendered { .. })) => {
                 let text = self.regrasp.on_output(out);

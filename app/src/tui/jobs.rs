@@ -59,6 +59,17 @@ pub enum Output {
         /// The PNG files written.
         files: Vec<PathBuf>,
     },
+    /// Grasps sampled from a run's prior for one object and held in MuJoCo.
+    Sampled {
+        /// The run (index into the workbench's runs).
+        run: usize,
+        /// The object.
+        object: u8,
+        /// The draw's seed.
+        seed: u64,
+        /// Each code, its decoding and how it held.
+        samples: Vec<crate::eval::sample::ObjectSample>,
+    },
 }
 
 /// Which kind of job.
@@ -72,6 +83,8 @@ pub enum Kind {
     Simulate,
     /// Rendering a regrasp to PNG.
     Render,
+    /// Sampling grasps from a model's prior.
+    Sample,
 }
 
 /// A job running on its thread.
@@ -368,6 +381,48 @@ pub fn render(
         verdict: rendered.verdict,
         frames: rendered.frames,
         files: rendered.files,
+    })
+}
+
+/// What to sample: `n` codes of run `run`'s prior for `object`, seeded.
+pub struct SampleRequest {
+    /// The run (index into the workbench's runs).
+    pub run: usize,
+    /// Its dataset (the nearest recorded grasps are looked up in it).
+    pub data: Arc<Dataset>,
+    /// Its model.
+    pub model: Arc<crate::model::checkpoint::TrainedModel>,
+    /// The object.
+    pub object: u8,
+    /// How many codes.
+    pub n: usize,
+    /// The draw's seed.
+    pub seed: u64,
+}
+
+/// Draw, decode and hold-test grasps of one object ([`crate::eval::sample::sample_object`]),
+/// reporting each hold test; `c` stops at the next one.
+pub fn sample(
+    req: SampleRequest,
+    tx: &Sender<Message>,
+    stop: &StopHandle,
+) -> Result<Output, String> {
+    let samples = crate::eval::sample::sample_object(
+        &req.model,
+        &req.data,
+        req.object,
+        req.n,
+        req.seed,
+        &mut |done, total| {
+            let _ = tx.send(Message::Progress(done, total));
+            !stop.is_stopped()
+        },
+    )?;
+    Ok(Output::Sampled {
+        run: req.run,
+        object: req.object,
+        seed: req.seed,
+        samples,
     })
 }
 

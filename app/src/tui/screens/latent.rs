@@ -13,9 +13,11 @@ use ratatui::Frame;
 use nalgebra::DMatrix;
 
 use crate::eval::paths::{Algorithm, Outcome};
+use crate::eval::sample::ObjectSample;
 use crate::model::Pca;
 use crate::tui::action::{Action, KeyHelp};
-use crate::tui::widgets::{colour, draw_legend, highlight, split_for_legend};
+use crate::tui::jobs::{self, Kind, Output, SampleRequest};
+use crate::tui::widgets::{colour, draw_legend, highlight, split_for_legend, wrap_words};
 use crate::tui::workbench::Workbench;
 
 /// Latent screen state.
@@ -27,7 +29,23 @@ pub struct LatentScreen {
     /// (run index, the 2-D projection of its codes, the projection for new points).
     projection: Option<(usize, DMatrix<f64>, Option<Pca>)>,
     random_pairs: u64,
+    /// The last grasps sampled from a run's prior, shown while its run and object are.
+    samples: Option<Sampled>,
+    /// Draws so far: each one's seed, so a session's draws repeat in the next.
+    sample_draws: u64,
 }
+
+/// Grasps sampled for one object of one run.
+struct Sampled {
+    run: usize,
+    object: u8,
+    seed: u64,
+    samples: Vec<ObjectSample>,
+}
+
+/// Codes drawn per `s`: enough for a share with a useful interval, few enough to hold-test in
+/// a couple of seconds.
+pub const SAMPLES_PER_DRAW: usize = 20;
 
 /// Colours of the algorithms' paths, in [`Algorithm::ALL`] order.
 const PATH_COLOURS: [Color; 5] = [
@@ -62,6 +80,11 @@ impl LatentScreen {
             "choose algorithm",
             "choose the algorithm whose path Regrasp uses",
         ),
+        (
+            "s",
+            "sample grasps",
+            "draw 20 codes from the model's prior for the object, decode them and hold each in MuJoCo (seeded; c stops)",
+        ),
         ("n", "next run", "show the next run"),
     ];
 
@@ -69,6 +92,40 @@ impl LatentScreen {
     pub fn reset(&mut self) {
         self.start = None;
         self.projection = None;
+        self.samples = None;
+    }
+
+    /// A finished sampling job; the status line's text.
+    pub fn on_sampled(&mut self, wb: &Workbench, out: Output) -> String {
+        let Output::Sampled {
+            run,
+            object,
+            seed,
+            samples,
+        } = out
+        else {
+            return String::new();
+        };
+        let held = samples.iter().filter(|s| s.held).count();
+        let n = samples.len();
+        let name = synergy_hands::object(object).map_or("?", |o| o.name);
+        let id = wb.runs.get(run).map_or(0, |r| r.id);
+        self.samples = Some(Sampled {
+            run,
+            object,
+            seed,
+            samples,
+        });
+        format!(
+            "sampled {n} grasps of the {name} from run {id}'s prior (seed {seed}): {held} hold (+ on the plot; x: not held)"
+        )
+    }
+
+    /// The samples to show: of the shown run and the chosen object.
+    fn shown_samples(&self, wb: &Workbench, object: Option<u8>) -> Option<&Sampled> {
+        self.samples
+            .as_ref()
+            .filter(|s| Some(s.run) == wb.current_run && Some(s.object) == object)
     }
 
     fn objects(wb: &Workbench) -> Vec<(u8, Vec<usize>)> {
@@ -78,7 +135,7 @@ impl LatentScreen {
     }
 
     /// Handle a key.
-    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench) -> Action {
+    pub fn handle_key(&mut self, key: KeyEvent, wb: &mut Workbench, job: Option<Kind>) -> Action {
         if wb.run().is_none() {
             return Action::Info("no run yet: train one on the Train screen (3)".into());
         }
@@ -157,6 +214,32 @@ impl LatentScreen {
                 let alg = wb.next_algorithm();
                 return Action::Info(format!("Regrasp uses the {} path", alg.id()));
             }
+            KeyCode::Char('s') if job.is_some() => {
+                return Action::Error(
+                    "a job is running: wait for it (the status line shows it)".into(),
+                );
+            }
+            KeyCode::Char('s') => {
+                let (Some(i), Some(&(object, _))) = (wb.current_run, objects.get(self.object))
+                else {
+                    return Action::None;
+                };
+                self.sample_draws += 1;
+                let req = SampleRequest {
+                    run: i,
+                    data: wb.runs[i].data.clone(),
+                    model: wb.runs[i].model.clone(),
+                    object,
+                    n: SAMPLES_PER_DRAW,
+                    seed: self.sample_draws,
+                };
+                let name = synergy_hands::object(object).map_or("?", |o| o.name);
+                return Action::Start {
+                    kind: Kind::Sample,
+                    label: format!("sampling {SAMPLES_PER_DRAW} grasps of the {name}"),
+                    work: Box::new(move |tx, stop| jobs::sample(req, tx, stop)),
+                };
+            }
             KeyCode::Char('n') => {
                 let n = wb.runs.len();
                 wb.current_run = wb.current_run.map(|i| (i + 1) % n);
@@ -224,12 +307,31 @@ impl LatentScreen {
                 None => DMatrix::from_fn(z.nrows(), 2, |r, c| if c == 0 { z[(r, 0)] } else { 0.0 }),
             }
         };
+        // Sampled grasps of the chosen object, where their codes project, held or not.
+        let sampled = self.shown_samples(wb, objects.get(self.object).map(|o| o.0));
+        let sample_marks: Vec<((f64, f64), bool)> = sampled
+            .filter(|s| !s.samples.is_empty())
+            .map(|s| {
+                let z = DMatrix::from_fn(s.samples.len(), s.samples[0].code.len(), |r, c| {
+                    s.samples[r].code[c]
+                });
+                let p = to_2d(&z);
+                s.samples
+                    .iter()
+                    .enumerate()
+                    .map(|(r, x)| ((p[(r, 0)], p[(r, 1)]), x.held))
+                    .collect()
+            })
+            .unwrap_or_default();
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for r in 0..xy.nrows() {
-            x0 = x0.min(xy[(r, 0)]);
-            x1 = x1.max(xy[(r, 0)]);
-            y0 = y0.min(xy[(r, 1)]);
-            y1 = y1.max(xy[(r, 1)]);
+        let points = (0..xy.nrows())
+            .map(|r| (xy[(r, 0)], xy[(r, 1)]))
+            .chain(sample_marks.iter().map(|m| m.0));
+        for (x, y) in points {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
         }
         let pad = |a: f64, b: f64| ((b - a) * 0.05).max(1e-6);
         let (px, py) = (pad(x0, x1), pad(y0, y1));
@@ -295,6 +397,10 @@ impl LatentScreen {
             entries.push(("T goal grasp".into(), Color::LightMagenta));
         }
         entries.push(("◆ cursor".into(), Color::Yellow));
+        if !sample_marks.is_empty() {
+            entries.push(("+ sample held".into(), Color::LightGreen));
+            entries.push(("x sample not held".into(), Color::LightRed));
+        }
         // The scatter's colours are per object; the chosen one is white, by name.
         let chosen = objects
             .get(self.object)
@@ -344,6 +450,7 @@ impl LatentScreen {
         let mut taken: Vec<(i32, i32)> = [start, goal, cursor]
             .into_iter()
             .flatten()
+            .chain(sample_marks.iter().map(|m| m.0))
             .map(cell)
             .collect();
         let mut letters: Vec<((f64, f64), usize)> = Vec::new();
@@ -410,6 +517,14 @@ impl LatentScreen {
                         let letter = PATH_LETTERS[*k].to_string();
                         ctx.print(*x, *y, Line::from(letter.bold().fg(PATH_COLOURS[*k])));
                     }
+                    for ((x, y), held) in &sample_marks {
+                        let mark = if *held {
+                            "+".bold().light_green()
+                        } else {
+                            "x".bold().light_red()
+                        };
+                        ctx.print(*x, *y, Line::from(mark));
+                    }
                     if let Some((x, y)) = goal {
                         ctx.print(x, y, Line::from("T".bold().light_magenta()));
                     }
@@ -423,8 +538,30 @@ impl LatentScreen {
             plot,
         );
 
-        let [list, table] =
-            Layout::vertical([Constraint::Min(5), Constraint::Length(8)]).areas(side);
+        let sample_lines =
+            sampled.map(|s| sample_lines(s, usize::from(side.width.saturating_sub(2))));
+        let (list, table) = match (&sample_lines, sampled) {
+            (Some(lines), Some(sampled)) => {
+                let [l, s, t] = Layout::vertical([
+                    Constraint::Min(3),
+                    Constraint::Length(lines.len() as u16 + 2),
+                    Constraint::Length(8),
+                ])
+                .areas(side);
+                f.render_widget(
+                    Paragraph::new(lines.clone()).block(
+                        Block::bordered().title(format!(" Prior samples · seed {} ", sampled.seed)),
+                    ),
+                    s,
+                );
+                (l, t)
+            }
+            _ => {
+                let [l, t] =
+                    Layout::vertical([Constraint::Min(5), Constraint::Length(8)]).areas(side);
+                (l, t)
+            }
+        };
         let (object, grasps) = objects
             .get(self.object)
             .map_or((0, &[][..]), |(o, g)| (*o, g.as_slice()));
@@ -509,6 +646,49 @@ impl LatentScreen {
     }
 }
 
+/// The sampled grasps' panel, `width` wide: how many held (with the share's interval), how
+/// near they lie to recorded grasps, and which grasp types the held ones are nearest to.
+fn sample_lines(sampled: &Sampled, width: usize) -> Vec<Line<'static>> {
+    let n = sampled.samples.len();
+    let held: Vec<&ObjectSample> = sampled.samples.iter().filter(|s| s.held).collect();
+    let (lo, hi) = crate::eval::stats::wilson_interval(held.len(), n);
+    let mut distances: Vec<f64> = sampled.samples.iter().map(|s| s.nearest_deg).collect();
+    distances.sort_by(f64::total_cmp);
+    let median = distances.get(n / 2).copied().unwrap_or(0.0);
+    let mut types: std::collections::BTreeMap<&str, usize> = Default::default();
+    for s in &held {
+        let t = synergy_hands::grasp_type(s.grasp_type).map_or("?", |g| g.name);
+        *types.entry(t).or_default() += 1;
+    }
+    let mut by_count: Vec<(&str, usize)> = types.into_iter().collect();
+    by_count.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+    let kinds = if by_count.is_empty() {
+        "none held".to_string()
+    } else {
+        by_count
+            .iter()
+            .map(|(t, k)| format!("{t} {k}"))
+            .collect::<Vec<_>>()
+            .join(" · ")
+    };
+    let mut lines = vec![
+        Line::from(format!(
+            "held {} of {n} ({:.0}–{:.0} %, 95 %)",
+            held.len(),
+            100.0 * lo,
+            100.0 * hi
+        )),
+        Line::from(format!("nearest recorded grasp: {median:.1}° (median)")),
+    ];
+    let kinds = format!("types held (nearest grasp's): {kinds}");
+    lines.extend(
+        wrap_words(&kinds, width.max(10))
+            .into_iter()
+            .map(Line::from),
+    );
+    lines
+}
+
 fn pick(wb: &mut Workbench, a: usize, b: usize) -> Action {
     match wb.choose_pair(a, b) {
         Ok(()) => Action::Info(format!(
@@ -528,9 +708,9 @@ impl crate::tui::screen::Screen for LatentScreen {
         &mut self,
         key: KeyEvent,
         wb: &mut Workbench,
-        _job: Option<crate::tui::jobs::Kind>,
+        job: Option<crate::tui::jobs::Kind>,
     ) -> Action {
-        LatentScreen::handle_key(self, key, wb)
+        LatentScreen::handle_key(self, key, wb, job)
     }
 
     fn on_prompt(&mut self, id: u8, value: &str, wb: &mut Workbench) -> Action {

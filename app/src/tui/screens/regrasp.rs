@@ -173,7 +173,10 @@ impl RegraspScreen {
                 self.rendered = Some((key, verdict, frames, files));
                 text
             }
-            Output::Run(_) | Output::Opened(_) | Output::Dataset { .. } => String::new(),
+            Output::Run(_)
+            | Output::Opened(_)
+            | Output::Dataset { .. }
+            | Output::Sampled { .. } => String::new(),
         }
     }
 
