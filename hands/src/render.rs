@@ -79,6 +79,25 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// The frame `shrink` times smaller on each side (nearest pixel: every `shrink`-th pixel
+    /// of every `shrink`-th row), exactly as [`contact_sheet`] samples its tiles.
+    pub fn shrunk(&self, shrink: u32) -> Frame {
+        let s = shrink.max(1) as usize;
+        let (w, h) = (self.width as usize / s, self.height as usize / s);
+        let mut rgb = Vec::with_capacity(w * h * 3);
+        for y in 0..h {
+            for x in 0..w {
+                let src = ((y * s) * self.width as usize + x * s) * 3;
+                rgb.extend_from_slice(&self.rgb[src..src + 3]);
+            }
+        }
+        Frame {
+            width: w as u32,
+            height: h as u32,
+            rgb,
+        }
+    }
+
     /// Write as PNG (through a temporary file and a rename).
     pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
         let fail = |message: String| RenderError::Write {
@@ -339,6 +358,26 @@ mod tests {
     use super::*;
     use crate::mjcf::Quality;
     use crate::spec::Hand;
+
+    /// A sheet tiled from frames shrunk beforehand (what a streamed render keeps) is the sheet
+    /// tiled from the whole frames, pixel for pixel; an odd size drops its last column and row.
+    #[test]
+    fn a_sheet_of_shrunk_frames_is_the_sheet_of_the_frames() {
+        let frame = |seed: u8| Frame {
+            width: 7,
+            height: 5,
+            rgb: (0..7 * 5 * 3)
+                .map(|i| (i as u8).wrapping_mul(seed))
+                .collect(),
+        };
+        let frames = [frame(3), frame(5), frame(7)];
+        let shrunk: Vec<Frame> = frames.iter().map(|f| f.shrunk(2)).collect();
+        assert_eq!((shrunk[0].width, shrunk[0].height), (3, 2));
+        // Pixel (1, 1) of the shrunk frame is pixel (2, 2) of the frame.
+        assert_eq!(shrunk[1].rgb[(3 + 1) * 3], frames[1].rgb[(2 * 7 + 2) * 3]);
+        assert_eq!(contact_sheet(&shrunk, 2, 1), contact_sheet(&frames, 2, 2));
+        assert_ne!(contact_sheet(&shrunk, 2, 1), contact_sheet(&frames, 2, 1));
+    }
 
     fn hand_pixels(f: &Frame) -> usize {
         f.hand_pixels()

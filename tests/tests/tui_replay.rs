@@ -712,7 +712,10 @@ fn sample_marks(screen: &str) -> (usize, usize) {
 /// `held K of N` from the Prior samples panel.
 fn held_of(screen: &str) -> (usize, usize) {
     let at = screen.find("│held ").expect("a samples panel");
-    let words: Vec<&str> = screen[at + "│".len()..].split_whitespace().take(4).collect();
+    let words: Vec<&str> = screen[at + "│".len()..]
+        .split_whitespace()
+        .take(4)
+        .collect();
     let num = |w: &str| w.parse::<usize>().unwrap_or_else(|_| panic!("{words:?}"));
     (num(words[1]), num(words[3]))
 }
@@ -727,12 +730,7 @@ fn latent_samples_grasps_from_the_prior_and_holds_each_in_mujoco() {
          dump first\ns\nwait\nassert Prior samples · seed 2\ndump second\n\
          l\nassert-not Prior samples\nh\nassert Prior samples · seed 2\n\
          s\nc\nwait\nassert stopped after\n";
-    let o = replay(
-        dir.path(),
-        script,
-        "120x40",
-        &[],
-    );
+    let o = replay(dir.path(), script, "120x40", &[]);
     assert_ok(&o);
     let first = screen(dir.path(), "first");
     let (held, n) = held_of(&first);

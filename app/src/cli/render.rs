@@ -140,19 +140,26 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
             .map_err(anyhow::Error::msg)?;
         let mut renderer = scene.renderer(args.width, args.height)?;
         renderer.set_camera(&args.camera)?;
-        let (replay, frames) =
-            scene.replay_frames(ds.grasp(a), &poses[a], &postures, &mut renderer)?;
+        // The first frame is the start grasp before any control step; each is written as it
+        // is rendered.
+        let (replay, files) = write_streamed(&args.out, postures.len() + 1, |sink| {
+            crate::regrasp::stream_replay(
+                &mut scene,
+                (ds.grasp(a), &poses[a]),
+                &postures,
+                &mut renderer,
+                &mut |frame| sink(frame).map(|()| true),
+            )
+        })?;
         let task =
             crate::regrasp::Task::new(a, pair[1], synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG);
         let outcome = crate::regrasp::verdict(&ds, &mut scene, task, &postures, &replay)
             .map_err(anyhow::Error::msg)?
             .outcome;
-        // The first frame is the start grasp before any control step.
-        write_frames(&args.out, &frames)?;
         writeln!(
             out,
             "wrote {} frames and sheet.png of the {} hand regrasping its object to {}; {outcome}",
-            frames.len(),
+            files.len(),
             hand.spec().name,
             args.out.display()
         )?;
@@ -162,7 +169,7 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
         let mut renderer = scene.renderer(args.width, args.height)?;
         renderer.set_camera(&args.camera)?;
         let frame = scene.frame(&mut renderer)?;
-        write_frames(&args.out, std::slice::from_ref(&frame))?;
+        write_streamed(&args.out, 1, |sink| sink(frame))?;
         writeln!(
             out,
             "wrote 1 frame(s) and sheet.png of the {} hand holding its object to {}",
@@ -174,12 +181,13 @@ pub(super) fn run(args: RenderArgs, out: &mut dyn Write) -> anyhow::Result<Statu
     let mut sim = Simulation::hand(hand, quality)?;
     let mut renderer = Renderer::new(&sim, args.width, args.height)?;
     renderer.set_camera(&args.camera)?;
-    let mut frames = Vec::with_capacity(postures.len());
-    for p in &postures {
-        sim.set_posture(hand, p)?;
-        frames.push(renderer.render(&mut sim)?);
-    }
-    write_frames(&args.out, &frames)?;
+    write_streamed(&args.out, postures.len(), |sink| {
+        for p in &postures {
+            sim.set_posture(hand, p).map_err(|e| e.to_string())?;
+            sink(renderer.render(&mut sim).map_err(|e| e.to_string())?)?;
+        }
+        Ok(())
+    })?;
     writeln!(
         out,
         "wrote {} frame(s) and sheet.png of the {} hand to {}",
@@ -195,16 +203,22 @@ fn check_render_out(dir: &std::path::Path) -> anyhow::Result<()> {
     crate::regrasp::check_render_folder(dir).map_err(|e| anyhow::anyhow!("--out {e}"))
 }
 
-/// Write frame_000.png … and sheet.png, one progress line each.
-fn write_frames(
+/// Write the `total` frames `produce` renders as frame_000.png … and sheet.png, each as it
+/// is rendered ([`crate::regrasp::write_frames_streamed`]), one progress line each.
+fn write_streamed<T>(
     dir: &std::path::Path,
-    frames: &[synergy_hands::render::Frame],
-) -> anyhow::Result<()> {
+    total: usize,
+    produce: impl FnOnce(&mut crate::regrasp::FrameSink<'_>) -> Result<T, String>,
+) -> anyhow::Result<(T, Vec<std::path::PathBuf>)> {
     let mut done = 0;
-    crate::regrasp::write_frames(dir, frames, &mut |_, n, file| {
-        done += 1;
-        crate::stderr_line!("[{done}/{n}] {}", file.display())
-    })
-    .map_err(anyhow::Error::msg)?;
-    Ok(())
+    crate::regrasp::write_frames_streamed(
+        dir,
+        total,
+        &mut |_, n, file| {
+            done += 1;
+            crate::stderr_line!("[{done}/{n}] {}", file.display())
+        },
+        produce,
+    )
+    .map_err(anyhow::Error::msg)
 }

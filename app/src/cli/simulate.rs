@@ -188,8 +188,16 @@ fn render_pairs(
     for p in pairs.iter().filter(|p| !p.targets.is_empty()) {
         let out = dir.join(format!("pair_{}_{}", p.a, p.b));
         let task = Task::judged_by(p.a, p.b, criterion);
-        crate::regrasp::render_replay(ds, task, &p.targets, &out, (640, 480), &mut |_, _| true)
-            .map_err(anyhow::Error::msg)?;
+        crate::regrasp::render_replay(
+            ds,
+            task,
+            &p.targets,
+            &out,
+            (640, 480),
+            false,
+            &mut |_, _| true,
+        )
+        .map_err(anyhow::Error::msg)?;
     }
     crate::stderr_line!(
         "wrote the frames of {} pair(s) to {}",
@@ -420,9 +428,16 @@ pub(super) fn run(args: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<Sta
         crate::regrasp::replay(&ds, task, &targets).map_err(anyhow::Error::msg)?;
     if let Some(dir) = &args.render {
         let _lock = crate::folder::FolderLock::acquire(dir).map_err(anyhow::Error::msg)?;
-        let r =
-            crate::regrasp::render_replay(&ds, task, &targets, dir, (640, 480), &mut |_, _| true)
-                .map_err(anyhow::Error::msg)?;
+        let r = crate::regrasp::render_replay(
+            &ds,
+            task,
+            &targets,
+            dir,
+            (640, 480),
+            false,
+            &mut |_, _| true,
+        )
+        .map_err(anyhow::Error::msg)?;
         crate::stderr_line!(
             "wrote {} frames and their contact sheet to {}",
             r.files.len(),

@@ -18,7 +18,9 @@ pub mod replay;
 
 pub use baseline::{baseline_targets, ramp, wrong_grasp, Baseline};
 pub use batch::{simulate_all, simulate_targets, SimulatedPair, SimulationTask};
-pub use render::{check_render_folder, render_replay, write_frames, Rendered};
+pub use render::{
+    check_render_folder, render_replay, stream_replay, write_frames_streamed, FrameSink, Rendered,
+};
 pub use replay::{
     held_state, identity_distance, replay, targets_within_limits, verdict, GoalCriterion, GoalTest,
     Task, DEFAULT_POSE_WEIGHT, HELD_OFFSET_BOUND_DEG, TOLERANCE_CURVE_DEG,

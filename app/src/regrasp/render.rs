@@ -17,42 +17,84 @@ pub struct Rendered {
     pub verdict: Verdict,
     /// What the replay observed.
     pub replay: Replay,
-    /// The frames: the start grasp, then one after every control step.
+    /// The frames (the start grasp, then one after every control step) when asked to keep
+    /// them (a preview), else none: they are on disk.
     pub frames: Vec<Frame>,
     /// Where they were written, in order.
     pub files: Vec<PathBuf>,
 }
 
 /// Replay `targets` for `task`, rendering a `width`×`height` frame at the start and after
-/// every step, and write them to `dir` (created) as `frame_NNN.png` plus `sheet.png`.
-/// `on_progress(done, total)` hears of every frame rendered.
+/// every step, and write them to `dir` (created) as `frame_NNN.png` plus `sheet.png`, each
+/// frame as it is rendered ([`write_frames_streamed`]); with `keep_frames` they are also
+/// returned. `on_progress(done, total)` hears of every frame rendered and returns whether to
+/// go on (`false`: nothing is written).
 pub fn render_replay(
     ds: &Dataset,
     task: Task,
     targets: &[Vec<f64>],
     dir: &Path,
     (width, height): (u32, u32),
+    keep_frames: bool,
     on_progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<Rendered, String> {
     let (mut scene, pose) = scene_of(ds, task.start, task.physics)?;
     let mut renderer = scene.renderer(width, height).map_err(|e| e.to_string())?;
-    let (replay, frames) = scene
-        .replay_frames_with_progress(
-            ds.grasp(task.start),
-            &pose,
+    let total = targets.len() + 1;
+    let (mut kept, mut done) = (Vec::new(), 0);
+    let (replay, files) = write_frames_streamed(dir, total, &mut |_, _, _| {}, |sink| {
+        stream_replay(
+            &mut scene,
+            (ds.grasp(task.start), &pose),
             targets,
             &mut renderer,
-            on_progress,
+            &mut |frame| {
+                if keep_frames {
+                    kept.push(frame.clone());
+                }
+                sink(frame)?;
+                done += 1;
+                Ok(on_progress(done, total))
+            },
         )
-        .map_err(|e| e.to_string())?;
-    let files = write_frames(dir, &frames, &mut |_, _, _| {})?;
+    })?;
     let verdict = verdict(ds, &mut scene, task, targets, &replay)?;
     Ok(Rendered {
         verdict,
         replay,
-        frames,
+        frames: kept,
         files,
     })
+}
+
+/// [`synergy_hands::grasp::GraspScene::replay_streamed`] with a frame sink that may fail:
+/// `on_frame` returns whether to go on, or the error that stops the replay (reported as it
+/// is, not as a stop).
+pub fn stream_replay(
+    scene: &mut synergy_hands::grasp::GraspScene,
+    (start, pose): (&[f64], &[f64; 7]),
+    targets: &[Vec<f64>],
+    renderer: &mut synergy_hands::render::Renderer,
+    on_frame: &mut dyn FnMut(Frame) -> Result<bool, String>,
+) -> Result<Replay, String> {
+    let mut failed = None;
+    let replayed = scene.replay_streamed(
+        start,
+        pose,
+        targets,
+        renderer,
+        &mut |frame| match on_frame(frame) {
+            Ok(go_on) => go_on,
+            Err(e) => {
+                failed = Some(e);
+                false
+            }
+        },
+    );
+    match (replayed, failed) {
+        (_, Some(e)) => Err(e),
+        (r, None) => r.map_err(|e| e.to_string()),
+    }
 }
 
 /// Whether a file name is one a render writes.
@@ -102,61 +144,199 @@ pub fn sheet_frames(n: usize) -> Vec<usize> {
         .collect()
 }
 
-/// Write frames to `dir` as `frame_000.png`, … and a contact sheet `sheet.png` (for a single
-/// frame too), as a whole: into a hidden staging sibling that then takes `dir`'s place
-/// ([`crate::folder::replace_folder`]), so a kill or a full disk leaves the earlier render
-/// whole and a new one appears complete or not at all. The caller should hold `dir`'s
-/// [`crate::folder::FolderLock`]. `on_saved(k, total, file)` hears of each frame written (by
-/// its final name), in the order they finish (frames are encoded on every core).
-pub fn write_frames(
+/// Frames waiting for the PNG writer at most: the renderer runs ahead of the encoder by this
+/// many frames, no more, so a render's memory is a few frames whatever its length.
+const QUEUED_FRAMES: usize = 2;
+
+/// A frame sink: takes the next frame, or the error that stops the render.
+pub type FrameSink<'a> = dyn FnMut(Frame) -> Result<(), String> + 'a;
+
+/// Write `total` frames that `produce` renders and hands to its sink one at a time, as
+/// `frame_000.png`, … into `dir` with a contact sheet `sheet.png` of at most
+/// [`SHEET_FRAMES`] frames evenly spaced (first and last kept), as a whole: into a hidden
+/// staging sibling that then takes `dir`'s place ([`crate::folder::replace_folder`]), so a
+/// kill, a full disk or a stop leaves the earlier render whole and a new one appears complete
+/// or not at all. Each frame is encoded on a second thread while the next one renders (PNG
+/// compression costs about as much as rendering), and only the sheet's frames are kept, shrunk:
+/// 1000 frames of 1920×1440 need a few frames' memory, not 8 GB. `on_saved(k, total, file)`
+/// hears of each frame written (by its final name). The caller should hold `dir`'s
+/// [`crate::folder::FolderLock`].
+pub fn write_frames_streamed<T>(
     dir: &Path,
-    frames: &[Frame],
-    on_saved: &mut dyn FnMut(usize, usize, &Path),
-) -> Result<Vec<PathBuf>, String> {
+    total: usize,
+    on_saved: &mut (dyn FnMut(usize, usize, &Path) + Send),
+    produce: impl FnOnce(&mut FrameSink<'_>) -> Result<T, String>,
+) -> Result<(T, Vec<PathBuf>), String> {
     check_render_folder(dir)?;
-    let files: Vec<PathBuf> = (0..frames.len())
+    let files: Vec<PathBuf> = (0..total)
         .map(|k| dir.join(format!("frame_{k:03}.png")))
         .collect();
-    crate::folder::replace_folder(dir, |stage| write_into(stage, frames, &files, on_saved))?;
-    Ok(files)
-}
-
-/// The frames and the sheet written into `stage`; `files` are their final names.
-fn write_into(
-    stage: &Path,
-    frames: &[Frame],
-    files: &[PathBuf],
-    on_saved: &mut dyn FnMut(usize, usize, &Path),
-) -> Result<(), String> {
-    let staged: Vec<PathBuf> = (0..frames.len())
-        .map(|k| stage.join(format!("frame_{k:03}.png")))
-        .collect();
-    synergy_hands::render::save_pngs(frames, &staged, &mut |k| {
-        on_saved(k, frames.len(), &files[k])
-    })
-    .map_err(|e| e.to_string())?;
-    let dir = stage;
-    // A contact sheet for every render, a single frame too (shrunk like the others), of at
-    // most SHEET_FRAMES frames evenly spaced (first and last kept): a long sequence's sheet
-    // stays a picture, not gigabytes.
-    if !frames.is_empty() {
-        let picked: Vec<Frame> = sheet_frames(frames.len())
-            .into_iter()
-            .map(|k| frames[k].clone())
-            .collect();
-        let cols = (picked.len() as f64).sqrt().ceil() as usize;
-        if let Some(sheet) = synergy_hands::render::contact_sheet(&picked, cols, 2) {
-            sheet
-                .save_png(&dir.join("sheet.png"))
-                .map_err(|e| e.to_string())?;
+    let picked = sheet_frames(total);
+    let mut result = None;
+    crate::folder::replace_folder(dir, |stage| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Frame)>(QUEUED_FRAMES);
+        let (tiles, produced, sent) = std::thread::scope(|scope| {
+            let (files, picked) = (&files, &picked);
+            let writer = scope.spawn(move || -> Result<Vec<Frame>, String> {
+                let mut tiles = Vec::new();
+                for (k, frame) in rx {
+                    frame
+                        .save_png(&stage.join(format!("frame_{k:03}.png")))
+                        .map_err(|e| e.to_string())?;
+                    if picked.binary_search(&k).is_ok() {
+                        tiles.push(frame.shrunk(2));
+                    }
+                    on_saved(k, total, &files[k]);
+                }
+                Ok(tiles)
+            });
+            let mut sent = 0;
+            let produced = produce(&mut |frame| {
+                if sent >= total {
+                    return Err(format!("a render of {total} frames was handed more"));
+                }
+                // A send fails only when the writer stopped on an error, reported below.
+                tx.send((sent, frame))
+                    .map_err(|_| "the PNG writer stopped".to_string())?;
+                sent += 1;
+                Ok(())
+            });
+            drop(tx);
+            let tiles = writer
+                .join()
+                .unwrap_or_else(|_| Err("the PNG writer panicked".into()));
+            (tiles, produced, sent)
+        });
+        // The writer's own error (a full disk) says more than the sink's "stopped".
+        let tiles = tiles?;
+        let value = produced?;
+        if sent != total {
+            return Err(format!("a render of {total} frames made {sent}"));
         }
-    }
-    Ok(())
+        // A contact sheet for every render, a single frame too (shrunk like the others).
+        if !tiles.is_empty() {
+            let cols = (tiles.len() as f64).sqrt().ceil() as usize;
+            if let Some(sheet) = synergy_hands::render::contact_sheet(&tiles, cols, 1) {
+                sheet
+                    .save_png(&stage.join("sheet.png"))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        result = Some(value);
+        Ok(())
+    })?;
+    let value = result.ok_or("the render wrote nothing")?;
+    Ok((value, files))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn frame(shade: u8) -> Frame {
+        Frame {
+            width: 20,
+            height: 10,
+            rgb: vec![shade; 20 * 10 * 3],
+        }
+    }
+
+    fn listing(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .expect("list")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// Frames handed one at a time are written with a sheet of their shrunk copies; a writer
+    /// that fails (its staging folder gone), a stop and a render that makes fewer frames than
+    /// it announced each leave the earlier render as it was and no staging folder beside it,
+    /// and the writer's own error is the one reported.
+    #[test]
+    fn streamed_frames_are_written_whole_or_not_at_all() {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let dir = tmp.path().join("render");
+        let frames = [frame(10), frame(120), frame(250)];
+        let mut saved = Vec::new();
+        let ((), files) = write_frames_streamed(
+            &dir,
+            3,
+            &mut |k, n, f| saved.push((k, n, f.to_path_buf())),
+            |sink| frames.iter().try_for_each(|f| sink(f.clone())),
+        )
+        .expect("written");
+        assert_eq!(
+            files,
+            (0..3)
+                .map(|k| dir.join(format!("frame_00{k}.png")))
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(
+            saved.iter().map(|s| (s.0, s.1)).collect::<Vec<_>>(),
+            [(0, 3), (1, 3), (2, 3)]
+        );
+        let first = listing(&dir);
+        assert_eq!(
+            first,
+            [
+                "frame_000.png",
+                "frame_001.png",
+                "frame_002.png",
+                "sheet.png"
+            ]
+        );
+        let sheet = image::open(dir.join("sheet.png")).expect("a PNG").to_rgb8();
+        let expected = synergy_hands::render::contact_sheet(&frames, 2, 2).expect("a sheet");
+        assert_eq!(
+            (sheet.width(), sheet.height()),
+            (expected.width, expected.height)
+        );
+        assert_eq!(sheet.into_raw(), expected.rgb);
+        let bytes = std::fs::read(dir.join("frame_001.png")).expect("frame");
+
+        // The staging folder taken away under the writer: its next file cannot be written.
+        let parent = tmp.path().to_path_buf();
+        type Produce = Box<dyn Fn(&mut FrameSink<'_>) -> Result<(), String>>;
+        let failures: [(&str, Produce); 3] = [
+            (
+                "writing",
+                Box::new(move |sink| {
+                    sink(frame(1))?;
+                    for e in std::fs::read_dir(&parent).expect("list").flatten() {
+                        if e.file_name().to_string_lossy().starts_with(".render.new-") {
+                            // A rename is atomic, whatever the writer is doing.
+                            std::fs::rename(e.path(), parent.join("gone")).expect("move");
+                        }
+                    }
+                    sink(frame(2))?;
+                    sink(frame(3))
+                }),
+            ),
+            (
+                "stopped by the test",
+                Box::new(|sink| {
+                    sink(frame(1))?;
+                    Err("stopped by the test".into())
+                }),
+            ),
+            ("made 1", Box::new(|sink| sink(frame(1)))),
+        ];
+        for (said, produce) in failures {
+            let e = write_frames_streamed(&dir, 3, &mut |_, _, _| {}, |sink| produce(sink))
+                .expect_err("fails");
+            assert!(e.contains(said), "{said}: {e}");
+            assert!(!e.contains("the PNG writer stopped"), "{e}");
+            assert_eq!(listing(&dir), first, "{said}");
+            assert_eq!(
+                std::fs::read(dir.join("frame_001.png")).expect("frame"),
+                bytes
+            );
+            let _ = std::fs::remove_dir_all(tmp.path().join("gone"));
+            assert_eq!(listing(tmp.path()), ["render"], "no staging leftovers");
+        }
+    }
 
     #[test]
     fn a_long_render_sheet_shows_evenly_spaced_frames_with_both_ends() {

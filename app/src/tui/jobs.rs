@@ -365,6 +365,7 @@ pub fn render(
         &req.targets,
         &dir,
         size,
+        true,
         &mut |done, total| {
             let _ = tx.send(Message::Progress(done, total));
             !stop.is_stopped()

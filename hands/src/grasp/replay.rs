@@ -104,22 +104,45 @@ impl GraspScene {
         on_frame: &mut dyn FnMut(usize, usize) -> bool,
     ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
         let mut frames = Vec::new();
+        let total = targets.len() + 1;
+        let replay = self.replay_streamed(start, pose, targets, renderer, &mut |frame| {
+            frames.push(frame);
+            on_frame(frames.len(), total)
+        })?;
+        Ok((replay, frames))
+    }
+
+    /// [`GraspScene::replay_frames`] handing each frame to `on_frame` as it is rendered
+    /// instead of keeping them all (a long render at a large size would not fit in memory);
+    /// when it returns `false` the replay stops there with
+    /// [`crate::render::RenderError::Stopped`] (frames handed so far, of `targets.len() + 1`).
+    pub fn replay_streamed(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        renderer: &mut crate::render::Renderer,
+        on_frame: &mut dyn FnMut(crate::render::Frame) -> bool,
+    ) -> Result<Replay, crate::render::RenderError> {
         let mut failure = None;
+        let mut done = 0;
         let total = targets.len() + 1;
         let replay = self.replay_observed(start, pose, targets, &mut |data| {
             match renderer.render_data(data) {
-                Ok(f) => frames.push(f),
+                Ok(f) => {
+                    done += 1;
+                    // `false` from the caller stops the replay at this frame.
+                    if !on_frame(f) {
+                        failure = Some(crate::render::RenderError::Stopped(done, total));
+                    }
+                }
                 Err(e) => failure = Some(e),
-            }
-            // `false` from the caller stops the replay at this frame.
-            if failure.is_none() && !on_frame(frames.len(), total) {
-                failure = Some(crate::render::RenderError::Stopped(frames.len(), total));
             }
             failure.is_none()
         });
         match failure {
             Some(e) => Err(e),
-            None => Ok((replay, frames)),
+            None => Ok(replay),
         }
     }
 
