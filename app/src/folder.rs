@@ -25,6 +25,29 @@ pub fn fault_point(name: &str) {
     }
 }
 
+/// The folder an output path means: itself, or, when it is a symbolic link, the folder the
+/// link points to (so that its lock and its swap are those of the folder written, the one
+/// another process writing there holds, and the link stays a link). A link to nothing, or to
+/// something that is not a folder, is refused.
+pub fn resolve_link(dir: &Path) -> Result<PathBuf, String> {
+    if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.file_type().is_symlink()) {
+        return Ok(dir.to_path_buf());
+    }
+    match std::fs::canonicalize(dir) {
+        Ok(target) if target.is_dir() => Ok(target),
+        Ok(target) => Err(format!(
+            "{} is a symbolic link to {}, which is not a folder",
+            dir.display(),
+            target.display()
+        )),
+        Err(e) => Err(format!(
+            "{} is a symbolic link to {}, which cannot be reached ({e}): make the folder or remove the link",
+            dir.display(),
+            std::fs::read_link(dir).map_or("?".into(), |t| t.display().to_string())
+        )),
+    }
+}
+
 /// The parent folder of `dir` (`.` for a bare name) and `dir`'s file name.
 fn split(dir: &Path) -> Result<(PathBuf, String), String> {
     let name = dir
@@ -46,11 +69,13 @@ pub struct FolderLock {
 }
 
 impl FolderLock {
-    /// Take the lock of `dir`, creating `dir`'s parent folders. Fails at once, naming the
+    /// Take the lock of `dir` (of the folder it links to, when it is a symbolic link:
+    /// [`resolve_link`]), creating `dir`'s parent folders. Fails at once, naming the
     /// holder's pid, when another process holds it; also fails when the parent cannot be
     /// written, which is how a bad `--out` is refused before any work starts.
     pub fn acquire(dir: &Path) -> Result<Self, String> {
-        let (parent, name) = split(dir)?;
+        let resolved = resolve_link(dir)?;
+        let (parent, name) = split(&resolved)?;
         std::fs::create_dir_all(&parent)
             .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
         let path = parent.join(format!(".{name}.lock"));
@@ -159,12 +184,14 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
 }
 
 /// Write the folder `dir` as a whole: `fill` writes its content into a hidden staging sibling,
-/// which then takes `dir`'s place atomically (the old content, if any, is removed after). On an
+/// which then takes `dir`'s place atomically (the old content, if any, is removed after; a
+/// `dir` that is a symbolic link keeps pointing at the folder, which is the one replaced). On an
 /// error nothing under `dir` changes. The caller should hold `dir`'s [`FolderLock`].
 pub fn replace_folder(
     dir: &Path,
     fill: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
+    let dir = &resolve_link(dir)?;
     let (parent, name) = split(dir)?;
     let io = |what: &Path, e: std::io::Error| format!("cannot write {}: {e}", what.display());
     std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;

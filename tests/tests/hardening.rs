@@ -712,6 +712,61 @@ fn a_lock_planted_as_a_link_is_never_followed() {
     assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
 }
 
+/// An `--out` that is a symbolic link to a folder means that folder: its lock is the folder's
+/// (a process writing there refuses the command before it trains, naming its pid), the model
+/// lands in the folder and the link stays a link to it. The control: the same command with no
+/// one writing the folder runs. A link to nothing is refused by name.
+#[test]
+fn an_out_through_a_symbolic_link_is_the_folder_it_links_to() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let folder = dir.path().join("models");
+    std::fs::create_dir(&folder).expect("mkdir");
+    let link = dir.path().join("latest");
+    std::os::unix::fs::symlink(&folder, &link).expect("symlink");
+    let data = fixture("icub.csv");
+    let train = [
+        "train",
+        "--data",
+        s(&data),
+        "--out",
+        s(&link),
+        "--epochs",
+        "2",
+        "--quiet",
+    ];
+    {
+        let _held = synergy::folder::FolderLock::acquire(&folder).expect("lock");
+        refused(&train, &format!("pid {}", std::process::id()));
+        assert!(!folder.join("manifest.json").exists());
+    }
+    let o = synergy(train);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(folder.join("manifest.json").exists() && folder.join("weights.safetensors").exists());
+    let meta = std::fs::symlink_metadata(&link).expect("the link");
+    assert!(
+        meta.file_type().is_symlink(),
+        "the link was replaced by a folder"
+    );
+    assert_eq!(std::fs::read_link(&link).expect("target"), folder);
+    // A second train replaces the folder's model through the link as well (with --force, as
+    // for the folder itself: the control of the link being the folder).
+    refused(&train, "already holds a model: pass --force");
+    let forced: Vec<&str> = train.iter().copied().chain(["--force"]).collect();
+    let o = synergy(forced);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(&link)
+        .expect("the link")
+        .file_type()
+        .is_symlink());
+
+    let dangling = dir.path().join("nowhere");
+    std::os::unix::fs::symlink(dir.path().join("missing"), &dangling).expect("symlink");
+    let mut to_nowhere = train;
+    to_nowhere[4] = s(&dangling);
+    refused(&to_nowhere, "which cannot be reached");
+    assert!(!dir.path().join("missing").exists());
+}
+
 /// A 10 MB field is quoted cut, with its length, not whole: the message stays short. The
 /// control: a short bad field is quoted whole.
 #[test]
