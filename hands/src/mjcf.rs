@@ -197,6 +197,50 @@ fn recolour(text: &str, name: &str, rgba: [f64; 4]) -> Option<String> {
     Some(format!("{}{new}{}", &text[..a], &text[end..]))
 }
 
+/// Notes about the models in use not yet taken, and every note ever made (each is made once).
+fn model_notes() -> &'static std::sync::Mutex<(Vec<String>, std::collections::BTreeSet<String>)> {
+    static NOTES: std::sync::OnceLock<
+        std::sync::Mutex<(Vec<String>, std::collections::BTreeSet<String>)>,
+    > = std::sync::OnceLock::new();
+    NOTES.get_or_init(Default::default)
+}
+
+/// The notes about the models in use since the last call, each said once per process: a model
+/// file that is not the published one it pins (a hand file's `sha256`), so that results of a
+/// changed model (another joint range, a gain, a moved mount) never pass as the published
+/// model's. The program shows them (the CLI on stderr, the workbench in its status line).
+pub fn take_model_notes() -> Vec<String> {
+    model_notes()
+        .lock()
+        .map(|mut n| std::mem::take(&mut n.0))
+        .unwrap_or_default()
+}
+
+/// Note `file` (read as `text`) when its SHA-256 is not `pin`.
+fn check_published(spec: &HandSpec, file: &std::path::Path, text: &str, pin: &str) {
+    use sha2::Digest as _;
+    let found: String = sha2::Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    if found == pin {
+        return;
+    }
+    let note = format!(
+        "the {} hand's model file {} is not the published one (SHA-256 {}… expected, found {}…): \
+         the results are of a changed model; to restore it, remove its folder and run scripts/setup",
+        spec.name,
+        file.display(),
+        &pin[..12],
+        &found[..12]
+    );
+    if let Ok(mut n) = model_notes().lock() {
+        if n.1.insert(note.clone()) {
+            n.0.push(note);
+        }
+    }
+}
+
 /// The scene's MJCF text.
 fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<String, HandFileError> {
     let m = &spec.sim;
@@ -224,6 +268,9 @@ fn build(spec: &HandSpec, quality: Quality, object: Option<&str>) -> Result<Stri
                 ),
             )
         })?;
+        if let Some(pin) = &part.sha256 {
+            check_published(spec, &part.file, &text, pin);
+        }
         let inner = inside_mujoco(&text).ok_or_else(|| {
             file_error(
                 spec,

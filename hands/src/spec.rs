@@ -261,6 +261,9 @@ pub struct Part {
     pub file: PathBuf,
     /// Where it goes.
     pub place: PartPlace,
+    /// The SHA-256 (hex) of the published file, when the hand file pins it: a file that differs
+    /// is still used, with a note ([`crate::mjcf::take_model_notes`]).
+    pub sha256: Option<String>,
 }
 
 /// A camera of the scene, in the palm frame.

@@ -678,6 +678,92 @@ fn an_empty_shadow_hand_variable_counts_as_unset() {
     );
 }
 
+/// A Shadow model whose files are not the published ones (a joint range widened, an actuator's
+/// gain ×10¹², the mount moved) is used with a note naming the file and both hashes, on
+/// stderr; the control: an unchanged copy and the bundled
+/// models of all three hands give no note (so the pinned hashes are the installed files').
+#[test]
+fn a_changed_hand_model_is_noted_when_used() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let assets = repo_root().join(".deps/shadow-hand/assets");
+    let render = |root: Option<&Path>, hand: &str, out: &str| {
+        let mut cmd = Command::new(synergy_bin());
+        cmd.args([
+            "render", "--hand", hand, "--grasp", "0", "--width", "64", "--height", "48",
+        ])
+        .arg("--out")
+        .arg(dir.path().join(out))
+        .stdin(Stdio::null());
+        match root {
+            Some(r) => cmd.env("SYNERGY_SHADOW_HAND", r),
+            None => cmd.env_remove("SYNERGY_SHADOW_HAND"),
+        };
+        cmd.output().expect("runs")
+    };
+    let copy = |name: &str| {
+        let to = dir.path().join(name);
+        let o = Command::new("cp")
+            .arg("-r")
+            .arg(&assets)
+            .arg(&to)
+            .status()
+            .expect("cp");
+        assert!(o.success());
+        to
+    };
+    let same = copy("same");
+    let o = render(Some(&same), "shadow", "r-same");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("note:"), "{}", stderr(&o));
+    for hand in ["icub", "shadow", "inspire"] {
+        let o = render(None, hand, &format!("r-{hand}"));
+        assert_eq!(o.status.code(), Some(0), "{hand}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("note:"), "{hand}: {}", stderr(&o));
+    }
+    for (name, file, from, to) in [
+        (
+            "range",
+            "robot.xml",
+            r#"range="-0.489 0.14""#,
+            r#"range="-0.489 0.5""#,
+        ),
+        (
+            "gain",
+            "shared.xml",
+            r#"joint="robot0:FFJ3" ctrlrange="-0.349 0.349" kp="1""#,
+            r#"joint="robot0:FFJ3" ctrlrange="-0.349 0.349" kp="1e12""#,
+        ),
+        (
+            "mount",
+            "robot.xml",
+            r#"name="robot0:hand mount" pos="1 1.25 0.15""#,
+            r#"name="robot0:hand mount" pos="1 1.25 0.35""#,
+        ),
+    ] {
+        let root = copy(name);
+        let path = root.join("hand").join(file);
+        let text = std::fs::read_to_string(&path).expect("read");
+        assert!(
+            text.contains(from),
+            "{name}: the published {file} has {from}"
+        );
+        std::fs::write(&path, text.replacen(from, to, 1)).expect("write");
+        let o = render(Some(&root), "shadow", &format!("r-{name}"));
+        let said = stderr(&o);
+        let note = format!(
+            "note: the Shadow hand's model file {} is not the published one",
+            path.display()
+        );
+        assert!(said.contains(&note), "{name}: {said}");
+        assert!(
+            said.contains("expected, found") && said.contains("scripts/setup"),
+            "{name}: {said}"
+        );
+        // Said once per process, however often the model is read.
+        assert_eq!(said.matches("note:").count(), 1, "{name}: {said}");
+    }
+}
+
 /// A lock file planted as a link (to someone else's file) is refused by name, and the link's
 /// target is left as it was; with the link gone, the same command runs.
 #[test]

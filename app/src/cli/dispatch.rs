@@ -55,7 +55,13 @@ pub fn main() -> ExitCode {
     crate::plugins::worker::set_timeout(std::time::Duration::from_secs_f64(cli.plugin_timeout));
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    match run(cli, &mut out) {
+    let result = run(cli, &mut out);
+    // A model file that is not the published one is said whatever the command's outcome.
+    for note in synergy_hands::mjcf::take_model_notes() {
+        let _ = out.flush();
+        crate::stderr_line!("note: {note}");
+    }
+    match result {
         Ok(Status::Done) => ExitCode::SUCCESS,
         Ok(Status::Failed) => ExitCode::from(1),
         Ok(Status::Interrupted) => ExitCode::from(130),

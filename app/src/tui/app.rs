@@ -520,6 +520,17 @@ impl App {
                 self.info(text);
             }
         }
+        // A model file that is not the published one, first used by this job: said beside
+        // its result, as an error so that it is seen.
+        let notes = synergy_hands::mjcf::take_model_notes();
+        if !notes.is_empty() {
+            let before = self
+                .status
+                .take()
+                .map(|(_, t)| format!("{t} — "))
+                .unwrap_or_default();
+            self.error(format!("{before}note: {}", notes.join("; note: ")));
+        }
     }
 
     /// Draw the whole screen.

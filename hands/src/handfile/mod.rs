@@ -106,6 +106,8 @@ struct RawModel {
 struct RawPart {
     file: String,
     into: String,
+    #[serde(default)]
+    sha256: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -298,9 +300,23 @@ pub fn parse(path: &Path, text: &str, bundled: bool) -> Result<HandSpec, HandFil
                 ))
             }
         };
+        if let Some(h) = &p.sha256 {
+            if h.len() != 64
+                || !h
+                    .bytes()
+                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+            {
+                return Err(err(
+                    parts_line,
+                    &format!("model.parts[{k}].sha256"),
+                    format!("'{h}': expected 64 lowercase hex digits (the file's SHA-256)"),
+                ));
+            }
+        }
         parts.push(Part {
             file: root.join(&p.file),
             place,
+            sha256: p.sha256.clone(),
         });
     }
     if parts.is_empty() {

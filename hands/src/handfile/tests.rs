@@ -239,8 +239,9 @@ fn format_errors_name_the_line_and_field() {
 /// (an edit of the bundled Shadow file per case).
 #[test]
 fn every_format_refusal_names_its_field_and_what_was_expected() {
-    let cases: [(&str, &str, &str, &str); 21] = [
+    let cases: [(&str, &str, &str, &str); 22] = [
         (r#"angle = "radian""#, r#"angle = "gradian""#, "model.angle", r#"expected "degree" or "radian""#),
+        (r#"sha256 = "d23af9f9"#, r#"sha256 = "D23AF9F9"#, "model.parts[2].sha256", "expected 64 lowercase hex digits"),
         (r#"into = "worldbody""#, r#"into = "body""#, "model.parts[2].into", "expected top, asset, worldbody or model"),
         (r#"{ name = "front","#, r#"{ name = "back","#, "model.cameras", r#"no camera named "front""#),
         ("mount = \"robot0:hand mount\"\n", "mount = \"robot0:hand mount\"\nmount_quat = [0.0, 0.0, 0.0, 0.0]\n", "model.mount_quat", "expected a nonzero quaternion"),
