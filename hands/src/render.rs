@@ -19,23 +19,68 @@ use crate::sim::Simulation;
 const OSMESA_RGBA: u32 = 0x1908;
 const GL_UNSIGNED_BYTE: u32 = 0x1401;
 
-#[link(name = "OSMesa")]
-extern "C" {
-    fn OSMesaCreateContextExt(
-        format: u32,
-        depth: i32,
-        stencil: i32,
-        accum: i32,
-        share: *mut c_void,
-    ) -> *mut c_void;
-    fn OSMesaMakeCurrent(
-        ctx: *mut c_void,
-        buffer: *mut c_void,
-        kind: u32,
-        width: i32,
-        height: i32,
-    ) -> u8;
-    fn OSMesaDestroyContext(ctx: *mut c_void);
+type CreateContextExt = unsafe extern "C" fn(u32, i32, i32, i32, *mut c_void) -> *mut c_void;
+type MakeCurrent = unsafe extern "C" fn(*mut c_void, *mut c_void, u32, i32, i32) -> u8;
+type DestroyContext = unsafe extern "C" fn(*mut c_void);
+
+/// OSMesa's entry points, loaded when the first renderer is made rather than linked: linking
+/// the library loads LLVM (llvmpipe) and runs its initialisers before `main` in every start
+/// of the program — about 35 ms of the 38 ms a `synergy --version` took, paid by every
+/// command and every plugin worker though only rendering needs it. Loaded with RTLD_GLOBAL so
+/// that MuJoCo finds the GL functions of the current context as it did when linked.
+struct OsMesa {
+    create: CreateContextExt,
+    make_current: MakeCurrent,
+    destroy: DestroyContext,
+}
+
+/// The library's file names, the runtime's first (Debian's libosmesa6), the -dev symlink next.
+const OSMESA_LIBRARIES: [&std::ffi::CStr; 2] = [c"libOSMesa.so.8", c"libOSMesa.so"];
+
+fn osmesa() -> Result<&'static OsMesa, RenderError> {
+    static LIBRARY: std::sync::OnceLock<Result<OsMesa, String>> = std::sync::OnceLock::new();
+    LIBRARY
+        .get_or_init(|| {
+            let mut why = String::new();
+            for name in OSMESA_LIBRARIES {
+                // SAFETY: a NUL-terminated name; the handle is never closed (the functions
+                // stay valid for the whole process).
+                let handle = unsafe { libc::dlopen(name.as_ptr(), libc::RTLD_NOW | libc::RTLD_GLOBAL) };
+                if handle.is_null() {
+                    // SAFETY: dlerror returns NULL or a NUL-terminated message.
+                    let e = unsafe { libc::dlerror() };
+                    if why.is_empty() && !e.is_null() {
+                        why = unsafe { std::ffi::CStr::from_ptr(e) }.to_string_lossy().into_owned();
+                    }
+                    continue;
+                }
+                let symbol = |n: &std::ffi::CStr| {
+                    // SAFETY: a valid handle and a NUL-terminated name.
+                    let p = unsafe { libc::dlsym(handle, n.as_ptr()) };
+                    (!p.is_null())
+                        .then_some(p)
+                        .ok_or_else(|| format!("{} has no {}", name.to_string_lossy(), n.to_string_lossy()))
+                };
+                let (c, m, d) = (
+                    symbol(c"OSMesaCreateContextExt")?,
+                    symbol(c"OSMesaMakeCurrent")?,
+                    symbol(c"OSMesaDestroyContext")?,
+                );
+                // SAFETY: the symbols are OSMesa's functions of these C signatures (GL/osmesa.h).
+                return Ok(unsafe {
+                    OsMesa {
+                        create: std::mem::transmute::<*mut c_void, CreateContextExt>(c),
+                        make_current: std::mem::transmute::<*mut c_void, MakeCurrent>(m),
+                        destroy: std::mem::transmute::<*mut c_void, DestroyContext>(d),
+                    }
+                });
+            }
+            Err(format!(
+                "cannot load OSMesa ({why}): rendering needs Debian's libosmesa6, which scripts/setup installs"
+            ))
+        })
+        .as_ref()
+        .map_err(|e| RenderError::Context(e.clone()))
 }
 
 /// Why a frame could not be made.
@@ -225,13 +270,14 @@ impl Renderer {
         }
         // SAFETY: plain C calls; the buffer outlives the context (dropped after it in Drop),
         // and MuJoCo's context is made while this GL context is current on this thread.
+        let gl = osmesa()?;
         unsafe {
-            let ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut());
+            let ctx = (gl.create)(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut());
             if ctx.is_null() {
                 return Err(RenderError::Context("OSMesaCreateContextExt failed".into()));
             }
             let mut buffer = vec![0u8; width as usize * height as usize * 4].into_boxed_slice();
-            if OSMesaMakeCurrent(
+            if (gl.make_current)(
                 ctx,
                 buffer.as_mut_ptr().cast(),
                 GL_UNSIGNED_BYTE,
@@ -239,7 +285,7 @@ impl Renderer {
                 height as i32,
             ) == 0
             {
-                OSMesaDestroyContext(ctx);
+                (gl.destroy)(ctx);
                 return Err(RenderError::Context("OSMesaMakeCurrent failed".into()));
             }
             let mut context = MjrContext::new(model);
@@ -329,8 +375,11 @@ impl Drop for Renderer {
     fn drop(&mut self) {
         // MuJoCo's context must go while the GL context is still current.
         self.context = None;
-        // SAFETY: the context was created by OSMesaCreateContextExt and is destroyed once.
-        unsafe { OSMesaDestroyContext(self.ctx) };
+        // SAFETY: the context was created by OSMesaCreateContextExt (so the library is
+        // loaded) and is destroyed once.
+        if let Ok(gl) = osmesa() {
+            unsafe { (gl.destroy)(self.ctx) };
+        }
     }
 }
 
