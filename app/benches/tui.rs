@@ -74,7 +74,8 @@ fn time_frames(
 
 fn main() {
     let out = tempfile_dir();
-    // Startup in process: dataset, plugins, first frame at 200×50.
+    // Startup in process: the dataset, then the first frame at 200×50 (the plugins are
+    // described in the background meanwhile).
     let mut startup = Vec::new();
     for _ in 0..5 {
         let t0 = Instant::now();
@@ -86,7 +87,8 @@ fn main() {
         black_box(&app);
     }
 
-    let wb = Workbench::new(None, Vec::new(), out.clone()).expect("bundled dataset");
+    let mut wb = Workbench::new(None, Vec::new(), out.clone()).expect("bundled dataset");
+    wb.wait_for_plugins();
     let mut app = App::new(wb);
     // Train 1000 epochs (a full loss history for the chart), pick a pair, simulate, render.
     press(&mut app, "3 j j Enter C-u 1000 Enter s");

@@ -131,6 +131,57 @@ fn a_malformed_dataset_is_listed_and_the_session_keeps_the_old_one() {
     );
 }
 
+/// The workbench opens before its plugins are described: with a library that takes 3 s to load
+/// (its constructor sleeps, as a hung one would until the time limit) and no description
+/// cached, the first screens are drawn at once and say the plugins are coming (the status
+/// line, the Metrics list and its title); keys wait for them, and then the plugin is listed.
+/// The control: the library loading at once, from the same empty cache, is listed by the first
+/// key.
+#[test]
+fn the_workbench_opens_before_its_plugins_are_described() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plugins = dir.path().join("plugins");
+    std::fs::create_dir_all(&plugins).expect("mkdir");
+    std::fs::copy(&test_plugins().faulty, plugins.join("libfaulty.so")).expect("copy");
+    let script = "assert describing the plugins…\ndump first\n2\nassert test-faulty\n\
+         assert-not describing\ndump listed\n";
+    let run = |script: &str, load_ms: &str, cache: &str| {
+        std::fs::write(dir.path().join("script.keys"), script).expect("write script");
+        let mut cmd = std::process::Command::new(synergy_tests::synergy_bin());
+        cmd.args([
+            "tui",
+            "--replay",
+            s(&dir.path().join("script.keys")),
+            "--size",
+            "100x30",
+        ])
+        .args(["--dump", s(&dir.path().join("screens"))])
+        .args(["--out", s(&dir.path().join("runs"))])
+        .args(["--plugins", s(&plugins)])
+        .env("SYNERGY_TEST_FAULTY_LOAD_MS", load_ms)
+        .env("SYNERGY_CACHE_DIR", dir.path().join(cache))
+        .current_dir(repo_root());
+        cmd.output().expect("synergy runs")
+    };
+    let o = run(script, "3000", "cache-slow");
+    assert_ok(&o);
+    let first = screen(dir.path(), "first");
+    assert!(first.contains("1 Dataset"), "{first}");
+    let listed = screen(dir.path(), "listed");
+    assert!(
+        listed.contains("misbehaves on request") || listed.contains("test-faulty"),
+        "{listed}"
+    );
+    // Loading at once: by the first key the plugins are there (the script's assertions hold
+    // after the key; its first one, before any key, may or may not see them coming).
+    let o = run(
+        "2\nassert test-faulty\nassert-not describing\n",
+        "0",
+        "cache-quick",
+    );
+    assert_ok(&o);
+}
+
 #[test]
 fn metrics_show_plugins_broken_libraries_and_g_as_parameters_change() {
     let dir = tempfile::tempdir().expect("tempdir");

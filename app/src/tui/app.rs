@@ -177,7 +177,12 @@ impl App {
 
     /// Whether anything is still being worked on: the job, or G for the Metrics screen.
     pub fn busy(&mut self) -> bool {
-        self.job.is_some() || self.metrics.computing()
+        self.job.is_some() || self.metrics.computing() || self.wb.discovering()
+    }
+
+    /// Whether the plugins are still being described (the session opened without them).
+    pub fn plugins_pending(&self) -> bool {
+        self.wb.discovering()
     }
 
     /// Ask the job, if any, to stop (the process may exit before it notices).
@@ -414,7 +419,7 @@ impl App {
     /// Take in what the running job sent; called before every frame.
     /// Returns whether anything arrived (a job message, a computed G): the screen is stale.
     pub fn tick(&mut self) -> bool {
-        let g_arrived = self.metrics.take_arrived();
+        let g_arrived = self.metrics.take_arrived() | self.wb.poll_discovery();
         let Some(job) = &mut self.job else {
             return g_arrived;
         };
@@ -710,6 +715,10 @@ impl App {
                 .on_yellow(),
             );
             spans.push(Span::from(" "));
+        }
+        if self.wb.discovering() {
+            // The session opened before its plugins were described: say they are coming.
+            spans.push(Span::from(" describing the plugins… ").dim());
         }
         if let Some((level, text)) = &self.status {
             let style = match level {

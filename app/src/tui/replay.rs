@@ -287,6 +287,29 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
                     .into(),
             ));
         }
+        // Keys wait for the plugins to be described (they arrive in the background), so that
+        // a script's keys mean the same on every run; looking (assert, dump) does not wait,
+        // which shows the first screens drawn before them.
+        if matches!(line.step, Step::Keys(_) | Step::Type(_) | Step::Mouse(_))
+            && app.plugins_pending()
+        {
+            let start = Instant::now();
+            while app.plugins_pending() {
+                if start.elapsed() > DEFAULT_TIMEOUT {
+                    return Err(fail(
+                        &t,
+                        line,
+                        format!(
+                            "the plugins are still being described after {:.1} s",
+                            DEFAULT_TIMEOUT.as_secs_f64()
+                        ),
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+                app.tick();
+            }
+            draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
+        }
         match &line.step {
             Step::Keys(keys) => {
                 for k in keys {

@@ -225,8 +225,13 @@ pub struct Workbench {
     pub notice: Option<String>,
     /// Plugin folders searched first.
     pub plugin_dirs: Vec<PathBuf>,
-    /// The plugins found and the libraries that failed.
+    /// The plugins found and the libraries that failed (empty until the first discovery, which
+    /// runs in the background, arrives: [`Workbench::poll_discovery`]).
     pub discovery: Discovery,
+    /// The discovery still running: the session opens without waiting for plugins to be
+    /// described (a library whose constructor hangs would hold the first frame for its whole
+    /// time limit).
+    discovering: Option<std::sync::mpsc::Receiver<Discovery>>,
     /// 0: the built-in `euclidean`; i: `discovery.plugins[i - 1]`.
     pub metric: usize,
     /// Parameter values of every plugin (NAME, value), defaults until edited.
@@ -291,17 +296,25 @@ impl Workbench {
                 (bundled, ds)
             }
         };
-        let discovery = plugins::discover(&plugin_dirs);
-        let params = default_params(&discovery);
-        Ok(Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let dirs = plugin_dirs.clone();
+        let discovering = std::thread::Builder::new()
+            .name("plugin-discovery".into())
+            .spawn(move || {
+                let _ = tx.send(plugins::discover(&dirs));
+            })
+            .is_ok()
+            .then_some(rx);
+        let mut wb = Self {
             data: LoadedData::new(path, ds),
             load_options,
             load_problems,
             notice,
             plugin_dirs,
-            discovery,
+            discovery: Discovery::default(),
+            discovering,
             metric: 0,
-            params,
+            params: Vec::new(),
             dz: 3,
             runs: Vec::new(),
             current_run: None,
@@ -310,7 +323,50 @@ impl Workbench {
             algorithm: Algorithm::AStar,
             out_dir,
             path_settings: PathSettings::default(),
-        })
+        };
+        if wb.discovering.is_none() {
+            // No thread to spare: describe them here.
+            wb.discovery = plugins::discover(&wb.plugin_dirs);
+            wb.params = default_params(&wb.discovery);
+        }
+        Ok(wb)
+    }
+
+    /// Take the background discovery's plugins when they have arrived; whether they did now.
+    pub fn poll_discovery(&mut self) -> bool {
+        let Some(rx) = &self.discovering else {
+            return false;
+        };
+        match rx.try_recv() {
+            Ok(found) => {
+                self.discovery = found;
+                self.params = default_params(&self.discovery);
+                self.discovering = None;
+                true
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => false,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                // The thread died (it cannot panic short of a bug): look again here.
+                self.discovering = None;
+                self.discovery = plugins::discover(&self.plugin_dirs);
+                self.params = default_params(&self.discovery);
+                true
+            }
+        }
+    }
+
+    /// Whether the plugins are still being described.
+    pub fn discovering(&self) -> bool {
+        self.discovering.is_some()
+    }
+
+    /// Wait for the background discovery (benchmarks and tests that need the plugins at once).
+    pub fn wait_for_plugins(&mut self) {
+        while self.discovering() {
+            if !self.poll_discovery() {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        }
     }
 
     /// Take a dataset read from `path` (on a job thread: see `jobs::load_dataset`); on
@@ -340,6 +396,9 @@ impl Workbench {
     /// Look for plugins again (parameters back to their defaults); the chosen metric stays
     /// chosen when it is still there.
     pub fn reload_plugins(&mut self) -> Option<String> {
+        // A reload asked for while the first discovery runs waits for it (its parameters are
+        // the ones to keep).
+        self.wait_for_plugins();
         let chosen = self.metric_names().get(self.metric).cloned();
         // Edited values survive a reload where the plugin still takes them (same name, in its
         // range); the others take the plugin's defaults as it now declares them, so a new

@@ -144,6 +144,12 @@ impl MetricsScreen {
                     "stopped computing G after {took:.0} s (the plugin's worker was killed)"
                 ));
             }
+            KeyCode::Char('r') if wb.discovering() => {
+                return Action::Info(
+                    "the plugins are still being described (in worker processes): they are listed when they are"
+                        .into(),
+                );
+            }
             KeyCode::Char('r') => {
                 let gone = wb.reload_plugins();
                 self.preview_of = None;
@@ -306,7 +312,8 @@ impl MetricsScreen {
             .max()
             .unwrap_or(0);
         let with_file = inner >= name_w + 9 + file_w;
-        let rows: Vec<Row> = entries
+        let discovering = wb.discovering();
+        let mut rows: Vec<Row> = entries
             .into_iter()
             .enumerate()
             .map(|(i, (name, version, file))| {
@@ -318,6 +325,10 @@ impl MetricsScreen {
                 Row::new(cells).style(highlight(i == wb.metric))
             })
             .collect();
+        if discovering {
+            // Drawn before the plugins are described: say that more are coming.
+            rows.push(Row::new(vec!["…".to_string(), "describing the plugins".to_string()]).dim());
+        }
         let header = if with_file {
             vec!["metric", "version", "file"]
         } else {
@@ -335,7 +346,11 @@ impl MetricsScreen {
             .header(Row::new(header).bold())
             .block(
                 Block::bordered()
-                    .title(" Metrics (the highlighted one trains) ")
+                    .title(if discovering {
+                        " Metrics (the highlighted one trains) · describing plugins… "
+                    } else {
+                        " Metrics (the highlighted one trains) "
+                    })
                     .title_bottom(selected_about),
             ),
             list,

@@ -8,6 +8,19 @@
 
 use synergy_plugin_api::{export_metric, DatasetView, MetricPlugin, ParamSpec, Params};
 
+/// A library slow to load, as one whose constructor hangs is until the host's time limit:
+/// with `SYNERGY_TEST_FAULTY_LOAD_MS` set, loading it (in a worker) sleeps that long.
+#[used]
+#[link_section = ".init_array"]
+static SLOW_LOAD: extern "C" fn() = slow_load;
+
+extern "C" fn slow_load() {
+    let ms = std::env::var("SYNERGY_TEST_FAULTY_LOAD_MS").ok().and_then(|v| v.parse::<u64>().ok());
+    if let Some(ms) = ms {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+    }
+}
+
 pub struct Faulty;
 
 impl MetricPlugin for Faulty {
