@@ -766,6 +766,20 @@ fn a_changed_hand_model_is_noted_when_used() {
 
 /// A lock file planted as a link (to someone else's file) is refused by name, and the link's
 /// target is left as it was; with the link gone, the same command runs.
+/// `train` for 2 epochs of `data` into `out`, quietly: a command that takes an output lock.
+fn short_train<'a>(data: &'a Path, out: &'a Path) -> [&'a str; 8] {
+    [
+        "train",
+        "--data",
+        s(data),
+        "--out",
+        s(out),
+        "--epochs",
+        "2",
+        "--quiet",
+    ]
+}
+
 #[test]
 fn a_lock_planted_as_a_link_is_never_followed() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -775,16 +789,7 @@ fn a_lock_planted_as_a_link_is_never_followed() {
     let link = dir.path().join(".m.lock");
     std::os::unix::fs::symlink(&victim, &link).expect("symlink");
     let data = fixture("icub.csv");
-    let train = [
-        "train",
-        "--data",
-        s(&data),
-        "--out",
-        s(&out),
-        "--epochs",
-        "2",
-        "--quiet",
-    ];
+    let train = short_train(&data, &out);
     refused(&train, "is a symbolic link: the lock of");
     assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
     // Nor through a named pipe (it would block, or feed the lock someone's data).
@@ -810,16 +815,7 @@ fn an_out_through_a_symbolic_link_is_the_folder_it_links_to() {
     let link = dir.path().join("latest");
     std::os::unix::fs::symlink(&folder, &link).expect("symlink");
     let data = fixture("icub.csv");
-    let train = [
-        "train",
-        "--data",
-        s(&data),
-        "--out",
-        s(&link),
-        "--epochs",
-        "2",
-        "--quiet",
-    ];
+    let train = short_train(&data, &link);
     {
         let _held = synergy::folder::FolderLock::acquire(&folder).expect("lock");
         refused(&train, &format!("pid {}", std::process::id()));

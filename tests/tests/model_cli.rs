@@ -539,7 +539,7 @@ fn synergy_capped(limit_kb: u64, args: &[&str]) -> std::process::Output {
 
 #[test]
 fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() {
-    // 7 000 rows: an N × N f64 distance matrix alone is 392 MB, over the 400 MB cap, and the
+    // 7 000 rows: an N × N f64 distance matrix alone is 392 MB, over the 200 MB cap, and the
     // training used to build it even with D_z off. With D_z on, full-batch pair terms would
     // take ~4.6 GB; steps are bounded mini-batches instead and fit in 1 GB.
     let dir = tempfile::tempdir().expect("tempdir");
@@ -557,7 +557,7 @@ fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() 
     std::fs::write(&data, big).expect("write");
     let plain = dir.path().join("plain");
     let o = synergy_capped(
-        1_000_000,
+        200_000,
         &[
             "train",
             "--data",
@@ -596,9 +596,10 @@ fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() 
     )
     .expect("json");
     assert_eq!(manifest["training"]["batch"], 2048);
-    // The control: under a 100 MB cap the same training fails, so the cap really bites.
+    // The control: under a 40 MB cap the same training fails, so the cap really bites (the
+    // program and its libraries take most of that; OSMesa is no longer among them).
     let o = synergy_capped(
-        100_000,
+        40_000,
         &[
             "train",
             "--data",
@@ -609,11 +610,7 @@ fn memory_stays_linear_in_the_grasps_without_pair_terms_and_bounded_with_them() 
             "1",
         ],
     );
-    assert_ne!(
-        o.status.code(),
-        Some(0),
-        "a 100 MB cap should not be enough"
-    );
+    assert_ne!(o.status.code(), Some(0), "a 40 MB cap should not be enough");
 }
 
 /// `train --holdout` keeps a stratified share of the grasps out of training and records the
