@@ -183,7 +183,7 @@ fn main() {
          one core multiplies 536×64 · 64×64 at {peak:.1} GFLOP/s (dfdx, measured now)\n"
     );
     println!(
-        "{:>3} {:>4}  {:<12} {:>9} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>8} {:>9}",
+        "{:>3} {:>4}  {:<12} {:>9} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9} {:>7} {:>8} {:>9} {:>8}",
         "D",
         "d_z",
         "loss",
@@ -196,7 +196,8 @@ fn main() {
         format!("f/torch{cores}"),
         "MFLOP",
         "GFLOP/s",
-        "floor ms"
+        "floor ms",
+        "f/floor"
     );
     for d in [9, 21] {
         for dz in [2, 9] {
@@ -218,7 +219,7 @@ fn main() {
                 let label = if metric { "+ D_z + C_z" } else { "plain" };
                 let flops = epoch_matmul_flops(d, dz, metric, Engine::Fused);
                 println!(
-                    "{d:>3} {dz:>4}  {label:<12} {reference:>9.3} {ms:>9.3} {:>8.2} {:>9} {:>9} {:>9} {:>9} {:>7.1} {:>8.2} {:>9.3}",
+                    "{d:>3} {dz:>4}  {label:<12} {reference:>9.3} {ms:>9.3} {:>8.2} {:>9} {:>9} {:>9} {:>9} {:>7.1} {:>8.2} {:>9.3} {:>8.2}",
                     ms / reference,
                     cells[0],
                     cells[1],
@@ -226,7 +227,8 @@ fn main() {
                     ratios[1],
                     flops / 1e6,
                     flops / (ms * 1e6),
-                    flops / (peak * 1e6)
+                    flops / (peak * 1e6),
+                    ms / (flops / (peak * 1e6))
                 );
             }
         }
@@ -234,6 +236,7 @@ fn main() {
     println!(
         "\nMFLOP, GFLOP/s and floor are the fused step's matrix products (it skips dfdx's \
          gradients of the data, the one-hot conditions and G's constant forms, and gathers \
-         the condition weights' rows)."
+         the condition weights' rows); f/floor is the fused epoch over that floor (the time \
+         the same products would take at the square product's rate)."
     );
 }
