@@ -76,8 +76,17 @@ impl FolderLock {
     pub fn acquire(dir: &Path) -> Result<Self, String> {
         let resolved = resolve_link(dir)?;
         let (parent, name) = split(&resolved)?;
-        std::fs::create_dir_all(&parent)
-            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+        std::fs::create_dir_all(&parent).map_err(|e| {
+            // Name what is in the way: a file where a folder should be says "File exists".
+            match parent.ancestors().find(|a| a.exists()) {
+                Some(file) if !file.is_dir() => format!(
+                    "{} is a file, not a folder: {} cannot be made inside it",
+                    file.display(),
+                    dir.display()
+                ),
+                _ => format!("cannot create the folder {}: {e}", parent.display()),
+            }
+        })?;
         let path = parent.join(format!(".{name}.lock"));
         // Never through a link (someone else's file would be truncated), never anything but a
         // plain file.
@@ -100,8 +109,8 @@ impl FolderLock {
                 )
             } else {
                 format!(
-                    "cannot write in {} (for the lock of {}): {e}",
-                    parent.display(),
+                    "cannot create {}, the lock of {} (the folder it goes in must take new files): {e}",
+                    path.display(),
                     dir.display()
                 )
             }

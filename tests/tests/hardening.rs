@@ -803,6 +803,34 @@ fn a_lock_planted_as_a_link_is_never_followed() {
     assert_eq!(std::fs::read_to_string(&victim).expect("read"), "precious");
 }
 
+/// A lock that cannot be made names what is in the way: a file where a folder should be (not
+/// "File exists" of the folder), or the lock file itself in a folder that takes no new files
+/// (not the folder as if it were missing). The control: the same `--out` beside, in a
+/// folder, trains.
+#[test]
+fn a_lock_that_cannot_be_made_names_what_is_in_the_way() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("afile");
+    std::fs::write(&file, "").expect("write");
+    let data = fixture("icub.csv");
+    for out in [file.join("m"), file.join("x").join("m")] {
+        refused(
+            &short_train(&data, &out),
+            &format!(
+                "{} is a file, not a folder: {} cannot be made inside it",
+                file.display(),
+                out.display()
+            ),
+        );
+    }
+    refused(
+        &short_train(&data, Path::new("/proc/m")),
+        "cannot create /proc/.m.lock, the lock of /proc/m",
+    );
+    let o = synergy(short_train(&data, &dir.path().join("m")));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
 /// An `--out` that is a symbolic link to a folder means that folder: its lock is the folder's
 /// (a process writing there refuses the command before it trains, naming its pid), the model
 /// lands in the folder and the link stays a link to it. The control: the same command with no

@@ -98,7 +98,7 @@ fn grasps_and_interpolations_render_to_pngs_that_show_the_hand() {
     assert_eq!(o.status.code(), Some(1));
     assert!(
         // Refused before rendering: the folder's lock cannot be made beside it.
-        stderr(&o).contains("cannot create /proc/no-such-dir"),
+        stderr(&o).contains("cannot create the folder /proc/no-such-dir"),
         "{}",
         stderr(&o)
     );
