@@ -687,8 +687,18 @@ impl App {
     }
 
     fn draw_status(&self, f: &mut Frame, area: Rect) {
+        let mut spans = self.status_spans();
+        // The session opened before its plugins were described: say they are coming, after
+        // the message and only where the rows the message takes have room, so that neither
+        // the message's wrapping nor the layout depends on how soon they arrive.
+        let note = " · describing the plugins…";
+        let used: usize = spans.iter().map(|s| s.width()).sum();
+        let room = usize::from(area.width) * usize::from(area.height);
+        if self.wb.discovering() && used + note.chars().count() <= room {
+            spans.push(Span::from(note).dim());
+        }
         f.render_widget(
-            Paragraph::new(Line::from(self.status_spans())).wrap(Wrap { trim: false }),
+            Paragraph::new(Line::from(spans)).wrap(Wrap { trim: false }),
             area,
         );
     }
@@ -715,10 +725,6 @@ impl App {
                 .on_yellow(),
             );
             spans.push(Span::from(" "));
-        }
-        if self.wb.discovering() {
-            // The session opened before its plugins were described: say they are coming.
-            spans.push(Span::from(" describing the plugins… ").dim());
         }
         if let Some((level, text)) = &self.status {
             let style = match level {
