@@ -47,7 +47,8 @@ fn ours(hand: Hand, quality: Quality, dir: &std::path::Path) -> (f64, f64) {
             frames.push(r.render(&mut sim).expect("frame"));
             render += t.elapsed().as_secs_f64();
         }
-        // As `synergy render` writes them: PNG encoding on every core.
+        // PNG encoding on every core (`synergy render` encodes on one thread beside the
+        // renderer, keeping memory to a few frames; this row is the faster bound).
         let files: Vec<_> = (0..frames.len())
             .map(|k| dir.join(format!("f{k}.png")))
             .collect();

@@ -228,12 +228,14 @@ pub fn contact_sheet(frames: &[Frame], columns: usize, shrink: u32) -> Option<Fr
     let mut rgb = vec![255u8; w * h * 3];
     for (k, f) in frames.iter().enumerate() {
         let (ox, oy) = (gap + (k % cols) * (fw + gap), gap + (k / cols) * (fh + gap));
+        let tile = if shrink > 1 {
+            std::borrow::Cow::Owned(f.shrunk(shrink))
+        } else {
+            std::borrow::Cow::Borrowed(f)
+        };
         for y in 0..fh {
-            for x in 0..fw {
-                let src = ((y * shrink as usize) * f.width as usize + x * shrink as usize) * 3;
-                let dst = ((oy + y) * w + ox + x) * 3;
-                rgb[dst..dst + 3].copy_from_slice(&f.rgb[src..src + 3]);
-            }
+            let (src, dst) = (y * fw * 3, ((oy + y) * w + ox) * 3);
+            rgb[dst..dst + fw * 3].copy_from_slice(&tile.rgb[src..src + fw * 3]);
         }
     }
     Some(Frame {

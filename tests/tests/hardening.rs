@@ -875,6 +875,13 @@ fn an_out_through_a_symbolic_link_is_the_folder_it_links_to() {
     to_nowhere[4] = s(&dangling);
     refused(&to_nowhere, "which cannot be reached");
     assert!(!dir.path().join("missing").exists());
+    // Nor a link to a file, which stays as it was.
+    let file = dir.path().join("notes.txt");
+    std::fs::write(&file, "mine").expect("write");
+    let to_file = dir.path().join("to-file");
+    std::os::unix::fs::symlink(&file, &to_file).expect("symlink");
+    refused(&short_train(&data, &to_file), "which is not a folder");
+    assert_eq!(std::fs::read_to_string(&file).expect("read"), "mine");
 }
 
 /// A 10 MB field is quoted cut, with its length, not whole: the message stays short. The

@@ -264,11 +264,8 @@ pub fn sample_object(
     for k in 0..n {
         let posture: Vec<f64> = decoded.row(k).iter().copied().collect();
         let held = synergy_hands::grasp::hold_posture(&mut scene, &posture).is_some();
-        let (nearest, nearest_deg) = own
-            .iter()
-            .map(|&i| (i, rms_deg(&posture, ds.grasp(i))))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .expect("the object has grasps");
+        let (nearest, nearest_deg) =
+            nearest_grasp(ds, &own, &posture).expect("the object has grasps");
         out.push(ObjectSample {
             code: z.row(k).iter().copied().collect(),
             posture,
@@ -282,6 +279,15 @@ pub fn sample_object(
         }
     }
     Ok(out)
+}
+
+/// The grasp of `among` (indices into `ds`) nearest to posture `x`, with its RMS distance
+/// (degrees); the first of equals. `None` when `among` is empty.
+fn nearest_grasp(ds: &Dataset, among: &[usize], x: &[f64]) -> Option<(usize, f64)> {
+    among
+        .iter()
+        .map(|&i| (i, rms_deg(x, ds.grasp(i))))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// The objects of a dataset, ascending.
@@ -452,11 +458,7 @@ pub fn summarise(ds: &Dataset, split: &Split, source: &Candidates, held: &[bool]
     let train_by = train.grasps_by_object();
     let held_by = held_out.grasps_by_object();
     let nearest = |o: u8, x: &[f64]| -> Option<(f64, u8)> {
-        train_by
-            .get(&o)?
-            .iter()
-            .map(|&i| (rms_deg(x, train.grasp(i)), train.labels()[i].grasp))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
+        nearest_grasp(&train, train_by.get(&o)?, x).map(|(i, d)| (d, train.labels()[i].grasp))
     };
     let mut objects = Vec::new();
     for o in objects_of(ds) {

@@ -299,7 +299,7 @@ mod tests {
         // The staging folder taken away under the writer: its next file cannot be written.
         let parent = tmp.path().to_path_buf();
         type Produce = Box<dyn Fn(&mut FrameSink<'_>) -> Result<(), String>>;
-        let failures: [(&str, Produce); 3] = [
+        let failures: [(&str, Produce); 4] = [
             (
                 "writing",
                 Box::new(move |sink| {
@@ -322,6 +322,10 @@ mod tests {
                 }),
             ),
             ("made 1", Box::new(|sink| sink(frame(1)))),
+            (
+                "a render of 3 frames was handed more",
+                Box::new(|sink| (0..4).try_for_each(|k| sink(frame(k)))),
+            ),
         ];
         for (said, produce) in failures {
             let e = write_frames_streamed(&dir, 3, &mut |_, _, _| {}, |sink| produce(sink))

@@ -250,6 +250,19 @@ pub struct Options {
     pub dump: Option<PathBuf>,
 }
 
+/// Take in what arrives while `pending(app)` holds, at most `limit`; whether it stopped holding.
+fn wait_while(app: &mut App, limit: Duration, pending: fn(&mut App) -> bool) -> bool {
+    let start = Instant::now();
+    while pending(app) {
+        if start.elapsed() > limit {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+        app.tick();
+    }
+    true
+}
+
 fn draw(app: &mut App, t: &mut Terminal<TestBackend>) -> Result<(), String> {
     app.tick();
     t.draw(|f| app.draw(f))
@@ -293,20 +306,15 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
         if matches!(line.step, Step::Keys(_) | Step::Type(_) | Step::Mouse(_))
             && app.plugins_pending()
         {
-            let start = Instant::now();
-            while app.plugins_pending() {
-                if start.elapsed() > DEFAULT_TIMEOUT {
-                    return Err(fail(
-                        &t,
-                        line,
-                        format!(
-                            "the plugins are still being described after {:.1} s",
-                            DEFAULT_TIMEOUT.as_secs_f64()
-                        ),
-                    ));
-                }
-                std::thread::sleep(Duration::from_millis(5));
-                app.tick();
+            if !wait_while(app, DEFAULT_TIMEOUT, |a| a.plugins_pending()) {
+                return Err(fail(
+                    &t,
+                    line,
+                    format!(
+                        "the plugins are still being described after {:.1} s",
+                        DEFAULT_TIMEOUT.as_secs_f64()
+                    ),
+                ));
             }
             draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
         }
@@ -324,17 +332,12 @@ pub fn run(app: &mut App, steps: &[ScriptLine], opts: &Options) -> Result<(), Fa
                 draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
             }
             Step::Wait(limit) => {
-                let start = Instant::now();
-                while app.busy() {
-                    if start.elapsed() > *limit {
-                        return Err(fail(
-                            &t,
-                            line,
-                            format!("the job still runs after {:.1} s", limit.as_secs_f64()),
-                        ));
-                    }
-                    std::thread::sleep(Duration::from_millis(10));
-                    app.tick();
+                if !wait_while(app, *limit, |a| a.busy()) {
+                    return Err(fail(
+                        &t,
+                        line,
+                        format!("the job still runs after {:.1} s", limit.as_secs_f64()),
+                    ));
                 }
                 draw(app, &mut t).map_err(|e| fail(&t, line, e))?;
             }

@@ -326,10 +326,16 @@ impl Workbench {
         };
         if wb.discovering.is_none() {
             // No thread to spare: describe them here.
-            wb.discovery = plugins::discover(&wb.plugin_dirs);
-            wb.params = default_params(&wb.discovery);
+            wb.adopt_discovery(plugins::discover(&wb.plugin_dirs));
         }
         Ok(wb)
+    }
+
+    /// Take a discovery's plugins, with their default parameters.
+    fn adopt_discovery(&mut self, found: Discovery) {
+        self.discovery = found;
+        self.params = default_params(&self.discovery);
+        self.discovering = None;
     }
 
     /// Take the background discovery's plugins when they have arrived; whether they did now.
@@ -339,17 +345,13 @@ impl Workbench {
         };
         match rx.try_recv() {
             Ok(found) => {
-                self.discovery = found;
-                self.params = default_params(&self.discovery);
-                self.discovering = None;
+                self.adopt_discovery(found);
                 true
             }
             Err(std::sync::mpsc::TryRecvError::Empty) => false,
             Err(std::sync::mpsc::TryRecvError::Disconnected) => {
                 // The thread died (it cannot panic short of a bug): look again here.
-                self.discovering = None;
-                self.discovery = plugins::discover(&self.plugin_dirs);
-                self.params = default_params(&self.discovery);
+                self.adopt_discovery(plugins::discover(&self.plugin_dirs));
                 true
             }
         }

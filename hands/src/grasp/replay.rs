@@ -81,39 +81,9 @@ impl GraspScene {
         self.replay_observed(start, pose, targets, &mut |_| true)
     }
 
-    /// [`GraspScene::replay`], rendering a frame at the start and after every control step.
-    pub fn replay_frames(
-        &mut self,
-        start: &[f64],
-        pose: &[f64; 7],
-        targets: &[Vec<f64>],
-        renderer: &mut crate::render::Renderer,
-    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
-        self.replay_frames_with_progress(start, pose, targets, renderer, &mut |_, _| true)
-    }
-
-    /// [`GraspScene::replay_frames`], calling `on_frame(done, total)` after every frame so
-    /// that a long render can show its progress (`total` is `targets.len() + 1`); when it
-    /// returns `false` the replay stops there with [`crate::render::RenderError::Stopped`].
-    pub fn replay_frames_with_progress(
-        &mut self,
-        start: &[f64],
-        pose: &[f64; 7],
-        targets: &[Vec<f64>],
-        renderer: &mut crate::render::Renderer,
-        on_frame: &mut dyn FnMut(usize, usize) -> bool,
-    ) -> Result<(Replay, Vec<crate::render::Frame>), crate::render::RenderError> {
-        let mut frames = Vec::new();
-        let total = targets.len() + 1;
-        let replay = self.replay_streamed(start, pose, targets, renderer, &mut |frame| {
-            frames.push(frame);
-            on_frame(frames.len(), total)
-        })?;
-        Ok((replay, frames))
-    }
-
-    /// [`GraspScene::replay_frames`] handing each frame to `on_frame` as it is rendered
-    /// instead of keeping them all (a long render at a large size would not fit in memory);
+    /// [`GraspScene::replay`], rendering a frame at the start and after every control step and
+    /// handing each to `on_frame` as it is rendered (a long render at a large size would not
+    /// fit in memory kept whole);
     /// when it returns `false` the replay stops there with
     /// [`crate::render::RenderError::Stopped`] (frames handed so far, of `targets.len() + 1`).
     pub fn replay_streamed(

@@ -538,10 +538,9 @@ impl LatentScreen {
             plot,
         );
 
-        let sample_lines =
-            sampled.map(|s| sample_lines(s, usize::from(side.width.saturating_sub(2))));
-        let (list, table) = match (&sample_lines, sampled) {
-            (Some(lines), Some(sampled)) => {
+        let width = usize::from(side.width.saturating_sub(2));
+        let (list, table) = match sampled.map(|s| (s, sample_lines(s, width))) {
+            Some((sampled, lines)) => {
                 let [l, s, t] = Layout::vertical([
                     Constraint::Min(3),
                     Constraint::Length(lines.len() as u16 + 2),
@@ -549,14 +548,14 @@ impl LatentScreen {
                 ])
                 .areas(side);
                 f.render_widget(
-                    Paragraph::new(lines.clone()).block(
+                    Paragraph::new(lines).block(
                         Block::bordered().title(format!(" Prior samples · seed {} ", sampled.seed)),
                     ),
                     s,
                 );
                 (l, t)
             }
-            _ => {
+            None => {
                 let [l, t] =
                     Layout::vertical([Constraint::Min(5), Constraint::Length(8)]).areas(side);
                 (l, t)
@@ -652,9 +651,8 @@ fn sample_lines(sampled: &Sampled, width: usize) -> Vec<Line<'static>> {
     let n = sampled.samples.len();
     let held: Vec<&ObjectSample> = sampled.samples.iter().filter(|s| s.held).collect();
     let (lo, hi) = crate::eval::stats::wilson_interval(held.len(), n);
-    let mut distances: Vec<f64> = sampled.samples.iter().map(|s| s.nearest_deg).collect();
-    distances.sort_by(f64::total_cmp);
-    let median = distances.get(n / 2).copied().unwrap_or(0.0);
+    let distances: Vec<f64> = sampled.samples.iter().map(|s| s.nearest_deg).collect();
+    let median = crate::eval::stats::Stats::of(&distances).map_or(0.0, |s| s.median);
     let mut types: std::collections::BTreeMap<&str, usize> = Default::default();
     for s in &held {
         let t = synergy_hands::grasp_type(s.grasp_type).map_or("?", |g| g.name);
