@@ -48,6 +48,7 @@ fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
         objects: (0..N).map(|i| (i % 20 + 1) as u8).collect(),
         centre: &c,
         span_deg: &vec![90.0; d],
+        validation: None,
     };
     let config = TrainConfig {
         dz,

@@ -700,6 +700,92 @@ fn a_held_out_split_is_recorded_and_measured() {
     );
 }
 
+/// `train --validation` keeps a share of the trained grasps out of the gradient and stops on
+/// their reconstruction error: the manifest records the share, the best epoch and its error
+/// (equal to the lowest value of `loss.csv`'s validation column), the summary says which
+/// epoch the model is, and the run ends `--early-stop` epochs after that best. Control: the
+/// same run without it watches the training loss, has no best epoch and no column. Shares out
+/// of range are refused with what is expected.
+#[test]
+fn validation_grasps_decide_when_to_stop_and_which_epoch_is_kept() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = fixture("icub.csv");
+    let common = [
+        "--dz",
+        "2",
+        "--epochs",
+        "3000",
+        "--lr",
+        "1e-2",
+        "--early-stop",
+        "40",
+        "--holdout",
+        "0.2",
+    ];
+    let out = dir.path().join("validated");
+    let mut args = vec!["train", "--data", s(&data), "--out", s(&out)];
+    args.extend_from_slice(&common);
+    args.extend(["--validation", "0.25"]);
+    let o = synergy(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+    )
+    .expect("JSON");
+    assert_eq!(manifest["training"]["validation"], 0.25);
+    let o = &manifest["outcome"];
+    let best = o["best_epoch"].as_u64().expect("best epoch");
+    assert_eq!(o["stopped_early"], true, "{o}");
+    assert_eq!(o["epochs_run"].as_u64(), Some(best + 40), "{o}");
+    let csv = std::fs::read_to_string(dir.path().join("validated/loss.csv")).expect("loss.csv");
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("epoch,mse,kl,dz,cz,total,validation_mse_deg2")
+    );
+    let curve: Vec<f64> = lines
+        .map(|l| {
+            l.rsplit(',')
+                .next()
+                .expect("column")
+                .parse()
+                .expect("number")
+        })
+        .collect();
+    let lowest = curve.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(o["validation_mse_deg2"].as_f64(), Some(lowest));
+    assert_eq!(curve[best as usize - 1], lowest);
+    // The summary in words.
+    assert!(
+        text.contains("converged: the validation error reached a plateau")
+            && text.contains(&format!("the model is epoch {best}'s")),
+        "{text}"
+    );
+    // Control: without --validation.
+    let plain = train(dir.path(), "plain", s(&data), &common);
+    assert!(plain["outcome"].get("best_epoch").is_none(), "{plain}");
+    let csv = std::fs::read_to_string(dir.path().join("plain/loss.csv")).expect("loss.csv");
+    assert!(csv.starts_with("epoch,mse,kl,dz,cz,total\n"), "{csv}");
+    for bad in ["0", "0.6", "x"] {
+        let o = synergy([
+            "train",
+            "--data",
+            s(&data),
+            "--out",
+            s(&dir.path().join("bad")),
+            "--validation",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("expected a share of the trained grasps above 0 and at most 0.5"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
 /// `train --force` replaces a model folder whole, so it refuses one that also holds what the
 /// model did not write (eval/ from `synergy eval`, a user's notes), naming them and keeping
 /// them; a folder of model files alone (the negative control) is replaced.

@@ -284,6 +284,25 @@ impl HoldoutArgs {
     }
 }
 
+/// `--validation`: a share of the trained grasps above 0 and at most 0.5.
+pub(super) fn validation_share(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 0.5 => Ok(v),
+        _ => Err(format!(
+            "expected a share of the trained grasps above 0 and at most 0.5 (0.1 keeps a tenth for validation), got '{s}'"
+        )),
+    }
+}
+
+/// `--validation` of a sweep: 0 (none) or a share above 0 and at most 0.5.
+pub(super) fn validation_or_zero(s: &str) -> Result<f64, String> {
+    if s.parse::<f64>() == Ok(0.0) {
+        Ok(0.0)
+    } else {
+        validation_share(s)
+    }
+}
+
 /// `--holdout`: a share of the grasps from 0 to 0.9.
 pub(super) fn holdout_share(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {

@@ -42,16 +42,26 @@ pub(super) struct SweepArgs {
     /// C_z weight of metric models.
     #[arg(long, default_value_t = defaults::W_CZ)]
     w_cz: f64,
-    /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). The plain
-    /// CVAE at d_z = 5 reaches its plateau at epoch ~3500 (iCub) and ~3800 (Shadow) under the
-    /// mean reconstruction, but only at ~4500 and ~6300 under the default sum, so many cells hit
-    /// this cap; each result row records it (docs/results/convergence.md).
+    /// The epoch cap per cell; training stops earlier on a plateau (--early-stop). With the
+    /// default validation grasps and mini-batches every cell of the convergence study stopped
+    /// on its plateau, at a median of ~400 epochs; each result row records the epochs run and
+    /// whether the cap came first (docs/results/convergence.md).
     #[arg(long, default_value_t = defaults::EPOCHS, value_parser = super::args::epoch_count)]
     epochs: usize,
-    /// Stop a cell's training when its total loss has not improved by --min-gain for this
-    /// many epochs (0: always run --epochs).
+    /// Stop a cell's training when the validation grasps' reconstruction error (the total
+    /// loss with --validation 0) has not improved by --min-gain for this many epochs (0:
+    /// always run --epochs).
     #[arg(long, value_name = "EPOCHS", default_value_t = defaults::EARLY_STOP)]
     early_stop: usize,
+    /// Share of each cell's trained grasps kept out of the gradient as validation grasps,
+    /// whose reconstruction error --early-stop watches (the cell's model is their best epoch);
+    /// 0 watches the training loss and keeps the last epoch.
+    #[arg(long, value_name = "SHARE", default_value_t = defaults::VALIDATION, value_parser = super::args::validation_or_zero)]
+    validation: f64,
+    /// Mini-batch size of each cell's training (0: the whole trained side in one batch, the
+    /// pair terms over all its pairs).
+    #[arg(long, value_name = "GRASPS", default_value_t = defaults::BATCH)]
+    batch: usize,
     #[command(flatten)]
     loss: super::model::LossArgs,
     /// The relative improvement on the best total loss that counts for --early-stop.
@@ -134,7 +144,7 @@ impl SweepArgs {
             hidden: self.hidden.clone(),
             epochs: self.epochs,
             lr: self.lr,
-            batch: None,
+            batch: (self.batch > 0).then_some(self.batch),
             weights: LossWeights {
                 kl: self.kl[0],
                 dz: 0.0,
@@ -148,6 +158,7 @@ impl SweepArgs {
             pair_codes: self.loss.pair_codes,
             joint_scale: self.loss.joint_scale,
             holdout: self.holdout.holdout(),
+            validation: (self.validation > 0.0).then_some(self.validation),
         };
         Ok(SweepSpec {
             data: self.data.clone(),

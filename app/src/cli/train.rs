@@ -88,6 +88,12 @@ pub(super) struct TrainArgs {
     /// Seed of the --holdout split.
     #[arg(long, value_name = "SEED", default_value_t = 0, requires = "holdout")]
     split_seed: u64,
+    /// Keep this share (0–0.5) of the trained grasps out of the gradient as validation
+    /// grasps (stratified like --holdout, never the held-out ones): --early-stop then watches
+    /// their reconstruction error instead of the training loss, and the model is the epoch
+    /// where it was lowest (docs/results/convergence.md).
+    #[arg(long, value_name = "SHARE", value_parser = super::args::validation_share)]
+    validation: Option<f64>,
     #[command(flatten)]
     loss: LossArgs,
     /// With --early-stop: the relative improvement on the best total loss that counts.
@@ -196,6 +202,7 @@ pub(super) fn run(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status
             fraction,
             seed: args.split_seed,
         }),
+        validation: args.validation,
     };
     config.check().map_err(anyhow::Error::msg)?;
 
@@ -265,14 +272,21 @@ pub(super) fn run(args: TrainArgs, out: &mut dyn Write) -> anyhow::Result<Status
                 "trained {} epochs in {:.1} s{}",
                 o.epochs_run,
                 o.seconds,
-                if o.stopped_early {
-                    " (converged: the total loss reached a plateau)"
-                } else if args.early_stop.is_some() {
-                    " (not converged: the epoch cap came first)"
-                } else {
-                    ""
+                match (o.stopped_early, args.validation.is_some()) {
+                    (true, false) => " (converged: the total loss reached a plateau)",
+                    (true, true) => " (converged: the validation error reached a plateau)",
+                    (false, _) if args.early_stop.is_some() => {
+                        " (not converged: the epoch cap came first)"
+                    }
+                    _ => "",
                 }
             )?;
+            if let (Some(best), Some(mse)) = (o.best_epoch, o.validation_mse_deg2) {
+                writeln!(
+                    out,
+                    "the model is epoch {best}'s, where the validation grasps' reconstruction was lowest: MSE {mse:.3} deg²"
+                )?;
+            }
             let mut t = Table::new(&["term", ">first epoch", ">last epoch"]);
             for (name, a, b) in term_rows(&o.first_terms, &o.final_terms) {
                 t.row(vec![name.into(), a, b]);

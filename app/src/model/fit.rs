@@ -9,7 +9,9 @@ use super::checkpoint::{DatasetRecord, Manifest, MetricRecord, TrainedModel, FOR
 use super::diagnostics::{self, Clustering, Collapse};
 use super::metric::{check_or_project, Metric, MetricInput};
 use super::network::Sizes;
-use super::train::{train_cvae, StopHandle, TrainConfig, TrainData, TrainError, TrainEvent};
+use super::train::{
+    train_cvae, StopHandle, TrainConfig, TrainData, TrainError, TrainEvent, Validation,
+};
 use super::{Model, Pca};
 use crate::dataset::prepare::Prepared;
 use crate::dataset::Dataset;
@@ -160,7 +162,25 @@ pub fn fit(
 ) -> Result<TrainedModel, FitError> {
     let split = config.holdout.map(|h| h.split(full.labels()));
     let training_side = split.as_ref().map(|s| full.subset(&s.train));
-    let dataset: &Dataset = training_side.as_ref().unwrap_or(full);
+    let fit_side: &Dataset = training_side.as_ref().unwrap_or(full);
+    // A CVAE's validation grasps come out of the trained side, stratified like the held-out
+    // split and seeded apart from it; the held-out grasps stay unseen by training and stopping.
+    let validation_split = config
+        .validation
+        .filter(|_| kind == ModelKind::Cvae)
+        .map(|fraction| {
+            crate::dataset::Holdout {
+                fraction,
+                seed: validation_seed(config.holdout.map_or(0, |h| h.seed)),
+            }
+            .split(fit_side.labels())
+        })
+        .filter(|s| !s.held_out.is_empty());
+    let gradient_side = validation_split.as_ref().map(|s| fit_side.subset(&s.train));
+    let validation_side = validation_split
+        .as_ref()
+        .map(|s| fit_side.subset(&s.held_out));
+    let dataset: &Dataset = gradient_side.as_ref().unwrap_or(fit_side);
     let config = &bounded_batch(config, dataset.len(), on_event);
     let prepared = Prepared::new(dataset);
     let spec = dataset.spec();
@@ -204,11 +224,18 @@ pub fn fit(
                     metric.name()
                 )));
             }
+            let validation_rows = validation_side
+                .as_ref()
+                .map(|v| (prepared.scaler.scale_dataset(v), v));
             let data = TrainData {
                 rows: &prepared.scaled,
                 objects: objects.clone(),
                 centre: &prepared.centre,
                 span_deg: prepared.scaler.span_deg(),
+                validation: validation_rows.as_ref().map(|(rows, v)| Validation {
+                    rows,
+                    objects: v.labels().iter().map(|l| l.object).collect(),
+                }),
             };
             let (cvae, outcome) = train_cvae(&data, &g, config, on_event, stop)?;
             let record = MetricRecord {
@@ -271,7 +298,9 @@ pub fn fit(
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
     let mut trained = TrainedModel { manifest, model };
-    let d = diagnose(&trained, dataset).map_err(FitError::Model)?;
+    // Measured on the whole trained side of the held-out split (validation grasps too), as
+    // `eval` measures it.
+    let d = diagnose(&trained, fit_side).map_err(FitError::Model)?;
     trained.manifest.reconstruction_mse_deg2 = d.reconstruction.mse_deg2;
     trained.manifest.collapse = d.collapse;
     trained.manifest.clustering = Some(d.clustering);
@@ -284,6 +313,12 @@ pub fn fit(
         );
     }
     Ok(trained)
+}
+
+/// The seed of the validation split drawn from the trained side of split seed `split_seed`:
+/// another stream than the held-out split's, so the two choices are independent.
+pub fn validation_seed(split_seed: u64) -> u64 {
+    split_seed ^ 0x7661_6c69_6461_7465 // "validate"
 }
 
 fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {

@@ -13,6 +13,8 @@ use crate::plot::{line_plot, Chart, Series};
 pub struct LossHistory {
     /// (1-based epoch, its terms).
     pub epochs: Vec<(usize, LossTerms)>,
+    /// The validation grasps' error per epoch, degrees² (empty without validation).
+    pub validation: Vec<Option<f64>>,
 }
 
 impl LossHistory {
@@ -20,15 +22,23 @@ impl LossHistory {
     pub fn record(&mut self, e: &TrainEvent) {
         if let TrainEvent::Epoch(r) = e {
             self.epochs.push((r.epoch, r.terms));
+            self.validation.push(r.validation_mse_deg2);
         }
     }
 
-    /// `epoch,mse,kl,dz,cz,total`, one row per epoch; terms that were off are empty.
+    /// `epoch,mse,kl,dz,cz,total`, one row per epoch, and `validation_mse_deg2` last when the
+    /// training had validation grasps; terms that were off are empty.
     pub fn to_csv(&self) -> String {
-        let mut s = String::from("epoch,mse,kl,dz,cz,total\n");
+        let validated = self.validation.iter().any(Option::is_some);
+        let mut s = String::from("epoch,mse,kl,dz,cz,total");
+        s.push_str(if validated {
+            ",validation_mse_deg2\n"
+        } else {
+            "\n"
+        });
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-        for (epoch, t) in &self.epochs {
-            let _ = writeln!(
+        for (k, (epoch, t)) in self.epochs.iter().enumerate() {
+            let _ = write!(
                 s,
                 "{epoch},{},{},{},{},{}",
                 t.mse,
@@ -37,6 +47,10 @@ impl LossHistory {
                 opt(t.cz),
                 t.total
             );
+            if validated {
+                let _ = write!(s, ",{}", opt(self.validation.get(k).copied().flatten()));
+            }
+            s.push('\n');
         }
         s
     }
@@ -103,6 +117,7 @@ mod tests {
                 total: mse + 0.5,
             },
             elapsed: Duration::from_millis(k as u64),
+            validation_mse_deg2: None,
         })
     }
 

@@ -42,6 +42,12 @@ pub mod defaults {
     pub const PAIRS: usize = 100;
     /// Share of each object's grasps held out of training (and the test pairs' pool).
     pub const HOLDOUT: f64 = 0.2;
+    /// Share of a cell's trained grasps kept for validation (0: none): the early stop watches
+    /// their reconstruction error and a cell's model is their best epoch
+    /// (docs/results/convergence.md, `scripts/convergence-study`).
+    pub const VALIDATION: f64 = 0.1;
+    /// Mini-batch size of a cell's training (0: full batch).
+    pub const BATCH: usize = 32;
     /// Interpolation and geodesic points.
     pub const STEPS: usize = 9;
     /// A* neighbours.
@@ -91,7 +97,7 @@ impl SweepSpec {
             hidden: parse_list(defaults::HIDDEN),
             epochs: defaults::EPOCHS,
             lr: defaults::LR,
-            batch: None,
+            batch: (defaults::BATCH > 0).then_some(defaults::BATCH),
             weights: LossWeights {
                 kl: defaults::KL,
                 dz: 0.0,
@@ -103,6 +109,7 @@ impl SweepSpec {
                 fraction: defaults::HOLDOUT,
                 seed: 0,
             }),
+            validation: (defaults::VALIDATION > 0.0).then_some(defaults::VALIDATION),
             ..TrainConfig::default()
         };
         Self {
@@ -469,8 +476,9 @@ mod tests {
                 super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
             };
         let key = |model, dz, seed| key_in(&spec, model, dz, seed, "aa");
-        // Last changed with data/icub.csv, regenerated on the real iCub hand: the key covers
-        // the dataset's bytes, so its earlier cells are stale, as they must be.
+        // Last changed when the sweep's training took validation stopping and mini-batches
+        // of 32 (docs/results/convergence.md): a CVAE cell trained otherwise is stale, PCA's
+        // key is untouched. Before that, with data/icub.csv regenerated on the real iCub hand.
         let pinned = [
             key(ModelSpec::Pca, 2, 0),
             key(ModelSpec::Original, 2, 1),
@@ -478,7 +486,20 @@ mod tests {
         ];
         assert_eq!(
             pinned.clone().map(|k| k[..16].to_string()),
-            ["9053a411a8339e5f", "dbdd90bfb3271659", "6636a0d3e6f5634d"].map(String::from)
+            ["9053a411a8339e5f", "720cc3fa90ef0e57", "ce58070b9d2004d6"].map(String::from)
+        );
+        // The training settings as they were before give the keys they gave: the new fields
+        // are not written when absent.
+        let mut before = spec.clone();
+        before.train.validation = None;
+        before.train.batch = None;
+        assert_eq!(
+            [
+                key_in(&before, ModelSpec::Original, 2, 1, "aa"),
+                key_in(&before, ModelSpec::Metric("fake".into()), 3, 0, "aa"),
+            ]
+            .map(|k| k[..16].to_string()),
+            ["dbdd90bfb3271659", "6636a0d3e6f5634d"].map(String::from)
         );
         // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
         // another key; a rebuilt plugin leaves the other columns' keys alone.

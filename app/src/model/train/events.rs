@@ -29,6 +29,9 @@ pub struct EpochReport {
     pub terms: LossTerms,
     /// Time since training started.
     pub elapsed: Duration,
+    /// The validation grasps' reconstruction error after this epoch, degrees² (with a
+    /// validation share).
+    pub validation_mse_deg2: Option<f64>,
 }
 
 impl EpochReport {
@@ -99,4 +102,11 @@ pub struct TrainOutcome {
     pub final_terms: LossTerms,
     /// Wall time in seconds.
     pub seconds: f64,
+    /// With a validation share: the epoch whose weights were kept (the validation error's
+    /// best) and that error, degrees². Absent in older manifests and without validation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_epoch: Option<usize>,
+    /// See [`TrainOutcome::best_epoch`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_mse_deg2: Option<f64>,
 }

@@ -84,8 +84,18 @@ impl FusedState {
 
     /// Put the trained values into the model's tensors.
     pub(super) fn write_back(self, model: &mut Cvae) {
+        self.load_into(model);
+    }
+
+    /// Copy the current values into the model's tensors (to evaluate it mid-training).
+    pub(super) fn load_into(&self, model: &mut Cvae) {
         for ((_, mut p), v) in model.net.params().into_iter().zip(&self.params) {
             p.set(v);
         }
+    }
+
+    /// The current parameter values, in the network's order.
+    pub(super) fn params(&self) -> &[Vec<f32>] {
+        &self.params
     }
 }

@@ -27,4 +27,4 @@ use super::cvae::Cvae;
 pub use super::loss::{JointScale, PairCodes, Reconstruction};
 pub use events::{EpochReport, StopHandle, TrainError, TrainEvent, TrainOutcome};
 pub use params::{MetricScale, Plateau, TrainConfig, DEFAULT_MIN_GAIN, MAX_EPOCHS};
-pub use trainer::{train_cvae, train_cvae_on, Engine, TrainData, TRAIN_THREADS};
+pub use trainer::{train_cvae, train_cvae_on, Engine, TrainData, Validation, TRAIN_THREADS};

@@ -43,6 +43,13 @@ pub struct TrainConfig {
     /// keys of results trained on everything stay as they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout: Option<crate::dataset::Holdout>,
+    /// Share of the trained side's grasps (stratified like the held-out split) kept out of the
+    /// gradient to decide when to stop: the plateau rule watches their reconstruction error
+    /// instead of the training loss, and the weights of their best epoch are the model's.
+    /// `None`: the plateau watches the training loss and the last epoch's weights are kept.
+    /// Not written when absent, so keys of results trained without it stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<f64>,
 }
 
 /// How the host rescales a metric's G before training. Training defaults to `Unit`
@@ -137,6 +144,11 @@ impl Plateau {
         }
         self.since_best >= self.patience
     }
+
+    /// Whether the last observed loss was a new best (the one to keep weights of).
+    pub fn improved_last(&self) -> bool {
+        self.best.is_some() && self.since_best == 0
+    }
 }
 
 impl Default for TrainConfig {
@@ -163,6 +175,7 @@ impl Default for TrainConfig {
             pair_codes: PairCodes::Mu,
             joint_scale: JointScale::Unit,
             holdout: None,
+            validation: None,
         }
     }
 }
@@ -199,6 +212,14 @@ impl TrainConfig {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!(
                     "{name} must be a finite weight >= 0, got {}",
+                    number_text(v)
+                ));
+            }
+        }
+        if let Some(v) = self.validation {
+            if !(v > 0.0 && v <= 0.5) {
+                return Err(format!(
+                    "validation share must be in (0, 0.5], got {}",
                     number_text(v)
                 ));
             }

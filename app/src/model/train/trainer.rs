@@ -30,6 +30,33 @@ pub struct TrainData<'a> {
     /// Each joint's range in degrees (the training scale's divisors), which
     /// [`TrainConfig::joint_scale`] turns into the loss's unit.
     pub span_deg: &'a [f64],
+    /// Grasps kept out of the gradient whose reconstruction error decides when to stop
+    /// ([`TrainConfig::validation`]); `None` watches the training loss.
+    pub validation: Option<Validation<'a>>,
+}
+
+/// The validation grasps of a training: rows in the training scale and their objects.
+pub struct Validation<'a> {
+    /// M × D grasps (training scale).
+    pub rows: &'a DMatrix<f64>,
+    /// Object id per grasp (each one the training side has).
+    pub objects: Vec<u8>,
+}
+
+/// The reconstruction error decode(μ(x, c), c) of the validation grasps, degrees² (mean over
+/// grasps and joints): deterministic, so its plateau is not the noise of the sampled codes.
+fn validation_error(model: &Cvae, v: &Validation<'_>, span_deg: &[f64]) -> Result<f64, TrainError> {
+    let config = |e: crate::model::ModelError| TrainError::Config(e.to_string());
+    let mu = model.encode(v.rows, &v.objects).map_err(config)?.mu;
+    let x_hat = model.decode(&mu, &v.objects).map_err(config)?;
+    let (m, d) = v.rows.shape();
+    let mut sum = 0.0;
+    for i in 0..m {
+        for (j, span) in span_deg.iter().enumerate().take(d) {
+            sum += ((x_hat[(i, j)] - v.rows[(i, j)]) * span).powi(2);
+        }
+    }
+    Ok(sum / (m * d).max(1) as f64)
 }
 
 /// Threads one training uses for dfdx's matrix products. The matrices are small (N × 64):
@@ -201,9 +228,15 @@ fn train_in_pool(
     let batch_size = config.batch.unwrap_or(n).min(n);
     let mut first_terms = None;
     let mut last_terms = None;
-    let mut plateau = config
-        .early_stop
-        .map(|patience| Plateau::new(patience, config.min_gain));
+    // With validation grasps the plateau watches their error (and is kept without early
+    // stopping too, to know the best epoch); else the training loss.
+    let validation = data.validation.as_ref();
+    let mut plateau = match (config.early_stop, validation) {
+        (Some(patience), _) => Some(Plateau::new(patience, config.min_gain)),
+        (None, Some(_)) => Some(Plateau::new(usize::MAX, config.min_gain)),
+        (None, None) => None,
+    };
+    let mut best: Option<(usize, f64, Vec<Vec<f32>>)> = None;
     let mut stopped_early = false;
     let mut epochs_run = 0;
 
@@ -269,19 +302,45 @@ fn train_in_pool(
         epochs_run = epoch;
         first_terms.get_or_insert(sum);
         last_terms = Some(sum);
+        let validation_mse = match validation {
+            Some(v) => {
+                if let Some(state) = &fused {
+                    state.load_into(&mut model);
+                }
+                Some(validation_error(&model, v, data.span_deg)?)
+            }
+            None => None,
+        };
         on_event(&TrainEvent::Epoch(EpochReport {
             epoch,
             epochs: config.epochs,
             terms: sum,
             elapsed: started.elapsed(),
+            validation_mse_deg2: validation_mse,
         }));
-        if plateau.as_mut().is_some_and(|p| p.observe(sum.total)) {
-            stopped_early = true;
-            break;
+        if let Some(p) = plateau.as_mut() {
+            let ended = p.observe(validation_mse.unwrap_or(sum.total));
+            if let Some(v) = validation_mse.filter(|_| p.improved_last()) {
+                let weights = match &fused {
+                    Some(state) => state.params().to_vec(),
+                    None => model.net.params().iter().map(|(_, p)| p.values()).collect(),
+                };
+                best = Some((epoch, v, weights));
+            }
+            if ended {
+                stopped_early = true;
+                break;
+            }
         }
     }
     if let Some(state) = fused {
         state.write_back(&mut model);
+    }
+    // With validation the model is its best epoch's.
+    if let Some((_, _, weights)) = &best {
+        for ((_, mut p), v) in model.net.params().into_iter().zip(weights) {
+            p.set(v);
+        }
     }
     let outcome = TrainOutcome {
         epochs_run,
@@ -289,6 +348,8 @@ fn train_in_pool(
         first_terms: first_terms.unwrap_or(sum_zero()),
         final_terms: last_terms.unwrap_or(sum_zero()),
         seconds: started.elapsed().as_secs_f64(),
+        best_epoch: best.as_ref().map(|b| b.0),
+        validation_mse_deg2: best.as_ref().map(|b| b.1),
     };
     Ok((model, outcome))
 }
@@ -345,6 +406,7 @@ mod tests {
             objects: ds.labels().iter().map(|l| l.object).collect(),
             centre: &p.centre,
             span_deg: p.scaler.span_deg(),
+            validation: None,
         };
         train_cvae(&data, &g, config, &mut |_| {}, stop)
     }
@@ -365,6 +427,7 @@ mod tests {
             objects: ds.labels().iter().map(|l| l.object).collect(),
             centre: &p.centre,
             span_deg: p.scaler.span_deg(),
+            validation: None,
         };
         let mut seen = Vec::new();
         let mut on_event = |e: &TrainEvent| {
@@ -565,6 +628,82 @@ mod tests {
             "{outcome:?}"
         );
         assert!(outcome.final_terms.total < outcome.first_terms.total / 5.0);
+    }
+
+    /// With validation grasps the model is the epoch where their reconstruction error was
+    /// lowest: that error is the minimum of the reported curve, and the weights are bit for
+    /// bit those of a plain run stopped at that epoch (validation draws no random numbers and
+    /// never reaches the gradient). Control: the last epoch's weights differ, since the
+    /// fixture overfits. With early stopping the run ends `patience` epochs after that best.
+    #[test]
+    fn validation_keeps_the_best_epoch_and_stops_on_its_plateau() {
+        let ds = fixture();
+        let split = crate::dataset::Holdout {
+            fraction: 0.25,
+            seed: 3,
+        }
+        .split(ds.labels());
+        let (train, val) = (ds.subset(&split.train), ds.subset(&split.held_out));
+        let p = Prepared::new(&train);
+        let val_rows = p.scaler.scale_dataset(&val);
+        let data = |validated: bool| TrainData {
+            rows: &p.scaled,
+            objects: train.labels().iter().map(|l| l.object).collect(),
+            centre: &p.centre,
+            span_deg: p.scaler.span_deg(),
+            validation: validated.then(|| Validation {
+                rows: &val_rows,
+                objects: val.labels().iter().map(|l| l.object).collect(),
+            }),
+        };
+        let config = TrainConfig {
+            dz: 2,
+            epochs: 400,
+            lr: 1e-2,
+            min_gain: 0.0,
+            ..TrainConfig::default()
+        };
+        let g = DMatrix::identity(2, 2);
+        let stop = StopHandle::default();
+        let mut curve = Vec::new();
+        let (mut best_model, outcome) = train_cvae(
+            &data(true),
+            &g,
+            &config,
+            &mut |e| {
+                if let TrainEvent::Epoch(r) = e {
+                    curve.push(r.validation_mse_deg2.expect("validated"));
+                }
+            },
+            &stop,
+        )
+        .expect("trains");
+        let best = outcome.best_epoch.expect("a best epoch");
+        assert_eq!(curve.len(), 400);
+        let lowest = curve.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(outcome.validation_mse_deg2, Some(lowest));
+        assert_eq!(curve[best - 1], lowest);
+        assert!(best > 20 && best < 400, "best epoch {best}: {curve:?}");
+        let plain = |epochs: usize| {
+            let c = TrainConfig {
+                epochs,
+                ..config.clone()
+            };
+            let (mut m, o) = train_cvae(&data(false), &g, &c, &mut |_| {}, &stop).expect("trains");
+            assert_eq!(o.best_epoch, None);
+            weights_of(&mut m)
+        };
+        assert_eq!(weights_of(&mut best_model), plain(best));
+        assert_ne!(weights_of(&mut best_model), plain(400));
+        // Early stopping on the validation error: `patience` epochs past its best.
+        let patient = TrainConfig {
+            early_stop: Some(25),
+            ..config.clone()
+        };
+        let (_, o) = train_cvae(&data(true), &g, &patient, &mut |_| {}, &stop).expect("trains");
+        let b = o.best_epoch.expect("best");
+        assert!(o.stopped_early && o.epochs_run == b + 25, "{o:?}");
+        assert!(b <= best);
     }
 
     #[test]
