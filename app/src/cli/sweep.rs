@@ -215,17 +215,19 @@ impl SweepObserver for Progress {
     }
 
     fn start(&self, spec: &SweepSpec, planned: usize, all: usize) {
+        let workers = match spec.jobs {
+            1 => "1 worker".to_string(),
+            n => format!("{n} workers"),
+        };
         match spec.shard {
             Some(s) => crate::stderr_line!(
-                "sweep: shard {}/{}: {planned} of {all} cells on {} workers into {}",
+                "sweep: shard {}/{}: {planned} of {all} cells on {workers} into {}",
                 s.index,
                 s.count,
-                spec.jobs,
                 spec.out.display()
             ),
             None => crate::stderr_line!(
-                "sweep: {planned} cells on {} workers into {}",
-                spec.jobs,
+                "sweep: {planned} cells on {workers} into {}",
                 spec.out.display()
             ),
         }
@@ -500,5 +502,37 @@ mod tests {
         let mut expected = SweepSpec::new(vec![PathBuf::from("a.csv")], PathBuf::from("o"));
         expected.jobs = 3;
         assert_eq!(args.spec().expect("a request"), expected);
+        assert_eq!(expected.train.validation, Some(0.1));
+        assert_eq!(expected.train.batch, Some(32));
+        // `--validation 0 --batch 0` is the training before the convergence study.
+        let earlier = Line::try_parse_from([
+            "sweep",
+            "--data",
+            "a.csv",
+            "--out",
+            "o",
+            "--validation",
+            "0",
+            "--batch",
+            "0",
+        ])
+        .expect("parses")
+        .args
+        .spec()
+        .expect("a request");
+        assert_eq!(
+            (earlier.train.validation, earlier.train.batch),
+            (None, None)
+        );
+        for bad in ["0.7", "1e9", "x"] {
+            let e =
+                Line::try_parse_from(["sweep", "--data", "a", "--out", "o", "--validation", bad])
+                    .expect_err("refused");
+            assert!(
+                e.to_string()
+                    .contains("expected a share of the trained grasps"),
+                "{e}"
+            );
+        }
     }
 }
