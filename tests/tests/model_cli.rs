@@ -767,6 +767,26 @@ fn validation_grasps_decide_when_to_stop_and_which_epoch_is_kept() {
     assert!(plain["outcome"].get("best_epoch").is_none(), "{plain}");
     let csv = std::fs::read_to_string(dir.path().join("plain/loss.csv")).expect("loss.csv");
     assert!(csv.starts_with("epoch,mse,kl,dz,cz,total\n"), "{csv}");
+    // A share that rounds to no grasp of any object says so and stops as without it.
+    let out = dir.path().join("tiny");
+    let o = synergy([
+        "train",
+        "--data",
+        s(&data),
+        "--out",
+        s(&out),
+        "--epochs",
+        "5",
+        "--validation",
+        "0.01",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("a validation share of 0.01 leaves no validation grasps"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stdout(&o).contains("the model is epoch"), "{}", stdout(&o));
     for bad in ["0", "0.6", "x"] {
         let o = synergy([
             "train",

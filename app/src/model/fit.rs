@@ -176,6 +176,14 @@ pub fn fit(
             .split(fit_side.labels())
         })
         .filter(|s| !s.held_out.is_empty());
+    if let (Some(v), None, ModelKind::Cvae) = (config.validation, &validation_split, kind) {
+        on_event(&TrainEvent::Warning(format!(
+            "a validation share of {v} leaves no validation grasps (it rounds to none of each \
+             object's grasps, and every object keeps at least {} in training): the early stop \
+             watches the training loss",
+            crate::dataset::split::MIN_TRAIN_PER_OBJECT
+        )));
+    }
     let gradient_side = validation_split.as_ref().map(|s| fit_side.subset(&s.train));
     let validation_side = validation_split
         .as_ref()
