@@ -115,6 +115,11 @@ fn a_sweep_writes_its_tables_records_failures_and_resumes() {
         "2 hands × (reconstruction + variance kept + 2 silhouettes + 5 algorithms × (all, on target, left out) + 3 models' smoothness)"
     );
     assert!(report.contains("## Collapse diagnostics"), "{report}");
+    // How the trainings ended: 30 epochs is too short for a plateau of patience 200.
+    assert!(
+        report.contains("Training: 0 of 8 CVAE cells stopped on their plateau, 8 ran to the epoch cap; epochs run: median 30, 30 to 30. At the cap: `icub-original-dz2-kl0.001-s0-"),
+        "{report}"
+    );
     assert!(out.join("model_original_shadow_kl0.001.png").exists());
     assert!(
         report.contains("- `icub-pca-dz10-kl0.001-s0-")

@@ -168,6 +168,7 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
         results.len(),
         failed.len()
     ));
+    md.push_str(&convergence_line(results));
     let mut figure = 0;
     for hand in &hands {
         for &kl in &kls {
@@ -352,6 +353,53 @@ pub fn write_report(out: &Path, results: &[CellResult]) -> Result<String, String
 }
 
 /// The cells flagged as collapsed, in words.
+/// How the CVAE cells' trainings ended: how many stopped on their plateau, how many ran to
+/// the epoch cap (named), and the epochs they ran.
+fn convergence_line(results: &[CellResult]) -> String {
+    let trained: Vec<(&CellResult, usize)> = results
+        .iter()
+        .filter_map(|r| r.epochs_run.map(|e| (r, e)))
+        .collect();
+    if trained.is_empty() {
+        return String::new();
+    }
+    let mut epochs: Vec<usize> = trained.iter().map(|(_, e)| *e).collect();
+    epochs.sort_unstable();
+    let capped: Vec<&CellResult> = trained
+        .iter()
+        .filter(|(r, _)| r.converged == Some(false))
+        .map(|(r, _)| *r)
+        .collect();
+    let median = if epochs.len() % 2 == 1 {
+        epochs[epochs.len() / 2] as f64
+    } else {
+        (epochs[epochs.len() / 2 - 1] + epochs[epochs.len() / 2]) as f64 / 2.0
+    };
+    let mut md = format!(
+        "Training: {} of {} CVAE cells stopped on their plateau, {} ran to the epoch cap; epochs run: median {median}, {} to {}.",
+        trained.len() - capped.len(),
+        trained.len(),
+        capped.len(),
+        epochs[0],
+        epochs[epochs.len() - 1]
+    );
+    const NAMED: usize = 10;
+    if !capped.is_empty() {
+        let names: Vec<String> = capped
+            .iter()
+            .take(NAMED)
+            .map(|r| format!("`{}`", cell_folder(&r.cell, &r.key)))
+            .collect();
+        md.push_str(&format!(
+            " At the cap: {}{}.",
+            names.join(", "),
+            if capped.len() > NAMED { ", …" } else { "" }
+        ));
+    }
+    md.push_str("\n\n");
+    md
+}
+
 fn collapse_section(results: &[CellResult]) -> String {
     let flagged: Vec<&CellResult> = results
         .iter()
