@@ -76,8 +76,9 @@ pub(super) struct TrainArgs {
     /// Seed for initialisation, noise and batch order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Stop on a plateau: when the total loss has not improved on its best by --min-gain
-    /// (relative) for this many epochs in a row; --epochs stays the cap.
+    /// Stop on a plateau: when the total loss (with --validation: the validation grasps'
+    /// reconstruction error) has not improved on its best by --min-gain (relative) for this
+    /// many epochs in a row; --epochs stays the cap.
     #[arg(long, value_name = "EPOCHS")]
     early_stop: Option<usize>,
     /// Keep this share (0–0.9) of each object's grasps out of training, stratified by grasp
