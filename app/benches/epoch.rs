@@ -1,7 +1,8 @@
 //! Milliseconds per training epoch of the CVAE, beside the same model and loss in PyTorch.
 //!
 //! `cargo bench -p synergy --bench epoch` prints a table: N = 536 grasps, full batch, hidden
-//! 64×2 tanh, D ∈ {9, 21}, d_z ∈ {2, 9}, plain CVAE and CVAE + D_z + C_z. Ours trains on
+//! 64×2 tanh, D ∈ {9, 21}, d_z ∈ {2, 9}, plain CVAE and CVAE + D_z + C_z; then the same
+//! epochs in mini-batches of 32 (the sweep's default), without the PyTorch peer. Ours trains on
 //! `TRAIN_THREADS` (1) thread, once with each engine: dfdx's autodiff (the reference) and the
 //! fused step training uses (the same weights bit for bit); the PyTorch columns run
 //! `scripts/bench_torch.py` with 1 and with all cores when `$SYNERGY_BENCH_PYTHON` (default
@@ -30,16 +31,16 @@ const EPOCHS: usize = 200;
 /// Each figure is the median of this many trainings.
 const ROUNDS: usize = 5;
 
-/// Median ms per epoch over [`ROUNDS`] trainings.
-fn ours(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
+/// Median ms per epoch over [`ROUNDS`] trainings (`batch`: mini-batch size, `None` full).
+fn ours(engine: Engine, d: usize, dz: usize, metric: bool, batch: Option<usize>) -> f64 {
     let mut ms: Vec<f64> = (0..ROUNDS)
-        .map(|_| one_training(engine, d, dz, metric))
+        .map(|_| one_training(engine, d, dz, metric, batch))
         .collect();
     ms.sort_by(f64::total_cmp);
     ms[ROUNDS / 2]
 }
 
-fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
+fn one_training(engine: Engine, d: usize, dz: usize, metric: bool, batch: Option<usize>) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let rows = DMatrix::from_fn(N, d, |_, _| rng.gen_range(0.0..1.0));
     let c = centre(&rows);
@@ -55,7 +56,7 @@ fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
         hidden: vec![64, 64],
         epochs: WARMUP + EPOCHS,
         lr: 3e-3,
-        batch: None,
+        batch,
         weights: LossWeights {
             kl: 1e-3,
             dz: if metric { 1.0 } else { 0.0 },
@@ -88,14 +89,17 @@ fn one_training(engine: Engine, d: usize, dz: usize, metric: bool) -> f64 {
 /// terms also the n × n product of D_z and μG for D_z and C_z. The fused step skips the
 /// gradients nothing uses (of the data x, of the one-hot conditions, of G's constant forms)
 /// and gathers rows of the condition weights instead of multiplying by the one-hot matrix.
-fn epoch_matmul_flops(d: usize, dz: usize, metric: bool, engine: Engine) -> f64 {
+///
+/// With mini-batches of `b` grasps the layers do the same arithmetic per epoch (the batches
+/// cover the N rows once) but the pair terms compare only each batch's b² pairs.
+fn epoch_matmul_flops(d: usize, dz: usize, metric: bool, engine: Engine, b: usize) -> f64 {
     let (n, h, c) = (N as f64, 64.0, 20.0);
     let (d, dz) = (d as f64, dz as f64);
     let layer = |i: f64, o: f64| 6.0 * n * i * o;
     let encoder = layer(d, h) + layer(c, h) + layer(h, h) + 2.0 * layer(h, dz);
     let decoder = layer(dz, h) + layer(c, h) + layer(h, h) + layer(h, d);
     let pairs = if metric {
-        6.0 * n * n * (dz + 2.0) + 3.0 * layer(dz, dz)
+        6.0 * n * (b.min(N) as f64) * (dz + 2.0) + 3.0 * layer(dz, dz)
     } else {
         0.0
     };
@@ -204,8 +208,8 @@ fn main() {
         for dz in [2, 9] {
             for metric in [false, true] {
                 let variant = if metric { "metric" } else { "plain" };
-                let reference = ours(Engine::Dfdx, d, dz, metric);
-                let ms = ours(Engine::Fused, d, dz, metric);
+                let reference = ours(Engine::Dfdx, d, dz, metric, None);
+                let ms = ours(Engine::Fused, d, dz, metric, None);
                 let mut cells = Vec::new();
                 let mut ratios = Vec::new();
                 for peer in &peers {
@@ -218,7 +222,7 @@ fn main() {
                     ratios.push(theirs.map_or("—".to_string(), |t| format!("{:.2}", ms / t)));
                 }
                 let label = if metric { "+ D_z + C_z" } else { "plain" };
-                let flops = epoch_matmul_flops(d, dz, metric, Engine::Fused);
+                let flops = epoch_matmul_flops(d, dz, metric, Engine::Fused, N);
                 println!(
                     "{d:>3} {dz:>4}  {label:<12} {reference:>9.3} {ms:>9.3} {:>8.2} {:>9} {:>9} {:>9} {:>9} {:>7.1} {:>8.2} {:>9.3} {:>8.2}",
                     ms / reference,
@@ -240,4 +244,30 @@ fn main() {
          the condition weights' rows); f/floor is the fused epoch over that floor (the time \
          the same products would take at the square product's rate)."
     );
+    // The sweep's cells train in mini-batches of 32 since the convergence study
+    // (docs/results/convergence.md): the same table in that regime, against the same floor
+    // (the products are 32 rows tall, so they run below the 536-row rate the floor assumes).
+    const BATCH: usize = 32;
+    println!(
+        "\nMini-batches of {BATCH} (the sweep's default), same epochs and rounds:\n\n{:>3} {:>4}  {:<12} {:>9} {:>9} {:>8} {:>7} {:>8} {:>9} {:>8}",
+        "D", "d_z", "loss", "dfdx ms", "fused ms", "f/dfdx", "MFLOP", "GFLOP/s", "floor ms", "f/floor"
+    );
+    for d in [9, 21] {
+        for dz in [2, 9] {
+            for metric in [false, true] {
+                let reference = ours(Engine::Dfdx, d, dz, metric, Some(BATCH));
+                let ms = ours(Engine::Fused, d, dz, metric, Some(BATCH));
+                let label = if metric { "+ D_z + C_z" } else { "plain" };
+                let flops = epoch_matmul_flops(d, dz, metric, Engine::Fused, BATCH);
+                let floor = flops / (peak * 1e6);
+                println!(
+                    "{d:>3} {dz:>4}  {label:<12} {reference:>9.3} {ms:>9.3} {:>8.2} {:>7.1} {:>8.2} {floor:>9.3} {:>8.2}",
+                    ms / reference,
+                    flops / 1e6,
+                    flops / (ms * 1e6),
+                    ms / floor
+                );
+            }
+        }
+    }
 }
