@@ -43,6 +43,19 @@ impl Cvae {
         &self.conditions
     }
 
+    /// Every parameter's values (row-major), in the network's order.
+    pub(crate) fn param_values(&mut self) -> Vec<Vec<f32>> {
+        self.net.params().iter().map(|(_, p)| p.values()).collect()
+    }
+
+    /// Replace every parameter's values, given in the order and sizes of
+    /// [`Cvae::param_values`].
+    pub(crate) fn set_param_values(&mut self, values: &[Vec<f32>]) {
+        for ((_, mut p), v) in self.net.params().into_iter().zip(values) {
+            p.set(v);
+        }
+    }
+
     /// One-hot rows (n × C, row-major) for object ids.
     pub(crate) fn one_hot(&self, objects: &[u8]) -> Result<Vec<f32>, ModelError> {
         let c = self.conditions.len();

@@ -360,28 +360,23 @@ fn convergence_line(results: &[CellResult]) -> String {
         .iter()
         .filter_map(|r| r.epochs_run.map(|e| (r, e)))
         .collect();
-    if trained.is_empty() {
+    let epochs: Vec<f64> = trained.iter().map(|(_, e)| *e as f64).collect();
+    let Some(stats) = crate::eval::stats::Stats::of(&epochs) else {
         return String::new();
-    }
-    let mut epochs: Vec<usize> = trained.iter().map(|(_, e)| *e).collect();
-    epochs.sort_unstable();
+    };
     let capped: Vec<&CellResult> = trained
         .iter()
         .filter(|(r, _)| r.converged == Some(false))
         .map(|(r, _)| *r)
         .collect();
-    let median = if epochs.len() % 2 == 1 {
-        epochs[epochs.len() / 2] as f64
-    } else {
-        (epochs[epochs.len() / 2 - 1] + epochs[epochs.len() / 2]) as f64 / 2.0
-    };
     let mut md = format!(
-        "Training: {} of {} CVAE cells stopped on their plateau, {} ran to the epoch cap; epochs run: median {median}, {} to {}.",
+        "Training: {} of {} CVAE cells stopped on their plateau, {} ran to the epoch cap; epochs run: median {}, {} to {}.",
         trained.len() - capped.len(),
         trained.len(),
         capped.len(),
-        epochs[0],
-        epochs[epochs.len() - 1]
+        stats.median,
+        stats.min,
+        stats.max
     );
     const NAMED: usize = 10;
     if !capped.is_empty() {

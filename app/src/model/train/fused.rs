@@ -27,7 +27,7 @@ impl FusedState {
             hidden: s.hidden.clone(),
         });
         let d = s.d;
-        let params: Vec<Vec<f32>> = model.net.params().iter().map(|(_, p)| p.values()).collect();
+        let params = model.param_values();
         let shapes = step.layout().shapes();
         assert_eq!(params.len(), shapes.len(), "parameter lists differ");
         for (p, (r, c)) in params.iter().zip(shapes) {
@@ -89,9 +89,7 @@ impl FusedState {
 
     /// Copy the current values into the model's tensors (to evaluate it mid-training).
     pub(super) fn load_into(&self, model: &mut Cvae) {
-        for ((_, mut p), v) in model.net.params().into_iter().zip(&self.params) {
-            p.set(v);
-        }
+        model.set_param_values(&self.params);
     }
 
     /// The current parameter values, in the network's order.

@@ -256,5 +256,28 @@ mod tests {
             c.check(),
             Err("min-gain must be a relative gain in 0..1, got 1e308".into())
         );
+        for (v, ok) in [
+            (0.1, true),
+            (0.5, true),
+            (0.0, false),
+            (0.6, false),
+            (f64::NAN, false),
+        ] {
+            let c = TrainConfig {
+                validation: Some(v),
+                ..TrainConfig::default()
+            };
+            if ok {
+                assert_eq!(c.check(), Ok(()));
+            } else {
+                assert_eq!(
+                    c.check(),
+                    Err(format!(
+                        "validation share must be in (0, 0.5], got {}",
+                        number_text(v)
+                    ))
+                );
+            }
+        }
     }
 }

@@ -323,7 +323,7 @@ fn train_in_pool(
             if let Some(v) = validation_mse.filter(|_| p.improved_last()) {
                 let weights = match &fused {
                     Some(state) => state.params().to_vec(),
-                    None => model.net.params().iter().map(|(_, p)| p.values()).collect(),
+                    None => model.param_values(),
                 };
                 best = Some((epoch, v, weights));
             }
@@ -338,9 +338,7 @@ fn train_in_pool(
     }
     // With validation the model is its best epoch's.
     if let Some((_, _, weights)) = &best {
-        for ((_, mut p), v) in model.net.params().into_iter().zip(weights) {
-            p.set(v);
-        }
+        model.set_param_values(weights);
     }
     let outcome = TrainOutcome {
         epochs_run,
@@ -411,10 +409,6 @@ mod tests {
         train_cvae(&data, &g, config, &mut |_| {}, stop)
     }
 
-    fn weights_of(model: &mut Cvae) -> Vec<Vec<f32>> {
-        model.net.params().iter().map(|(_, p)| p.values()).collect()
-    }
-
     fn train_on(
         engine: Engine,
         g: &DMatrix<f64>,
@@ -444,7 +438,7 @@ mod tests {
             &StopHandle::default(),
         )
         .expect("trains");
-        (weights_of(&mut model), outcome, seen)
+        (model.param_values(), outcome, seen)
     }
 
     /// The fused step gives dfdx's numbers exactly: every weight after training and every
@@ -691,10 +685,10 @@ mod tests {
             };
             let (mut m, o) = train_cvae(&data(false), &g, &c, &mut |_| {}, &stop).expect("trains");
             assert_eq!(o.best_epoch, None);
-            weights_of(&mut m)
+            m.param_values()
         };
-        assert_eq!(weights_of(&mut best_model), plain(best));
-        assert_ne!(weights_of(&mut best_model), plain(400));
+        assert_eq!(best_model.param_values(), plain(best));
+        assert_ne!(best_model.param_values(), plain(400));
         // Early stopping on the validation error: `patience` epochs past its best.
         let patient = TrainConfig {
             early_stop: Some(25),
@@ -704,6 +698,22 @@ mod tests {
         let b = o.best_epoch.expect("best");
         assert!(o.stopped_early && o.epochs_run == b + 25, "{o:?}");
         assert!(b <= best);
+        // A validation grasp of an object the model has no condition for is refused by name.
+        let stranger = TrainData {
+            validation: Some(Validation {
+                rows: &val_rows,
+                objects: vec![99; val_rows.nrows()],
+            }),
+            ..data(false)
+        };
+        let err = train_cvae(&stranger, &g, &config, &mut |_| {}, &stop)
+            .err()
+            .expect("refused");
+        assert!(
+            err.to_string()
+                .contains("object 99 is not one of the model's conditions"),
+            "{err}"
+        );
     }
 
     #[test]
