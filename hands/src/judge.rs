@@ -16,7 +16,7 @@
 
 use serde::Serialize;
 
-use crate::grasp::{Replay, DROP_M};
+use crate::grasp::{Replay, ReplayStep, DROP_M};
 
 /// Fingers that must touch the object at every moment of a regrasp.
 pub const MIN_FINGERS: usize = 2;
@@ -266,6 +266,25 @@ pub struct Verdict {
     pub measures: Measures,
 }
 
+/// How control step `k` fails the regrasp, if it does (criterion 2): an unstable step, a drop
+/// or lost contact. Such a failure is the outcome whatever follows it (only the start jump,
+/// known before any physics, comes first), which is what lets a replay stop there
+/// ([`crate::grasp::ReplayExtent::UntilFailure`]).
+pub fn step_failure(k: usize, s: &ReplayStep) -> Option<ReplayOutcome> {
+    if s.unstable {
+        Some(ReplayOutcome::Unstable { step: k })
+    } else if s.drift > DROP_M {
+        Some(ReplayOutcome::Dropped { step: k })
+    } else if s.min_fingers < MIN_FINGERS {
+        Some(ReplayOutcome::ContactLost {
+            step: k,
+            fingers: s.min_fingers,
+        })
+    } else {
+        None
+    }
+}
+
 /// Judge `replay`, which drove the hand through `targets` from the grasp `start`, against
 /// `goal`, with `tolerance_deg` (degrees RMS) for both ends.
 pub fn judge(
@@ -318,20 +337,11 @@ pub fn judge(
         kept_hold: false,
         identified: None,
     };
-    let during = replay.steps.iter().enumerate().find_map(|(k, s)| {
-        if s.unstable {
-            Some(ReplayOutcome::Unstable { step: k })
-        } else if s.drift > DROP_M {
-            Some(ReplayOutcome::Dropped { step: k })
-        } else if s.min_fingers < MIN_FINGERS {
-            Some(ReplayOutcome::ContactLost {
-                step: k,
-                fingers: s.min_fingers,
-            })
-        } else {
-            None
-        }
-    });
+    let during = replay
+        .steps
+        .iter()
+        .enumerate()
+        .find_map(|(k, s)| step_failure(k, s));
     let mut measures = measures;
     measures.kept_hold = during.is_none() && replay.hold.held();
     let outcome = if start_jump_deg_rms > tolerance_deg {
@@ -412,7 +422,7 @@ impl Verdict {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grasp::{Hold, ReplayStep};
+    use crate::grasp::Hold;
 
     fn step(min_fingers: usize, drift: f64) -> ReplayStep {
         ReplayStep {
@@ -441,6 +451,7 @@ mod tests {
             ],
             end_posture: end,
             hold,
+            stopped_at: None,
         }
     }
 

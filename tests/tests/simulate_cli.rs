@@ -512,6 +512,7 @@ fn parallel_replays_equal_sequential_ones() {
     use synergy::dataset::{csv, prepare::draw_pairs, LoadOptions};
     use synergy::eval::{simulate_all, simulate_targets};
     use synergy::regrasp::{ramp, Task};
+    use synergy_hands::grasp::ReplayExtent;
     let ds = csv::read(&repo_root().join("data/icub.csv"), &LoadOptions::default()).expect("data");
     let tasks: Vec<(Task, Option<Vec<Vec<f64>>>)> = draw_pairs(ds.labels(), 10, 3)
         .into_iter()
@@ -522,14 +523,21 @@ fn parallel_replays_equal_sequential_ones() {
             )
         })
         .collect();
-    let parallel = simulate_all(&ds, tasks.clone()).expect("parallel");
+    let parallel = simulate_all(&ds, tasks.clone(), ReplayExtent::Whole).expect("parallel");
     let mut scenes = std::collections::BTreeMap::new();
     // In reverse, so each scene also meets its pairs in another order.
     let mut sequential: Vec<_> = tasks
         .into_iter()
         .rev()
         .map(|(task, t)| {
-            simulate_targets(&ds, &mut scenes, task, t.expect("targets")).expect("runs")
+            simulate_targets(
+                &ds,
+                &mut scenes,
+                task,
+                t.expect("targets"),
+                ReplayExtent::Whole,
+            )
+            .expect("runs")
         })
         .collect();
     sequential.reverse();
@@ -542,9 +550,106 @@ fn parallel_replays_equal_sequential_ones() {
         &mut scenes,
         Task::new(a, parallel[0].b, 10.0),
         vec![ds.grasp(a).iter().map(|v| v * 0.5).collect()],
+        ReplayExtent::Whole,
     )
     .expect("runs");
     assert_ne!(other.verdict, parallel[0].verdict);
+}
+
+/// A sweep replays until the first failing step (`ReplayExtent::UntilFailure`); on every pair of
+/// the shipped study (both hands' `pairs_*.csv`), for the joint-space line and the one-step
+/// jump, that gives each replay's outcome — failure reason and its numbers —, success and
+/// passing tolerance exactly as the whole replay does, while the replays that failed on the
+/// way run fewer steps and no hold test. Reusing a replay of identical targets gives the
+/// replay itself.
+#[test]
+fn a_replay_stopped_at_its_failing_step_keeps_the_whole_replays_verdict() {
+    use synergy::dataset::{csv, LoadOptions};
+    use synergy::eval::simulate_all;
+    use synergy::regrasp::{baseline_targets, simulate_all_reusing, Baseline, Task};
+    use synergy_hands::grasp::ReplayExtent;
+    let mut stopped = 0;
+    let mut compared = 0;
+    for hand in ["icub", "shadow"] {
+        let root = repo_root();
+        let ds = csv::read(
+            &root.join(format!("data/{hand}.csv")),
+            &LoadOptions::default(),
+        )
+        .expect("data");
+        let pairs_csv = root.join(format!("docs/results/study/grid/pairs_{hand}.csv"));
+        let pairs: Vec<(usize, usize)> = std::fs::read_to_string(&pairs_csv)
+            .expect("the study's pairs")
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("a,"))
+            .map(|l| {
+                let f: Vec<usize> = l.split(',').map(|v| v.parse().expect("index")).collect();
+                (f[0], f[1])
+            })
+            .collect();
+        assert_eq!(pairs.len(), 100, "{}", pairs_csv.display());
+        for baseline in [Baseline::Interpolation, Baseline::Jump] {
+            let tasks: Vec<_> = pairs
+                .iter()
+                .map(|&(a, b)| {
+                    let targets = baseline_targets(&ds, baseline, (a, b), 9, 0);
+                    (Task::new(a, b, 12.5), Some(targets))
+                })
+                .collect();
+            let whole = simulate_all(&ds, tasks.clone(), ReplayExtent::Whole).expect("whole");
+            let short =
+                simulate_all(&ds, tasks.clone(), ReplayExtent::UntilFailure).expect("stopped");
+            for (w, s) in whole.iter().zip(&short) {
+                let (wv, sv) = (w.verdict.as_ref().unwrap(), s.verdict.as_ref().unwrap());
+                let what = format!("{hand} {baseline:?} {}→{}", w.a, w.b);
+                assert_eq!(wv.outcome, sv.outcome, "{what}");
+                assert_eq!(w.success(), s.success(), "{what}");
+                assert_eq!(
+                    wv.passing_tolerance_deg().map(f64::to_bits),
+                    sv.passing_tolerance_deg().map(f64::to_bits),
+                    "{what}"
+                );
+                // A replay that failed on the way stops at that step; any other is whole.
+                match wv.outcome.step() {
+                    Some(k) if wv.outcome.reason() != "start-jump" => {
+                        assert_eq!(sv.measures.hold_fingers, 0, "{what}: no hold test");
+                        assert!(k < w.targets.len(), "{what}");
+                        stopped += usize::from(k + 1 < w.targets.len());
+                    }
+                    _ => assert_eq!(wv, sv, "{what}: a replay that did not fail on the way"),
+                }
+                compared += 1;
+            }
+            // Reuse: a task with the same targets takes the replay made (planted with a grip
+            // no simulation gives, to show it was taken, not made again); one bit of
+            // difference in the targets replays it.
+            let mut done: Vec<_> = tasks
+                .iter()
+                .map(|t| t.0)
+                .zip(short.iter().cloned())
+                .collect();
+            done.truncate(3);
+            for (_, p) in &mut done {
+                p.verdict.as_mut().unwrap().measures.max_grip_force_n = -1.0;
+            }
+            let mut few = tasks[..3].to_vec();
+            let t = few[2].1.as_mut().unwrap();
+            t[0][0] = f64::from_bits(t[0][0].to_bits() ^ 1);
+            let again =
+                simulate_all_reusing(&ds, few, ReplayExtent::UntilFailure, &done).expect("reused");
+            let grip = |p: &synergy::regrasp::SimulatedPair| {
+                p.verdict.as_ref().unwrap().measures.max_grip_force_n
+            };
+            assert_eq!(
+                again[..2],
+                done.iter().map(|d| d.1.clone()).collect::<Vec<_>>()[..2]
+            );
+            assert!(grip(&again[2]) >= 0.0, "{:?}", again[2]);
+        }
+    }
+    assert_eq!(compared, 400);
+    // Negative control of the saving: some replays did stop before their last step.
+    assert!(stopped >= 20, "only {stopped} replays stopped early");
 }
 
 /// Successes of `simulate --pairs 30` on the bundled iCub data for a joint-space path and a

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context as _};
 use clap::Args;
 use serde_json::json;
-use synergy_hands::grasp::ReplayStep;
+use synergy_hands::grasp::{ReplayExtent, ReplayStep};
 use synergy_hands::judge::{Verdict, DEFAULT_GOAL_TOLERANCE_DEG};
 
 use super::table::Table;
@@ -297,8 +297,17 @@ fn run_pairs(
                 geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
-            crate::eval::simulate_paths(m, ds, args.algorithm, &settings, &pairs, criterion)
-                .map_err(anyhow::Error::msg)?
+            // Whole replays: every replay's measurements are reported.
+            crate::eval::simulate_paths(
+                m,
+                ds,
+                args.algorithm,
+                &settings,
+                &pairs,
+                criterion,
+                ReplayExtent::Whole,
+            )
+            .map_err(anyhow::Error::msg)?
         }
         None => {
             let tasks = pairs
@@ -309,7 +318,7 @@ fn run_pairs(
                     (task, Some(targets))
                 })
                 .collect();
-            crate::eval::simulate_all(ds, tasks).map_err(anyhow::Error::msg)?
+            crate::eval::simulate_all(ds, tasks, ReplayExtent::Whole).map_err(anyhow::Error::msg)?
         }
     };
     if let Some(dir) = &args.render {

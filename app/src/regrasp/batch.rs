@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use synergy_hands::grasp::GraspScene;
+use synergy_hands::grasp::{GraspScene, ReplayExtent};
 use synergy_hands::judge::Verdict;
 
 use super::replay::{verdict, Task};
@@ -43,13 +43,14 @@ impl SimulatedPair {
     }
 }
 
-/// Replay one pair's joint targets from grasp `a` toward grasp `b`, reusing one scene per
-/// object.
+/// Replay one pair's joint targets from grasp `a` toward grasp `b` to `extent`, reusing one
+/// scene per object.
 pub fn simulate_targets(
     dataset: &Dataset,
     scenes: &mut BTreeMap<u8, GraspScene>,
     task: Task,
     targets: Vec<Vec<f64>>,
+    extent: ReplayExtent,
 ) -> Result<SimulatedPair, String> {
     let poses = dataset
         .poses()
@@ -75,7 +76,12 @@ pub fn simulate_targets(
             )?)
         }
     };
-    let replay = scene.replay(dataset.grasp(task.start), &poses[task.start], &targets);
+    let replay = scene.replay_to(
+        dataset.grasp(task.start),
+        &poses[task.start],
+        &targets,
+        extent,
+    );
     let verdict = verdict(dataset, scene, task, &targets, &replay)?;
     Ok(SimulatedPair {
         a: task.start,
@@ -89,20 +95,44 @@ pub fn simulate_targets(
 pub type SimulationTask = (Task, Option<Vec<Vec<f64>>>);
 
 /// Replay every task's targets (`None`: the algorithm found no path, a failure with no
-/// verdict), in the order given. Tasks run in parallel, one group per object, each group with
-/// its own scene; a replay starts from a reset state, so the numbers are those of one scene
-/// replaying them one after another.
+/// verdict) to `extent`, in the order given. Tasks run in parallel, one group per object, each
+/// group with its own scene; a replay starts from a reset state, so the numbers are those of
+/// one scene replaying them one after another.
 pub fn simulate_all(
     dataset: &Dataset,
     tasks: Vec<SimulationTask>,
+    extent: ReplayExtent,
+) -> Result<Vec<SimulatedPair>, String> {
+    simulate_all_reusing(dataset, tasks, extent, &[])
+}
+
+/// [`simulate_all`], taking a task's result from `done` instead of replaying it when `done`
+/// holds a replay of the same task with the same targets bit for bit (a replay is
+/// deterministic, so it would give the same result): e.g. a PCA model's geodesic is its
+/// interpolation exactly, so its replays are those of the interpolation.
+pub fn simulate_all_reusing(
+    dataset: &Dataset,
+    tasks: Vec<SimulationTask>,
+    extent: ReplayExtent,
+    done: &[(Task, SimulatedPair)],
 ) -> Result<Vec<SimulatedPair>, String> {
     use rayon::prelude::*;
+    let mut reused: Vec<(usize, SimulatedPair)> = Vec::new();
     let mut groups: BTreeMap<u8, Vec<(usize, SimulationTask)>> = BTreeMap::new();
     for (i, task) in tasks.into_iter().enumerate() {
+        let same = task.1.as_ref().and_then(|targets| {
+            done.iter().find(|(t, p)| {
+                *t == task.0 && p.verdict.is_some() && same_bits(&p.targets, targets)
+            })
+        });
+        if let Some((_, p)) = same {
+            reused.push((i, p.clone()));
+            continue;
+        }
         let object = dataset.labels()[task.0.start].object;
         groups.entry(object).or_default().push((i, task));
     }
-    let done: Vec<Vec<(usize, SimulatedPair)>> = groups
+    let simulated: Vec<Vec<(usize, SimulatedPair)>> = groups
         .into_values()
         .collect::<Vec<_>>()
         .into_par_iter()
@@ -112,7 +142,7 @@ pub fn simulate_all(
                 .into_iter()
                 .map(|(i, (task, targets))| {
                     let pair = match targets {
-                        Some(t) => simulate_targets(dataset, &mut scenes, task, t)?,
+                        Some(t) => simulate_targets(dataset, &mut scenes, task, t, extent)?,
                         None => SimulatedPair {
                             a: task.start,
                             b: task.goal,
@@ -125,7 +155,16 @@ pub fn simulate_all(
                 .collect::<Result<Vec<_>, String>>()
         })
         .collect::<Result<_, String>>()?;
-    let mut all: Vec<(usize, SimulatedPair)> = done.into_iter().flatten().collect();
+    let mut all: Vec<(usize, SimulatedPair)> = simulated.into_iter().flatten().collect();
+    all.extend(reused);
     all.sort_by_key(|(i, _)| *i);
     Ok(all.into_iter().map(|(_, p)| p).collect())
+}
+
+/// Whether two target lists are equal bit for bit.
+fn same_bits(a: &[Vec<f64>], b: &[Vec<f64>]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x.len() == y.len() && x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits())
+        })
 }

@@ -17,7 +17,9 @@ pub mod render;
 pub mod replay;
 
 pub use baseline::{baseline_targets, ramp, wrong_grasp, Baseline};
-pub use batch::{simulate_all, simulate_targets, SimulatedPair, SimulationTask};
+pub use batch::{
+    simulate_all, simulate_all_reusing, simulate_targets, SimulatedPair, SimulationTask,
+};
 pub use render::{
     check_render_folder, render_replay, stream_replay, write_frames_streamed, FrameSink, Rendered,
 };

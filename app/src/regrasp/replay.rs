@@ -201,7 +201,8 @@ pub fn verdict(
         },
         task.tolerance_deg,
     );
-    if task.goal_test == GoalTest::Tolerance {
+    // A replay stopped at its failing step ended there: no end grasp to identify.
+    if task.goal_test == GoalTest::Tolerance || replay.stopped_at.is_some() {
         return Ok(v);
     }
     let own = identity_distance(

@@ -21,6 +21,8 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{SweepPlan, NUMERICS_VERSION};
 use super::results::SimulationTally;
+use synergy_hands::grasp::ReplayExtent;
+
 use crate::regrasp::{baseline_targets, simulate_all, Baseline, Task};
 
 /// The file of a sweep folder that holds its reference rows.
@@ -143,7 +145,9 @@ fn reference_row(
             (task, Some(targets))
         })
         .collect();
-    let tally = SimulationTally::of(&simulate_all(ds, tasks)?);
+    // A tally keeps each replay's outcome and passing tolerance, which a replay stopped at
+    // its failing step has as the whole one does.
+    let tally = SimulationTally::of(&simulate_all(ds, tasks, ReplayExtent::UntilFailure)?);
     Ok(ReferenceRow {
         hand: ds.hand().id().to_string(),
         path: path.id().to_string(),

@@ -82,13 +82,17 @@ fn run_cell(
     let eval_json = serde_json::to_string_pretty(&ev).map_err(|e| e.to_string())?;
     crate::dataset::write_atomically(&dir.join("evaluation.json"), eval_json.as_bytes())
         .map_err(|e| e.to_string())?;
-    // Table 5.1 replays the interpolation paths; the geodesic's are replayed beside them.
-    let simulate = |algorithm: Algorithm| -> Result<Option<SimulationTally>, String> {
+    // Table 5.1 replays the interpolation paths; the geodesic's are replayed beside them,
+    // taking the interpolation's replay of a pair whose geodesic is its interpolation bit for
+    // bit (the optimiser left the line as it was). A tally keeps each replay's outcome and passing tolerance, which a
+    // replay stopped at its failing step has as the whole one does.
+    let mut replayed: Vec<(crate::regrasp::Task, crate::regrasp::SimulatedPair)> = Vec::new();
+    let mut simulate = |algorithm: Algorithm| -> Result<Option<SimulationTally>, String> {
         if !plan.simulate || !plan.eval.algorithms.contains(&algorithm) {
             return Ok(None);
         }
         let pairs = plan.test_pairs(ds);
-        let runs = crate::eval::simulate_paths(
+        let tasks = crate::eval::path_tasks(
             &model,
             ds,
             algorithm,
@@ -96,6 +100,14 @@ fn run_cell(
             &pairs,
             plan.eval.criterion(),
         )?;
+        let keys: Vec<crate::regrasp::Task> = tasks.iter().map(|t| t.0).collect();
+        let runs = crate::regrasp::simulate_all_reusing(
+            ds,
+            tasks,
+            synergy_hands::grasp::ReplayExtent::UntilFailure,
+            &replayed,
+        )?;
+        replayed.extend(keys.into_iter().zip(runs.iter().cloned()));
         Ok(Some(SimulationTally::of(&runs)))
     };
     let simulation = simulate(Algorithm::Interpolation)?;

@@ -47,6 +47,23 @@ pub struct Replay {
     pub end_pose: [f64; 7],
     /// The hold test run from the final state, squeezing the last target.
     pub hold: Hold,
+    /// The control step a [`ReplayExtent::UntilFailure`] replay stopped at because it failed
+    /// there ([`crate::judge::step_failure`]): the steps after it and the hold test were not
+    /// run (`hold` then holds nothing), and the end pose and posture are that step's.
+    pub stopped_at: Option<usize>,
+}
+
+/// How much of a replay to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReplayExtent {
+    /// Every control step and the final hold test: every measurement of the whole replay.
+    #[default]
+    Whole,
+    /// Stop at the first control step that fails the regrasp ([`crate::judge::step_failure`]):
+    /// its outcome, failure reason and passing tolerance (none) are those of the whole
+    /// replay, since such a failure is final; only measurements after it are missing. What a
+    /// sweep replays, which keeps nothing else of a failed replay.
+    UntilFailure,
 }
 
 /// Where a hand holding a recorded grasp settles ([`GraspScene::held_state`]).
@@ -78,7 +95,18 @@ impl GraspScene {
     /// hand through `targets` (dataset joints, degrees), settling [`SETTLE_STEPS`] per target,
     /// with the object's weight pulling it down (-z) throughout.
     pub fn replay(&mut self, start: &[f64], pose: &[f64; 7], targets: &[Vec<f64>]) -> Replay {
-        self.replay_observed(start, pose, targets, &mut |_| true)
+        self.replay_observed(start, pose, targets, ReplayExtent::Whole, &mut |_| true)
+    }
+
+    /// [`GraspScene::replay`] run to `extent`.
+    pub fn replay_to(
+        &mut self,
+        start: &[f64],
+        pose: &[f64; 7],
+        targets: &[Vec<f64>],
+        extent: ReplayExtent,
+    ) -> Replay {
+        self.replay_observed(start, pose, targets, extent, &mut |_| true)
     }
 
     /// [`GraspScene::replay`], rendering a frame at the start and after every control step and
@@ -97,7 +125,7 @@ impl GraspScene {
         let mut failure = None;
         let mut done = 0;
         let total = targets.len() + 1;
-        let replay = self.replay_observed(start, pose, targets, &mut |data| {
+        let replay = self.replay_observed(start, pose, targets, ReplayExtent::Whole, &mut |data| {
             match renderer.render_data(data) {
                 Ok(f) => {
                     done += 1;
@@ -186,6 +214,7 @@ impl GraspScene {
         start: &[f64],
         pose: &[f64; 7],
         targets: &[Vec<f64>],
+        extent: ReplayExtent,
         observe: &mut dyn FnMut(&mut MjData<Arc<MjModel>>) -> bool,
     ) -> Replay {
         self.set_state(start, pose);
@@ -202,8 +231,9 @@ impl GraspScene {
         // dropped, so the steps left and the hold test are not run).
         let mut go_on = observe(&mut self.data);
         let mut steps = Vec::with_capacity(targets.len());
+        let mut stopped_at = None;
         for t in targets {
-            if !go_on {
+            if !go_on || stopped_at.is_some() {
                 break;
             }
             self.set_targets(&self.squeeze(t));
@@ -222,19 +252,25 @@ impl GraspScene {
                 + (p[1] - origin[1]).powi(2)
                 + (p[2] - origin[2]).powi(2))
             .sqrt();
-            steps.push(ReplayStep {
+            let step = ReplayStep {
                 min_fingers,
                 fingers: self.finger_contacts(),
                 drift,
                 penetration,
                 grip_force,
                 unstable: self.instability_resets() > resets,
-            });
+            };
+            if extent == ReplayExtent::UntilFailure
+                && crate::judge::step_failure(steps.len(), &step).is_some()
+            {
+                stopped_at = Some(steps.len());
+            }
+            steps.push(step);
             go_on = observe(&mut self.data);
         }
         self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
         let end_pose = self.object_pose();
-        let hold = if go_on {
+        let hold = if go_on && stopped_at.is_none() {
             self.hold_test()
         } else {
             super::scene::Hold {
@@ -249,6 +285,7 @@ impl GraspScene {
             end_posture,
             end_pose,
             hold,
+            stopped_at,
         }
     }
 }
