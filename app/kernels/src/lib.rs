@@ -26,7 +26,10 @@
 
 use num_traits::Float;
 
+mod adam;
 mod exp;
+
+pub use adam::{adam_update, AdamStep};
 
 /// Squared distances are clamped to at least this before the square root (as in the app's loss).
 pub const SQRT_EPS: f32 = 1e-10;

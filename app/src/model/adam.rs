@@ -68,18 +68,14 @@ impl Adam {
             self.m.push(vec![0.0; values.len()]);
             self.v.push(vec![0.0; values.len()]);
         }
-        let (m, v) = (&mut self.m[k], &mut self.v[k]);
-        for ((w, g), (m, v)) in values
-            .iter_mut()
-            .zip(grad)
-            .zip(m.iter_mut().zip(v.iter_mut()))
-        {
-            *m = self.beta1 * *m + (1.0 - self.beta1) * g;
-            *v = self.beta2 * *v + (1.0 - self.beta2) * g * g;
-            let m_hat = *m / bc1;
-            let v_hat = *v / bc2;
-            *w -= self.lr * m_hat / (v_hat.sqrt() + self.eps);
-        }
+        let step = synergy_kernels::AdamStep {
+            lr: self.lr,
+            beta1: self.beta1,
+            beta2: self.beta2,
+            eps: self.eps,
+            bias_correction: (bc1, bc2),
+        };
+        synergy_kernels::adam_update(&step, values, grad, &mut self.m[k], &mut self.v[k]);
     }
 }
 
