@@ -890,9 +890,11 @@ fn a_killed_host_leaves_no_plugin_worker_behind() {
 
 /// Descriptions are kept on disk, so an unchanged library starts no worker: a description
 /// planted in the cache for the library's current state is what `plugins list` shows (a
-/// worker would say the plugin's own name), and rewriting the file describes it again.
+/// worker would say the plugin's own name), and rewriting the file describes it again, as do
+/// other contents of the same size under the same modification time.
 #[test]
 fn an_unchanged_library_is_described_from_the_cache_and_a_changed_one_again() {
+    let (metric1, metric3) = ("metric1_object_spread", "metric3_nearest_neighbour");
     let dir = tempfile::tempdir().expect("tempdir");
     let (libs, cache) = (dir.path().join("libs"), dir.path().join("cache"));
     std::fs::create_dir_all(&libs).expect("mkdir");
@@ -938,6 +940,68 @@ fn an_unchanged_library_is_described_from_the_cache_and_a_changed_one_again() {
     // Another library at the same path: its own description.
     std::fs::copy(shipped_plugin("metric3_nearest_neighbour"), &lib).expect("copy");
     assert_eq!(list(), ["metric3-nearest-neighbour"]);
+    // The SHA-256 kept beside a description (what manifests record) is the file's.
+    let text = std::fs::read_to_string(&file).expect("cache");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let entry = v["entries"]
+        .as_array()
+        .expect("entries")
+        .iter()
+        .find(|e| {
+            e["key"]["path"]
+                .as_str()
+                .is_some_and(|p| p.ends_with("libm1.so"))
+        })
+        .expect("an entry for the library");
+    let sha = {
+        use sha2::Digest as _;
+        let d = sha2::Sha256::digest(std::fs::read(&lib).expect("read"));
+        d.iter().map(|b| format!("{b:02x}")).collect::<String>()
+    };
+    assert_eq!(entry["sha256"].as_str(), Some(sha.as_str()));
+    // Other contents of the same size under the same modification time: the content hash
+    // tells them apart. (Trailing bytes do not change what a shared library loads.)
+    let padded = |name: &str, len: usize| {
+        let mut b = std::fs::read(shipped_plugin(name)).expect("read");
+        b.resize(len, 0);
+        b
+    };
+    let len = 1 + [metric1, metric3]
+        .iter()
+        .map(|n| std::fs::metadata(shipped_plugin(n)).expect("stat").len() as usize)
+        .max()
+        .unwrap();
+    let set = |bytes: &[u8], when: std::time::SystemTime| {
+        std::fs::write(&lib, bytes).expect("write");
+        let f = std::fs::File::options()
+            .write(true)
+            .open(&lib)
+            .expect("open");
+        f.set_modified(when).expect("mtime");
+    };
+    let when = std::time::SystemTime::UNIX_EPOCH + std::time::Duration::from_secs(1_700_000_000);
+    set(&padded(metric1, len), when);
+    assert_eq!(list(), ["metric1-object-spread"]);
+    let text = std::fs::read_to_string(&file).expect("cache");
+    std::fs::write(
+        &file,
+        text.replace(
+            "\"name\":\"metric1-object-spread\"",
+            "\"name\":\"planted-again\"",
+        ),
+    )
+    .expect("plant");
+    assert_eq!(
+        list(),
+        ["planted-again"],
+        "same path, size, time and contents"
+    );
+    set(&padded(metric3, len), when);
+    assert_eq!(
+        list(),
+        ["metric3-nearest-neighbour"],
+        "same path, size and time"
+    );
 }
 
 /// `plugins check NAME` from a folder that holds a folder of that name (the plugin kit's

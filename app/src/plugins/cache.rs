@@ -1,8 +1,11 @@
 //! Plugin descriptions kept on disk, so that a command or the TUI starts no worker for a
 //! library it has described before.
 //!
-//! An entry is keyed by the library's canonical path, size, modification time and SHA-256, so
-//! a changed or replaced file is described again; the file also records the plugin interface
+//! An entry is keyed by the library's canonical path, size, modification time and a hash of
+//! its contents (XXH3-128: the libraries are hashed at every start, and SHA-256 took a fifth
+//! of `plugins list`), so a changed or replaced file is described again; it keeps the
+//! library's SHA-256 beside the description (what manifests and sweep plans record), computed
+//! when the entry was made. The file also records the plugin interface
 //! version and the workbench's version, and a file of another is ignored. Only successful
 //! descriptions are kept (a library that failed is asked again next time), and only
 //! descriptions: every G is still computed in a worker. The cache is
@@ -43,13 +46,13 @@ pub struct Key {
     pub size: u64,
     /// Modification time, nanoseconds since the Unix epoch.
     pub mtime_ns: u64,
-    /// SHA-256 of the contents (hex).
-    pub sha256: String,
+    /// XXH3-128 of the contents (hex).
+    pub content_xxh3: String,
 }
 
 impl Key {
-    /// The key of a file as it is now, with its contents' hash.
-    pub fn of(path: &Path, meta: &std::fs::Metadata, sha256: &str) -> Self {
+    /// The key of a file as it is now, with its contents' hash ([`content_hash`]).
+    pub fn of(path: &Path, meta: &std::fs::Metadata, content_xxh3: &str) -> Self {
         let mtime_ns = meta
             .modified()
             .ok()
@@ -62,15 +65,24 @@ impl Key {
                 .to_string(),
             size: meta.len(),
             mtime_ns,
-            sha256: sha256.to_string(),
+            content_xxh3: content_xxh3.to_string(),
         }
     }
+}
+
+/// The XXH3-128 of a file's contents (hex), read through one small buffer.
+pub fn content_hash(path: &Path) -> std::io::Result<String> {
+    let mut hasher = xxhash_rust::xxh3::Xxh3::new();
+    super::describe::read_through(path, &mut |chunk| hasher.update(chunk))?;
+    Ok(format!("{:032x}", hasher.digest128()))
 }
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Entry {
     key: Key,
     description: Description,
+    /// The library's SHA-256 (hex).
+    sha256: String,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -95,17 +107,40 @@ fn read(file: &Path) -> Vec<Entry> {
     }
 }
 
-/// The cached description of a library in this state, if there is one.
-pub fn get(key: &Key) -> Option<Description> {
+/// The cached description of a library in this state and its SHA-256, if there are some.
+pub fn get(key: &Key) -> Option<(Description, String)> {
     let file = dir()?.join(FILE);
-    read(&file)
-        .into_iter()
+    snapshot(&file, None)
+        .iter()
         .find(|e| e.key == *key)
-        .map(|e| e.description)
+        .map(|e| (e.description.clone(), e.sha256.clone()))
 }
 
-/// Keep a description (replacing any other state of the same path).
-pub fn put(key: &Key, description: &Description) {
+/// The cache file's entries as this process last read or wrote them: a search path's
+/// libraries are looked up on several threads at once, and each would parse the whole file
+/// again. `update` replaces them (after a write). A description added by another process
+/// since is missed until the next start, which only costs a worker.
+fn snapshot(file: &Path, update: Option<Vec<Entry>>) -> std::sync::Arc<Vec<Entry>> {
+    type Snapshot = Option<(PathBuf, std::sync::Arc<Vec<Entry>>)>;
+    static SNAPSHOT: std::sync::Mutex<Snapshot> = std::sync::Mutex::new(None);
+    let mut held = SNAPSHOT.lock().unwrap_or_else(|e| e.into_inner());
+    match (update, &*held) {
+        (Some(entries), _) => {
+            let entries = std::sync::Arc::new(entries);
+            *held = Some((file.to_path_buf(), entries.clone()));
+            entries
+        }
+        (None, Some((path, entries))) if path == file => entries.clone(),
+        (None, _) => {
+            let entries = std::sync::Arc::new(read(file));
+            *held = Some((file.to_path_buf(), entries.clone()));
+            entries
+        }
+    }
+}
+
+/// Keep a description and the library's SHA-256 (replacing any other state of the same path).
+pub fn put(key: &Key, description: &Description, sha256: &str) {
     // Libraries are described on several threads at once: one read-modify-write at a time in
     // a process, so none of its entries is lost (another process may still overwrite the
     // file; an entry lost so is described again next time).
@@ -121,6 +156,7 @@ pub fn put(key: &Key, description: &Description) {
     entries.push(Entry {
         key: key.clone(),
         description: description.clone(),
+        sha256: sha256.to_string(),
     });
     if entries.len() > MAX_ENTRIES {
         entries.drain(..entries.len() - MAX_ENTRIES);
@@ -133,6 +169,8 @@ pub fn put(key: &Key, description: &Description) {
     if let Ok(text) = serde_json::to_string(&cache) {
         // Written whole through a temporary sibling: a reader never sees half a file, and two
         // processes writing at once leave one of their files (an entry lost is described again).
-        let _ = crate::dataset::write_atomically(&file, text.as_bytes());
+        if crate::dataset::write_atomically(&file, text.as_bytes()).is_ok() {
+            snapshot(&file, Some(cache.entries));
+        }
     }
 }

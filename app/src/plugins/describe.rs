@@ -20,20 +20,13 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
             "plugins are library files",
         ));
     }
-    let bytes =
-        std::fs::read(path).map_err(|e| LoadError::new(path, "cannot be read", e.to_string()))?;
-    let sha256 = {
-        use sha2::Digest as _;
-        sha2::Sha256::digest(&bytes)
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect::<String>()
-    };
+    let unreadable = |e: std::io::Error| LoadError::new(path, "cannot be read", e.to_string());
+    let content = super::cache::content_hash(path).map_err(unreadable)?;
     let key = (
         path.to_path_buf(),
         meta.len(),
         meta.modified().ok(),
-        sha256.clone(),
+        content.clone(),
     );
     static CACHE: std::sync::Mutex<Vec<(CacheKey, Result<Plugin, LoadError>)>> =
         std::sync::Mutex::new(Vec::new());
@@ -45,17 +38,18 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
         return hit;
     }
     // On disk: a library described by an earlier run in this state needs no worker.
-    let disk_key = super::cache::Key::of(path, &meta, &sha256);
-    let answer = match super::cache::get(&disk_key) {
-        Some(d) => Ok(worker::Response::Described(d)),
+    let disk_key = super::cache::Key::of(path, &meta, &content);
+    let (answer, sha256) = match super::cache::get(&disk_key) {
+        Some((d, sha256)) => (Ok(worker::Response::Described(d)), sha256),
         None => {
+            let sha256 = sha256_of(path).map_err(unreadable)?;
             let answer = worker::call(path, &worker::Request::Describe, None);
             if let Ok(worker::Response::Described(d)) = &answer {
                 if check_params(plugin_of(path, d.clone(), sha256.clone())).is_ok() {
-                    super::cache::put(&disk_key, d);
+                    super::cache::put(&disk_key, d, &sha256);
                 }
             }
-            answer
+            (answer, sha256)
         }
     };
     let described = match answer {
@@ -78,6 +72,34 @@ pub fn load(path: &Path) -> Result<Plugin, LoadError> {
         cache.push((key, described.clone()));
     }
     described
+}
+
+/// Hand a file's contents to `chunk` piece by piece through one small buffer: libraries are
+/// hashed at every start, and reading each whole into fresh memory cost more than hashing it.
+pub(super) fn read_through(path: &Path, chunk: &mut dyn FnMut(&[u8])) -> std::io::Result<()> {
+    use std::io::Read as _;
+    let mut file = std::fs::File::open(path)?;
+    let mut buf = vec![0u8; 64 * 1024];
+    loop {
+        match file.read(&mut buf) {
+            Ok(0) => return Ok(()),
+            Ok(n) => chunk(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// The SHA-256 (hex) of a file's contents.
+fn sha256_of(path: &Path) -> std::io::Result<String> {
+    use sha2::Digest as _;
+    let mut hasher = sha2::Sha256::new();
+    read_through(path, &mut |c| hasher.update(c))?;
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 fn plugin_of(path: &Path, d: worker::Description, sha256: String) -> Plugin {
