@@ -4,8 +4,10 @@
 //! plugins) runs one slice of `synergy study` on the bundled data as a whole process —
 //! `--shard 1/N` of both parts, so the slice samples every model, latent size and seed of the
 //! table — into a temporary folder, then projects the full study (every cell, the grid with its
-//! Table 5.1 simulation and the KL study) from the slice's cells per minute, on this machine's
-//! cores. `SYNERGY_BENCH_SHARDS` sets N (default 25: 17 of the 400 cells).
+//! Table 5.1 simulation and the KL study on both joint scales) from the slice's cells per
+//! minute, on this machine's cores (the slice's sample test and reference rows included, so
+//! the projection is an upper bound). `SYNERGY_BENCH_SHARDS` sets N (default 25: about 24 of the
+//! 592 cells).
 
 use std::time::Instant;
 
@@ -39,10 +41,14 @@ fn main() {
         String::from_utf8_lossy(&o.stderr)
     );
     let (grid, grid_s) = cells(&out.join("grid"));
-    let (kl, kl_s) = cells(&out.join("kl"));
+    let (kl_unit, kl_unit_s) = cells(&out.join("kl"));
+    let (kl_degrees, kl_degrees_s) = cells(&out.join("kl-degrees"));
+    let (kl, kl_s) = (kl_unit + kl_degrees, kl_unit_s + kl_degrees_s);
     let done = grid + kl;
-    // The whole study's cells: the slice is every N-th cell of each part.
-    let whole = 208 + 192;
+    // The whole default study's cells (d_z 2–9, 3 seeds, both hands): the grid's 4 CVAE
+    // columns × 8 × 3 and PCA × 8, and the KL study's 4 weights × 8 × 3 on each of its two
+    // joint scales. The slice is every N-th cell of each part.
+    let whole = 2 * (4 * 8 * 3 + 8) + 2 * 2 * (4 * 8 * 3);
     let per_minute = done as f64 / (wall / 60.0);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
@@ -63,7 +69,7 @@ fn main() {
         whole as f64 / per_minute,
     );
     println!(
-        "target: the full study in 15 minutes or less (issue 17): {:.1}× away",
+        "target: the full study in 15 minutes or less (issue 30): {:.1}× away",
         (whole as f64 / per_minute) / 15.0
     );
     let _ = std::fs::remove_dir_all(&out);
