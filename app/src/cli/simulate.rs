@@ -297,17 +297,11 @@ fn run_pairs(
                 geodesic: args.geodesic.settings(),
                 ..Default::default()
             };
+            let tasks =
+                crate::eval::path_tasks(m, ds, args.algorithm, &settings, &pairs, criterion)
+                    .map_err(anyhow::Error::msg)?;
             // Whole replays: every replay's measurements are reported.
-            crate::eval::simulate_paths(
-                m,
-                ds,
-                args.algorithm,
-                &settings,
-                &pairs,
-                criterion,
-                ReplayExtent::Whole,
-            )
-            .map_err(anyhow::Error::msg)?
+            crate::eval::simulate_all(ds, tasks, ReplayExtent::Whole).map_err(anyhow::Error::msg)?
         }
         None => {
             let tasks = pairs

@@ -22,7 +22,7 @@ pub use evaluate::{
     HeldOut, PairResult, PathEnds,
 };
 pub use report::write_files;
-pub use simulate::{path_tasks, simulate_paths};
+pub use simulate::path_tasks;
 pub use stats::Stats;
 // Replays live in `regrasp`; these names stay reachable where callers found them.
 pub use crate::regrasp::{simulate_all, simulate_targets, SimulatedPair, SimulationTask};

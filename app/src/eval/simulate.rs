@@ -9,30 +9,13 @@ use super::decoder::{Decoder, ModelDecoder};
 use super::paths::{self, find_path, Algorithm, Outcome, PathInputs, PathSettings};
 use crate::dataset::Dataset;
 use crate::model::checkpoint::TrainedModel;
-use synergy_hands::grasp::ReplayExtent;
+use crate::regrasp::{GoalCriterion, SimulationTask, Task};
 
-use crate::regrasp::{simulate_all, GoalCriterion, SimulatedPair, SimulationTask, Task};
-
-/// Replay in MuJoCo the paths `algorithm` finds for `pairs`: each decoded path (degrees,
-/// clamped to the joint ranges) drives the hand from the start grasp's recorded posture and
-/// object pose, and is judged against the recorded goal grasp by `goal`.
-/// Unreachable pairs are failures with no verdict. Paths are found first ([`path_tasks`]),
-/// then replayed in parallel ([`simulate_all`]) to `extent`.
-pub fn simulate_paths(
-    model: &TrainedModel,
-    dataset: &Dataset,
-    algorithm: Algorithm,
-    settings: &PathSettings,
-    pairs: &[(usize, usize)],
-    goal: GoalCriterion,
-    extent: ReplayExtent,
-) -> Result<Vec<SimulatedPair>, String> {
-    let tasks = path_tasks(model, dataset, algorithm, settings, pairs, goal)?;
-    simulate_all(dataset, tasks, extent)
-}
-
-/// The regrasps [`simulate_paths`] replays: each pair's task with its decoded path's joint
-/// targets (degrees, within the joint ranges), `None` where `algorithm` found no path.
+/// The regrasps of a model's paths for `pairs`, to replay in MuJoCo
+/// ([`crate::regrasp::simulate_all`]): each pair's task judged by `goal`, with the path
+/// `algorithm` decodes (degrees, clamped to the joint ranges) driving the hand from the start
+/// grasp's recorded posture and object pose; `None` (a failure with no verdict) where
+/// `algorithm` found no path.
 pub fn path_tasks(
     model: &TrainedModel,
     dataset: &Dataset,
