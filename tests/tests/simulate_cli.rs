@@ -812,3 +812,57 @@ fn a_frictionless_object_fails_every_regrasp_and_the_physics_is_recorded() {
         stderr(&o)
     );
 }
+
+#[test]
+fn the_solver_settings_change_the_replays_and_naming_the_defaults_does_not() {
+    let run = |physics: &str| -> serde_json::Value {
+        let o = synergy([
+            "simulate",
+            "--data",
+            "data/icub.csv",
+            "--pairs",
+            "4",
+            "--holdout",
+            "0.2",
+            "--physics",
+            physics,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).expect("JSON")
+    };
+    let default = run("default");
+    // MuJoCo's own defaults, named: the same scene, the same numbers.
+    let named = run("solver=newton,iterations=100,tolerance=1e-8,cone=elliptic");
+    assert_eq!(named["physics"], "default");
+    assert_eq!(named["pairs"], default["pairs"]);
+    // Pyramidal cones approximate the friction cone: other contact forces, other replays.
+    let pyramidal = run("cone=pyramidal");
+    assert_eq!(pyramidal["physics"], "cone=pyramidal");
+    let grips = |v: &serde_json::Value| -> Vec<f64> {
+        v["pairs"]
+            .as_array()
+            .expect("pairs")
+            .iter()
+            .filter_map(|p| p["outcome"]["measures"]["max_grip_force_n"].as_f64())
+            .collect()
+    };
+    assert_eq!(grips(&pyramidal).len(), 4);
+    assert_ne!(grips(&pyramidal), grips(&default));
+
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        "1",
+        "--physics",
+        "solver=dual",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("solver=dual: expected newton, cg or pgs"),
+        "{}",
+        stderr(&o)
+    );
+}

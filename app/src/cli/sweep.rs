@@ -129,8 +129,10 @@ pub(super) struct SweepArgs {
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`
     /// (the default: the object's weight pushed along −z during a replay), `off`, `palm-up` or
-    /// `sideways` (real gravity), `settle=` seconds per control step (0.2). Recorded in the
-    /// output and, when not default, in cell keys.
+    /// `sideways` (real gravity), `settle=` seconds per control step (0.2); MuJoCo's solver:
+    /// `solver=newton` (default), `cg` or `pgs`, `iterations=` (100), `tolerance=` (1e-8),
+    /// `cone=elliptic` (default) or `pyramidal`. Recorded in the output and, when not default,
+    /// in cell keys.
     #[arg(long, value_name = "K=V,...", default_value = "default", value_parser = super::physics)]
     physics: synergy_hands::grasp::Physics,
 }

@@ -24,7 +24,7 @@ mod scene;
 mod tests;
 
 pub use generate::{generate, hold_posture, Generated, Tally, ATTEMPTS_PER_SHARE};
-pub use physics::{Gravity, Physics, TIMESTEP_S};
+pub use physics::{Cone, Gravity, Physics, Solver, TIMESTEP_S};
 pub use preshape::{
     object_scale, squeeze_targets, squeeze_targets_by, suitable_grasps, MAX_DRIFT_M,
     PRESHAPE_MIN_DISTANCE_DEG, SQUEEZE_DEG,

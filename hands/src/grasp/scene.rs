@@ -106,6 +106,22 @@ impl GraspScene {
             }
             xml = xml.replacen(off, &format!(r#"gravity="{} {} {}""#, g[0], g[1], g[2]), 1);
         }
+        // The solver settings, written into the scene's option only when they differ from the
+        // defaults (the scene text of every earlier result stays as it was).
+        let d = super::physics::Physics::default();
+        if (
+            physics.solver,
+            physics.iterations,
+            physics.tolerance,
+            physics.cone,
+        ) != (d.solver, d.iterations, d.tolerance, d.cone)
+        {
+            let cone = r#"cone="elliptic""#;
+            if !xml.contains(cone) {
+                return Err("the scene has no cone option to set the solver beside".into());
+            }
+            xml = xml.replacen(cone, &physics.solver_attributes(), 1);
+        }
         let scene_hash = {
             use std::hash::{Hash, Hasher};
             let mut h = std::collections::hash_map::DefaultHasher::new();

@@ -166,3 +166,49 @@ fn a_wrong_coupling_does_not_settle_where_it_says() {
     eprintln!("wrong coupling: {:.1} % settle as mapped", 100.0 * share);
     assert!(share < 0.5, "{:.1} %", 100.0 * share);
 }
+
+#[test]
+fn the_solver_settings_reach_the_compiled_scene() {
+    let hand = Hand::named("icub").expect("bundled");
+    let scene_under = |text: &str| {
+        GraspScene::with_physics(
+            hand,
+            &OBJECTS[0],
+            crate::mjcf::Quality::Fast,
+            super::Physics::parse(text).expect("valid"),
+        )
+        .expect("scene")
+    };
+    let opt = |s: &GraspScene| {
+        let o = &s.model.ffi().opt;
+        (o.solver, o.iterations, o.tolerance, o.cone)
+    };
+    use mujoco_rs::mujoco_c::{mjtCone, mjtSolver};
+    // MuJoCo's own defaults under the default physics, and the scene text as it was.
+    let default = scene_under("");
+    assert_eq!(
+        opt(&default),
+        (
+            mjtSolver::mjSOL_NEWTON as i32,
+            100,
+            1e-8,
+            mjtCone::mjCONE_ELLIPTIC as i32
+        )
+    );
+    assert_eq!(default.scene_hash, scene_under("iterations=100").scene_hash);
+    let other = scene_under("solver=cg,iterations=30,tolerance=1e-6,cone=pyramidal");
+    assert_eq!(
+        opt(&other),
+        (
+            mjtSolver::mjSOL_CG as i32,
+            30,
+            1e-6,
+            mjtCone::mjCONE_PYRAMIDAL as i32
+        )
+    );
+    assert_ne!(default.scene_hash, other.scene_hash);
+    assert_eq!(
+        opt(&scene_under("solver=pgs")).0,
+        mjtSolver::mjSOL_PGS as i32
+    );
+}
