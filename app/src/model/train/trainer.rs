@@ -65,6 +65,62 @@ fn validation_error(model: &Cvae, v: &Validation<'_>, span_deg: &[f64]) -> Resul
 /// cells side by side instead.
 pub const TRAIN_THREADS: usize = 1;
 
+/// Up to this many training grasps a mini-batch training keeps every pair distance D_z has
+/// used (an N × N table of f32: 16 MiB at the cap); above it they are computed anew per batch.
+const KEPT_DISTANCES_MAX_N: usize = 2048;
+
+/// The real-space distances between a batch's grasps that D_z compares with: computed in
+/// f64 and rounded to f32, each pair's kept once computed when `keep` (an N × N table; NaN:
+/// not yet), so that later epochs' batches only look them up. The difference of two rows goes
+/// into one reused row rather than a fresh one per pair: the same values through the same
+/// `norm`, so the same bits as `(row(i) - row(j)).norm()`.
+struct PairDistances<'a> {
+    rows: &'a DMatrix<f64>,
+    diff: nalgebra::RowDVector<f64>,
+    kept: Option<Vec<f32>>,
+}
+
+impl<'a> PairDistances<'a> {
+    fn new(rows: &'a DMatrix<f64>, keep: bool) -> Self {
+        let n = rows.nrows();
+        Self {
+            rows,
+            diff: nalgebra::RowDVector::zeros(rows.ncols()),
+            kept: keep.then(|| vec![f32::NAN; n * n]),
+        }
+    }
+
+    fn distance(&mut self, i: usize, j: usize) -> f32 {
+        let n = self.rows.nrows();
+        if let Some(v) = self
+            .kept
+            .as_ref()
+            .map(|t| t[i * n + j])
+            .filter(|v| !v.is_nan())
+        {
+            return v;
+        }
+        self.diff.copy_from(&self.rows.row(i));
+        self.diff -= self.rows.row(j);
+        let v = self.diff.norm() as f32;
+        if let Some(t) = self.kept.as_mut() {
+            t[i * n + j] = v;
+        }
+        v
+    }
+
+    /// The b × b distances of the batch `idx`, row-major.
+    fn batch(&mut self, idx: &[usize]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(idx.len() * idx.len());
+        for &i in idx {
+            for &j in idx {
+                out.push(self.distance(i, j));
+            }
+        }
+        out
+    }
+}
+
 /// What computes a training step. Both give the same weights bit for bit (tests in
 /// `tests::engines_give_identical_weights`); the fused step is the one training uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -184,6 +240,10 @@ fn train_in_pool(
     let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
         (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
     };
+    let pair_distances = std::cell::RefCell::new(PairDistances::new(
+        &real_rows,
+        pair_term && n <= KEPT_DISTANCES_MAX_N,
+    ));
     let cut = |idx: &[usize], eps: Vec<f32>| -> BatchParts {
         let take = |src: &[f32], width: usize| -> Vec<f32> {
             idx.iter()
@@ -191,16 +251,10 @@ fn train_in_pool(
                 .collect()
         };
         // The b × b real-space distances only when D_z uses them: memory stays linear in N
-        // without pair terms (computed in f64 as before, then rounded).
-        let real = &real_rows;
-        let dist = pair_term.then(|| {
-            idx.iter()
-                .flat_map(|&i| {
-                    idx.iter()
-                        .map(move |&j| (real.row(i) - real.row(j)).norm() as f32)
-                })
-                .collect()
-        });
+        // without pair terms (computed in f64 as before, then rounded). The difference of two
+        // rows goes into one reused row instead of a fresh one per pair: the same values
+        // through the same `norm`, so the same bits, without b² allocations a step.
+        let dist = pair_term.then(|| pair_distances.borrow_mut().batch(idx));
         BatchParts {
             x: take(&x, d),
             c: take(&one_hot, c),
@@ -439,6 +493,47 @@ mod tests {
         )
         .expect("trains");
         (model.param_values(), outcome, seen)
+    }
+
+    /// Batch distances, kept or not, are `(row(i) - row(j)).norm()` rounded to f32 bit for
+    /// bit, on a second look-up too; the kept table fills only the pairs asked for.
+    #[test]
+    fn pair_distances_are_the_rows_norms_kept_or_not() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let rows = DMatrix::from_fn(40, 9, |_, _| {
+            let v: f64 = StandardNormal.sample(&mut rng);
+            v * 37.0
+        });
+        let batches: Vec<Vec<usize>> =
+            vec![vec![0, 5, 9, 17], vec![5, 39, 0, 21, 9], (0..40).collect()];
+        let mut kept = PairDistances::new(&rows, true);
+        let mut fresh = PairDistances::new(&rows, false);
+        for (k, idx) in batches.iter().enumerate() {
+            let expected: Vec<u32> = idx
+                .iter()
+                .flat_map(|&i| {
+                    let rows = &rows;
+                    idx.iter()
+                        .map(move |&j| ((rows.row(i) - rows.row(j)).norm() as f32).to_bits())
+                })
+                .collect();
+            let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<u32>>();
+            assert_eq!(bits(kept.batch(idx)), expected, "kept, batch {k}");
+            assert_eq!(
+                bits(kept.batch(idx)),
+                expected,
+                "kept, looked up again, batch {k}"
+            );
+            assert_eq!(bits(fresh.batch(idx)), expected, "computed anew, batch {k}");
+            if k == 0 {
+                let table = kept.kept.as_ref().expect("kept");
+                assert_eq!(table.iter().filter(|v| !v.is_nan()).count(), 16);
+            }
+        }
+        assert!(fresh.kept.is_none());
+        // Control: the distances are not all alike.
+        let all = kept.batch(&batches[2]);
+        assert!(all.iter().any(|v| *v > 10.0) && all[0] == 0.0);
     }
 
     /// The fused step gives dfdx's numbers exactly: every weight after training and every
