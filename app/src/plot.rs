@@ -140,9 +140,30 @@ fn extent(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
     Some(((min(&xs), max(&xs)), (min(&ys), max(&ys))))
 }
 
+/// How hard a plot's PNG is compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Png {
+    /// Best compression: the plots a study ships by the hundred.
+    Smallest,
+    /// Fast compression, about twice the bytes: a model's own loss plot, written by every
+    /// `train` (at best compression it took 8 of a 1-epoch train's 46 ms).
+    Quick,
+}
+
 /// Draw the chart into a `width × height` PNG at `path` (written through a temporary
-/// sibling).
+/// sibling), at best compression.
 pub fn line_plot(path: &Path, chart: &Chart<'_>, width: u32, height: u32) -> Result<(), String> {
+    line_plot_as(path, chart, width, height, Png::Smallest)
+}
+
+/// [`line_plot`] with the PNG compressed as `png` says.
+pub fn line_plot_as(
+    path: &Path,
+    chart: &Chart<'_>,
+    width: u32,
+    height: u32,
+    png: Png,
+) -> Result<(), String> {
     let Some(((x0, mut x1), (mut y0, mut y1))) = extent(chart.series) else {
         return Err("nothing to plot".into());
     };
@@ -185,13 +206,16 @@ pub fn line_plot(path: &Path, chart: &Chart<'_>, width: u32, height: u32) -> Res
     };
     drawn.map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
     let tmp = path.with_extension("png.tmp");
-    // Best compression with adaptive filters: plots are mostly flat colour, and a study ships
-    // a few hundred of them.
+    // Adaptive filters: plots are mostly flat colour.
+    let compression = match png {
+        Png::Smallest => image::codecs::png::CompressionType::Best,
+        Png::Quick => image::codecs::png::CompressionType::Fast,
+    };
     let encoded = std::fs::File::create(&tmp).and_then(|file| {
         use image::ImageEncoder as _;
         image::codecs::png::PngEncoder::new_with_quality(
             std::io::BufWriter::new(file),
-            image::codecs::png::CompressionType::Best,
+            compression,
             image::codecs::png::FilterType::Adaptive,
         )
         .write_image(&px, width, height, image::ExtendedColorType::Rgb8)
@@ -370,6 +394,25 @@ mod tests {
             ink(&img, 330..350)
         );
         assert!(line_plot(&titled, &chart("empty", &[]), 400, 300).is_err());
+    }
+
+    #[test]
+    fn a_quick_png_has_the_smallest_ones_pixels_in_more_bytes() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let (small, quick) = (dir.path().join("s.png"), dir.path().join("q.png"));
+        let series = [line("a", 1.0), line("b", 2.0)];
+        let c = chart("Training loss", &series);
+        line_plot_as(&small, &c, 500, 350, Png::Smallest).expect("plots");
+        line_plot_as(&quick, &c, 500, 350, Png::Quick).expect("plots");
+        let pixels = |p: &Path| image::open(p).expect("png").to_rgb8().into_raw();
+        assert_eq!(pixels(&small), pixels(&quick));
+        let bytes = |p: &Path| std::fs::metadata(p).expect("file").len();
+        assert!(
+            bytes(&quick) > bytes(&small),
+            "{} vs {}",
+            bytes(&quick),
+            bytes(&small)
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::loss::LossTerms;
 use super::train::TrainEvent;
-use crate::plot::{line_plot, Chart, Series};
+use crate::plot::{line_plot_as, Chart, Png, Series};
 
 /// Loss terms per epoch, in order.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -93,9 +93,11 @@ impl LossHistory {
             series: &series,
             log_y: true,
         };
-        Ok(line_plot(&dir.join("loss.png"), &chart, 800, 450)
-            .err()
-            .map(|e| format!("loss.png not drawn: {e}")))
+        Ok(
+            line_plot_as(&dir.join("loss.png"), &chart, 800, 450, Png::Quick)
+                .err()
+                .map(|e| format!("loss.png not drawn: {e}")),
+        )
     }
 }
 
