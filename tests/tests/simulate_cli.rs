@@ -740,24 +740,28 @@ fn a_single_replay_renders_its_frames_when_asked() {
 /// joint-space regrasp of the line, which under the default physics succeeds on several of
 /// the same 30 held-out pairs (the control); the JSON records the setting, and the text
 /// closes with the replays' penetration and grip force.
+/// `simulate --pairs N --holdout 0.2 --physics P --json` on the bundled iCub data: the
+/// line over N held-out pairs under that physics, as JSON.
+fn held_out_line_json(pairs: &str, physics: &str) -> serde_json::Value {
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        pairs,
+        "--holdout",
+        "0.2",
+        "--physics",
+        physics,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("JSON")
+}
+
 #[test]
 fn a_frictionless_object_fails_every_regrasp_and_the_physics_is_recorded() {
-    let run = |physics: &str| -> serde_json::Value {
-        let o = synergy([
-            "simulate",
-            "--data",
-            "data/icub.csv",
-            "--pairs",
-            "30",
-            "--holdout",
-            "0.2",
-            "--physics",
-            physics,
-            "--json",
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_str(&stdout(&o)).expect("JSON")
-    };
+    let run = |physics: &str| held_out_line_json("30", physics);
     let default = run("default");
     let frictionless = run("friction=0");
     assert_eq!(default["physics"], "default");
@@ -815,22 +819,7 @@ fn a_frictionless_object_fails_every_regrasp_and_the_physics_is_recorded() {
 
 #[test]
 fn the_solver_settings_change_the_replays_and_naming_the_defaults_does_not() {
-    let run = |physics: &str| -> serde_json::Value {
-        let o = synergy([
-            "simulate",
-            "--data",
-            "data/icub.csv",
-            "--pairs",
-            "4",
-            "--holdout",
-            "0.2",
-            "--physics",
-            physics,
-            "--json",
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_str(&stdout(&o)).expect("JSON")
-    };
+    let run = |physics: &str| held_out_line_json("4", physics);
     let default = run("default");
     // MuJoCo's own defaults, named: the same scene, the same numbers.
     let named = run("solver=newton,iterations=100,tolerance=1e-8,cone=elliptic");
