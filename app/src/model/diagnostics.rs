@@ -145,52 +145,76 @@ pub fn diagnose(dataset: &Dataset, enc: &Encoding, recon: &DMatrix<f64>) -> Coll
 /// The silhouette score of the rows of `points` grouped by `labels`; `None` with fewer than
 /// two labels.
 pub fn silhouette(points: &DMatrix<f64>, labels: &[u8]) -> Option<f64> {
+    silhouettes(points, &[labels])[0]
+}
+
+/// [`silhouette`] under each labelling of the same rows, each point's distances computed once
+/// for all of them (the same sums in the same order, so the same scores bit for bit).
+pub fn silhouettes(points: &DMatrix<f64>, labellings: &[&[u8]]) -> Vec<Option<f64>> {
     let n = points.nrows();
-    let mut groups: BTreeMap<u8, Vec<usize>> = BTreeMap::new();
-    for (i, &l) in labels.iter().enumerate().take(n) {
-        groups.entry(l).or_default().push(i);
-    }
-    if groups.len() < 2 || n == 0 {
-        return None;
+    let groups: Vec<BTreeMap<u8, Vec<usize>>> = labellings
+        .iter()
+        .map(|labels| {
+            let mut groups: BTreeMap<u8, Vec<usize>> = BTreeMap::new();
+            for (i, &l) in labels.iter().enumerate().take(n) {
+                groups.entry(l).or_default().push(i);
+            }
+            groups
+        })
+        .collect();
+    let scored: Vec<bool> = groups.iter().map(|g| g.len() >= 2 && n > 0).collect();
+    if !scored.contains(&true) {
+        return vec![None; labellings.len()];
     }
     // Row-major copy: distances without a temporary vector each (N² of them at N = 20k).
     let dz = points.ncols();
     let rows: Vec<f64> = (0..n)
         .flat_map(|i| (0..dz).map(move |k| points[(i, k)]))
         .collect();
-    let dist = |i: usize, j: usize| {
-        let (a, b) = (&rows[i * dz..(i + 1) * dz], &rows[j * dz..(j + 1) * dz]);
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt()
-    };
-    let mut total = 0.0;
+    let mut to = vec![0.0; n];
+    let mut totals = vec![0.0; labellings.len()];
     for i in 0..n {
-        let own = &groups[&labels[i]];
-        if own.len() < 2 {
-            continue;
-        }
-        let mean_to = |g: &[usize]| {
-            let (sum, count) = g
+        let a_row = &rows[i * dz..(i + 1) * dz];
+        for (j, d) in to.iter_mut().enumerate() {
+            *d = a_row
                 .iter()
-                .filter(|&&j| j != i)
-                .fold((0.0, 0usize), |(s, c), &j| (s + dist(i, j), c + 1));
-            sum / count.max(1) as f64
-        };
-        let a = mean_to(own);
-        let b = groups
-            .iter()
-            .filter(|(l, _)| **l != labels[i])
-            .map(|(_, g)| mean_to(g))
-            .fold(f64::INFINITY, f64::min);
-        let m = a.max(b);
-        if m > 0.0 {
-            total += (b - a) / m;
+                .zip(&rows[j * dz..(j + 1) * dz])
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
+        }
+        for (k, labels) in labellings.iter().enumerate() {
+            if !scored[k] {
+                continue;
+            }
+            let own = &groups[k][&labels[i]];
+            if own.len() < 2 {
+                continue;
+            }
+            let mean_to = |g: &[usize]| {
+                let (sum, count) = g
+                    .iter()
+                    .filter(|&&j| j != i)
+                    .fold((0.0, 0usize), |(s, c), &j| (s + to[j], c + 1));
+                sum / count.max(1) as f64
+            };
+            let a = mean_to(own);
+            let b = groups[k]
+                .iter()
+                .filter(|(l, _)| **l != labels[i])
+                .map(|(_, g)| mean_to(g))
+                .fold(f64::INFINITY, f64::min);
+            let m = a.max(b);
+            if m > 0.0 {
+                totals[k] += (b - a) / m;
+            }
         }
     }
-    Some(total / n as f64)
+    totals
+        .into_iter()
+        .zip(scored)
+        .map(|(t, ok)| ok.then(|| t / n as f64))
+        .collect()
 }
 
 /// How the codes μ of a dataset cluster.
@@ -231,9 +255,10 @@ impl Clustering {
         let points = mu.select_rows(&rows);
         let objects: Vec<u8> = rows.iter().map(|&i| labels[i].object).collect();
         let grasps: Vec<u8> = rows.iter().map(|&i| labels[i].grasp).collect();
+        let scores = silhouettes(&points, &[&objects, &grasps]);
         Self {
-            by_object: silhouette(&points, &objects),
-            by_grasp_type: silhouette(&points, &grasps),
+            by_object: scores[0],
+            by_grasp_type: scores[1],
             sampled_of: (n > SILHOUETTE_SAMPLE).then_some(n),
         }
     }
@@ -311,6 +336,82 @@ mod tests {
         let small = Clustering::of(&mu.rows(0, 100).into_owned(), &labels[..100]);
         assert_eq!(small.sampled_of, None);
         assert!(!small.text().contains("sample"));
+    }
+
+    /// The silhouette as it was computed before [`silhouettes`]: one labelling per pass.
+    fn silhouette_one_at_a_time(points: &DMatrix<f64>, labels: &[u8]) -> Option<f64> {
+        let n = points.nrows();
+        let mut groups: BTreeMap<u8, Vec<usize>> = BTreeMap::new();
+        for (i, &l) in labels.iter().enumerate().take(n) {
+            groups.entry(l).or_default().push(i);
+        }
+        if groups.len() < 2 || n == 0 {
+            return None;
+        }
+        // Row-major copy: distances without a temporary vector each (N² of them at N = 20k).
+        let dz = points.ncols();
+        let rows: Vec<f64> = (0..n)
+            .flat_map(|i| (0..dz).map(move |k| points[(i, k)]))
+            .collect();
+        let dist = |i: usize, j: usize| {
+            let (a, b) = (&rows[i * dz..(i + 1) * dz], &rows[j * dz..(j + 1) * dz]);
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut total = 0.0;
+        for i in 0..n {
+            let own = &groups[&labels[i]];
+            if own.len() < 2 {
+                continue;
+            }
+            let mean_to = |g: &[usize]| {
+                let (sum, count) = g
+                    .iter()
+                    .filter(|&&j| j != i)
+                    .fold((0.0, 0usize), |(s, c), &j| (s + dist(i, j), c + 1));
+                sum / count.max(1) as f64
+            };
+            let a = mean_to(own);
+            let b = groups
+                .iter()
+                .filter(|(l, _)| **l != labels[i])
+                .map(|(_, g)| mean_to(g))
+                .fold(f64::INFINITY, f64::min);
+            let m = a.max(b);
+            if m > 0.0 {
+                total += (b - a) / m;
+            }
+        }
+        Some(total / n as f64)
+    }
+
+    /// Both labellings in one pass give each labelling's own score bit for bit, on codes
+    /// where the two differ (and a labelling with one label alone stays `None`).
+    #[test]
+    fn silhouettes_in_one_pass_are_each_labellings_own() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let n = 300;
+        let objects: Vec<u8> = (0..n).map(|i| (i % 7) as u8).collect();
+        let grasps: Vec<u8> = (0..n).map(|i| (i % 3) as u8).collect();
+        let mu = DMatrix::from_fn(n, 4, |i, k| {
+            let centre = if k == 0 { f64::from(objects[i]) } else { 0.0 };
+            centre + rng.gen_range(-0.8..0.8)
+        });
+        let one = vec![1u8; n];
+        let both = silhouettes(&mu, &[&objects, &grasps, &one]);
+        let own = [
+            silhouette_one_at_a_time(&mu, &objects),
+            silhouette_one_at_a_time(&mu, &grasps),
+        ];
+        assert_eq!(both[0].map(f64::to_bits), own[0].map(f64::to_bits));
+        assert_eq!(both[1].map(f64::to_bits), own[1].map(f64::to_bits));
+        assert_eq!(both[2], None);
+        // Control: the two labellings score differently.
+        assert!(own[0].expect("score") > own[1].expect("score") + 0.1);
     }
 
     #[test]
