@@ -338,58 +338,9 @@ mod tests {
         assert!(!small.text().contains("sample"));
     }
 
-    /// The silhouette as it was computed before [`silhouettes`]: one labelling per pass.
-    fn silhouette_one_at_a_time(points: &DMatrix<f64>, labels: &[u8]) -> Option<f64> {
-        let n = points.nrows();
-        let mut groups: BTreeMap<u8, Vec<usize>> = BTreeMap::new();
-        for (i, &l) in labels.iter().enumerate().take(n) {
-            groups.entry(l).or_default().push(i);
-        }
-        if groups.len() < 2 || n == 0 {
-            return None;
-        }
-        // Row-major copy: distances without a temporary vector each (N² of them at N = 20k).
-        let dz = points.ncols();
-        let rows: Vec<f64> = (0..n)
-            .flat_map(|i| (0..dz).map(move |k| points[(i, k)]))
-            .collect();
-        let dist = |i: usize, j: usize| {
-            let (a, b) = (&rows[i * dz..(i + 1) * dz], &rows[j * dz..(j + 1) * dz]);
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y) * (x - y))
-                .sum::<f64>()
-                .sqrt()
-        };
-        let mut total = 0.0;
-        for i in 0..n {
-            let own = &groups[&labels[i]];
-            if own.len() < 2 {
-                continue;
-            }
-            let mean_to = |g: &[usize]| {
-                let (sum, count) = g
-                    .iter()
-                    .filter(|&&j| j != i)
-                    .fold((0.0, 0usize), |(s, c), &j| (s + dist(i, j), c + 1));
-                sum / count.max(1) as f64
-            };
-            let a = mean_to(own);
-            let b = groups
-                .iter()
-                .filter(|(l, _)| **l != labels[i])
-                .map(|(_, g)| mean_to(g))
-                .fold(f64::INFINITY, f64::min);
-            let m = a.max(b);
-            if m > 0.0 {
-                total += (b - a) / m;
-            }
-        }
-        Some(total / n as f64)
-    }
-
     /// Both labellings in one pass give each labelling's own score bit for bit, on codes
-    /// where the two differ (and a labelling with one label alone stays `None`).
+    /// where the two differ (and a labelling with one label alone stays `None`); the scores
+    /// themselves are checked against hand-computed ones in `silhouette_known_values`.
     #[test]
     fn silhouettes_in_one_pass_are_each_labellings_own() {
         use rand::{Rng, SeedableRng};
@@ -403,10 +354,7 @@ mod tests {
         });
         let one = vec![1u8; n];
         let both = silhouettes(&mu, &[&objects, &grasps, &one]);
-        let own = [
-            silhouette_one_at_a_time(&mu, &objects),
-            silhouette_one_at_a_time(&mu, &grasps),
-        ];
+        let own = [silhouette(&mu, &objects), silhouette(&mu, &grasps)];
         assert_eq!(both[0].map(f64::to_bits), own[0].map(f64::to_bits));
         assert_eq!(both[1].map(f64::to_bits), own[1].map(f64::to_bits));
         assert_eq!(both[2], None);

@@ -19,10 +19,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{SweepPlan, NUMERICS_VERSION};
-use super::results::SimulationTally;
 use synergy_hands::grasp::ReplayExtent;
 
+use super::plan::{SweepPlan, NUMERICS_VERSION};
+use super::results::SimulationTally;
 use crate::regrasp::{baseline_targets, simulate_all, Baseline, Task};
 
 /// The file of a sweep folder that holds its reference rows.

@@ -84,8 +84,8 @@ fn run_cell(
         .map_err(|e| e.to_string())?;
     // Table 5.1 replays the interpolation paths; the geodesic's are replayed beside them,
     // taking the interpolation's replay of a pair whose geodesic is its interpolation bit for
-    // bit (the optimiser left the line as it was). A tally keeps each replay's outcome and passing tolerance, which a
-    // replay stopped at its failing step has as the whole one does.
+    // bit (the optimiser left the line as it was). A tally keeps each replay's outcome and
+    // passing tolerance, which a replay stopped at its failing step has as the whole one does.
     let mut replayed: Vec<(crate::regrasp::Task, crate::regrasp::SimulatedPair)> = Vec::new();
     let mut simulate = |algorithm: Algorithm| -> Result<Option<SimulationTally>, String> {
         if !plan.simulate || !plan.eval.algorithms.contains(&algorithm) {

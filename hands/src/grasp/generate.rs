@@ -159,21 +159,12 @@ pub fn generate(
 /// so it is deterministic): the sample test's reference rows — the same held-out grasps and
 /// floors for every model of a hand — are tested once, not once per model.
 pub fn hold_posture(scene: &mut GraspScene, degrees: &[f64]) -> Option<(Vec<f64>, [f64; 7])> {
-    type Memo = std::collections::HashMap<(u64, Vec<u64>), Option<(Vec<f64>, [f64; 7])>>;
-    static MEMO: std::sync::OnceLock<std::sync::Mutex<Memo>> = std::sync::OnceLock::new();
-    let memo = MEMO.get_or_init(Default::default);
+    static HELD: super::memo::Memo<Option<(Vec<f64>, [f64; 7])>> = super::memo::Memo::new();
     let key = (
         scene.scene_hash,
         degrees.iter().map(|v| v.to_bits()).collect::<Vec<u64>>(),
     );
-    if let Some(held) = memo.lock().ok().and_then(|m| m.get(&key).cloned()) {
-        return held;
-    }
-    let held = hold_posture_simulated(scene, degrees);
-    if let Ok(mut m) = memo.lock() {
-        m.insert(key, held.clone());
-    }
-    held
+    HELD.get_or(key, || hold_posture_simulated(scene, degrees))
 }
 
 fn hold_posture_simulated(scene: &mut GraspScene, degrees: &[f64]) -> Option<(Vec<f64>, [f64; 7])> {

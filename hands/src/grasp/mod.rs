@@ -16,6 +16,7 @@
 //! - `replay`: [`GraspScene::replay`] and what it observed ([`Replay`]).
 
 mod generate;
+mod memo;
 mod physics;
 mod preshape;
 mod replay;

@@ -181,6 +181,13 @@ impl Physics {
         ((self.settle_s / TIMESTEP_S).round() as usize).max(10)
     }
 
+    /// Whether the solver settings are the defaults (the scenes' own option, left as it is).
+    pub fn has_default_solver(&self) -> bool {
+        let d = Physics::default();
+        (self.solver, self.iterations, self.tolerance, self.cone)
+            == (d.solver, d.iterations, d.tolerance, d.cone)
+    }
+
     /// The scene's `<option>` solver attributes under these settings.
     pub fn solver_attributes(&self) -> String {
         format!(

@@ -75,20 +75,10 @@ pub struct HeldState {
     pub pose: [f64; 7],
 }
 
-/// A held posture's key: the scene's MJCF hash and the exact bits of the recorded posture and
-/// object pose.
-type HeldKey = (u64, Vec<u64>);
-
-/// Held postures already simulated, shared by every scene of the process: the simulation from
-/// a recorded state is deterministic (it starts from a reset state), so the same scene text and
-/// input give the same posture, and every judge of a sweep — many cells replaying the same
-/// goals against the same neighbours — simulates each grasp once.
-fn held_memo() -> &'static std::sync::Mutex<std::collections::HashMap<HeldKey, HeldState>> {
-    static MEMO: std::sync::OnceLock<
-        std::sync::Mutex<std::collections::HashMap<HeldKey, HeldState>>,
-    > = std::sync::OnceLock::new();
-    MEMO.get_or_init(Default::default)
-}
+/// Held postures already simulated, shared by every scene of the process: every judge of a
+/// sweep — many cells replaying the same goals against the same neighbours — simulates each
+/// grasp once.
+static HELD: super::memo::Memo<HeldState> = super::memo::Memo::new();
 
 impl GraspScene {
     /// Replay a regrasp: start from a recorded grasp (posture and object pose), then drive the
@@ -158,19 +148,13 @@ impl GraspScene {
             self.scene_hash,
             degrees.iter().chain(pose).map(|v| v.to_bits()).collect(),
         );
-        let memo = held_memo();
-        if let Some(p) = memo.lock().ok().and_then(|m| m.get(&key).cloned()) {
-            return p;
-        }
-        self.resimulate(degrees, pose);
-        let state = HeldState {
-            posture: self.posture(),
-            pose: self.object_pose(),
-        };
-        if let Ok(mut m) = memo.lock() {
-            m.insert(key, state.clone());
-        }
-        state
+        HELD.get_or(key, || {
+            self.resimulate(degrees, pose);
+            HeldState {
+                posture: self.posture(),
+                pose: self.object_pose(),
+            }
+        })
     }
 
     /// How many times MuJoCo has reset this state for diverging accelerations

@@ -108,14 +108,7 @@ impl GraspScene {
         }
         // The solver settings, written into the scene's option only when they differ from the
         // defaults (the scene text of every earlier result stays as it was).
-        let d = super::physics::Physics::default();
-        if (
-            physics.solver,
-            physics.iterations,
-            physics.tolerance,
-            physics.cone,
-        ) != (d.solver, d.iterations, d.tolerance, d.cone)
-        {
+        if !physics.has_default_solver() {
             let cone = r#"cone="elliptic""#;
             if !xml.contains(cone) {
                 return Err("the scene has no cone option to set the solver beside".into());

@@ -251,9 +251,7 @@ fn train_in_pool(
                 .collect()
         };
         // The b × b real-space distances only when D_z uses them: memory stays linear in N
-        // without pair terms (computed in f64 as before, then rounded). The difference of two
-        // rows goes into one reused row instead of a fresh one per pair: the same values
-        // through the same `norm`, so the same bits, without b² allocations a step.
+        // without pair terms ([`PairDistances`]).
         let dist = pair_term.then(|| pair_distances.borrow_mut().batch(idx));
         BatchParts {
             x: take(&x, d),
