@@ -139,15 +139,34 @@ fn vector_path_agrees() -> bool {
     })
 }
 
-/// Inputs across the main range and its edges: every 4099th bit pattern of the positive and
-/// negative floats below 88, with ±0, the smallest normals and the range's last values.
+/// Evenly spaced values across the main range among the probes: each uses every one of the
+/// table's 32 entries 256 times.
+#[cfg(target_arch = "x86_64")]
+const EVEN_PROBES: usize = 8192;
+
+/// Bit patterns between two probes of the bit-pattern sweep: odd, so that the probes' low
+/// mantissa bits vary from one to the next.
+#[cfg(target_arch = "x86_64")]
+const PROBE_STRIDE: usize = 1_048_573;
+
+/// Inputs across the main range and its edges: [`EVEN_PROBES`] evenly spaced values in
+/// (−88, 88), every [`PROBE_STRIDE`]th bit pattern of the positive and negative floats below
+/// 88 (the tiny magnitudes, which even spacing skips), ±0, the smallest normals and the range's
+/// last values: 10 334 inputs. A check, not the proof: the unit tests compare every 61st
+/// pattern of all 2^32; this tells whether the library loaded here is the `expf` they compared
+/// with, and runs once in every process that trains (a sweep of every 4099th pattern, half a
+/// million inputs, cost a 1-epoch `train` 8 ms).
 #[cfg(target_arch = "x86_64")]
 fn probes() -> Vec<f32> {
     let limit = 88.0f32.to_bits();
-    let mut v: Vec<f32> = (0..limit)
-        .step_by(4099)
-        .flat_map(|b| [f32::from_bits(b), -f32::from_bits(b)])
+    let mut v: Vec<f32> = (0..EVEN_PROBES)
+        .map(|k| -88.0 + 176.0 * (k as f32 + 0.5) / EVEN_PROBES as f32)
         .collect();
+    v.extend(
+        (0..limit)
+            .step_by(PROBE_STRIDE)
+            .flat_map(|b| [f32::from_bits(b), -f32::from_bits(b)]),
+    );
     v.extend([0.0, -0.0, f32::MIN_POSITIVE, -f32::MIN_POSITIVE]);
     v.extend([f32::from_bits(limit - 1), -f32::from_bits(limit - 1)]);
     v
@@ -194,17 +213,27 @@ mod tests {
         assert_eq!(check(0..=u32::MAX), 1 << 32);
     }
 
-    /// The sweep sees a wrong value (negative control): one table entry off by 2^-12 of
-    /// itself gives other values for the inputs that use it.
+    /// The check's probes see a wrong value (negative control): one table entry off by 2^-12
+    /// of itself gives other values for the probes that use it, whichever entry it is.
+    #[cfg(target_arch = "x86_64")]
     #[test]
-    fn a_wrong_table_entry_shows() {
-        let mut table = TABLE;
-        table[7] += 1 << 40;
-        let differ = (0..88.0f32.to_bits())
-            .step_by(6007)
-            .map(f32::from_bits)
-            .filter(|x| main_range_with(&table, *x).to_bits() != Float::exp(*x).to_bits())
-            .count();
-        assert!(differ > 100, "only {differ} values differ");
+    fn a_wrong_table_entry_shows_in_the_probes() {
+        let probes = probes();
+        assert_eq!(probes.len(), 10_334);
+        for entry in [0, 7, 31] {
+            let mut table = TABLE;
+            table[entry] += 1 << 40;
+            let differ = probes
+                .iter()
+                .filter(|x| !special(**x))
+                .filter(|x| main_range_with(&table, **x).to_bits() != Float::exp(**x).to_bits())
+                .count();
+            assert!(differ > 100, "entry {entry}: only {differ} probes differ");
+        }
+        // And with the right table none does.
+        assert!(probes
+            .iter()
+            .filter(|x| !special(**x))
+            .all(|x| main_range(*x).to_bits() == Float::exp(*x).to_bits()));
     }
 }

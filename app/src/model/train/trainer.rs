@@ -71,27 +71,33 @@ const KEPT_DISTANCES_MAX_N: usize = 2048;
 
 /// The real-space distances between a batch's grasps that D_z compares with: computed in
 /// f64 and rounded to f32, each pair's kept once computed when `keep` (an N × N table; NaN:
-/// not yet), so that later epochs' batches only look them up. The difference of two rows goes
-/// into one reused row rather than a fresh one per pair: the same values through the same
-/// `norm`, so the same bits as `(row(i) - row(j)).norm()`.
-struct PairDistances<'a> {
-    rows: &'a DMatrix<f64>,
-    diff: nalgebra::RowDVector<f64>,
+/// not yet), so that later epochs' batches only look them up. Rows are copied once into one
+/// row-major block, and each distance is √(Σ_k (a_k − b_k)²) summed in joint order: the same
+/// operations in the same order as nalgebra's `(row(i) - row(j)).norm()`, so the same bits
+/// (unit test). Distance is symmetric bit for bit (a − b and b − a square alike), so a batch
+/// computes each unordered pair once.
+struct PairDistances {
+    rows: Vec<f64>,
+    n: usize,
+    d: usize,
     kept: Option<Vec<f32>>,
 }
 
-impl<'a> PairDistances<'a> {
-    fn new(rows: &'a DMatrix<f64>, keep: bool) -> Self {
-        let n = rows.nrows();
+impl PairDistances {
+    fn new(rows: &DMatrix<f64>, keep: bool) -> Self {
+        let (n, d) = rows.shape();
         Self {
-            rows,
-            diff: nalgebra::RowDVector::zeros(rows.ncols()),
+            rows: (0..n)
+                .flat_map(|i| (0..d).map(move |k| rows[(i, k)]))
+                .collect(),
+            n,
+            d,
             kept: keep.then(|| vec![f32::NAN; n * n]),
         }
     }
 
     fn distance(&mut self, i: usize, j: usize) -> f32 {
-        let n = self.rows.nrows();
+        let n = self.n;
         if let Some(v) = self
             .kept
             .as_ref()
@@ -100,21 +106,34 @@ impl<'a> PairDistances<'a> {
         {
             return v;
         }
-        self.diff.copy_from(&self.rows.row(i));
-        self.diff -= self.rows.row(j);
-        let v = self.diff.norm() as f32;
+        let d = self.d;
+        let (a, b) = (
+            &self.rows[i * d..(i + 1) * d],
+            &self.rows[j * d..(j + 1) * d],
+        );
+        let mut sum = 0.0f64;
+        for (x, y) in a.iter().zip(b) {
+            let t = x - y;
+            sum += t * t;
+        }
+        let v = sum.sqrt() as f32;
         if let Some(t) = self.kept.as_mut() {
             t[i * n + j] = v;
+            t[j * n + i] = v;
         }
         v
     }
 
-    /// The b × b distances of the batch `idx`, row-major.
+    /// The b × b distances of the batch `idx`, row-major: the upper triangle computed (or
+    /// looked up), the lower one its mirror.
     fn batch(&mut self, idx: &[usize]) -> Vec<f32> {
-        let mut out = Vec::with_capacity(idx.len() * idx.len());
-        for &i in idx {
-            for &j in idx {
-                out.push(self.distance(i, j));
+        let b = idx.len();
+        let mut out = vec![0.0f32; b * b];
+        for (r, &i) in idx.iter().enumerate() {
+            for (c, &j) in idx.iter().enumerate().skip(r) {
+                let v = self.distance(i, j);
+                out[r * b + c] = v;
+                out[c * b + r] = v;
             }
         }
         out
@@ -240,9 +259,10 @@ fn train_in_pool(
     let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
         (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
     };
+    // The full batch is cut once: only mini-batches look pairs up again.
     let pair_distances = std::cell::RefCell::new(PairDistances::new(
         &real_rows,
-        pair_term && n <= KEPT_DISTANCES_MAX_N,
+        pair_term && config.batch.is_some() && n <= KEPT_DISTANCES_MAX_N,
     ));
     let cut = |idx: &[usize], eps: Vec<f32>| -> BatchParts {
         let take = |src: &[f32], width: usize| -> Vec<f32> {
@@ -525,6 +545,7 @@ mod tests {
             assert_eq!(bits(fresh.batch(idx)), expected, "computed anew, batch {k}");
             if k == 0 {
                 let table = kept.kept.as_ref().expect("kept");
+                // 4 grasps: 10 unordered pairs (the diagonal too), both orders kept.
                 assert_eq!(table.iter().filter(|v| !v.is_nan()).count(), 16);
             }
         }
