@@ -27,9 +27,11 @@
 use num_traits::Float;
 
 mod adam;
+mod distance;
 mod exp;
 
 pub use adam::{adam_update, AdamStep};
+pub use distance::pair_distances;
 
 /// Squared distances are clamped to at least this before the square root (as in the app's loss).
 pub const SQRT_EPS: f32 = 1e-10;

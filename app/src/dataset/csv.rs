@@ -156,12 +156,27 @@ pub fn write(dataset: &Dataset, path: &Path) -> std::io::Result<()> {
 /// The shortest text that reads back as exactly `v`: plain digits, or with an exponent when
 /// that is shorter (1e308 would otherwise be 309 digits, 1e-300 over 300).
 pub fn number(v: f64) -> String {
-    let plain = format!("{v}");
-    let exp = format!("{v:e}");
-    if exp.len() < plain.len() {
-        exp
-    } else {
-        plain
+    let mut s = String::new();
+    push_number(&mut s, v);
+    s
+}
+
+/// [`number`] appended to `out`. The exponent form is written only when it can be the shorter:
+/// both forms hold the same significant digits, and the exponent form adds at least two
+/// characters (`e` and a digit), so it wins only over a plain form with two or more zeros
+/// the digits do not need: leading (`0.00…`) or trailing without a point (`…00`). Elsewhere
+/// the plain form is at most as long, and a tie keeps it.
+fn push_number(out: &mut String, v: f64) {
+    let start = out.len();
+    let _ = write!(out, "{v}");
+    let plain = out[start..].trim_start_matches('-');
+    let padded = plain.starts_with("0.00") || (!plain.contains('.') && plain.ends_with("00"));
+    if padded {
+        let exp = format!("{v:e}");
+        if exp.len() < out.len() - start {
+            out.truncate(start);
+            out.push_str(&exp);
+        }
     }
 }
 
@@ -183,11 +198,13 @@ pub fn to_string(dataset: &Dataset) -> String {
     for (i, label) in dataset.labels().iter().enumerate() {
         let _ = write!(out, "{},{}", label.object, label.grasp);
         for &a in dataset.grasp(i) {
-            let _ = write!(out, ",{}", number(a));
+            out.push(',');
+            push_number(&mut out, a);
         }
         if let Some(poses) = dataset.poses() {
             for &v in &poses[i] {
-                let _ = write!(out, ",{}", number(v));
+                out.push(',');
+                push_number(&mut out, v);
             }
         }
         out.push('\n');
@@ -509,6 +526,42 @@ mod tests {
         assert_eq!(number(1e308), "1e308");
         assert_eq!(number(12.5), "12.5");
         assert_eq!(number(-3.0), "-3");
+    }
+
+    /// The shortcut that skips the exponent form gives what comparing both forms gives, on
+    /// values of every magnitude and on the edges where the exponent form starts to win
+    /// (0.001, 1000, their neighbours and negatives).
+    #[test]
+    fn number_is_the_shorter_of_both_forms() {
+        let both = |v: f64| {
+            let (plain, exp) = (format!("{v}"), format!("{v:e}"));
+            if exp.len() < plain.len() {
+                exp
+            } else {
+                plain
+            }
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut values = vec![
+            0.0, -0.0, 0.001, 0.01, 0.0015, 100.0, 1000.0, 1200.0, 10_000.0, 1e21, 1e22, 0.1,
+            f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MIN_POSITIVE, 5e-324, f64::MAX,
+        ];
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Random bit patterns (every magnitude), and short decimals (the datasets' kind).
+            values.push(f64::from_bits(state));
+            values.push((state % 2_000_001) as f64 / 10f64.powi((state >> 40) as i32 % 8) - 100.0);
+        }
+        let mut expected_exponent = 0;
+        for v in values.iter().flat_map(|v| [*v, -*v]) {
+            let want = both(v);
+            expected_exponent += usize::from(want.contains('e'));
+            assert_eq!(number(v), want, "{v:?}");
+        }
+        // Control: both forms occur.
+        assert!(expected_exponent > 1000, "{expected_exponent}");
     }
 
     fn icub_header() -> String {

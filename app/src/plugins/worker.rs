@@ -224,6 +224,9 @@ const STDERR_TAIL: usize = 64 << 10;
 /// killed (a process that left the group may still hold them).
 const DRAIN_GRACE: Duration = Duration::from_secs(1);
 
+/// How often a call waiting for its worker checks the time limit and a stop.
+const CHECK_EVERY: Duration = Duration::from_millis(10);
+
 /// Stop a worker and everything in its process group.
 fn kill_group(group: libc::pid_t) {
     // SAFETY: a signal to a process group this host created; a gone group is ESRCH.
@@ -348,15 +351,24 @@ pub fn call(
     let group = child.id() as libc::pid_t;
     let limit = timeout();
     let started = Instant::now();
+    // The exit is awaited on its own thread and heard at once (polling it cost up to a poll
+    // interval per call); this thread wakes every CHECK_EVERY to honour the limit and `cancel`.
+    let (exited_tx, exited) = std::sync::mpsc::channel();
+    let waiter = std::thread::spawn(move || {
+        let _ = exited_tx.send(child.wait());
+    });
     let status = loop {
-        match child.try_wait() {
-            Ok(Some(status)) => break Ok(status),
-            Ok(None) => {}
-            Err(e) => break Err(format!("cannot wait for the plugin worker: {e}")),
+        match exited.recv_timeout(CHECK_EVERY) {
+            Ok(Ok(status)) => break Ok(status),
+            Ok(Err(e)) => break Err(format!("cannot wait for the plugin worker: {e}")),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                break Err("lost the plugin worker's exit status".to_string())
+            }
         }
         if started.elapsed() > limit {
             kill_group(group);
-            let _ = child.wait();
+            let _ = exited.recv();
             break Err(format!(
                 "timed out after {} s (--plugin-timeout) and was stopped",
                 limit.as_secs_f64()
@@ -364,11 +376,11 @@ pub fn call(
         }
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             kill_group(group);
-            let _ = child.wait();
+            let _ = exited.recv();
             break Err("stopped by the user".to_string());
         }
-        std::thread::sleep(Duration::from_millis(2));
     };
+    let _ = waiter.join();
     // Whatever the worker left behind (a process it forked) goes too: it would hold the
     // pipes open, and the host would wait for their end.
     kill_group(group);

@@ -215,8 +215,9 @@ pub fn read(path: &Path) -> Result<HandSpec, HandFileError> {
 /// Parse a hand file's text. `path` names it in errors, gives the hand its id (the file
 /// stem) and the folder its relative model paths start at.
 pub fn parse(path: &Path, text: &str, bundled: bool) -> Result<HandSpec, HandFileError> {
-    let at =
-        |span: std::ops::Range<usize>| text[..span.start.min(text.len())].matches('\n').count() + 1;
+    // A span's line: the newlines before it, found once (every field asks).
+    let newlines: Vec<usize> = text.match_indices('\n').map(|(k, _)| k).collect();
+    let at = |span: std::ops::Range<usize>| newlines.partition_point(|&k| k < span.start) + 1;
     let err = |line: usize, field: &str, message: String| HandFileError {
         file: path.to_path_buf(),
         line,

@@ -65,46 +65,38 @@ fn validation_error(model: &Cvae, v: &Validation<'_>, span_deg: &[f64]) -> Resul
 /// cells side by side instead.
 pub const TRAIN_THREADS: usize = 1;
 
-/// Up to this many training grasps a mini-batch training keeps every pair distance D_z has
-/// used (an N × N table of f32: 16 MiB at the cap); above it they are computed anew per batch.
+/// Up to this many training grasps a training computes every pair distance D_z can use once,
+/// at the start (an N × N table of f32: 16 MiB at the cap); above it a batch's are computed
+/// for that batch.
 const KEPT_DISTANCES_MAX_N: usize = 2048;
 
-/// The real-space distances between a batch's grasps that D_z compares with: computed in
-/// f64 and rounded to f32, each pair's kept once computed when `keep` (an N × N table; NaN:
-/// not yet), so that later epochs' batches only look them up. Rows are copied once into one
-/// row-major block, and each distance is √(Σ_k (a_k − b_k)²) summed in joint order: the same
-/// operations in the same order as nalgebra's `(row(i) - row(j)).norm()`, so the same bits
-/// (unit test). Distance is symmetric bit for bit (a − b and b − a square alike), so a batch
-/// computes each unordered pair once.
+/// The real-space distances between a batch's grasps that D_z compares with: each
+/// √(Σ_k (a_k − b_k)²) summed in joint order in f64 and rounded to f32, the operations of
+/// nalgebra's `(row(i) - row(j)).norm()` in its order, so the same bits (unit test). With
+/// `keep` every pair's is computed at once ([`synergy_kernels::pair_distances`], vectorised)
+/// and batches look theirs up; else the whole set in order is computed the same way, and any
+/// other batch computes its own, each unordered pair once (distance is symmetric bit for bit:
+/// a − b and b − a square alike).
 struct PairDistances {
     rows: Vec<f64>,
     n: usize,
     d: usize,
-    kept: Option<Vec<f32>>,
+    table: Option<Vec<f32>>,
 }
 
 impl PairDistances {
     fn new(rows: &DMatrix<f64>, keep: bool) -> Self {
         let (n, d) = rows.shape();
-        Self {
-            rows: (0..n)
-                .flat_map(|i| (0..d).map(move |k| rows[(i, k)]))
-                .collect(),
-            n,
-            d,
-            kept: keep.then(|| vec![f32::NAN; n * n]),
-        }
+        let rows: Vec<f64> = (0..n)
+            .flat_map(|i| (0..d).map(move |k| rows[(i, k)]))
+            .collect();
+        let table = keep.then(|| synergy_kernels::pair_distances(&rows, n, d));
+        Self { rows, n, d, table }
     }
 
-    fn distance(&mut self, i: usize, j: usize) -> f32 {
-        let n = self.n;
-        if let Some(v) = self
-            .kept
-            .as_ref()
-            .map(|t| t[i * n + j])
-            .filter(|v| !v.is_nan())
-        {
-            return v;
+    fn distance(&self, i: usize, j: usize) -> f32 {
+        if let Some(t) = &self.table {
+            return t[i * self.n + j];
         }
         let d = self.d;
         let (a, b) = (
@@ -116,18 +108,18 @@ impl PairDistances {
             let t = x - y;
             sum += t * t;
         }
-        let v = sum.sqrt() as f32;
-        if let Some(t) = self.kept.as_mut() {
-            t[i * n + j] = v;
-            t[j * n + i] = v;
-        }
-        v
+        sum.sqrt() as f32
     }
 
-    /// The b × b distances of the batch `idx`, row-major: the upper triangle computed (or
-    /// looked up), the lower one its mirror.
-    fn batch(&mut self, idx: &[usize]) -> Vec<f32> {
+    /// The b × b distances of the batch `idx`, row-major.
+    fn batch(&self, idx: &[usize]) -> Vec<f32> {
         let b = idx.len();
+        if b == self.n && idx.iter().enumerate().all(|(k, &i)| k == i) {
+            return match &self.table {
+                Some(t) => t.clone(),
+                None => synergy_kernels::pair_distances(&self.rows, self.n, self.d),
+            };
+        }
         let mut out = vec![0.0f32; b * b];
         for (r, &i) in idx.iter().enumerate() {
             for (c, &j) in idx.iter().enumerate().skip(r) {
@@ -259,11 +251,11 @@ fn train_in_pool(
     let noise = |b: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
         (0..b * dz).map(|_| StandardNormal.sample(rng)).collect()
     };
-    // The full batch is cut once: only mini-batches look pairs up again.
-    let pair_distances = std::cell::RefCell::new(PairDistances::new(
+    // The full batch is cut once (below): only mini-batches look pairs up again.
+    let pair_distances = PairDistances::new(
         &real_rows,
         pair_term && config.batch.is_some() && n <= KEPT_DISTANCES_MAX_N,
-    ));
+    );
     let cut = |idx: &[usize], eps: Vec<f32>| -> BatchParts {
         let take = |src: &[f32], width: usize| -> Vec<f32> {
             idx.iter()
@@ -272,7 +264,7 @@ fn train_in_pool(
         };
         // The b × b real-space distances only when D_z uses them: memory stays linear in N
         // without pair terms ([`PairDistances`]).
-        let dist = pair_term.then(|| pair_distances.borrow_mut().batch(idx));
+        let dist = pair_term.then(|| pair_distances.batch(idx));
         BatchParts {
             x: take(&x, d),
             c: take(&one_hot, c),
@@ -514,7 +506,7 @@ mod tests {
     }
 
     /// Batch distances, kept or not, are `(row(i) - row(j)).norm()` rounded to f32 bit for
-    /// bit, on a second look-up too; the kept table fills only the pairs asked for.
+    /// bit, on a second look-up too, for batches in any order and the whole set in order.
     #[test]
     fn pair_distances_are_the_rows_norms_kept_or_not() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -524,8 +516,8 @@ mod tests {
         });
         let batches: Vec<Vec<usize>> =
             vec![vec![0, 5, 9, 17], vec![5, 39, 0, 21, 9], (0..40).collect()];
-        let mut kept = PairDistances::new(&rows, true);
-        let mut fresh = PairDistances::new(&rows, false);
+        let kept = PairDistances::new(&rows, true);
+        let fresh = PairDistances::new(&rows, false);
         for (k, idx) in batches.iter().enumerate() {
             let expected: Vec<u32> = idx
                 .iter()
@@ -543,13 +535,8 @@ mod tests {
                 "kept, looked up again, batch {k}"
             );
             assert_eq!(bits(fresh.batch(idx)), expected, "computed anew, batch {k}");
-            if k == 0 {
-                let table = kept.kept.as_ref().expect("kept");
-                // 4 grasps: 10 unordered pairs (the diagonal too), both orders kept.
-                assert_eq!(table.iter().filter(|v| !v.is_nan()).count(), 16);
-            }
         }
-        assert!(fresh.kept.is_none());
+        assert!(kept.table.is_some() && fresh.table.is_none());
         // Control: the distances are not all alike.
         let all = kept.batch(&batches[2]);
         assert!(all.iter().any(|v| *v > 10.0) && all[0] == 0.0);
