@@ -452,6 +452,7 @@ mod tests {
             end_posture: end,
             hold,
             stopped_at: None,
+            path_end: None,
         }
     }
 

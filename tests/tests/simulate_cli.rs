@@ -703,6 +703,55 @@ fn the_goal_test_tells_the_goal_from_its_nearest_neighbour() {
     );
 }
 
+/// Successes of `simulate --pairs 30 --holdout 0.2 --goal-reference in-place` (the held-out
+/// test pairs of the bundled iCub data) for a joint-space path and a goal test.
+fn in_place_successes_of(control: &str, goal_test: &str) -> usize {
+    let o = synergy([
+        "simulate",
+        "--data",
+        "data/icub.csv",
+        "--pairs",
+        "30",
+        "--holdout",
+        "0.2",
+        "--control",
+        control,
+        "--goal-test",
+        goal_test,
+        "--goal-reference",
+        "in-place",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["pairs"].as_array().map(Vec::len), Some(30));
+    assert_eq!(v["goal_reference"], "in-place");
+    v["successful"].as_u64().expect("successful") as usize
+}
+
+/// With the goal and its neighbours held from where the replay's path left the hand and the
+/// object (`--goal-reference in-place`), the identity test separates the goal from its nearest
+/// other grasp: the ramp to that grasp passes at most 10 % of the 30 held-out pairs while the
+/// line passes at least 3× as often (the recorded reference: 2.1–2.3×, the object's placement
+/// confounding the grasp). Negative control: without the identity check (`--goal-test
+/// tolerance`) the wrong grasp passes again.
+#[test]
+fn goals_held_in_place_tell_the_goal_from_its_nearest_neighbour() {
+    let line = in_place_successes_of("interpolation", "identity");
+    let wrong = in_place_successes_of("wrong-grasp", "identity");
+    assert!(wrong <= 3, "wrong grasp passed {wrong} of 30");
+    assert!(
+        line >= 3 * wrong.max(1),
+        "the line ({line}) under 3× the wrong grasp ({wrong})"
+    );
+    let wrong_tolerance = in_place_successes_of("wrong-grasp", "tolerance");
+    assert!(
+        wrong_tolerance >= 3 * wrong.max(1) && 2 * wrong_tolerance >= line,
+        "without the identity check the wrong grasp should pass again: {wrong_tolerance} of 30 \
+         (the line {line})"
+    );
+}
+
 /// `simulate --from-pair … --render DIR` writes the replay's frames and contact sheet (it
 /// used to write nothing and say nothing); the frames show the hand.
 #[test]

@@ -13,7 +13,9 @@ use super::table::Table;
 use super::{LoadArgs, Status};
 use crate::dataset::Dataset;
 use crate::eval::SimulatedPair;
-use crate::regrasp::{baseline_targets, ramp, Baseline, GoalCriterion, GoalTest, Task};
+use crate::regrasp::{
+    baseline_targets, ramp, Baseline, GoalCriterion, GoalReference, GoalTest, Task,
+};
 
 /// `synergy simulate` arguments.
 #[derive(Debug, Args)]
@@ -54,6 +56,13 @@ pub(super) struct SimulateArgs {
     /// nearest wins).
     #[arg(long, value_name = "DEGREES", default_value_t = 0.0, value_parser = super::goal_tolerance)]
     goal_margin: f64,
+    /// Where the goal (and, with the identity test, every other grasp of its object) is held
+    /// from when the end is compared with it: `recorded` (each grasp from its own recorded
+    /// object pose) or `in-place` (each grasp from where this replay's path left the hand and
+    /// the object, so that the comparison differs in the grasp only; slower: every grasp of
+    /// the object is settled per replay).
+    #[arg(long, value_enum, default_value = "recorded")]
+    goal_reference: GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`
     /// (the default: the object's weight pushed along −z during a replay), `off`, `palm-up` or
@@ -121,6 +130,7 @@ impl SimulateArgs {
             test: self.goal_test,
             pose_weight: self.goal_pose_weight,
             margin_deg: self.goal_margin,
+            reference: self.goal_reference,
             physics: self.physics,
         }
     }
@@ -348,6 +358,7 @@ fn run_pairs(
             serde_json::to_string_pretty(&json!({
                 "paths": what,
                 "physics": args.physics.to_string(),
+                "goal_reference": args.goal_reference,
                 "goal_tolerance_deg_rms": tol,
                 "pairs": list,
                 "successful": ok,

@@ -126,6 +126,10 @@ pub(super) struct SweepArgs {
     /// joint RMS per millimetre; see `simulate --goal-pose-weight`).
     #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
     goal_pose_weight: f64,
+    /// Where simulated regrasps' goals and their neighbours are held from: `recorded` or
+    /// `in-place` (see `simulate --goal-reference`; recorded in cell keys when not the default).
+    #[arg(long, value_enum, default_value = "recorded")]
+    goal_reference: crate::regrasp::GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`
     /// (the default: the object's weight pushed along −z during a replay), `off`, `palm-up` or
@@ -188,6 +192,7 @@ impl SweepArgs {
                 tolerance_deg: self.goal_tolerance,
                 pose_weight: self.goal_pose_weight,
                 physics: self.physics,
+                goal_reference: self.goal_reference,
             },
             jobs: self
                 .jobs

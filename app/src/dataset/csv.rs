@@ -543,8 +543,24 @@ mod tests {
         };
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut values = vec![
-            0.0, -0.0, 0.001, 0.01, 0.0015, 100.0, 1000.0, 1200.0, 10_000.0, 1e21, 1e22, 0.1,
-            f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MIN_POSITIVE, 5e-324, f64::MAX,
+            0.0,
+            -0.0,
+            0.001,
+            0.01,
+            0.0015,
+            100.0,
+            1000.0,
+            1200.0,
+            10_000.0,
+            1e21,
+            1e22,
+            0.1,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
         ];
         for _ in 0..200_000 {
             state ^= state << 13;

@@ -197,6 +197,10 @@ pub struct EvalSettings {
     /// results under the default physics stay as they were).
     #[serde(skip_serializing_if = "synergy_hands::grasp::Physics::is_default")]
     pub physics: synergy_hands::grasp::Physics,
+    /// Where simulated regrasps' goals and their neighbours are held from (not written when
+    /// the default, so keys of results judged against recorded states stay as they were).
+    #[serde(skip_serializing_if = "crate::regrasp::GoalReference::is_recorded")]
+    pub goal_reference: crate::regrasp::GoalReference,
 }
 
 impl EvalSettings {
@@ -206,6 +210,7 @@ impl EvalSettings {
         crate::regrasp::GoalCriterion {
             pose_weight: self.pose_weight,
             physics: self.physics,
+            reference: self.goal_reference,
             ..crate::regrasp::GoalCriterion::identity(self.tolerance_deg)
         }
     }
@@ -222,6 +227,7 @@ impl Default for EvalSettings {
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
             pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
             physics: synergy_hands::grasp::Physics::default(),
+            goal_reference: crate::regrasp::GoalReference::Recorded,
         }
     }
 }

@@ -165,7 +165,9 @@ pub fn fit(
     std::thread::scope(|scope| {
         let hash = scope.spawn(|| full.content_hash());
         let hash = move || hash.join().unwrap_or_else(|_| full.content_hash());
-        fit_hashing(full, file, kind, config, metric, strict, on_event, stop, hash)
+        fit_hashing(
+            full, file, kind, config, metric, strict, on_event, stop, hash,
+        )
     })
 }
 

@@ -24,6 +24,6 @@ pub use render::{
     check_render_folder, render_replay, stream_replay, write_frames_streamed, FrameSink, Rendered,
 };
 pub use replay::{
-    held_state, identity_distance, replay, targets_within_limits, verdict, GoalCriterion, GoalTest,
-    Task, DEFAULT_POSE_WEIGHT, HELD_OFFSET_BOUND_DEG, TOLERANCE_CURVE_DEG,
+    held_state, identity_distance, replay, targets_within_limits, verdict, GoalCriterion,
+    GoalReference, GoalTest, Task, DEFAULT_POSE_WEIGHT, HELD_OFFSET_BOUND_DEG, TOLERANCE_CURVE_DEG,
 };

@@ -27,6 +27,8 @@ pub struct Task {
     /// The identity test's decision margin (degrees RMS): every other grasp must be farther
     /// from the end than the goal by at least this.
     pub margin_deg: f64,
+    /// Where the goal and its neighbours are held from when the end is judged against them.
+    pub reference: GoalReference,
     /// The physics the replay, the held goal and its neighbours are simulated under.
     pub physics: Physics,
 }
@@ -42,6 +44,8 @@ pub struct GoalCriterion {
     pub pose_weight: f64,
     /// The identity test's decision margin ([`Task::margin_deg`]).
     pub margin_deg: f64,
+    /// Where the grasps the end is judged against are held from ([`Task::reference`]).
+    pub reference: GoalReference,
     /// The physics everything is simulated under ([`Task::physics`]).
     pub physics: Physics,
 }
@@ -54,6 +58,7 @@ impl GoalCriterion {
             test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
+            reference: GoalReference::Recorded,
             physics: Physics::default(),
         }
     }
@@ -88,6 +93,7 @@ impl Task {
             goal_test: criterion.test,
             pose_weight: criterion.pose_weight,
             margin_deg: criterion.margin_deg,
+            reference: criterion.reference,
             physics: criterion.physics,
         }
     }
@@ -101,8 +107,35 @@ impl Task {
             goal_test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
+            reference: GoalReference::Recorded,
             physics: Physics::default(),
         }
+    }
+}
+
+/// Where the grasps a regrasp's end is compared with are held from: the goal (for the
+/// tolerance) and, with the identity test, the other grasps of its object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalReference {
+    /// Each grasp from its own recorded state: its posture with the object at its recorded
+    /// pose ([`GraspScene::held_state`], simulated once per process). A regrasp does not move
+    /// the object to the goal's recorded pose, so even an exact path to the goal can end far
+    /// from this.
+    #[default]
+    Recorded,
+    /// Each grasp from where this regrasp's path left the hand and the object
+    /// ([`GraspScene::held_state_from`]): the object's placement is the same for the end and
+    /// for every grasp it is compared with, so only the grasp differs. Every grasp of the
+    /// object is settled for every replay that kept its hold (no bound prunes them here), so a
+    /// judge costs a few times its replay.
+    InPlace,
+}
+
+impl GoalReference {
+    /// Whether this is the default, [`GoalReference::Recorded`].
+    pub fn is_recorded(&self) -> bool {
+        *self == GoalReference::Recorded
     }
 }
 
@@ -190,6 +223,9 @@ pub fn verdict(
     targets: &[Vec<f64>],
     replay: &Replay,
 ) -> Result<Verdict, String> {
+    if let (GoalReference::InPlace, Some(end)) = (task.reference, replay.path_end.as_ref()) {
+        return Ok(verdict_in_place(ds, scene, task, targets, replay, end));
+    }
     let held = held_state(ds, scene, task.goal)?;
     let v = judge(
         replay,
@@ -213,6 +249,46 @@ pub fn verdict(
     );
     let others = nearer_candidates(ds, scene, task, replay, own)?;
     Ok(v.identified_by(task.goal, own, &others, task.margin_deg))
+}
+
+/// [`verdict`] with [`GoalReference::InPlace`]: the goal, and with the identity test every other
+/// grasp of its object, held from the state the replay's path ended in.
+fn verdict_in_place(
+    ds: &Dataset,
+    scene: &mut GraspScene,
+    task: Task,
+    targets: &[Vec<f64>],
+    replay: &Replay,
+    end: &synergy_hands::grasp::PathEnd,
+) -> Verdict {
+    let held = scene.held_state_from(end, ds.grasp(task.goal));
+    let v = judge(
+        replay,
+        targets,
+        ds.grasp(task.start),
+        &Goal {
+            recorded: ds.grasp(task.goal),
+            held: &held.posture,
+        },
+        task.tolerance_deg,
+    );
+    // Only a replay that kept its hold can pass; the others' outcome is already final.
+    if task.goal_test == GoalTest::Tolerance || !v.measures.kept_hold {
+        return v;
+    }
+    let distance = |h: &HeldState| {
+        identity_distance(&replay.end_posture, &replay.end_pose, h, task.pose_weight)
+    };
+    let own = distance(&held);
+    let object = ds.labels()[task.goal].object;
+    let others: Vec<Nearest> = (0..ds.len())
+        .filter(|&g| g != task.goal && ds.labels()[g].object == object)
+        .map(|g| Nearest {
+            grasp: g,
+            deg_rms: distance(&scene.held_state_from(end, ds.grasp(g))),
+        })
+        .collect();
+    v.identified_by(task.goal, own, &others, task.margin_deg)
 }
 
 /// The other grasps of the goal's object that could be nearer to the replay's end than the

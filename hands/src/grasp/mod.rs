@@ -30,5 +30,5 @@ pub use preshape::{
     object_scale, squeeze_targets, squeeze_targets_by, suitable_grasps, MAX_DRIFT_M,
     PRESHAPE_MIN_DISTANCE_DEG, SQUEEZE_DEG,
 };
-pub use replay::{HeldState, Replay, ReplayExtent, ReplayStep, DROP_M, SETTLE_STEPS};
+pub use replay::{HeldState, PathEnd, Replay, ReplayExtent, ReplayStep, DROP_M, SETTLE_STEPS};
 pub use scene::{GraspScene, Hold};

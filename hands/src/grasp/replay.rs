@@ -51,7 +51,22 @@ pub struct Replay {
     /// there ([`crate::judge::step_failure`]): the steps after it and the hold test were not
     /// run (`hold` then holds nothing), and the end pose and posture are that step's.
     pub stopped_at: Option<usize>,
+    /// The simulation as the path left it, just before the final hold test (none when the
+    /// replay stopped before its end): where [`GraspScene::held_state_from`] settles other
+    /// grasps, with the object where this regrasp put it.
+    pub path_end: Option<PathEnd>,
 }
+
+/// A replay's simulation state at the end of its path, before the final hold test: MuJoCo's
+/// integration state (`mj_getState`, `mjSTATE_INTEGRATION`) of the scene it ran in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathEnd {
+    state: Vec<f64>,
+}
+
+/// The part of MuJoCo's state a [`PathEnd`] keeps: everything integration reads (time,
+/// positions, velocities, controls, applied forces, warm start).
+const PATH_END_STATE: u32 = mujoco_rs::mujoco_c::mjtState::mjSTATE_INTEGRATION as u32;
 
 /// How much of a replay to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -157,6 +172,24 @@ impl GraspScene {
         })
     }
 
+    /// Where the hand settles holding the recorded grasp `degrees` from the state a replay's
+    /// path ended in ([`Replay::path_end`], which must come from this scene): the object where
+    /// that regrasp left it, the hand driven to the grasp's squeeze targets, then through the
+    /// hold test, as [`GraspScene::resimulate`] does from a grasp's recorded state. For the
+    /// grasp the path ended at, this is the replay's own end up to 50 steps' more settling.
+    pub fn held_state_from(&mut self, end: &PathEnd, degrees: &[f64]) -> HeldState {
+        self.data
+            .set_state(&end.state, PATH_END_STATE)
+            .expect("a path end of this scene has its state's size");
+        self.set_targets(&self.squeeze(degrees));
+        self.step(50);
+        self.hold_test();
+        HeldState {
+            posture: self.posture(),
+            pose: self.object_pose(),
+        }
+    }
+
     /// How many times MuJoCo has reset this state for diverging accelerations
     /// (`mjWARN_BADQACC`) since the last reset of the data.
     pub(super) fn instability_resets(&self) -> i32 {
@@ -254,7 +287,11 @@ impl GraspScene {
         }
         self.data.xfrc_applied_mut()[self.object_body] = [0.0; 6];
         let end_pose = self.object_pose();
-        let hold = if go_on && stopped_at.is_none() {
+        let whole = go_on && stopped_at.is_none();
+        let path_end = whole.then(|| PathEnd {
+            state: self.data.state(PATH_END_STATE).into_vec(),
+        });
+        let hold = if whole {
             self.hold_test()
         } else {
             super::scene::Hold {
@@ -270,6 +307,7 @@ impl GraspScene {
             end_pose,
             hold,
             stopped_at,
+            path_end,
         }
     }
 }
