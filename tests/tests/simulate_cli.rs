@@ -653,9 +653,9 @@ fn a_replay_stopped_at_its_failing_step_keeps_the_whole_replays_verdict() {
 }
 
 /// Successes of `simulate --pairs 30` on the bundled iCub data for a joint-space path and a
-/// goal test, read from the closing line.
-fn successes_of(control: &str, goal_test: &str) -> usize {
-    let o = synergy([
+/// goal test, with `more` arguments, read from the JSON.
+fn successes_with(control: &str, goal_test: &str, more: &[&str]) -> usize {
+    let mut args = vec![
         "simulate",
         "--data",
         "data/icub.csv",
@@ -665,17 +665,28 @@ fn successes_of(control: &str, goal_test: &str) -> usize {
         control,
         "--goal-test",
         goal_test,
-    ]);
+        "--json",
+    ];
+    args.extend(more);
+    let o = synergy(args);
     assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
-    let line = text
-        .lines()
-        .find(|l| l.contains("regrasps"))
-        .unwrap_or_else(|| panic!("no closing line: {text}"));
-    line.split_whitespace()
-        .next()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no count in {line}"))
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["pairs"].as_array().map(Vec::len), Some(30));
+    let reference = if more.contains(&"in-place") {
+        "in-place"
+    } else {
+        "recorded"
+    };
+    assert_eq!(
+        v["goal_reference"], reference,
+        "the JSON records the reference"
+    );
+    v["successful"].as_u64().expect("successful") as usize
+}
+
+/// [`successes_with`] on the training pairs, goals held from their recorded states.
+fn successes_of(control: &str, goal_test: &str) -> usize {
+    successes_with(control, goal_test, &[])
 }
 
 /// The goal test identifies the grasp: staying put passes at most 10 % of the 30 pairs and a
@@ -706,27 +717,11 @@ fn the_goal_test_tells_the_goal_from_its_nearest_neighbour() {
 /// Successes of `simulate --pairs 30 --holdout 0.2 --goal-reference in-place` (the held-out
 /// test pairs of the bundled iCub data) for a joint-space path and a goal test.
 fn in_place_successes_of(control: &str, goal_test: &str) -> usize {
-    let o = synergy([
-        "simulate",
-        "--data",
-        "data/icub.csv",
-        "--pairs",
-        "30",
-        "--holdout",
-        "0.2",
-        "--control",
+    successes_with(
         control,
-        "--goal-test",
         goal_test,
-        "--goal-reference",
-        "in-place",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
-    assert_eq!(v["pairs"].as_array().map(Vec::len), Some(30));
-    assert_eq!(v["goal_reference"], "in-place");
-    v["successful"].as_u64().expect("successful") as usize
+        &["--holdout", "0.2", "--goal-reference", "in-place"],
+    )
 }
 
 /// With the goal and its neighbours held from where the replay's path left the hand and the

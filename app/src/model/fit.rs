@@ -161,29 +161,12 @@ pub fn fit(
     stop: &StopHandle,
 ) -> Result<TrainedModel, FitError> {
     // The manifest's dataset hash formats every number of the dataset (a few ms): on a second
-    // thread while G is computed and the model trains.
-    std::thread::scope(|scope| {
-        let hash = scope.spawn(|| full.content_hash());
-        let hash = move || hash.join().unwrap_or_else(|_| full.content_hash());
-        fit_hashing(
-            full, file, kind, config, metric, strict, on_event, stop, hash,
-        )
-    })
-}
-
-/// [`fit`], with the dataset's content hash from `hash`.
-#[allow(clippy::too_many_arguments)]
-fn fit_hashing(
-    full: &Dataset,
-    file: &Path,
-    kind: ModelKind,
-    config: &TrainConfig,
-    metric: &dyn Metric,
-    strict: bool,
-    on_event: &mut (dyn FnMut(&TrainEvent) + Send),
-    stop: &StopHandle,
-    hash: impl FnOnce() -> String,
-) -> Result<TrainedModel, FitError> {
+    // thread, from a copy, while G is computed and the model trains.
+    let hashing = {
+        let copy = full.clone();
+        std::thread::spawn(move || copy.content_hash())
+    };
+    let hash = move || hashing.join().unwrap_or_else(|_| full.content_hash());
     let split = config.holdout.map(|h| h.split(full.labels()));
     let training_side = split.as_ref().map(|s| full.subset(&s.train));
     let fit_side: &Dataset = training_side.as_ref().unwrap_or(full);

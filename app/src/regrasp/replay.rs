@@ -227,16 +227,7 @@ pub fn verdict(
         return Ok(verdict_in_place(ds, scene, task, targets, replay, end));
     }
     let held = held_state(ds, scene, task.goal)?;
-    let v = judge(
-        replay,
-        targets,
-        ds.grasp(task.start),
-        &Goal {
-            recorded: ds.grasp(task.goal),
-            held: &held.posture,
-        },
-        task.tolerance_deg,
-    );
+    let v = judged_against(ds, task, targets, replay, &held);
     // A replay stopped at its failing step ended there: no end grasp to identify.
     if task.goal_test == GoalTest::Tolerance || replay.stopped_at.is_some() {
         return Ok(v);
@@ -251,6 +242,26 @@ pub fn verdict(
     Ok(v.identified_by(task.goal, own, &others, task.margin_deg))
 }
 
+/// [`judge`] of `replay` for `task`, with the goal as the hand holds it in `held`.
+fn judged_against(
+    ds: &Dataset,
+    task: Task,
+    targets: &[Vec<f64>],
+    replay: &Replay,
+    held: &HeldState,
+) -> Verdict {
+    judge(
+        replay,
+        targets,
+        ds.grasp(task.start),
+        &Goal {
+            recorded: ds.grasp(task.goal),
+            held: &held.posture,
+        },
+        task.tolerance_deg,
+    )
+}
+
 /// [`verdict`] with [`GoalReference::InPlace`]: the goal, and with the identity test every other
 /// grasp of its object, held from the state the replay's path ended in.
 fn verdict_in_place(
@@ -262,16 +273,7 @@ fn verdict_in_place(
     end: &synergy_hands::grasp::PathEnd,
 ) -> Verdict {
     let held = scene.held_state_from(end, ds.grasp(task.goal));
-    let v = judge(
-        replay,
-        targets,
-        ds.grasp(task.start),
-        &Goal {
-            recorded: ds.grasp(task.goal),
-            held: &held.posture,
-        },
-        task.tolerance_deg,
-    );
+    let v = judged_against(ds, task, targets, replay, &held);
     // Only a replay that kept its hold can pass; the others' outcome is already final.
     if task.goal_test == GoalTest::Tolerance || !v.measures.kept_hold {
         return v;
