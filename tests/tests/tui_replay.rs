@@ -705,8 +705,10 @@ fn results_at_80x24_show_whole_columns_and_say_how_many_are_off_screen() {
 #[test]
 fn c_stops_a_training_from_another_screen() {
     let dir = tempfile::tempdir().expect("tempdir");
+    // The stop lands within a step: the "cancelling…" note may already be replaced by the
+    // outcome when the frame after `c` is drawn, so the outcome is what is asserted.
     let script = "3\nj j Enter\nC-u\ntype 1000000\nEnter\ns\nwait-for epoch\n\
-         4\nc\nassert cancelling training run 1\nwait\nassert stopped\n\
+         4\nc\nwait\nassert training run 1 (euclidean, d_z = 3) stopped: training was cancelled\n\
          c\nassert-not cancelling\n";
     let o = replay(
         dir.path(),
