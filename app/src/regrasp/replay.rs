@@ -333,3 +333,61 @@ fn nearer_candidates(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The in-place reference of the grasp a path ended at is that replay's own end (within
+    /// 3° RMS: 50 more steps of settling), it is the same on a second settling (the saved
+    /// state is the whole integration state), and another grasp of the object settled from
+    /// the same state ends elsewhere (control: the reference depends on the grasp).
+    #[test]
+    fn a_path_ends_in_its_own_in_place_reference() {
+        let hand = synergy_hands::Hand::named("icub").expect("bundled");
+        let ds = crate::dataset::load(&crate::dataset::bundled(hand), &Default::default())
+            .expect("bundled data");
+        let object = ds.labels()[0].object;
+        let same: Vec<usize> = (0..ds.len())
+            .filter(|&g| ds.labels()[g].object == object)
+            .collect();
+        // The line from grasp 0 to its nearest other grasp of the object: likely held.
+        let (a, b) = (
+            same[0],
+            *same[1..]
+                .iter()
+                .min_by(|x, y| {
+                    rms_deg(ds.grasp(same[0]), ds.grasp(**x))
+                        .total_cmp(&rms_deg(ds.grasp(same[0]), ds.grasp(**y)))
+                })
+                .expect("another grasp"),
+        );
+        let far = *same
+            .iter()
+            .max_by(|x, y| {
+                rms_deg(ds.grasp(b), ds.grasp(**x)).total_cmp(&rms_deg(ds.grasp(b), ds.grasp(**y)))
+            })
+            .expect("a grasp");
+        let targets = crate::regrasp::ramp(ds.grasp(a), ds.grasp(b), 9);
+        let (mut scene, pose) = scene_of(&ds, a, Physics::default()).expect("scene");
+        let replay = scene.replay(ds.grasp(a), &pose, &targets);
+        let end = replay
+            .path_end
+            .as_ref()
+            .expect("a whole replay keeps its path's end");
+        let own = scene.held_state_from(end, ds.grasp(b));
+        let again = scene.held_state_from(end, ds.grasp(b));
+        assert_eq!(own, again, "settling from a saved state is repeatable");
+        let d_own = rms_deg(&replay.end_posture, &own.posture);
+        assert!(
+            d_own < 3.0,
+            "the end is {d_own:.2}° RMS from its own reference"
+        );
+        let other = scene.held_state_from(end, ds.grasp(far));
+        let d_other = rms_deg(&replay.end_posture, &other.posture);
+        assert!(
+            d_other > d_own + 5.0,
+            "grasp {far} settled from the same state: {d_other:.2}° against {d_own:.2}°"
+        );
+    }
+}
