@@ -408,6 +408,12 @@ fn run_pairs(
                 .join(", ")
         )?;
         writeln!(out, "{}", contact_summary(&simulated, &args.physics))?;
+        if args.goal_reference == GoalReference::InPlace {
+            writeln!(
+                out,
+                "goals (and their neighbours) held in place: from where each replay's path left the hand and the object"
+            )?;
+        }
     }
     Ok(Status::Done)
 }

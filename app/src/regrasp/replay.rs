@@ -226,6 +226,8 @@ pub fn verdict(
     if let (GoalReference::InPlace, Some(end)) = (task.reference, replay.path_end.as_ref()) {
         return Ok(verdict_in_place(ds, scene, task, targets, replay, end));
     }
+    // A replay stopped at its failing step has no path end to hold grasps from: its outcome
+    // is that failure under either reference, and its goal distances are the recorded ones.
     let held = held_state(ds, scene, task.goal)?;
     let v = judged_against(ds, task, targets, replay, &held);
     // A replay stopped at its failing step ended there: no end grasp to identify.
