@@ -7,6 +7,16 @@
 //! no multiply-add is fused (the reference does not fuse), and a square root is correctly
 //! rounded in any width.
 
+/// The distance of two rows, one pair at a time: the reference [`pair_distances`] keeps to.
+pub fn pair_distance(a: &[f64], b: &[f64]) -> f32 {
+    let mut sum = 0.0f64;
+    for (x, y) in a.iter().zip(b) {
+        let t = x - y;
+        sum += t * t;
+    }
+    sum.sqrt() as f32
+}
+
 /// The n × n distances (row-major) between the n rows of `rows` (row-major n × d).
 pub fn pair_distances(rows: &[f64], n: usize, d: usize) -> Vec<f32> {
     assert_eq!(rows.len(), n * d, "pair_distances: {n} rows of {d}");
@@ -61,7 +71,7 @@ fn rows_of(cols: &[f64], n: usize, d: usize, out: &mut [f32]) {
 mod tests {
     use super::*;
 
-    /// Against a plain per-pair loop in the reference's order, on values with many digits,
+    /// Against the per-pair loop in the reference's order, on values with many digits,
     /// both halves of the matrix; and the portable loop gives the same bits as the AVX2 one.
     #[test]
     fn equals_the_per_pair_sum_bit_for_bit() {
@@ -78,16 +88,8 @@ mod tests {
         let got = pair_distances(&rows, n, d);
         for i in 0..n {
             for j in 0..n {
-                let mut s = 0.0f64;
-                for k in 0..d {
-                    let t = rows[i * d + k] - rows[j * d + k];
-                    s += t * t;
-                }
-                assert_eq!(
-                    got[i * n + j].to_bits(),
-                    (s.sqrt() as f32).to_bits(),
-                    "({i}, {j})"
-                );
+                let want = pair_distance(&rows[i * d..(i + 1) * d], &rows[j * d..(j + 1) * d]);
+                assert_eq!(got[i * n + j].to_bits(), want.to_bits(), "({i}, {j})");
             }
         }
         let mut cols = vec![0.0; n * d];

@@ -31,7 +31,7 @@ mod distance;
 mod exp;
 
 pub use adam::{adam_update, AdamStep};
-pub use distance::pair_distances;
+pub use distance::{pair_distance, pair_distances};
 
 /// Squared distances are clamped to at least this before the square root (as in the app's loss).
 pub const SQRT_EPS: f32 = 1e-10;

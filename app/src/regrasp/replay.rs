@@ -226,11 +226,11 @@ pub fn verdict(
     if let (GoalReference::InPlace, Some(end)) = (task.reference, replay.path_end.as_ref()) {
         return Ok(verdict_in_place(ds, scene, task, targets, replay, end));
     }
-    // A replay stopped at its failing step has no path end to hold grasps from: its outcome
-    // is that failure under either reference, and its goal distances are the recorded ones.
+    // Here too a replay stopped at its failing step (no path end to hold grasps from): its
+    // outcome is that failure under either reference, its goal distances the recorded ones,
+    // and it ended there, so there is no end grasp to identify.
     let held = held_state(ds, scene, task.goal)?;
     let v = judged_against(ds, task, targets, replay, &held);
-    // A replay stopped at its failing step ended there: no end grasp to identify.
     if task.goal_test == GoalTest::Tolerance || replay.stopped_at.is_some() {
         return Ok(v);
     }

@@ -61,6 +61,8 @@ pub struct Replay {
 /// integration state (`mj_getState`, `mjSTATE_INTEGRATION`) of the scene it ran in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathEnd {
+    /// The scene's hash ([`GraspScene`]'s `scene_hash`): a state only restores in its scene.
+    scene: u64,
     state: Vec<f64>,
 }
 
@@ -165,10 +167,7 @@ impl GraspScene {
         );
         HELD.get_or(key, || {
             self.resimulate(degrees, pose);
-            HeldState {
-                posture: self.posture(),
-                pose: self.object_pose(),
-            }
+            self.held_here()
         })
     }
 
@@ -177,13 +176,23 @@ impl GraspScene {
     /// that regrasp left it, the hand driven to the grasp's squeeze targets, then through the
     /// hold test, as [`GraspScene::resimulate`] does from a grasp's recorded state. For the
     /// grasp the path ended at, this is the replay's own end up to 50 steps' more settling.
+    ///
+    /// # Panics
+    /// If `end` comes from another scene (a caller's mistake: its state would not fit).
     pub fn held_state_from(&mut self, end: &PathEnd, degrees: &[f64]) -> HeldState {
+        assert_eq!(
+            end.scene, self.scene_hash,
+            "a replay's path end is restored in the scene it ran in"
+        );
         self.data
             .set_state(&end.state, PATH_END_STATE)
             .expect("a path end of this scene has its state's size");
-        self.set_targets(&self.squeeze(degrees));
-        self.step(50);
-        self.hold_test();
+        self.squeeze_and_hold(degrees);
+        self.held_here()
+    }
+
+    /// The hand's posture and the object's pose now, as a [`HeldState`].
+    fn held_here(&self) -> HeldState {
         HeldState {
             posture: self.posture(),
             pose: self.object_pose(),
@@ -289,6 +298,7 @@ impl GraspScene {
         let end_pose = self.object_pose();
         let whole = go_on && stopped_at.is_none();
         let path_end = whole.then(|| PathEnd {
+            scene: self.scene_hash,
             state: self.data.state(PATH_END_STATE).into_vec(),
         });
         let hold = if whole {

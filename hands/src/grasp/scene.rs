@@ -463,6 +463,12 @@ impl GraspScene {
     /// Re-simulate a recorded grasp (posture, pose) with the squeeze rule and run the hold test.
     pub fn resimulate(&mut self, posture: &[f64], pose: &[f64; 7]) -> Hold {
         self.set_state(posture, pose);
+        self.squeeze_and_hold(posture)
+    }
+
+    /// From the current state: drive the hand to `posture`'s squeeze targets, settle 50 steps,
+    /// then the hold test. What holding a grasp means, from a recorded state or a replay's.
+    pub(super) fn squeeze_and_hold(&mut self, posture: &[f64]) -> Hold {
         self.set_targets(&self.squeeze(posture));
         self.step(50);
         self.hold_test()

@@ -99,16 +99,10 @@ impl PairDistances {
             return t[i * self.n + j];
         }
         let d = self.d;
-        let (a, b) = (
+        synergy_kernels::pair_distance(
             &self.rows[i * d..(i + 1) * d],
             &self.rows[j * d..(j + 1) * d],
-        );
-        let mut sum = 0.0f64;
-        for (x, y) in a.iter().zip(b) {
-            let t = x - y;
-            sum += t * t;
-        }
-        sum.sqrt() as f32
+        )
     }
 
     /// The b × b distances of the batch `idx`, row-major.
