@@ -388,9 +388,12 @@ fn negative_controls_fail_and_interpolation_succeeds() {
             control,
             "--goal-test",
             "tolerance",
-            // The figures below were measured at the tolerance of that time.
+            // The figures below were measured at the tolerance and goal reference of that
+            // time.
             "--goal-tolerance",
             "10",
+            "--goal-reference",
+            "recorded",
             "--json",
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -561,12 +564,15 @@ fn parallel_replays_equal_sequential_ones() {
 /// jump, that gives each replay's outcome — failure reason and its numbers —, success and
 /// passing tolerance exactly as the whole replay does, while the replays that failed on the
 /// way run fewer steps and no hold test. Reusing a replay of identical targets gives the
-/// replay itself.
+/// replay itself. The first pairs of each hand are judged in place (the default: a failure on
+/// the way is final under either reference), the others against recorded states (in place
+/// costs about 3.5× the replay time).
 #[test]
 fn a_replay_stopped_at_its_failing_step_keeps_the_whole_replays_verdict() {
     use synergy::dataset::{csv, LoadOptions};
     use synergy::eval::simulate_all;
-    use synergy::regrasp::{baseline_targets, simulate_all_reusing, Baseline, Task};
+    use synergy::regrasp::{baseline_targets, simulate_all_reusing, Baseline, GoalReference, Task};
+    const IN_PLACE_PAIRS: usize = 15;
     use synergy_hands::grasp::ReplayExtent;
     let mut stopped = 0;
     let mut compared = 0;
@@ -591,9 +597,15 @@ fn a_replay_stopped_at_its_failing_step_keeps_the_whole_replays_verdict() {
         for baseline in [Baseline::Interpolation, Baseline::Jump] {
             let tasks: Vec<_> = pairs
                 .iter()
-                .map(|&(a, b)| {
+                .enumerate()
+                .map(|(i, &(a, b))| {
                     let targets = baseline_targets(&ds, baseline, (a, b), 9, 0);
-                    (Task::new(a, b, 12.5), Some(targets))
+                    let mut task = Task::new(a, b, 12.5);
+                    assert_eq!(task.reference, GoalReference::InPlace, "the default");
+                    if i >= IN_PLACE_PAIRS {
+                        task.reference = GoalReference::Recorded;
+                    }
+                    (task, Some(targets))
                 })
                 .collect();
             let whole = simulate_all(&ds, tasks.clone(), ReplayExtent::Whole).expect("whole");
@@ -672,10 +684,10 @@ fn successes_with(control: &str, goal_test: &str, more: &[&str]) -> usize {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
     assert_eq!(v["pairs"].as_array().map(Vec::len), Some(30));
-    let reference = if more.contains(&"in-place") {
-        "in-place"
-    } else {
+    let reference = if more.contains(&"recorded") {
         "recorded"
+    } else {
+        "in-place"
     };
     assert_eq!(
         v["goal_reference"], reference,
@@ -686,7 +698,7 @@ fn successes_with(control: &str, goal_test: &str, more: &[&str]) -> usize {
 
 /// [`successes_with`] on the training pairs, goals held from their recorded states.
 fn successes_of(control: &str, goal_test: &str) -> usize {
-    successes_with(control, goal_test, &[])
+    successes_with(control, goal_test, &["--goal-reference", "recorded"])
 }
 
 /// The goal test identifies the grasp: staying put passes at most 10 % of the 30 pairs and a
@@ -714,14 +726,11 @@ fn the_goal_test_tells_the_goal_from_its_nearest_neighbour() {
     );
 }
 
-/// Successes of `simulate --pairs 30 --holdout 0.2 --goal-reference in-place` (the held-out
-/// test pairs of the bundled iCub data) for a joint-space path and a goal test.
+/// Successes of `simulate --pairs 30 --holdout 0.2` (the held-out test pairs of the bundled
+/// iCub data) for a joint-space path and a goal test, under the default goal reference: in
+/// place ([`successes_with`] checks the JSON says so).
 fn in_place_successes_of(control: &str, goal_test: &str) -> usize {
-    successes_with(
-        control,
-        goal_test,
-        &["--holdout", "0.2", "--goal-reference", "in-place"],
-    )
+    successes_with(control, goal_test, &["--holdout", "0.2"])
 }
 
 /// With the goal and its neighbours held from where the replay's path left the hand and the

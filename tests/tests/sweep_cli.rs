@@ -1091,7 +1091,7 @@ fn sensitivity_reruns_the_slice_under_each_physics_with_a_frictionless_control()
         assert!(report.contains(row), "{row}: {report}");
     }
     assert!(
-        report.contains("--simulate --physics mass=2 --out"),
+        report.contains("--simulate --physics mass=2 --goal-reference in-place --out"),
         "{report}"
     );
     assert!(report.contains("| icub | original vs line |"), "{report}");

@@ -37,6 +37,10 @@ pub(super) struct SensitivityArgs {
     /// Cells run at once (default: the number of cores).
     #[arg(long, value_parser = super::worker_count)]
     jobs: Option<usize>,
+    /// Where goals and their neighbours are held from: `in-place` (the default) or
+    /// `recorded` (see `simulate --goal-reference`).
+    #[arg(long, value_enum, default_value = "in-place")]
+    goal_reference: crate::regrasp::GoalReference,
 }
 
 pub(super) fn run(args: SensitivityArgs, out: &mut dyn Write) -> anyhow::Result<Status> {
@@ -60,6 +64,7 @@ pub(super) fn run(args: SensitivityArgs, out: &mut dyn Write) -> anyhow::Result<
     plan.seeds = args.seeds.clone();
     plan.pairs = args.pairs;
     plan.jobs = args.jobs;
+    plan.goal_reference = args.goal_reference;
     let (md, control) = match crate::study::sensitivity::run(
         &plan,
         &|p| crate::stderr_line!("sensitivity: physics {p}"),

@@ -59,9 +59,9 @@ pub(super) struct SimulateArgs {
     /// Where the goal (and, with the identity test, every other grasp of its object) is held
     /// from when the end is compared with it: `recorded` (each grasp from its own recorded
     /// object pose) or `in-place` (each grasp from where this replay's path left the hand and
-    /// the object, so that the comparison differs in the grasp only; slower: every grasp of
-    /// the object is settled per replay).
-    #[arg(long, value_enum, default_value = "recorded")]
+    /// the object, so that the comparison differs in the grasp only; the default; every grasp
+    /// of the object is settled per replay, about 3.5× the replay's time).
+    #[arg(long, value_enum, default_value = "in-place")]
     goal_reference: GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`

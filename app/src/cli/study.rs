@@ -38,6 +38,10 @@ pub(super) struct StudyArgs {
     /// recorded in every cell key when not default).
     #[arg(long, value_name = "K=V,...", default_value = "default", value_parser = super::physics)]
     physics: synergy_hands::grasp::Physics,
+    /// Where the grid's simulated regrasps' goals and their neighbours are held from:
+    /// `in-place` (the default) or `recorded` (see `simulate --goal-reference`).
+    #[arg(long, value_enum, default_value = "in-place")]
+    goal_reference: crate::regrasp::GoalReference,
     /// Run the KL study once on each of these joint scales (`kl/` for unit, `kl-degrees/`
     /// …): on `unit` the thesis' weights collapse the latent, on `degrees` they do not.
     #[arg(
@@ -83,6 +87,7 @@ impl StudyArgs {
             kls: self.kl.clone(),
             joint_scale: self.joint_scale,
             physics: self.physics,
+            goal_reference: self.goal_reference,
             kl_scales: {
                 let mut s = self.kl_scales.clone();
                 s.dedup();

@@ -127,8 +127,9 @@ pub(super) struct SweepArgs {
     #[arg(long, value_name = "W", default_value_t = crate::regrasp::DEFAULT_POSE_WEIGHT, value_parser = super::pose_weight)]
     goal_pose_weight: f64,
     /// Where simulated regrasps' goals and their neighbours are held from: `recorded` or
-    /// `in-place` (see `simulate --goal-reference`; recorded in cell keys when not the default).
-    #[arg(long, value_enum, default_value = "recorded")]
+    /// `in-place`, the default (see `simulate --goal-reference`; named in cell keys unless
+    /// `recorded`, so the keys of results judged against recorded states stay as they were).
+    #[arg(long, value_enum, default_value = "in-place")]
     goal_reference: crate::regrasp::GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`

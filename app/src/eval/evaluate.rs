@@ -198,7 +198,8 @@ pub struct EvalSettings {
     #[serde(skip_serializing_if = "synergy_hands::grasp::Physics::is_default")]
     pub physics: synergy_hands::grasp::Physics,
     /// Where simulated regrasps' goals and their neighbours are held from (not written when
-    /// the default, so keys of results judged against recorded states stay as they were).
+    /// `recorded`, the default before in place, so keys of results judged against recorded
+    /// states stay as they were).
     #[serde(skip_serializing_if = "crate::regrasp::GoalReference::is_recorded")]
     pub goal_reference: crate::regrasp::GoalReference,
 }
@@ -227,7 +228,7 @@ impl Default for EvalSettings {
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
             pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
             physics: synergy_hands::grasp::Physics::default(),
-            goal_reference: crate::regrasp::GoalReference::Recorded,
+            goal_reference: crate::regrasp::GoalReference::InPlace,
         }
     }
 }

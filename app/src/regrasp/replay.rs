@@ -58,7 +58,7 @@ impl GoalCriterion {
             test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
-            reference: GoalReference::Recorded,
+            reference: GoalReference::InPlace,
             physics: Physics::default(),
         }
     }
@@ -107,7 +107,7 @@ impl Task {
             goal_test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
-            reference: GoalReference::Recorded,
+            reference: GoalReference::InPlace,
             physics: Physics::default(),
         }
     }
@@ -121,19 +121,30 @@ pub enum GoalReference {
     /// Each grasp from its own recorded state: its posture with the object at its recorded
     /// pose ([`GraspScene::held_state`], simulated once per process). A regrasp does not move
     /// the object to the goal's recorded pose, so even an exact path to the goal can end far
-    /// from this.
-    #[default]
+    /// from this: the joint-space line then passes only about twice as often as a ramp to
+    /// the wrong grasp (`docs/results/goal-reference.md`). The default until 2026-12-22.
     Recorded,
     /// Each grasp from where this regrasp's path left the hand and the object
     /// ([`GraspScene::held_state_from`]): the object's placement is the same for the end and
     /// for every grasp it is compared with, so only the grasp differs. Every grasp of the
     /// object is settled for every replay that kept its hold (no bound prunes them here), so a
-    /// judge costs a few times its replay.
+    /// judge costs a few times its replay. The default: the line passes tens of times as
+    /// often as the wrong grasp.
+    #[default]
     InPlace,
 }
 
 impl GoalReference {
-    /// Whether this is the default, [`GoalReference::Recorded`].
+    /// The name on the command line (`recorded`, `in-place`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            GoalReference::Recorded => "recorded",
+            GoalReference::InPlace => "in-place",
+        }
+    }
+
+    /// Whether this is [`GoalReference::Recorded`], which cell keys do not name (it was the
+    /// default when the keys of earlier results were made).
     pub fn is_recorded(&self) -> bool {
         *self == GoalReference::Recorded
     }

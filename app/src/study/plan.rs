@@ -34,6 +34,8 @@ pub struct StudyPlan {
     pub joint_scale: JointScale,
     /// The physics the grid's regrasps are simulated under.
     pub physics: synergy_hands::grasp::Physics,
+    /// Where the grid's simulated regrasps' goals and their neighbours are held from.
+    pub goal_reference: crate::regrasp::GoalReference,
     /// The KL study is run once per unit listed (`kl/` for `unit`, `kl-<unit>/` otherwise).
     pub kl_scales: Vec<JointScale>,
     /// Epoch cap per cell (the sweep's default when `None`).
@@ -67,6 +69,7 @@ impl StudyPlan {
             kls: vec![1.0, 5.0, 10.0, 15.0],
             joint_scale: JointScale::Unit,
             physics: synergy_hands::grasp::Physics::default(),
+            goal_reference: crate::regrasp::GoalReference::InPlace,
             kl_scales: vec![JointScale::Unit, JointScale::Degrees],
             epochs: None,
             pairs: crate::sweep::spec::defaults::PAIRS,
@@ -126,6 +129,7 @@ impl StudyPlan {
         s.simulate = true;
         s.train.joint_scale = self.joint_scale;
         s.eval.physics = self.physics;
+        s.eval.goal_reference = self.goal_reference;
         s
     }
 
@@ -248,7 +252,7 @@ pub fn run(
         ));
     }
     md.push_str(&format!(
-        "Test pairs: {}. The goal test: at least two fingers on the object throughout, held at the end, the end posture within the goal tolerance of the goal as the hand holds it, and nearer to it than to any other recorded grasp of the object.\n\n",
+        "Test pairs: {}. The goal test: at least two fingers on the object throughout, held at the end, the end posture within the goal tolerance of the goal as the hand holds it, and nearer to it than to any other recorded grasp of the object; {}.\n\n",
         match plan.holdout {
             Some(h) => format!(
                 "up to {} per hand among the {:.0} % of each object's grasps held out of every model's training (split seed {}), stratified by object and start–goal distance, pairs whose start lies within the goal tolerance of the goal set apart",
@@ -257,6 +261,10 @@ pub fn run(
                 h.seed
             ),
             None => format!("{} per hand among the grasps the models trained on (no held-out split)", plan.pairs),
+        },
+        match plan.goal_reference {
+            crate::regrasp::GoalReference::InPlace => "each grasp held from where the regrasp's path left the hand and the object (`--goal-reference in-place`, `docs/results/goal-reference.md`), so that the end and every grasp it is compared with differ in the grasp only",
+            crate::regrasp::GoalReference::Recorded => "each grasp held from its own recorded state, the object at its recorded pose (`--goal-reference recorded`)",
         }
     ));
     md.push_str("## Findings\n\nEach verdict is computed from paired comparisons on the test pairs (`app/src/study/findings.rs`, `app/src/sweep/compare.rs`): each model column pooled per pair over its latent sizes and seeds, a bootstrap 95 % interval over pairs, and a verdict read off the interval. A finding is **yes** when every comparison it makes comes out as the thesis claims, **no** when one comes out against it, **not shown** otherwise.\n\n");

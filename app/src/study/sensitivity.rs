@@ -54,6 +54,8 @@ pub struct SensitivityPlan {
     pub pairs: usize,
     /// Cells at once.
     pub jobs: Option<usize>,
+    /// Where the goals and their neighbours are held from.
+    pub goal_reference: crate::regrasp::GoalReference,
 }
 
 impl SensitivityPlan {
@@ -70,6 +72,7 @@ impl SensitivityPlan {
             seeds: vec![0, 1, 2],
             pairs: crate::sweep::spec::defaults::PAIRS,
             jobs: None,
+            goal_reference: crate::regrasp::GoalReference::default(),
         }
     }
 
@@ -88,6 +91,7 @@ impl SensitivityPlan {
         s.seeds = self.seeds.clone();
         s.eval.pairs = self.pairs;
         s.eval.physics = *physics;
+        s.eval.goal_reference = self.goal_reference;
         s.simulate = true;
         if let Some(j) = self.jobs {
             s.jobs = j;
@@ -103,12 +107,13 @@ impl SensitivityPlan {
             .map(|d| format!("--data {}", d.display()))
             .collect();
         format!(
-            "synergy sweep {} --models {} --dz {} --seeds {} --pairs {} --simulate --physics {physics} --out {}",
+            "synergy sweep {} --models {} --dz {} --seeds {} --pairs {} --simulate --physics {physics} --goal-reference {} --out {}",
             data.join(" "),
             MODELS.join(","),
             self.dzs.iter().map(ToString::to_string).collect::<Vec<_>>().join(","),
             self.seeds.iter().map(ToString::to_string).collect::<Vec<_>>().join(","),
             self.pairs,
+            self.goal_reference.name(),
             self.folder(physics).display()
         )
     }
@@ -213,12 +218,17 @@ fn verdict_text(v: Option<Verdict>) -> &'static str {
 fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
     let broken = Physics::parse(BROKEN).ok();
     let mut md = format!(
-        "# Physics sensitivity\n\nA slice of the study — {} at d_z {}, seeds {:?}, against the joint-space line — simulated on the same {} held-out test pairs per hand under each physics setting (one resumable sweep each; the command below each row reruns it). Success pools each column's cells; verdicts are the paired comparisons of the study (bootstrap 95 % interval over pairs, 10-point margin). `{BROKEN}` is the negative control: a frictionless object, which no row may hold on more than {:.0} % of the pairs.\n\n",
+        "# Physics sensitivity\n\nA slice of the study — {} at d_z {}, seeds {:?}, against the joint-space line — simulated on the same {} held-out test pairs per hand under each physics setting (one resumable sweep each; the command below each row reruns it). Success pools each column's cells; verdicts are the paired comparisons of the study (bootstrap 95 % interval over pairs, 10-point margin). `{BROKEN}` is the negative control: a frictionless object, which no row may hold on more than {:.0} % of the pairs. Goals and their neighbours held {} (`--goal-reference {}`).\n\n",
         MODELS.join(", "),
         plan.dzs.iter().map(ToString::to_string).collect::<Vec<_>>().join(" and "),
         plan.seeds,
         plan.pairs,
-        100.0 * BROKEN_CEILING
+        100.0 * BROKEN_CEILING,
+        match plan.goal_reference {
+            crate::regrasp::GoalReference::InPlace => "from where each regrasp's path left the hand and the object",
+            crate::regrasp::GoalReference::Recorded => "from their recorded states",
+        },
+        plan.goal_reference.name()
     );
     let mut hands: Vec<String> = Vec::new();
     for s in settings {

@@ -283,7 +283,7 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
         "metric_weights": (cell.model != ModelSpec::Pca).then_some(plan.metric_weights),
         // PCA is fitted on the training side too, and the split chooses the test pairs.
         "holdout": plan.train.holdout,
-        "eval": plan.eval,
+        "eval": eval_key_form(plan),
         "simulate": plan.simulate,
         "metric": metric,
         "numerics": NUMERICS_VERSION,
@@ -292,6 +292,17 @@ pub fn cell_key(plan: &SweepPlan<'_>, ds: &Dataset, cell: &Cell) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// A plan's evaluation settings as its keys name them: the goal reference judges simulated
+/// regrasps only, so a plan that does not simulate is keyed as under `recorded`, which keys
+/// do not name (the keys its cells had before the default moved in place).
+fn eval_key_form(plan: &SweepPlan<'_>) -> serde_json::Value {
+    let mut eval = plan.eval.clone();
+    if !plan.simulate {
+        eval.goal_reference = crate::regrasp::GoalReference::Recorded;
+    }
+    serde_json::to_value(&eval).unwrap_or_default()
 }
 
 /// A cell's folder name: its id and the start of its key.
@@ -364,7 +375,7 @@ pub fn plan_record(plan: &SweepPlan<'_>) -> PlanRecord {
         "seeds": plan.seeds,
         "train": plan.train,
         "metric_weights": plan.metric_weights,
-        "eval": plan.eval,
+        "eval": eval_key_form(plan),
         "simulate": plan.simulate,
         "metrics": metrics,
         "numerics": NUMERICS_VERSION,

@@ -134,7 +134,7 @@ impl SweepSpec {
                 tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
                 pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
                 physics: synergy_hands::grasp::Physics::default(),
-                goal_reference: crate::regrasp::GoalReference::Recorded,
+                goal_reference: crate::regrasp::GoalReference::InPlace,
             },
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
             simulate: false,
@@ -476,7 +476,11 @@ mod tests {
                 };
                 super::super::plan::cell_key(&plan, &loaded[0].1, &cell)
             };
-        let key = |model, dz, seed| key_in(&spec, model, dz, seed, "aa");
+        // Judged against recorded states, as before the default moved in place: the keys of
+        // the cells judged so keep their keys.
+        let mut recorded = spec.clone();
+        recorded.eval.goal_reference = crate::regrasp::GoalReference::Recorded;
+        let key = |model, dz, seed| key_in(&recorded, model, dz, seed, "aa");
         // Last changed when the sweep's training took validation stopping and mini-batches
         // of 32 (docs/results/convergence.md): a CVAE cell trained otherwise is stale, PCA's
         // key is untouched. Before that, with data/icub.csv regenerated on the real iCub hand.
@@ -491,7 +495,7 @@ mod tests {
         );
         // The training settings as they were before give the keys they gave: the new fields
         // are not written when absent.
-        let mut before = spec.clone();
+        let mut before = recorded.clone();
         before.train.validation = None;
         before.train.batch = None;
         assert_eq!(
@@ -502,16 +506,33 @@ mod tests {
             .map(|k| k[..16].to_string()),
             ["dbdd90bfb3271659", "6636a0d3e6f5634d"].map(String::from)
         );
+        // The study's default, in place, is another key for every simulated cell (pinned too);
+        // a cell that does not simulate has the same key under either reference.
+        assert_eq!(
+            [
+                key_in(&spec, ModelSpec::Pca, 2, 0, "aa"),
+                key_in(&spec, ModelSpec::Original, 2, 1, "aa"),
+            ]
+            .map(|k| k[..16].to_string()),
+            ["917dacc4a56f48c0", "9dba93e97e01c0cb"].map(String::from)
+        );
+        let (mut quiet, mut quiet_recorded) = (spec.clone(), recorded.clone());
+        quiet.simulate = false;
+        quiet_recorded.simulate = false;
+        assert_eq!(
+            key_in(&quiet, ModelSpec::Original, 2, 1, "aa"),
+            key_in(&quiet_recorded, ModelSpec::Original, 2, 1, "aa")
+        );
         // Negative controls: another pair seed, or a rebuilt plugin (another file hash), is
         // another key; a rebuilt plugin leaves the other columns' keys alone.
-        let mut other = spec.clone();
+        let mut other = recorded.clone();
         other.eval.seed = 1;
         assert_ne!(key_in(&other, ModelSpec::Pca, 2, 0, "aa"), pinned[0]);
         let metric = ModelSpec::Metric("fake".into());
-        assert_ne!(key_in(&spec, metric, 3, 0, "bb"), pinned[2]);
-        assert_eq!(key_in(&spec, ModelSpec::Pca, 2, 0, "bb"), pinned[0]);
+        assert_ne!(key_in(&recorded, metric, 3, 0, "bb"), pinned[2]);
+        assert_eq!(key_in(&recorded, ModelSpec::Pca, 2, 0, "bb"), pinned[0]);
         // The loss on degrees is another CVAE cell; PCA ignores the joint scale.
-        let mut degrees = spec.clone();
+        let mut degrees = recorded.clone();
         degrees.train.joint_scale = crate::model::train::JointScale::Degrees;
         assert_ne!(key_in(&degrees, ModelSpec::Original, 2, 1, "aa"), pinned[1]);
         assert_eq!(key_in(&degrees, ModelSpec::Pca, 2, 0, "aa"), pinned[0]);
