@@ -9,7 +9,9 @@
 pub mod decoder;
 pub mod evaluate;
 pub mod geodesic;
-pub mod paired;
+/// Paired statistics (its own crate, built optimised in debug builds: every report draws
+/// bootstrap resamples).
+pub use synergy_stats as paired;
 pub mod paths;
 pub mod report;
 pub mod sample;

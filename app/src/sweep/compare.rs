@@ -4,13 +4,17 @@
 //! One side of a comparison is a model column of one hand (at one KL weight) over the latent
 //! sizes both sides have, every seed pooled; the other is another column on the same cells'
 //! latent sizes, or a reference row. Each side is reduced to one number per test pair (the mean
-//! over its cells, [`per_pair_mean`]), so the pair stays the unit of replication: the interval
-//! is a bootstrap over pairs, never over replays ([`crate::eval::paired`]).
+//! over its cells, [`per_pair_mean`]), so the pair stays the unit of replication, never the
+//! replay; the interval resamples the pairs and, for a side pooled over several cells, those
+//! cells too ([`pooled_difference`]), so that two seeds that disagree widen it
+//! ([`crate::eval::paired`]).
 
 use super::plan::ModelSpec;
 use super::references::ReferenceRow;
 use super::results::{CellResult, PairSeries, SimulationTally};
-use crate::eval::paired::{paired_difference, per_pair_mean, Difference, Verdict};
+use crate::eval::paired::{
+    paired_difference, per_pair_mean, pooled_difference, Difference, Verdict,
+};
 
 /// The smallest difference in success rate that matters (a share of the pairs).
 pub const SUCCESS_MARGIN: f64 = 0.10;
@@ -140,9 +144,9 @@ impl Comparison {
     }
 }
 
-/// Per test pair, the share of `cells` whose replays of `kind` succeeded.
-fn success_per_pair(cells: &[&CellResult], kind: Replayed) -> Vec<Option<f64>> {
-    let repeats: Vec<Vec<Option<f64>>> = cells
+/// Per cell of `cells` that replayed `kind`, its success (0/1) per test pair.
+fn success_repeats(cells: &[&CellResult], kind: Replayed) -> Vec<Vec<Option<f64>>> {
+    cells
         .iter()
         .filter_map(|r| kind.of(r))
         .filter(|t| !t.outcomes.is_empty())
@@ -152,8 +156,20 @@ fn success_per_pair(cells: &[&CellResult], kind: Replayed) -> Vec<Option<f64>> {
                 .map(|&s| Some(f64::from(u8::from(s))))
                 .collect()
         })
-        .collect();
-    per_pair_mean(&repeats)
+        .collect()
+}
+
+/// Per test pair, the share of `cells` whose replays of `kind` succeeded.
+fn success_per_pair(cells: &[&CellResult], kind: Replayed) -> Vec<Option<f64>> {
+    per_pair_mean(&success_repeats(cells, kind))
+}
+
+/// [`pooled_difference`] of two sides' repeats, when they cover the same pairs.
+fn pooled(first: &[Vec<Option<f64>>], second: &[Vec<Option<f64>>]) -> Option<Difference> {
+    if per_pair_mean(first).len() != per_pair_mean(second).len() {
+        return None;
+    }
+    pooled_difference(first, second, BOOTSTRAP_SEED)
 }
 
 /// Success of `first` against `second` (both replaying `kind`) on their shared latent sizes.
@@ -178,11 +194,7 @@ pub fn success_across(
         first.cells(first_results, &dzs),
         second.cells(second_results, &dzs),
     );
-    let (pa, pb) = (success_per_pair(&a, kind), success_per_pair(&b, kind));
-    if pa.len() != pb.len() {
-        return None;
-    }
-    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
+    let d = pooled(&success_repeats(&a, kind), &success_repeats(&b, kind))?;
     Some(Comparison::new(d, true, SUCCESS_MARGIN, (a.len(), b.len())))
 }
 
@@ -208,7 +220,8 @@ fn shared_dzs(
 }
 
 /// One column's replays of `first` against its own replays of `second` (the geodesic's
-/// against interpolation's), per pair over its cells.
+/// against interpolation's), per pair over its cells (the same cells on both sides, so the
+/// pairs alone are resampled: a seed's spread is on both sides of each difference).
 pub fn success_of_replays(
     results: &[CellResult],
     column: Column<'_>,
@@ -240,28 +253,27 @@ pub fn success_against_reference(
     kind: Replayed,
 ) -> Option<Comparison> {
     let a = first.cells(results, &[]);
-    let pa = success_per_pair(&a, kind);
     let pb: Vec<Option<f64>> = reference
         .tally
         .outcomes
         .iter()
         .map(|&s| Some(f64::from(u8::from(s))))
         .collect();
-    if pa.len() != pb.len() {
-        return None;
-    }
-    let d = paired_difference(&pa, &pb, BOOTSTRAP_SEED)?;
+    let d = pooled(&success_repeats(&a, kind), &[pb])?;
     Some(Comparison::new(d, true, SUCCESS_MARGIN, (a.len(), 1)))
 }
 
-/// Per test pair, the mean over `cells` of `figure` of algorithm `alg`.
-fn smoothness_per_pair(cells: &[&CellResult], alg: &str, figure: Smoothness) -> Vec<Option<f64>> {
-    let repeats: Vec<Vec<Option<f64>>> = cells
+/// Per cell of `cells`, `figure` of algorithm `alg` per test pair.
+fn smoothness_repeats(
+    cells: &[&CellResult],
+    alg: &str,
+    figure: Smoothness,
+) -> Vec<Vec<Option<f64>>> {
+    cells
         .iter()
         .filter_map(|r| r.per_pair.get(alg))
         .map(|s| figure.series(s).to_vec())
-        .collect();
-    per_pair_mean(&repeats)
+        .collect()
 }
 
 /// Smoothness (`figure` of algorithm `alg`, lower is better) of `first` against `second`
@@ -291,29 +303,24 @@ pub fn smoothness_across(
         first.cells(first_results, &dzs),
         second.cells(second_results, &dzs),
     );
-    let pa = smoothness_per_pair(&a, first_alg, figure);
-    let pb = smoothness_per_pair(&b, second_alg, figure);
+    let pa = smoothness_repeats(&a, first_alg, figure);
+    let pb = smoothness_repeats(&b, second_alg, figure);
     lower_is_better(&pa, &pb, (a.len(), b.len()))
 }
 
-/// first − second of per-unit values where lower is better, over the units both have; the
-/// margin is [`SMOOTHNESS_MARGIN`] of the second's mean on those units. `None` when the two
-/// do not cover the same units or share none.
+/// first − second of per-unit values where lower is better (each side's repeats averaged per
+/// unit, [`pooled_difference`]), over the units both have; the margin is
+/// [`SMOOTHNESS_MARGIN`] of the second's mean on those units. `None` when the two do not cover
+/// the same units or share none.
 fn lower_is_better(
-    first: &[Option<f64>],
-    second: &[Option<f64>],
+    first: &[Vec<Option<f64>>],
+    second: &[Vec<Option<f64>>],
     cells: (usize, usize),
 ) -> Option<Comparison> {
-    if first.len() != second.len() {
-        return None;
-    }
-    let shared: Vec<f64> = first
-        .iter()
-        .zip(second)
-        .filter_map(|(x, y)| x.and(*y))
-        .collect();
+    let (pa, pb) = (per_pair_mean(first), per_pair_mean(second));
+    let shared: Vec<f64> = pa.iter().zip(&pb).filter_map(|(x, y)| x.and(*y)).collect();
+    let d = pooled(first, second)?;
     let margin = SMOOTHNESS_MARGIN * shared.iter().sum::<f64>() / shared.len().max(1) as f64;
-    let d = paired_difference(first, second, BOOTSTRAP_SEED)?;
     Some(Comparison::new(d, false, margin, cells))
 }
 
@@ -331,13 +338,11 @@ pub fn held_out_reconstruction_across(
         second.cells(second_results, &dzs),
     );
     let per_grasp = |cells: &[&CellResult]| {
-        per_pair_mean(
-            &cells
-                .iter()
-                .filter(|r| !r.held_out_errors_deg2.is_empty())
-                .map(|r| r.held_out_errors_deg2.iter().map(|&e| Some(e)).collect())
-                .collect::<Vec<_>>(),
-        )
+        cells
+            .iter()
+            .filter(|r| !r.held_out_errors_deg2.is_empty())
+            .map(|r| r.held_out_errors_deg2.iter().map(|&e| Some(e)).collect())
+            .collect::<Vec<_>>()
     };
     let (pa, pb) = (per_grasp(&a), per_grasp(&b));
     lower_is_better(&pa, &pb, (a.len(), b.len()))
@@ -388,7 +393,8 @@ pub fn reconstruction_between(
             pb.push(y.reconstruction_mse_deg2);
         }
     }
-    lower_is_better(&pa, &pb, (pa.len(), pb.len()))
+    let cells = (pa.len(), pb.len());
+    lower_is_better(&[pa], &[pb], cells)
 }
 
 #[cfg(test)]

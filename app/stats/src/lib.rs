@@ -1,3 +1,5 @@
+//! Synergy Workbench's paired statistics (the app's `synergy::eval::paired`).
+//!
 //! Paired statistics: two models (or a model and a reference row) measured on the *same*
 //! pairs, compared pair by pair. The pair is the unit of replication: repeats that share a pair
 //! (seeds, latent sizes) are averaged per pair before anything is resampled, so n is the
@@ -6,6 +8,10 @@
 //! - successes: the exact McNemar test on the discordant pairs ([`mcnemar_exact`]);
 //! - any per-pair number (success as 0/1, smoothness): the mean paired difference with a
 //!   seeded percentile-bootstrap 95 % interval over pairs ([`paired_difference`]);
+//! - sides pooled over several repeats (a model column's seeds and latent sizes): the same
+//!   mean, with a two-stage bootstrap that resamples each side's repeats as well as the pairs
+//!   ([`pooled_difference`]), so the interval holds the spread between seeds, not only between
+//!   pairs;
 //! - a [`Verdict`] read off that interval against a stated margin.
 
 use rand::{Rng, SeedableRng};
@@ -76,6 +82,68 @@ pub fn paired_difference(
         mean,
         lo: at(0.025),
         hi: at(0.975),
+    })
+}
+
+/// [`paired_difference`] of two sides each measured by several repeats on the same pairs
+/// (`first[r][i]`: repeat r's value on pair i; cells of one model column at its seeds and
+/// latent sizes): the mean of the per-pair differences of the per-pair means
+/// ([`per_pair_mean`]), with a two-stage percentile bootstrap: each resample draws each side's
+/// repeats with replacement, averages them per pair, then draws the pairs both have with
+/// replacement. Two seeds of one model can differ on many pairs at once (a decoder that lands
+/// nearer a neighbour grasp than the goal does so for a seed, not for a pair), and resampling
+/// the pairs alone would read that spread as certainty. With at most one repeat per side it is
+/// [`paired_difference`] of the two, bit for bit.
+pub fn pooled_difference(
+    first: &[Vec<Option<f64>>],
+    second: &[Vec<Option<f64>>],
+    seed: u64,
+) -> Option<Difference> {
+    let whole = paired_difference(&per_pair_mean(first), &per_pair_mean(second), seed)?;
+    if first.len() <= 1 && second.len() <= 1 {
+        return Some(whole);
+    }
+    let n = per_pair_mean(first).len().max(per_pair_mean(second).len());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    // Per pair, the sum and count of the drawn repeats' values (buffers reused: 10 000
+    // resamples).
+    let draw =
+        |side: &[Vec<Option<f64>>], rng: &mut rand_chacha::ChaCha8Rng, at: &mut [(f64, u32)]| {
+            at.fill((0.0, 0));
+            for _ in 0..side.len() {
+                for (slot, v) in at.iter_mut().zip(&side[rng.gen_range(0..side.len())]) {
+                    if let Some(v) = v {
+                        *slot = (slot.0 + v, slot.1 + 1);
+                    }
+                }
+            }
+        };
+    let (mut a, mut b) = (vec![(0.0, 0); n], vec![(0.0, 0); n]);
+    let mut d = Vec::with_capacity(n);
+    let mut means = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
+    while means.len() < BOOTSTRAP_RESAMPLES {
+        draw(first, &mut rng, &mut a);
+        draw(second, &mut rng, &mut b);
+        d.clear();
+        d.extend(
+            a.iter()
+                .zip(&b)
+                .filter(|(x, y)| x.1 > 0 && y.1 > 0)
+                .map(|(x, y)| x.0 / f64::from(x.1) - y.0 / f64::from(y.1)),
+        );
+        // A resample of repeats that share no pair says nothing; draw again.
+        if d.is_empty() {
+            continue;
+        }
+        let k = d.len();
+        means.push((0..k).map(|_| d[rng.gen_range(0..k)]).sum::<f64>() / k as f64);
+    }
+    means.sort_by(f64::total_cmp);
+    let at = |q: f64| means[((q * (means.len() - 1) as f64).round() as usize).min(means.len() - 1)];
+    Some(Difference {
+        lo: at(0.025),
+        hi: at(0.975),
+        ..whole
     })
 }
 
@@ -275,6 +343,39 @@ mod tests {
         let (only_a, only_b) = discordant(&a4, &b4);
         // 2 · Σ_{i ≤ 4} C(24, i) / 2^24 = 2 · 12951 / 16777216.
         assert!((mcnemar_exact(only_a, only_b) - 2.0 * 12951.0 / 16_777_216.0).abs() < 1e-12);
+    }
+
+    /// Two repeats of the first side that disagree on every pair (all 1, all 0) against one
+    /// repeat of 0.5: per pair the means agree (Δ 0), and a bootstrap over pairs alone says
+    /// [0, 0]. Resampling the repeats too gives, exactly, Δ +0.5 when both draws are the
+    /// first repeat (¼), −0.5 when both are the second (¼), 0 otherwise (the pairs no longer
+    /// matter: every pair's difference is alike within a resample), so the 2.5 % and 97.5 %
+    /// points are −0.5 and +0.5. One repeat a side is the pairs' bootstrap bit for bit.
+    #[test]
+    fn pooled_sides_resample_their_repeats_as_well_as_the_pairs() {
+        let ones = vec![Some(1.0); 40];
+        let zeros = vec![Some(0.0); 40];
+        let half = vec![vec![Some(0.5); 40]];
+        let seeds = vec![ones.clone(), zeros.clone()];
+        let pairs_only = paired_difference(&per_pair_mean(&seeds), &half[0], 5).expect("pairs");
+        assert_eq!(
+            (pairs_only.mean, pairs_only.lo, pairs_only.hi),
+            (0.0, 0.0, 0.0)
+        );
+        let pooled = pooled_difference(&seeds, &half, 5).expect("pairs");
+        assert_eq!((pooled.n, pooled.mean), (40, 0.0));
+        assert_eq!((pooled.lo, pooled.hi), (-0.5, 0.5), "{pooled:?}");
+        // Negative control: repeats that agree leave the interval as narrow as the pairs'.
+        let alike = pooled_difference(&[ones.clone(), ones.clone()], &half, 5).expect("pairs");
+        assert_eq!((alike.lo, alike.hi), (0.5, 0.5));
+        // One repeat a side: exactly the pairs' bootstrap.
+        let mixed: Vec<Option<f64>> = (0..40).map(|i| Some(f64::from(i % 3 == 0))).collect();
+        assert_eq!(
+            pooled_difference(&[mixed.clone()], &half, 9),
+            paired_difference(&mixed, &half[0], 9)
+        );
+        // Seeded.
+        assert_eq!(pooled_difference(&seeds, &half, 5), Some(pooled));
     }
 
     #[test]
