@@ -371,7 +371,7 @@ mod tests {
         // One repeat a side: exactly the pairs' bootstrap.
         let mixed: Vec<Option<f64>> = (0..40).map(|i| Some(f64::from(i % 3 == 0))).collect();
         assert_eq!(
-            pooled_difference(&[mixed.clone()], &half, 9),
+            pooled_difference(std::slice::from_ref(&mixed), &half, 9),
             paired_difference(&mixed, &half[0], 9)
         );
         // Seeded.
