@@ -372,7 +372,7 @@ fn a_study_runs_both_parts_and_judges_the_thesis_findings() {
     assert!(out.join("kl-degrees/results.csv").exists());
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
     assert!(
-        report.contains("| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs, verdict) |"),
+        report.contains("| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs and cells, verdict) |"),
         "{report}"
     );
     let rows: Vec<&str> = report

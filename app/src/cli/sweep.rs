@@ -429,7 +429,7 @@ pub(super) fn compare(args: CompareArgs, out: &mut dyn Write) -> anyhow::Result<
     write!(out, "{t}")?;
     writeln!(
         out,
-        "Δ = first − second per test pair (success in percentage points, smoothness in degrees; lower smoothness is better), each side pooled over its latent sizes and seeds; 95 % bootstrap interval over pairs"
+        "Δ = first − second per test pair (success in percentage points, smoothness in degrees; lower smoothness is better), each side pooled over its latent sizes and seeds; 95 % bootstrap interval over pairs (and over each side's cells when it pools several)"
     )?;
     Ok(Status::Done)
 }

@@ -478,7 +478,7 @@ pub fn generalisation_markdown(grid: &[CellResult]) -> String {
 /// The findings as a Markdown table.
 pub fn findings_markdown(findings: &[Finding]) -> String {
     let mut md = String::from(
-        "| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs, verdict) |\n|---|---|---|\n",
+        "| thesis finding | reproduced? | paired comparisons (Δ, bootstrap 95 % CI over pairs and cells, verdict) |\n|---|---|---|\n",
     );
     for f in findings {
         md.push_str(&format!(

@@ -267,7 +267,7 @@ pub fn run(
             crate::regrasp::GoalReference::Recorded => "each grasp held from its own recorded state, the object at its recorded pose (`--goal-reference recorded`)",
         }
     ));
-    md.push_str("## Findings\n\nEach verdict is computed from paired comparisons on the test pairs (`app/src/study/findings.rs`, `app/src/sweep/compare.rs`): each model column pooled per pair over its latent sizes and seeds, a bootstrap 95 % interval over pairs, and a verdict read off the interval. A finding is **yes** when every comparison it makes comes out as the thesis claims, **no** when one comes out against it, **not shown** otherwise.\n\n");
+    md.push_str("## Findings\n\nEach verdict is computed from paired comparisons on the test pairs (`app/src/study/findings.rs`, `app/src/sweep/compare.rs`): each model column pooled per pair over its latent sizes and seeds, a bootstrap 95 % interval that resamples the pairs and each column's cells (seeds, latent sizes), and a verdict read off the interval. A finding is **yes** when every comparison it makes comes out as the thesis claims, **no** when one comes out against it, **not shown** otherwise.\n\n");
     md.push_str(&table);
     let gap = super::findings::generalisation_markdown(&grid);
     if !gap.is_empty() {

@@ -78,7 +78,7 @@ pub fn success_section(out: &Path, results: &[CellResult]) -> String {
     }
     let (curve_cols, curve_rule) = curve_header();
     let mut md = format!(
-        "## Regrasp success, ranked (paired over the test pairs)\n\nEach model column is pooled over its latent sizes and seeds: per test pair, the share of its cells whose decoded interpolation path succeeded. Δ is the mean paired difference in success rate (percentage points) with a bootstrap 95 % interval over pairs; the verdict reads it against a margin of {:.0} points (no detectable difference: the whole interval lies within the margin; better / worse: otherwise, when it excludes 0; inconclusive: neither). The columns on the right give success (%) at each goal tolerance, from each replay's passing tolerance, without replaying.\n\n",
+        "## Regrasp success, ranked (paired over the test pairs)\n\nEach model column is pooled over its latent sizes and seeds: per test pair, the share of its cells whose decoded interpolation path succeeded. Δ is the mean paired difference in success rate (percentage points) with a bootstrap 95 % interval over pairs and over the column's cells; the verdict reads it against a margin of {:.0} points (no detectable difference: the whole interval lies within the margin; better / worse: otherwise, when it excludes 0; inconclusive: neither). The columns on the right give success (%) at each goal tolerance, from each replay's passing tolerance, without replaying.\n\n",
         100.0 * SUCCESS_MARGIN
     );
     let (hands, _) = super::tables::hands_and_kls(results);
@@ -168,7 +168,7 @@ pub fn smoothness_section(results: &[CellResult]) -> String {
         return String::new();
     }
     let mut md = format!(
-        "## Smoothness, ranked (paired over the test pairs)\n\nEach model column against Original (the same latent sizes; seeds pooled per pair), on the pairs both reach: Δ is the mean paired difference in degrees (lower is smoother) with a bootstrap 95 % interval over pairs, read against a margin of {:.0} % of Original's mean. On-target smoothness counts the decoded path only, and only where both its ends are within the goal tolerance; end-to-end adds the jumps from the recorded start and to the recorded goal; ÷ distance divides that by the pair's direct joint distance (1 is the straight line).\n\n| hand | algorithm | model | {} | {} | {} |\n|---|---|---|---|---|---|\n",
+        "## Smoothness, ranked (paired over the test pairs)\n\nEach model column against Original (the same latent sizes; seeds pooled per pair), on the pairs both reach: Δ is the mean paired difference in degrees (lower is smoother) with a bootstrap 95 % interval over pairs and over the column's cells, read against a margin of {:.0} % of Original's mean. On-target smoothness counts the decoded path only, and only where both its ends are within the goal tolerance; end-to-end adds the jumps from the recorded start and to the recorded goal; ÷ distance divides that by the pair's direct joint distance (1 is the straight line).\n\n| hand | algorithm | model | {} | {} | {} |\n|---|---|---|---|---|---|\n",
         100.0 * SMOOTHNESS_MARGIN,
         Smoothness::OnTarget.text(),
         Smoothness::EndToEnd.text(),
