@@ -156,12 +156,14 @@ impl ResultsScreen {
         match key.code {
             KeyCode::Char('b') => {
                 let mut roots = vec![wb.out_dir.clone()];
-                if let Some(study) = crate::dataset::bundled(synergy_hands::Hand::default_hand())
+                // The shipped studies: the full one and its d_z 5 slice judged in place.
+                if let Some(results) = crate::dataset::bundled(synergy_hands::Hand::default_hand())
                     .parent()
                     .and_then(Path::parent)
-                    .map(|root| root.join("docs/results/study"))
+                    .map(|root| root.join("docs/results"))
                 {
-                    roots.push(study);
+                    roots.push(results.join("study"));
+                    roots.push(results.join("study-in-place"));
                 }
                 let found = browse(&roots);
                 let n = found.len();
