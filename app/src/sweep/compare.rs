@@ -305,6 +305,17 @@ pub fn smoothness_across(
     );
     let pa = smoothness_repeats(&a, first_alg, figure);
     let pb = smoothness_repeats(&b, second_alg, figure);
+    // Two algorithms of one column are the same cells on both sides: their seed's spread is in
+    // both sides of each difference, so the pairs alone are resampled (as for
+    // [`success_of_replays`]); resampling each side's cells apart would treat them as
+    // independent models.
+    if first == second && std::ptr::eq(first_results, second_results) {
+        return lower_is_better(
+            &[per_pair_mean(&pa)],
+            &[per_pair_mean(&pb)],
+            (a.len(), b.len()),
+        );
+    }
     lower_is_better(&pa, &pb, (a.len(), b.len()))
 }
 
@@ -454,6 +465,54 @@ mod tests {
         let c2 = success_between(&more, column(&o), column(&m), Replayed::Interpolation)
             .expect("shared pairs");
         assert_eq!(c2.difference.mean, c.difference.mean);
+    }
+
+    /// Two seeds far apart (smoothness 0 and 100 on every pair) whose two algorithms agree on
+    /// every pair: within the column the difference is 0 with the interval [0, 0] (the same
+    /// cells on both sides, the pairs alone resampled); against another column whose one cell
+    /// sits at 50, the seeds' spread is resampled and the interval is wide (control).
+    #[test]
+    fn one_column_against_itself_resamples_the_pairs_and_two_columns_their_cells_too() {
+        let with_smoothness = |model: &str, seed: u64, v: f64| {
+            let mut r = cell(model, 3, seed, &[false; 40]);
+            for alg in ["interpolation", "a-star"] {
+                let series = vec![Some(v); 40];
+                r.per_pair.insert(
+                    alg.into(),
+                    PairSeries {
+                        on_target: series.clone(),
+                        end_to_end: series.clone(),
+                        per_distance: series,
+                    },
+                );
+            }
+            r
+        };
+        let results = vec![
+            with_smoothness("original", 0, 0.0),
+            with_smoothness("original", 1, 100.0),
+            with_smoothness("pca", 0, 50.0),
+        ];
+        let (o, p) = (ModelSpec::parse("original"), ModelSpec::parse("pca"));
+        let within = smoothness_between(
+            &results,
+            (column(&o), "interpolation"),
+            (column(&o), "a-star"),
+            Smoothness::OnTarget,
+        )
+        .expect("pairs");
+        let d = within.difference;
+        assert_eq!((d.mean, d.lo, d.hi), (0.0, 0.0, 0.0), "{d:?}");
+        let across = smoothness_between(
+            &results,
+            (column(&o), "interpolation"),
+            (column(&p), "interpolation"),
+            Smoothness::OnTarget,
+        )
+        .expect("pairs");
+        let d = across.difference;
+        assert_eq!(d.mean, 0.0);
+        assert_eq!((d.lo, d.hi), (-50.0, 50.0), "{d:?}");
     }
 
     /// A column that wins on every pair is better; one that agrees everywhere shows no
