@@ -39,7 +39,7 @@ pub(super) struct SensitivityArgs {
     jobs: Option<usize>,
     /// Where goals and their neighbours are held from: `in-place` (the default) or
     /// `recorded` (see `simulate --goal-reference`).
-    #[arg(long, value_enum, default_value = "in-place")]
+    #[arg(long, value_enum, default_value_t = crate::regrasp::GoalReference::default())]
     goal_reference: crate::regrasp::GoalReference,
 }
 

@@ -61,7 +61,7 @@ pub(super) struct SimulateArgs {
     /// object pose) or `in-place` (each grasp from where this replay's path left the hand and
     /// the object, so that the comparison differs in the grasp only; the default; every grasp
     /// of the object is settled per replay, about 3.5× the replay's time).
-    #[arg(long, value_enum, default_value = "in-place")]
+    #[arg(long, value_enum, default_value_t = crate::regrasp::GoalReference::default())]
     goal_reference: GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`

@@ -40,7 +40,7 @@ pub(super) struct StudyArgs {
     physics: synergy_hands::grasp::Physics,
     /// Where the grid's simulated regrasps' goals and their neighbours are held from:
     /// `in-place` (the default) or `recorded` (see `simulate --goal-reference`).
-    #[arg(long, value_enum, default_value = "in-place")]
+    #[arg(long, value_enum, default_value_t = crate::regrasp::GoalReference::default())]
     goal_reference: crate::regrasp::GoalReference,
     /// Run the KL study once on each of these joint scales (`kl/` for unit, `kl-degrees/`
     /// …): on `unit` the thesis' weights collapse the latent, on `degrees` they do not.

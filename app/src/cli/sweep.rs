@@ -129,7 +129,7 @@ pub(super) struct SweepArgs {
     /// Where simulated regrasps' goals and their neighbours are held from: `recorded` or
     /// `in-place`, the default (see `simulate --goal-reference`; named in cell keys unless
     /// `recorded`, so the keys of results judged against recorded states stay as they were).
-    #[arg(long, value_enum, default_value = "in-place")]
+    #[arg(long, value_enum, default_value_t = crate::regrasp::GoalReference::default())]
     goal_reference: crate::regrasp::GoalReference,
     /// Physics overrides, `key=value,…`: `friction=` the object's μ (default 1), `mass=` a
     /// multiple of its mass (1), `squeeze=` degrees past a held posture (15), `gravity=push`

@@ -228,7 +228,7 @@ impl Default for EvalSettings {
             tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
             pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
             physics: synergy_hands::grasp::Physics::default(),
-            goal_reference: crate::regrasp::GoalReference::InPlace,
+            goal_reference: crate::regrasp::GoalReference::default(),
         }
     }
 }

@@ -58,7 +58,7 @@ impl GoalCriterion {
             test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
-            reference: GoalReference::InPlace,
+            reference: GoalReference::default(),
             physics: Physics::default(),
         }
     }
@@ -107,7 +107,7 @@ impl Task {
             goal_test: GoalTest::Identity,
             pose_weight: DEFAULT_POSE_WEIGHT,
             margin_deg: 0.0,
-            reference: GoalReference::InPlace,
+            reference: GoalReference::default(),
             physics: Physics::default(),
         }
     }

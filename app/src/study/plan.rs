@@ -69,7 +69,7 @@ impl StudyPlan {
             kls: vec![1.0, 5.0, 10.0, 15.0],
             joint_scale: JointScale::Unit,
             physics: synergy_hands::grasp::Physics::default(),
-            goal_reference: crate::regrasp::GoalReference::InPlace,
+            goal_reference: crate::regrasp::GoalReference::default(),
             kl_scales: vec![JointScale::Unit, JointScale::Degrees],
             epochs: None,
             pairs: crate::sweep::spec::defaults::PAIRS,

@@ -218,7 +218,7 @@ fn verdict_text(v: Option<Verdict>) -> &'static str {
 fn report(plan: &SensitivityPlan, settings: &[Setting]) -> (String, bool) {
     let broken = Physics::parse(BROKEN).ok();
     let mut md = format!(
-        "# Physics sensitivity\n\nA slice of the study — {} at d_z {}, seeds {:?}, against the joint-space line — simulated on the same {} held-out test pairs per hand under each physics setting (one resumable sweep each; the command below each row reruns it). Success pools each column's cells; verdicts are the paired comparisons of the study (bootstrap 95 % interval over pairs, 10-point margin). `{BROKEN}` is the negative control: a frictionless object, which no row may hold on more than {:.0} % of the pairs. Goals and their neighbours held {} (`--goal-reference {}`).\n\n",
+        "# Physics sensitivity\n\nA slice of the study — {} at d_z {}, seeds {:?}, against the joint-space line — simulated on the same {} held-out test pairs per hand under each physics setting (one resumable sweep each; the command below each row reruns it). Success pools each column's cells; verdicts are the paired comparisons of the study (bootstrap 95 % interval over pairs and the columns' cells, 10-point margin). `{BROKEN}` is the negative control: a frictionless object, which no row may hold on more than {:.0} % of the pairs. Goals and their neighbours held {} (`--goal-reference {}`).\n\n",
         MODELS.join(", "),
         plan.dzs.iter().map(ToString::to_string).collect::<Vec<_>>().join(" and "),
         plan.seeds,

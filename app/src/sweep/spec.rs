@@ -134,7 +134,7 @@ impl SweepSpec {
                 tolerance_deg: synergy_hands::judge::DEFAULT_GOAL_TOLERANCE_DEG,
                 pose_weight: crate::regrasp::DEFAULT_POSE_WEIGHT,
                 physics: synergy_hands::grasp::Physics::default(),
-                goal_reference: crate::regrasp::GoalReference::InPlace,
+                goal_reference: crate::regrasp::GoalReference::default(),
             },
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
             simulate: false,
